@@ -1,0 +1,5 @@
+import sys
+
+from pmfsm.cli import main
+
+sys.exit(main())

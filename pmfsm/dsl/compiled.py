@@ -1,0 +1,238 @@
+"""The compiler's output: a `CompiledFSM`, plain data that the runtime executes.
+
+This module is the contract between `pmfsm.dsl` (which builds it) and `pmfsm.runtime`
+(which runs it). It imports neither torch nor lark; it round-trips through JSON
+(`to_dict` / `from_dict`, `to_json` / `from_json`).
+
+Conventions
+-----------
+* Legs are named; `legs` fixes their order, and every per-leg array downstream
+  ([N, legs, ...] tensors) follows it.
+* Each leg has three sub-automaton states: ``extension`` (s1), ``retraction`` (s2),
+  ``support`` (s3); `SUB_STATES` gives their integer codes 0, 1, 2.
+* A target pose is (hip, knee) in rad, or (hip, lift) where ``lift`` is the foot's height
+  in m above its nominal standing height, solved for the knee through the leg's
+  kinematics with the hip fixed. Abduction is not part of a pose: it is held nominal.
+* Expressions are small ASTs as nested lists, with every named constant already folded in,
+  so the runtime needs no parser. Variables are the modulation parameters ``f`` (Hz),
+  ``A`` (rad) and ``h`` (m)::
+
+      ["num", 0.9]            a number
+      ["var", "A"]            one of f, A, h
+      ["neg", x]              -x
+      ["add"|"sub"|"mul"|"div"|"pow", x, y]
+      ["call", "min"|"max"|"abs"|"clip"|"sin"|"cos"|"sqrt", [x, ...]]
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal
+
+SubState = Literal["extension", "retraction", "support"]
+SUB_STATES: tuple[SubState, ...] = ("extension", "retraction", "support")
+SUB_STATE_CODE: dict[str, int] = {name: i for i, name in enumerate(SUB_STATES)}
+
+ExitCondition = Literal["targets_reached", "swing_contact"]
+Expr = list  # nested-list AST, see the module docstring
+VARIABLES = ("f", "A", "h")
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Range:
+    """A closed interval [min, max] that a modulation parameter is mapped into."""
+
+    min: float
+    max: float
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Target of one leg in one sub-automaton state. Exactly one of knee / lift is set."""
+
+    hip: Expr
+    knee: Expr | None = None
+    lift: Expr | None = None
+
+
+@dataclass(frozen=True)
+class State:
+    """One FSM state: row `row` of the gait matrix in its extension or retraction half."""
+
+    name: str  # "<row>.extension" or "<row>.retraction"
+    row: int
+    phases: dict[str, SubState]  # leg -> sub-automaton state of that leg
+    exit: ExitCondition  # extension: targets_reached; retraction: swing_contact
+    next: str
+    swing_legs: tuple[str, ...]  # legs whose phase is extension or retraction
+
+
+@dataclass(frozen=True)
+class Selector:
+    """Which legs a reflex action applies to.
+
+    kind: "self" (the leg that fired the trigger), "others" (every other leg),
+    "swing" / "stance" (legs currently in transfer / support, other than self),
+    "all", or "legs" (a fixed list, groups already resolved at compile time).
+    """
+
+    kind: Literal["self", "others", "swing", "stance", "all", "legs"]
+    legs: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Action:
+    """One action of a reflex step, applied to the selected legs' targets.
+
+    kind:
+      "lift"    add `amount` m to the foot lift (foot higher; knee re-solved)
+      "extend"  lower the foot by `amount` m (leg longer; reach a lower step)
+      "bend"    raise the foot by `amount` m on a support leg (lowers that side of the body)
+      "lower_torso"  bend every selected support leg by `amount` m
+      "swing"   add `amount` rad to the hip target (negative = forward)
+      "retract" move the leg's target to its retraction (s2) pose
+      "hold"    freeze the leg at its current target
+    """
+
+    kind: Literal["lift", "extend", "bend", "lower_torso", "swing", "retract", "hold"]
+    selector: Selector
+    amount: float = 0.0
+
+
+@dataclass(frozen=True)
+class ReflexStep:
+    actions: tuple[Action, ...]
+    # "targets_reached": every leg the step moves is within the tolerance of its target;
+    # "contact": the trigger leg touches down; "steps": after `steps` control steps.
+    exit: Literal["targets_reached", "contact", "steps"]
+    steps: int = 0  # used by exit == "steps", and as the step's timeout otherwise
+
+
+@dataclass(frozen=True)
+class Trigger:
+    """When a reflex fires, per leg.
+
+    event "contact" + state "extension" + when "before_targets": the leg touches
+    something while extending, before its s1 targets are reached (upstairs).
+    event "no_contact" + state "retraction" + when "at_targets": the leg reached its s2
+    targets and still has no contact (downstairs).
+    """
+
+    event: Literal["contact", "no_contact"]
+    state: SubState
+    when: Literal["before_targets", "at_targets", "any"]
+
+
+@dataclass(frozen=True)
+class Reflex:
+    id: str
+    code: int  # 1-based; 0 means "no reflex active" in the observed reflex state
+    trigger: Trigger
+    steps: tuple[ReflexStep, ...]
+    # "retry": re-enter the FSM state the trigger happened in; "next": go to its successor;
+    # "continue": resume that state where it was.
+    resume: Literal["retry", "next", "continue"]
+
+
+@dataclass(frozen=True)
+class CompiledFSM:
+    gait: str
+    legs: tuple[str, ...]
+    start: str
+    states: tuple[State, ...]
+    durations: dict[SubState, float]  # tau: fractions of the cycle, sum to 1
+    modulation: dict[str, Range]  # "f" (Hz), "A" (rad), "h" (m) -> range
+    feedback_scale: float  # rad; u_fb = feedback_scale * raw action in [-1, 1]
+    poses: dict[str, dict[SubState, Pose]]  # leg -> sub-state -> target pose
+    tolerance: float  # delta, rad: "targets reached" when every joint is within it
+    timeout: float  # a state times out after timeout * (its ideal steps)
+    groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    reflexes: tuple[Reflex, ...] = ()
+    source: str = ""  # the spec file it came from, for messages
+    version: int = FORMAT_VERSION
+
+    # ---- lookups -------------------------------------------------------------------
+    def state_index(self, name: str) -> int:
+        for i, state in enumerate(self.states):
+            if state.name == name:
+                return i
+        raise KeyError(name)
+
+    # ---- serialization -------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        data["legs"] = list(self.legs)
+        return json.loads(json.dumps(data))  # tuples -> lists, deterministic types
+
+    def to_json(self, indent: int | None = 2) -> str:
+        return json.dumps(self.to_dict(), indent=indent, sort_keys=False)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "CompiledFSM":
+        if data.get("version", FORMAT_VERSION) != FORMAT_VERSION:
+            raise ValueError(
+                f"compiled FSM format version {data.get('version')} is not {FORMAT_VERSION}"
+            )
+        states = tuple(
+            State(
+                name=s["name"],
+                row=int(s["row"]),
+                phases=dict(s["phases"]),
+                exit=s["exit"],
+                next=s["next"],
+                swing_legs=tuple(s["swing_legs"]),
+            )
+            for s in data["states"]
+        )
+        poses = {
+            leg: {sub: Pose(**pose) for sub, pose in by_sub.items()}
+            for leg, by_sub in data["poses"].items()
+        }
+        reflexes = tuple(
+            Reflex(
+                id=r["id"],
+                code=int(r["code"]),
+                trigger=Trigger(**r["trigger"]),
+                steps=tuple(
+                    ReflexStep(
+                        actions=tuple(
+                            Action(
+                                kind=a["kind"],
+                                selector=Selector(
+                                    kind=a["selector"]["kind"],
+                                    legs=tuple(a["selector"].get("legs", ())),
+                                ),
+                                amount=float(a.get("amount", 0.0)),
+                            )
+                            for a in step["actions"]
+                        ),
+                        exit=step["exit"],
+                        steps=int(step.get("steps", 0)),
+                    )
+                    for step in r["steps"]
+                ),
+                resume=r["resume"],
+            )
+            for r in data.get("reflexes", ())
+        )
+        return cls(
+            gait=data["gait"],
+            legs=tuple(data["legs"]),
+            start=data["start"],
+            states=states,
+            durations=dict(data["durations"]),
+            modulation={k: Range(**v) for k, v in data["modulation"].items()},
+            feedback_scale=float(data["feedback_scale"]),
+            poses=poses,
+            tolerance=float(data["tolerance"]),
+            timeout=float(data["timeout"]),
+            groups={k: tuple(v) for k, v in data.get("groups", {}).items()},
+            reflexes=reflexes,
+            source=data.get("source", ""),
+            version=int(data.get("version", FORMAT_VERSION)),
+        )
+
+    @classmethod
+    def from_json(cls, text: str) -> "CompiledFSM":
+        return cls.from_dict(json.loads(text))
