@@ -1,0 +1,55 @@
+"""The PM-FSM spec language: gait and reflex specs (`.fsm` or YAML) -> `CompiledFSM`.
+
+Pipeline, one module per stage: `parse_fsm` / `parse_yaml` (text -> positioned tree),
+`build` (tree -> IR of `ir`, keys from `schema`), `validate` (every check, as diagnostics),
+`expr` (pose expressions -> folded ASTs), `compile` (IR -> `compiled.CompiledFSM`).
+`loader` ties them together per file. Imports neither torch nor mujoco.
+
+    >>> from pmfsm.dsl import compile_file
+    >>> fsm = compile_file("gaits/trot.fsm", reflexes=["reflexes/upstairs.fsm"])
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from pmfsm.dsl.compiled import CompiledFSM
+from pmfsm.dsl.diagnostics import Diagnostic, SpecError
+
+__all__ = ["CompiledFSM", "Diagnostic", "SpecError", "check_files", "compile_file", "load_spec"]
+
+
+def load_spec(path: str | Path):
+    """(IR of the spec or None, diagnostics of parsing it). No semantic checks."""
+    from pmfsm.dsl import loader
+
+    return loader.load_spec(path)
+
+
+def check_files(paths, reflexes=()) -> list[Diagnostic]:
+    """Every diagnostic (errors and warnings) of each spec and the reflexes it runs."""
+    from pmfsm.dsl import loader
+
+    out: list[Diagnostic] = []
+    for path in paths:
+        out.extend(loader.check(path, tuple(reflexes)).diagnostics)
+    return out
+
+
+def compile_file(path: str | Path, reflexes=()) -> CompiledFSM:
+    """Compile a gait spec with its included reflexes and `reflexes` (paths) added.
+
+    Raises `SpecError` (a `UserError`, rendered with file:line:col and carets) if the gait
+    or any reflex has an error; `UsageError` if a file is missing.
+    """
+    from pmfsm.dsl import ir, loader
+    from pmfsm.dsl.compile import compile_gait
+
+    checked = loader.check(path, tuple(reflexes))
+    if not checked.ok:
+        raise SpecError(checked.diagnostics, checked.sources)
+    if not isinstance(checked.spec, ir.GaitSpec):
+        file = loader.display(Path(path))
+        diag = Diagnostic("E011", f"{file} is a reflex spec; compile a gait that includes "
+                          "it (or pass it with --reflex)", file)
+        raise SpecError([diag], checked.sources)
+    return compile_gait(checked.spec, checked.reflexes)

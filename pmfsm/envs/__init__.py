@@ -1,0 +1,36 @@
+"""The A1 on MuJoCo as TorchRL environments, with tasks declared in `envs/*.yaml`.
+
+`make_env(task, agent, ...)` is the public factory; the simulation stack (torch, torchrl,
+mujoco) is imported when it is called, so `import pmfsm.envs` stays light.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["make_env", "load_task", "AGENTS", "STOCK_TASKS"]
+
+from pmfsm.envs.agents import AGENTS  # noqa: E402  (no torch)
+from pmfsm.envs.task import STOCK_TASKS, load_task  # noqa: E402  (no torch)
+
+
+def make_env(task: str | Path, agent: str, num_envs: int = 16, seed: int = 0,
+             gait: str | Path | None = None, reflexes=None, device="cpu",
+             nthread: int | None = None):
+    """An `A1Env` (TorchRL EnvBase, batch size [num_envs]).
+
+    task: a stock name (vel, per, str, train-flat, train-stairs) or a task YAML path.
+    agent: pmtg, pmtg-contact, pmfsm or pmfsm-reflex.
+    gait: a gait spec (FSM agents; default gaits/trot.fsm) or a TG spec (PMTG agents;
+    default gaits/tg/trot.yaml). reflexes: reflex spec paths for pmfsm-reflex (default:
+    reflexes/upstairs.fsm and reflexes/downstairs.fsm). nthread: physics threads
+    (default: the simulator's choice, every core).
+    """
+    from pmfsm.envs.agents import agent_spec
+    from pmfsm.envs.env import A1Env
+
+    if num_envs < 1:
+        from pmfsm.errors import UserError
+
+        raise UserError(f"num_envs must be at least 1, got {num_envs}")
+    return A1Env(load_task(task), agent_spec(agent), num_envs=num_envs, seed=seed, gait=gait,
+                 reflexes=reflexes, device=device, nthread=nthread)

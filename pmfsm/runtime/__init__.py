@@ -1,0 +1,29 @@
+"""pmfsm.runtime: batched torch executors of the priors the policy modulates.
+
+* `FSMExecutor` runs a `pmfsm.dsl.compiled.CompiledFSM` (gait + reflexes) for N robots;
+* `TrajectoryGenerator` is the PMTG baseline's TG, from a spec in `gaits/tg/*.yaml`;
+* `ActionMap` turns the policy's 11 raw outputs into ρ = (f, A, h) and joint feedback;
+* `LegKinematics` carries the robot's leg lengths, nominal pose and joint limits.
+
+Both priors share one call shape: `reset(mask)`, `step(rho, contacts, joint_pos) ->
+PriorOutput`. This package imports torch; `pmfsm` and `pmfsm.dsl` do not import it.
+See docs/runtime.md.
+"""
+from __future__ import annotations
+
+from pmfsm.runtime.action import ActionMap
+from pmfsm.runtime.executor import FSMExecutor
+from pmfsm.runtime.kinematics import LegKinematics
+from pmfsm.runtime.output import PriorOutput
+from pmfsm.runtime.tg import TGSpec, TrajectoryGenerator, load_tg_spec, offsets_from_gait
+
+__all__ = [
+    "ActionMap",
+    "FSMExecutor",
+    "LegKinematics",
+    "PriorOutput",
+    "TGSpec",
+    "TrajectoryGenerator",
+    "load_tg_spec",
+    "offsets_from_gait",
+]

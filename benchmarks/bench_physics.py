@@ -1,0 +1,224 @@
+"""Raw MuJoCo physics throughput for the A1 model: control steps/s (substeps included).
+
+    python benchmarks/bench_physics.py               # mujoco.rollout at N = 16, 64, 256, flat and stairs
+    python benchmarks/bench_physics.py --backends    # rollout vs mujoco.batch vs a thread pool around mj_step
+    python benchmarks/bench_physics.py --contacts    # contact settings: feet+trunk/pyramidal vs all geoms/elliptic
+
+The workload is the same everywhere: N robots on the model `pmfsm.envs.sim.BatchedSim`
+builds (per-robot stairs when `stairs`), each driven open loop by a trot-like sinusoid on
+hip and knee (random phase per robot) so that contacts make and break as in walking; on
+stairs the robots start spread over the steps zone. A rate is the best of `repeats`
+timed runs (the machines are shared: take figures as indicative). No TorchRL, no FSM.
+
+`raw_physics_rate(num_envs, stairs)` is what `pmfsm bench` calls for its env/raw ratio.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+
+import mujoco  # noqa: E402
+from mujoco import batch as mjbatch  # noqa: E402
+from mujoco import rollout as mjrollout  # noqa: E402
+
+from pmfsm.envs.sim import BatchedSim  # noqa: E402
+from pmfsm.envs.terrain import CourseSpec  # noqa: E402
+
+BACKENDS = ("rollout", "batch", "threads")
+GAIT_HZ = 2.0  # open-loop sinusoid frequency
+GAIT_AMPLITUDE = (0.3, 0.4)  # rad on hip, knee
+
+
+def make_workload(num_envs: int, stairs: bool, seed: int = 0, **sim_kwargs) -> BatchedSim:
+    """A BatchedSim reset to home, on stairs robots placed over the steps zone."""
+    terrain = CourseSpec() if stairs else None
+    sim = BatchedSim(num_envs=num_envs, terrain=terrain, **sim_kwargs)
+    rng = np.random.default_rng(seed)
+    sim.reset(np.ones(num_envs, bool), rng, stairs=stairs)
+    if stairs:
+        x = rng.uniform(terrain.flat_before, terrain.flat_before + terrain.zone_length, num_envs)
+        sim.qpos[:, 0] = x
+        sim.qpos[:, 2] += sim.course.height_at(x)
+        sim.forward()
+    return sim
+
+
+def gait_controls(sim: BatchedSim, num_steps: int, seed: int = 0) -> np.ndarray:
+    """[T, N, 12] open-loop joint targets: home + trot-like sinusoids on hip and knee."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(num_steps)[:, None, None] * sim.control_dt  # [T, 1, 1]
+    phase0 = rng.uniform(0, 2 * np.pi, (1, sim.num_envs, 1))
+    leg_phase = np.array([0.0, np.pi, np.pi, 0.0])[None, None, :]  # trot: diagonal pairs
+    s = np.sin(2 * np.pi * GAIT_HZ * t + phase0 + leg_phase)  # [T, N, 4]
+    ctrl = np.broadcast_to(sim.index.home_ctrl, (num_steps, sim.num_envs, 12)).copy()
+    ctrl[:, :, 1::3] += GAIT_AMPLITUDE[0] * s
+    ctrl[:, :, 2::3] += GAIT_AMPLITUDE[1] * np.maximum(s, 0.0)  # bend the knee to swing
+    return ctrl
+
+
+def _run_batch(sim: BatchedSim, ctrl: np.ndarray) -> None:
+    """Bare mujoco.batch.Batch on the sim's per-robot models (no BatchedSim bookkeeping)."""
+    b = sim._batch  # noqa: SLF001 (benchmark of the layer's own engine)
+    ctrl_view = b.bind("ctrl")
+    for u in ctrl:
+        ctrl_view[:] = u
+        b.step(nstep=sim.substeps)
+
+
+class _RolloutRunner:
+    def __init__(self, sim: BatchedSim, nthread: int):
+        n = sim.num_envs
+        self.models = [sim._batch.get_model(i) for i in range(n)]  # noqa: SLF001
+        self.datas = [mujoco.MjData(self.models[0]) for _ in range(max(1, nthread))]
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self.state = np.empty((n, mujoco.mj_stateSize(self.models[0], spec)))
+        for i in range(n):
+            d = sim._batch.get_data(i)  # noqa: SLF001
+            mujoco.mj_getState(self.models[i], d, self.state[i], spec)
+        self.substeps = sim.substeps
+        self.out = np.empty((n, sim.substeps, self.state.shape[1]))
+        self.sensor = np.empty((n, sim.substeps, self.models[0].nsensordata))
+        self.pool = mjrollout.Rollout(nthread=nthread if nthread > 1 else 0)
+
+    def run(self, ctrl: np.ndarray) -> None:
+        for u in ctrl:
+            control = np.ascontiguousarray(np.broadcast_to(u[:, None, :], (u.shape[0], self.substeps, 12)))
+            self.pool.rollout(
+                self.models, self.datas, self.state, control, nstep=self.substeps,
+                state=self.out, sensordata=self.sensor, skip_checks=True,
+            )
+            self.state[:] = self.out[:, -1]
+
+
+class _ThreadRunner:
+    def __init__(self, sim: BatchedSim, nthread: int):
+        n = sim.num_envs
+        self.models = [sim._batch.get_model(i) for i in range(n)]  # noqa: SLF001
+        self.datas = [sim._batch.get_data(i) for i in range(n)]  # noqa: SLF001
+        for m, d in zip(self.models, self.datas):
+            mujoco.mj_forward(m, d)
+        self.chunks = np.array_split(np.arange(n), nthread)
+        self.pool = ThreadPoolExecutor(nthread)
+        self.substeps = sim.substeps
+
+    def _chunk(self, ids: np.ndarray, u: np.ndarray) -> None:
+        for i in ids:
+            self.datas[i].ctrl[:] = u[i]
+            mujoco.mj_step(self.models[i], self.datas[i], self.substeps)  # releases the GIL
+
+    def run(self, ctrl: np.ndarray) -> None:
+        for u in ctrl:
+            list(self.pool.map(self._chunk, self.chunks, [u] * len(self.chunks)))
+
+
+def raw_physics_rate(
+    num_envs: int,
+    stairs: bool = False,
+    *,
+    backend: str = "rollout",
+    nthread: int | None = None,
+    num_steps: int = 80,
+    repeats: int = 3,
+    seed: int = 0,
+    **sim_kwargs,
+) -> float:
+    """Control steps per second (robots x control steps / s) of bare physics."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}")
+    sim = make_workload(num_envs, stairs, seed=seed, nthread=nthread, **sim_kwargs)
+    ctrl = gait_controls(sim, num_steps, seed)
+    if backend == "batch":
+        run = lambda: _run_batch(sim, ctrl)  # noqa: E731
+    elif backend == "rollout":
+        run = lambda r=_RolloutRunner(sim, sim.nthread): r.run(ctrl)  # noqa: E731
+    else:
+        run = lambda r=_ThreadRunner(sim, sim.nthread): r.run(ctrl)  # noqa: E731
+    run()  # warm up (caches, thread pools); the robots move on, as in a long run
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run()
+        best = max(best, num_envs * num_steps / (time.perf_counter() - t0))
+    return best
+
+
+def layer_rate(num_envs: int, stairs: bool = False, num_steps: int = 80, repeats: int = 3, **sim_kwargs) -> float:
+    """Control steps/s through BatchedSim.step (its numpy bookkeeping included)."""
+    sim = make_workload(num_envs, stairs, **sim_kwargs)
+    ctrl = gait_controls(sim, num_steps)
+    best = 0.0
+    for rep in range(repeats + 1):
+        t0 = time.perf_counter()
+        for u in ctrl:
+            sim.step(u)
+        if rep:
+            best = max(best, num_envs * num_steps / (time.perf_counter() - t0))
+    return best
+
+
+CONTACT_VARIANTS = {
+    # name: BatchedSim keyword arguments (noslip: opt.noslip_iterations written after build)
+    "feet+trunk, pyramidal, impratio 1, noslip 1 (used)": dict(contacts="fast", cone="pyramidal", impratio=1.0),
+    "feet+trunk, pyramidal, impratio 1, noslip 0": dict(contacts="fast", cone="pyramidal", impratio=1.0, noslip=0),
+    "feet+trunk, elliptic, impratio 100, noslip 0": dict(contacts="fast", cone="elliptic", impratio=100.0, noslip=0),
+    "all geoms, pyramidal, impratio 1, noslip 0": dict(contacts="all", cone="pyramidal", impratio=1.0, noslip=0),
+    "all geoms, elliptic, impratio 100, noslip 0": dict(contacts="all", cone="elliptic", impratio=100.0, noslip=0),
+}
+
+
+def _contact_rate(num_envs: int, stairs: bool, variant: dict, nthread: int | None) -> float:
+    kwargs = dict(variant)
+    noslip = kwargs.pop("noslip", None)
+    sim = make_workload(num_envs, stairs, nthread=nthread, **kwargs)
+    if noslip is not None:
+        sim._batch.expand("opt.noslip_iterations")[:] = noslip  # noqa: SLF001
+    ctrl = gait_controls(sim, 80)
+    _run_batch(sim, ctrl)
+    best = 0.0
+    for _ in range(3):
+        t0 = time.perf_counter()
+        _run_batch(sim, ctrl)
+        best = max(best, num_envs * 80 / (time.perf_counter() - t0))
+    return best
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--backends", action="store_true", help="compare rollout, batch and a thread pool")
+    p.add_argument("--contacts", action="store_true", help="compare contact settings (batch backend)")
+    p.add_argument("--num-envs", type=int, nargs="+", default=[16, 64, 256])
+    p.add_argument("--nthread", type=int, default=None, help="threads (default: the CPUs available)")
+    p.add_argument("--control-dt", type=float, default=0.025)
+    args = p.parse_args(argv)
+    physics_steps = round(args.control_dt / 0.005)
+    print(f"control_dt {args.control_dt} s, physics_dt 0.005 s, {physics_steps} substeps; "
+          f"rates in control steps/s (x{physics_steps} = physics steps/s)")
+    if args.contacts:
+        for stairs in (False, True):
+            for name, variant in CONTACT_VARIANTS.items():
+                for n in args.num_envs:
+                    r = _contact_rate(n, stairs, variant, args.nthread)
+                    print(f"{'stairs' if stairs else 'flat':6s} N={n:4d}  {name:45s} {r:9.0f}")
+        return 0
+    backends = BACKENDS if args.backends else ("rollout",)
+    for stairs in (False, True):
+        for n in args.num_envs:
+            cells = []
+            for backend in backends:
+                r = raw_physics_rate(n, stairs, backend=backend, nthread=args.nthread, control_dt=args.control_dt)
+                cells.append(f"{backend} {r:8.0f}")
+            if args.backends:
+                cells.append(f"BatchedSim.step {layer_rate(n, stairs, nthread=args.nthread, control_dt=args.control_dt):8.0f}")
+            print(f"{'stairs' if stairs else 'flat':6s} N={n:4d}  " + "  ".join(cells))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,31 @@
+# STR (paper section IV-A, Fig. testenv): accelerate on flat ground, a zone of random
+# steps up and down (rise <= 5 cm between neighbours, tread <= 1 m, full width), then
+# flat ground to a stop. No pushes. Metric: distance travelled (15 m expected).
+name: str
+description: random stairs course (rise <= 5 cm, tread <= 1 m), no pushes
+robot: robots/a1.xml
+control_hz: 40
+physics_dt: 0.005
+episode_seconds: 25
+terrain:
+  kind: stairs
+  friction: 0.8
+  stairs:                # m, along +x from the start
+    flat_before: 3.0
+    zone_length: 8.0
+    max_rise: 0.05
+    min_tread: 0.3
+    max_tread: 1.0
+    flat_after: 4.0
+    width: 4.0
+velocity:
+  v_max: {min: 0.5, max: 0.9}
+  ramp_up: {min: 1.0, max: 4.0}
+  hold: {min: 12.0, max: 18.0}
+  ramp_down: {min: 1.0, max: 4.0}
+reward:
+  c_tau: 0.0001
+  fall_penalty: 0.5
+fall:
+  min_height: 0.12
+  max_tilt_deg: 60

@@ -1,0 +1,39 @@
+# Training on the stairs course (the policies of STR), with pushes and the sim-to-real
+# randomization as on flat ground.
+name: train-stairs
+description: stairs training course with pushes and randomization
+robot: robots/a1.xml
+control_hz: 40
+physics_dt: 0.005
+episode_seconds: 25
+terrain:
+  kind: stairs
+  friction: 0.8
+  stairs:
+    flat_before: 3.0
+    zone_length: 8.0
+    max_rise: 0.05
+    min_tread: 0.3
+    max_tread: 1.0
+    flat_after: 4.0
+    width: 4.0
+velocity:
+  v_max: {min: 0.5, max: 0.9}
+  ramp_up: {min: 1.0, max: 4.0}
+  hold: {min: 12.0, max: 18.0}
+  ramp_down: {min: 1.0, max: 4.0}
+pushes:
+  count: [0, 5]
+  window: {min: 1.0, max: 23.0}
+  duration: {min: 0.1, max: 0.5}
+  f_xy_max: 10.0
+  f_z_max: 30.0
+reward:
+  c_tau: 0.0001
+  fall_penalty: 0.5
+fall:
+  min_height: 0.12
+  max_tilt_deg: 60
+randomization:
+  drop_probability: 0.05
+  com_offset_max: 0.02

@@ -1,0 +1,20 @@
+# Trot: the paper's gait, the YAML twin of trot.fsm (they compile to identical tables).
+gait: trot
+legs: [FL, FR, RL, RR]
+matrix:
+  - T S S T
+  - S T T S
+durations: {extension: 0.34, retraction: 0.16, support: 0.50}
+modulation:
+  f: [1.0, 3.0]    # Hz
+  A: [0.0, 0.5]    # rad
+  h: [0.02, 0.10]  # m
+feedback_scale: 0.2  # rad
+tolerance: 0.1       # rad
+timeout: 2.0         # x a state's ideal steps
+constants:
+  hip_nom: 0.9
+poses:
+  extension: {hip: hip_nom - 1.5*A, lift: h}
+  retraction: {hip: hip_nom - 0.5*A, lift: -0.02}
+  support: {hip: hip_nom + 0.5*A, lift: 0}

@@ -1,0 +1,113 @@
+"""`pmfsm bench`: environment throughput next to raw MuJoCo for the same model.
+
+For each terrain (flat = task `vel`, stairs = task `str`) and each N, the environment is
+stepped through TorchRL's `step_and_maybe_reset` (what a collector calls) with random
+actions, and compared with raw physics: `mujoco.rollout` for the same model, substeps and
+thread count, with no TorchRL and no FSM (`benchmarks/bench_physics.raw_physics_rate`).
+Rates are robot control steps per second (N x batched steps / s).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+from pathlib import Path
+
+HELP = "measure env control-steps/s against raw MuJoCo physics (N = 16, 64, 256)"
+TERRAINS = {"flat": "vel", "stairs": "str"}
+BENCH_PHYSICS = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_physics.py"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--num-envs", type=int, nargs="+", default=[16, 64, 256])
+    parser.add_argument("--terrains", nargs="+", choices=sorted(TERRAINS),
+                        default=["flat", "stairs"])
+    parser.add_argument("--agent", default="pmfsm-reflex",
+                        help="agent whose prior runs in the env (default pmfsm-reflex)")
+    parser.add_argument("--steps", type=int, default=200, help="timed control steps per run")
+    parser.add_argument("--nthread", type=int, default=None,
+                        help="physics threads (default: the simulator's, every core)")
+    parser.add_argument("--raw-backend", default="rollout", choices=("rollout", "batch", "threads"),
+                        help="raw physics runner (default mujoco.rollout, as the issue asks)")
+    parser.add_argument("--no-raw", action="store_true", help="skip the raw physics runs")
+    parser.add_argument("--profile", type=int, default=0, metavar="N",
+                        help="also cProfile the env at N robots on the first terrain")
+
+
+def _raw_physics():
+    """`raw_physics_rate` from benchmarks/bench_physics.py (a script, not a package)."""
+    if not BENCH_PHYSICS.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("pmfsm_bench_physics", BENCH_PHYSICS)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return getattr(module, "raw_physics_rate", None)
+
+
+def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
+             warmup: int = 20, repeats: int = 3) -> tuple[float, int]:
+    """(robot control steps per second, physics threads): the best of `repeats` runs of
+    `steps` env steps (as raw_physics_rate takes its best of 3)."""
+    import time
+
+    import torch
+
+    from pmfsm.envs import make_env
+
+    env = make_env(task, agent, num_envs=num_envs, seed=0, nthread=nthread)
+    gen = torch.Generator().manual_seed(0)
+    actions = torch.rand(steps, num_envs, 11, generator=gen) * 2 - 1
+    td = env.reset()
+    for k in range(warmup):
+        td["action"] = actions[k % steps]
+        _, td = env.step_and_maybe_reset(td)
+    elapsed = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for k in range(steps):
+            td["action"] = actions[k]
+            _, td = env.step_and_maybe_reset(td)
+        elapsed = min(elapsed, time.perf_counter() - start)
+    threads = getattr(env.sim, "nthread", nthread)
+    env.close()
+    return num_envs * steps / elapsed, threads
+
+
+def _profile(task: str, agent: str, num_envs: int, steps: int, nthread) -> None:
+    import cProfile
+    import pstats
+
+    profiler = cProfile.Profile()
+    profiler.enable()
+    env_rate(task, agent, num_envs, steps, nthread, warmup=0, repeats=1)
+    profiler.disable()
+    print(f"\nprofile: {task}, N = {num_envs}, {steps} steps (cumulative time, top 25)")
+    pstats.Stats(profiler).sort_stats("tottime").print_stats(25)
+
+
+def run(args: argparse.Namespace) -> int:
+    import torch
+
+    from pmfsm.errors import UsageError
+
+    if min(args.num_envs) < 1 or args.steps < 1:
+        raise UsageError("--num-envs and --steps must be positive")
+    torch.set_num_threads(1)  # the cores belong to MuJoCo's threads
+    raw_rate = None if args.no_raw else _raw_physics()
+    print(f"pmfsm bench: agent {args.agent}, {args.steps} timed control steps per run; "
+          "rates in robot control steps/s")
+    print(f"{'terrain':<8} {'N':>5} {'env':>10} {'raw':>10} {'env/raw':>8} {'threads':>8}")
+    for terrain in args.terrains:
+        task = TERRAINS[terrain]
+        for n in args.num_envs:
+            rate, threads = env_rate(task, args.agent, n, args.steps, args.nthread)
+            raw = None
+            if raw_rate is not None:
+                raw = raw_rate(n, stairs=terrain == "stairs", num_steps=args.steps,
+                               nthread=threads, backend=args.raw_backend)
+            raw_s = f"{raw:10.0f}" if raw else f"{'-':>10}"
+            ratio = f"{rate / raw:8.2f}" if raw else f"{'-':>8}"
+            print(f"{terrain:<8} {n:>5} {rate:10.0f} {raw_s} {ratio} {threads!s:>8}",
+                  flush=True)
+    if args.profile:
+        _profile(TERRAINS[args.terrains[0]], args.agent, args.profile, args.steps, args.nthread)
+    return 0

@@ -1,0 +1,139 @@
+"""`pmfsm compile`: check gait specs and compile them into FSM tables.
+
+Imports only the DSL (lark, pydantic, yaml): never torch or mujoco, so that
+`pmfsm compile --check` is quick enough for a pre-commit hook.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HELP = "check gait and reflex specs and compile gaits into FSM tables"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("specs", nargs="+", metavar="SPEC",
+                        help="gait specs (.fsm, .yaml); with --check, reflex specs too")
+    parser.add_argument("--check", action="store_true",
+                        help="validate only: report diagnostics, write and print nothing else")
+    parser.add_argument("-o", "--output", metavar="FILE",
+                        help="write the compiled table as JSON (one SPEC only)")
+    parser.add_argument("--format", choices=("text", "json"), default="text",
+                        help="diagnostics as text on stderr (default) or a JSON list on stdout")
+    parser.add_argument("--strict", action="store_true", help="treat warnings as errors")
+    parser.add_argument("--reflex", action="append", default=[], metavar="REFLEX",
+                        help="add a reflex spec to every gait (repeatable)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pmfsm.dsl import diagnostics as dg
+    from pmfsm.dsl import ir, loader
+    from pmfsm.errors import UsageError
+
+    if args.output and len(args.specs) != 1:
+        raise UsageError("-o/--output takes exactly one SPEC",
+                         hint=f"got {len(args.specs)}; compile them one at a time")
+    results = [(spec, loader.check(spec, tuple(args.reflex))) for spec in args.specs]
+    diagnostics: list[dg.Diagnostic] = []
+    sources: dict[str, str] = {}
+    for spec, checked in results:
+        if not args.check and checked.ok and isinstance(checked.spec, ir.ReflexSpec):
+            file = loader.display(Path(spec))
+            checked.diagnostics.append(dg.Diagnostic(
+                "E011", f"{file} is a reflex spec; compile a gait with --reflex {file}", file,
+                hint="or check it alone with --check"))
+        diagnostics += checked.diagnostics
+        sources.update(checked.sources)
+    failed = dg.has_errors(diagnostics, strict=args.strict)
+    if args.format == "json":
+        print(dg.to_json(diagnostics))
+    elif diagnostics:
+        errors = sum(d.severity == "error" for d in diagnostics)
+        warnings = len(diagnostics) - errors
+        print(dg.render_all(diagnostics, sources), file=sys.stderr)
+        print(f"{errors} error(s), {warnings} warning(s)"
+              + (" (warnings are errors with --strict)" if args.strict and warnings else ""),
+              file=sys.stderr)
+    if failed or args.check:
+        return 1 if failed else 0
+    from pmfsm.dsl.compile import compile_gait
+
+    for spec, checked in results:
+        fsm = compile_gait(checked.spec, checked.reflexes)
+        if args.output:
+            write_atomic(Path(args.output), fsm.to_json() + "\n")
+            if args.format == "text":
+                print(f"wrote {args.output} ({fsm.gait}: {len(fsm.states)} states, "
+                      f"{len(fsm.reflexes)} reflex(es))", file=sys.stderr)
+        elif args.format == "text":
+            print(describe(fsm))
+    return 0
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write via a temporary file in the same folder, so nothing is ever half-written."""
+    import os
+    import tempfile
+
+    from pmfsm.errors import UsageError
+
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise UsageError(f"{path}: the folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def describe(fsm) -> str:
+    """The compiled table, readably."""
+    from pmfsm.dsl.expr import to_text
+
+    width = max(len(s.name) for s in fsm.states) + 2
+    cols = [max(len(leg), len("retraction")) + 2 for leg in fsm.legs]
+    lines = [f"{fsm.gait} ({fsm.source}): legs {' '.join(fsm.legs)}, {len(fsm.states)} states, "
+             f"start {fsm.start}", ""]
+    header = "state".ljust(width) + "".join(l.ljust(w) for l, w in zip(fsm.legs, cols))
+    lines.append("  " + header + "exit".ljust(17) + "next")
+    for s in fsm.states:
+        row = s.name.ljust(width) + "".join(s.phases[l].ljust(w) for l, w in zip(fsm.legs, cols))
+        lines.append("  " + row + s.exit.ljust(17) + s.next)
+    d, m = fsm.durations, fsm.modulation
+    lines += ["", "durations  " + ", ".join(f"{k} {v:g}" for k, v in d.items()),
+              "modulation " + ", ".join(f"{k} [{r.min:g}, {r.max:g}] {u}" for (k, r), u
+                                        in zip(m.items(), ("Hz", "rad", "m"))),
+              f"tolerance {fsm.tolerance:g} rad, timeout {fsm.timeout:g} x ideal steps, "
+              f"feedback_scale {fsm.feedback_scale:g} rad"]
+    if fsm.groups:
+        lines.append("groups     " + "; ".join(f"{k} = {' '.join(v)}" for k, v in fsm.groups.items()))
+    lines.append("poses")
+    by_pose: dict[str, list[str]] = {}
+    for leg in fsm.legs:
+        text = "; ".join(
+            f"{state}: hip = {to_text(p.hip)}, "
+            + (f"knee = {to_text(p.knee)}" if p.knee is not None else f"lift = {to_text(p.lift)}")
+            for state, p in fsm.poses[leg].items())
+        by_pose.setdefault(text, []).append(leg)
+    for text, legs in by_pose.items():
+        lines.append(f"  {' '.join(legs)}:")
+        lines += [f"    {part}" for part in text.split("; ")]
+    if fsm.reflexes:
+        lines.append("reflexes")
+    for r in fsm.reflexes:
+        t = r.trigger
+        lines.append(f"  {r.id} (code {r.code}): on {t.event} during {t.state} {t.when}; "
+                     f"resume {r.resume}")
+        for i, step in enumerate(r.steps, start=1):
+            acts = ", ".join(
+                f"{a.kind} {a.selector.kind if a.selector.kind != 'legs' else ' '.join(a.selector.legs)}"
+                + (f" by {a.amount:g}" if a.amount else "") for a in step.actions)
+            limit = f"after {step.steps} steps" if step.exit == "steps" else \
+                f"until {step.exit} (timeout {step.steps} steps)"
+            lines.append(f"    step {i}: {acts}; {limit}")
+    return "\n".join(lines)

@@ -1,0 +1,71 @@
+"""`pmfsm demo`: the untrained PM-FSM (zero feedback, nominal rho) walking on its own.
+
+Action 0 everywhere: the modulation (f, A, h) sits at the middle of the gait spec's ranges
+(the nominal rho) and the feedback u_fb is zero, so the robot is driven by the FSM alone.
+Prints the distance travelled, the falls and the FSM states visited.
+"""
+from __future__ import annotations
+
+import argparse
+
+HELP = "run the open-loop PM-FSM (no policy) and report distance, falls and FSM states"
+TERRAINS = {"flat": "vel", "str": "str", "stairs": "str"}  # --task shorthand -> stock task
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--task", default="flat",
+                        help="flat, str (stairs), or any stock task name / task YAML path")
+    parser.add_argument("--seconds", type=float, default=25.0, help="simulated time (s)")
+    parser.add_argument("--gait", default=None, help="gait spec (default gaits/trot.fsm)")
+    parser.add_argument("--reflexes", nargs="*", default=None, metavar="SPEC",
+                        help="run pmfsm-reflex with these reflex specs "
+                             "(no value: the stock upstairs + downstairs)")
+    parser.add_argument("--num-envs", type=int, default=1, help="robots side by side")
+    parser.add_argument("--seed", type=int, default=0)
+
+
+def run(args: argparse.Namespace) -> int:
+    import torch
+
+    from pmfsm.envs import make_env
+    from pmfsm.errors import UsageError
+
+    if args.seconds <= 0 or args.num_envs < 1:
+        raise UsageError("--seconds must be > 0 and --num-envs >= 1")
+    agent = "pmfsm" if args.reflexes is None else "pmfsm-reflex"
+    env = make_env(TERRAINS.get(args.task, args.task), agent, num_envs=args.num_envs,
+                   seed=args.seed, gait=args.gait, reflexes=args.reflexes or None)
+    n, task = env.num_envs, env.task
+    steps = int(round(args.seconds * task.control_hz))
+    names = [state.name for state in env.prior.compiled.states]
+    visits = torch.zeros(n, len(names), dtype=torch.long)  # control steps spent per state
+    alive = torch.ones(n, dtype=torch.bool)  # still in its first episode
+    falls = torch.zeros(n, dtype=torch.long)
+    distance = torch.zeros(n)
+    td = env.reset()
+    td["action"] = torch.zeros(n, 11)
+    for _ in range(steps):
+        td = env.step(td)["next"]
+        state = env.last_prior_output.features["state"].long().cpu()
+        visits[torch.arange(n), state] += alive.long()
+        info = td["info"]
+        distance = torch.where(alive, info["distance"][:, 0].cpu(), distance)
+        falls += (alive & td["terminated"][:, 0].cpu()).long()
+        alive &= ~td["done"][:, 0].cpu()
+        if not alive.any():
+            break
+        td["action"] = torch.zeros(n, 11)
+    env.close()
+
+    print(f"pmfsm demo: task {task.name} ({task.terrain.kind}), gait "
+          f"{env.prior.compiled.gait}, {n} robot(s), {args.seconds:g} s at {task.control_hz} Hz")
+    for i in range(n):
+        print(f"  robot {i}: distance {distance[i]:.2f} m, falls {int(falls[i])}")
+    if n > 1:
+        print(f"  mean distance {distance.mean():.2f} m, falls {int(falls.sum())}/{n}")
+    print("  FSM states visited (control steps, all robots):")
+    total = visits.sum(0)
+    for name, count in zip(names, total.tolist()):
+        print(f"    {name:<20} {count:>7d}")
+    print(f"  physics blow-ups: {env.blowups}")
+    return 0

@@ -1,0 +1,49 @@
+"""`pmfsm eval`: score a checkpoint on VEL (E_v) or PER / STR (D) (pmfsm/train/evaluate.py)."""
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+HELP = "evaluate a checkpoint on a test task: E_v (vel) or travel distance D (per, str)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("checkpoint", type=Path)
+    parser.add_argument("--task", required=True, choices=("vel", "per", "str"))
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="scenario seed S; scenarios are drawn with seed 10000 + S")
+    parser.add_argument("--video", type=Path, metavar="FILE.mp4",
+                        help="render episode 0 offscreen (MUJOCO_GL=egl unless set)")
+    parser.add_argument("--plot-feet", type=Path, metavar="FILE.png",
+                        help="plot the FR foot trajectory of episode 0 in the hip frame")
+    parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pmfsm.errors import UsageError
+
+    if args.episodes <= 0:
+        raise UsageError("--episodes must be positive")
+    if not args.checkpoint.is_file():
+        raise UsageError(f"no checkpoint at {args.checkpoint}")
+    if args.video is not None:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
+    from pmfsm.train.evaluate import evaluate
+
+    r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,
+                 video=args.video, plot_feet=args.plot_feet, json_path=args.json)
+    print(f"{r['agent']} ({r['train_task']}, {r['trained_frames']} frames) on {r['task']}, "
+          f"{r['episodes']} episodes, scenario seed {r['scenario_seed']}:")
+    print(f"  {r['metric']} = {r['mean']:.3f} ± {r['std']:.3f} {r['unit']}   "
+          f"(falls {r['falls']}/{r['episodes']})")
+    if r["metric"] == "E_v":
+        d = r["distance_per_episode"]
+        print(f"  distance {sum(d) / len(d):.2f} m on average")
+    for key in ("video", "plot_feet"):
+        if key in r:
+            print(f"  {key.replace('_', ' ')}: {r[key]}")
+    if args.json:
+        print(f"  json: {args.json}")
+    return 0

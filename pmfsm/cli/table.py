@@ -1,0 +1,40 @@
+"""`pmfsm table`: the paper's Table I and learning curves, measured (pmfsm/train/table.py)."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+HELP = ("train (or load) the 4 agents on train-flat and train-stairs, evaluate them on "
+        "vel/per/str, write results/table1.md and results/curves.png")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--frames", type=int, help="training budget per agent (default: the config's, 2 M)")
+    parser.add_argument("--seed", type=int, default=0, help="training seed and scenario seed S")
+    parser.add_argument("--train", action="store_true",
+                        help="train even where results/checkpoints/<task>/<agent>.pt exists")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--config", type=Path, help="hyper-parameters YAML (default configs/ppo.yaml)")
+    parser.add_argument("--results", type=Path, help="results folder (default results/)")
+    parser.add_argument("--agent", action="append", dest="agents", metavar="AGENT",
+                        help="only these agents (repeat; default all four)")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pmfsm.errors import UsageError
+    from pmfsm.train.config import AGENTS, load_config
+
+    if args.frames is not None and args.frames <= 0:
+        raise UsageError("--frames must be positive")
+    bad = [a for a in args.agents or () if a not in AGENTS]
+    if bad:
+        raise UsageError(f"unknown agent(s) {', '.join(bad)}", hint=f"one of {', '.join(AGENTS)}")
+    load_config(args.config, frames=args.frames)  # refuse a bad config before any work
+    from pmfsm.train.table import RESULTS, run_table
+
+    out = run_table(frames=args.frames, seed=args.seed, train=args.train, episodes=args.episodes,
+                    config=args.config, results=args.results or RESULTS,
+                    agents=tuple(args.agents or AGENTS), progress=not args.no_progress)
+    print(f"wrote {out} and {out.parent / 'curves.png'}")
+    return 0

@@ -1,0 +1,57 @@
+"""`pmfsm train`: PPO for one agent on one training task (pmfsm/train/ppo.py)."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+HELP = "train an agent with PPO (TorchRL); checkpoints, CSV and TensorBoard logs in --out"
+AGENTS = ("pmtg", "pmtg-contact", "pmfsm", "pmfsm-reflex")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--agent", required=True, choices=AGENTS)
+    parser.add_argument("--task", required=True, help="train-flat, train-stairs or a task YAML")
+    parser.add_argument("--frames", type=int, help="budget in env steps (default: the "
+                        "config's, 2 M = the paper's 2000 rollouts x 25 s x 40 Hz)")
+    parser.add_argument("--envs", type=int, help="robots simulated side by side (config num_envs)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, help="run folder (default runs/<task>/<agent>-s<seed>)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue from the latest checkpoint in --out")
+    parser.add_argument("--config", type=Path, help="hyper-parameters YAML (default configs/ppo.yaml)")
+    parser.add_argument("--gait", help="gait spec file (default: the env's, gaits/trot.fsm)")
+    parser.add_argument("--reflex", action="append", dest="reflexes", metavar="FILE",
+                        help="reflex spec file (repeat; default for pmfsm-reflex: upstairs + downstairs)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pmfsm.errors import UsageError
+    from pmfsm.train.config import load_config
+    from pmfsm.train.specs import check_task_name
+
+    check_task_name(args.task)
+    if args.frames is not None and args.frames <= 0:
+        raise UsageError("--frames must be positive")
+    if args.envs is not None and args.envs <= 0:
+        raise UsageError("--envs must be positive")
+    cfg = load_config(args.config, frames=args.frames, num_envs=args.envs)
+    task_name = Path(args.task).stem
+    out = args.out or Path("runs") / task_name / f"{args.agent}-s{args.seed}"
+
+    from pmfsm.train.ppo import train  # heavy: torch, torchrl
+
+    summary = train(args.agent, args.task, cfg, out, seed=args.seed, resume=args.resume,
+                    gait=args.gait, reflexes=args.reflexes, progress=not args.no_progress,
+                    resume_frames=args.frames, resume_envs=args.envs)
+    split = summary["time_split_pct"]
+    fps = summary["fps_this_session"]
+    print(f"{args.agent} on {args.task}: {summary['frames']} frames"
+          + (f", {summary['frames_this_session']} this session in "
+             f"{summary['wall_s_this_session']:.1f} s = {fps:.0f} frames/s" if fps else ""))
+    print(f"time split: simulation {split['sim_s']}%, policy {split['policy_s']}%, "
+          f"updates {split['update_s']}%  ({summary['time_split_s']})")
+    print(f"checkpoint: {out / 'latest.pt'}   logs: {out / 'progress.csv'}, {out / 'tb'}")
+    if "interrupted" in summary:
+        return 130
+    return 0

@@ -1,0 +1,203 @@
+"""Diagnostics: what the spec compiler tells a person about their spec.
+
+A `Diagnostic` has a stable code (`E101`, `W201`, ...; the list is `CODES`, documented in
+docs/spec-language.md), a severity, a position (1-based line and column, end column
+exclusive) and a message with an optional hint. `render` prints it the way compilers do::
+
+    gaits/bad.fsm:4:7: error[E103 successive-transfer]: leg FR is in transfer ...
+       4 |     S T S T
+         |       ^
+      hint: ...
+
+`SpecError` carries the rendered diagnostics of a spec that failed to compile.
+"""
+from __future__ import annotations
+
+import difflib
+import json
+from dataclasses import dataclass, field
+from typing import Iterable, Literal
+
+from pmfsm.errors import UserError
+
+Severity = Literal["error", "warning"]
+
+# code -> short name. Stable: never renumber; retire a code rather than reuse it.
+CODES: dict[str, str] = {
+    # the text of a spec
+    "E001": "syntax",
+    "E002": "yaml-syntax",
+    "E003": "unknown-key",
+    "E004": "missing-key",
+    "E005": "wrong-type",
+    "E006": "file-not-found",
+    "E007": "duplicate-key",
+    "E008": "expression-syntax",
+    "E009": "unknown-name",
+    "E010": "bad-value",
+    "E011": "wrong-spec-kind",
+    # gaits
+    "E101": "row-length",
+    "E102": "bad-symbol",
+    "E103": "successive-transfer",
+    "E104": "duplicate-leg",
+    "E105": "empty-matrix",
+    "E106": "no-legs",
+    "E110": "duration-range",
+    "E111": "duration-sum",
+    "E112": "range-order",
+    "E113": "non-positive",
+    "E114": "unit-mismatch",
+    "E120": "pose-fields",
+    "E121": "unknown-group",
+    "E122": "group-unknown-leg",
+    "E123": "not-constant",
+    "E124": "bad-call",
+    # reflexes
+    "E301": "unknown-leg",
+    "E302": "unknown-state",
+    "E303": "unknown-action",
+    "E304": "duplicate-reflex-id",
+    "E305": "duplicate-reflex-code",
+    "E306": "no-steps",
+    "E307": "action-amount",
+    "E308": "step-count",
+    "E309": "step-order",
+    # warnings
+    "W201": "leg-never-swings",
+    "W202": "row-without-swing",
+    "W203": "row-without-support",
+    "W204": "duty-factor",
+}
+
+
+@dataclass(frozen=True)
+class Span:
+    """A source range: 1-based line and column; `end_column` is exclusive."""
+
+    line: int
+    column: int
+    end_line: int = 0  # 0: same as line
+    end_column: int = 0  # 0: column + 1
+
+    def __post_init__(self) -> None:
+        if self.end_line == 0:
+            object.__setattr__(self, "end_line", self.line)
+        if self.end_column == 0 or (
+            self.end_line == self.line and self.end_column <= self.column
+        ):
+            object.__setattr__(self, "end_column", self.column + 1)
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    code: str
+    message: str
+    file: str = ""
+    span: Span | None = None
+    hint: str | None = None
+    severity: Severity = field(default="error")
+    also: tuple[Span, ...] = ()  # further places the message refers to (shown with carets)
+
+    def __post_init__(self) -> None:
+        if self.code not in CODES:
+            raise ValueError(f"unknown diagnostic code {self.code}")  # a bug, not a user error
+        object.__setattr__(self, "severity", "warning" if self.code[0] == "W" else "error")
+
+    @property
+    def name(self) -> str:
+        return CODES[self.code]
+
+    @property
+    def line(self) -> int:
+        return self.span.line if self.span else 1
+
+    @property
+    def column(self) -> int:
+        return self.span.column if self.span else 1
+
+    @property
+    def end_column(self) -> int:
+        return self.span.end_column if self.span else 2
+
+    def to_dict(self) -> dict:
+        return {
+            "file": self.file,
+            "line": self.line,
+            "column": self.column,
+            "end_column": self.end_column,
+            "severity": self.severity,
+            "code": self.code,
+            "name": self.name,
+            "message": self.message,
+            "hint": self.hint,
+        }
+
+    def render(self, source: str | None = None) -> str:
+        """`file:line:col: severity[CODE name]: message`, the source line, a caret, a hint."""
+        head = f"{self.file or '<spec>'}:{self.line}:{self.column}: {self.severity}"
+        lines = [f"{head}[{self.code} {self.name}]: {self.message}"]
+        if source is not None and self.span is not None:
+            src_lines = source.splitlines()
+            for span in sorted({self.span, *self.also}, key=lambda s: (s.line, s.column)):
+                lines.extend(_excerpt(src_lines, span))
+        if self.hint:
+            lines.append(f"  hint: {self.hint}")
+        return "\n".join(lines)
+
+
+def _excerpt(src_lines: list[str], span: Span) -> list[str]:
+    """The source line of `span` and a caret line under it."""
+    if not 1 <= span.line <= len(src_lines):
+        return []
+    text = src_lines[span.line - 1].expandtabs(1)
+    number = str(span.line)
+    start = max(span.column, 1)
+    end = span.end_column if span.end_line == span.line else len(text) + 1
+    width = max(1, min(end, len(text) + 1) - start)
+    return [f" {number} | {text}", f" {' ' * len(number)} | {' ' * (start - 1)}{'^' * width}"]
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str | None:
+    """A hint naming the closest choice, or None if nothing is close."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'?" if close else None
+
+
+def sort_key(diag: Diagnostic) -> tuple:
+    return (diag.file, diag.line, diag.column, diag.code)
+
+
+def render_all(diagnostics: Iterable[Diagnostic], sources: dict[str, str]) -> str:
+    """Render diagnostics in file/position order, each with its source line."""
+    return "\n".join(
+        d.render(sources.get(d.file)) for d in sorted(diagnostics, key=sort_key)
+    )
+
+
+def to_json(diagnostics: Iterable[Diagnostic]) -> str:
+    return json.dumps([d.to_dict() for d in sorted(diagnostics, key=sort_key)], indent=2)
+
+
+def has_errors(diagnostics: Iterable[Diagnostic], strict: bool = False) -> bool:
+    return any(d.severity == "error" or strict for d in diagnostics)
+
+
+class SpecError(UserError):
+    """A spec failed to load or compile; `render()` shows every diagnostic."""
+
+    exit_code = 1
+
+    def __init__(self, diagnostics: list[Diagnostic], sources: dict[str, str]):
+        self.diagnostics = sorted(diagnostics, key=sort_key)
+        self.sources = sources
+        errors = sum(d.severity == "error" for d in diagnostics)
+        super().__init__(f"{errors} error(s) in spec")
+
+    def render(self) -> str:
+        errors = sum(d.severity == "error" for d in self.diagnostics)
+        text = render_all(self.diagnostics, self.sources)
+        return f"{text}\n{errors} error(s); nothing was compiled"
+
+    def __str__(self) -> str:
+        return self.render()

@@ -1,0 +1,80 @@
+"""A `CompiledFSM` as a diagram (`pmfsm graph`): Mermaid state diagram or Graphviz dot.
+
+Nodes are the FSM states (labelled with their swing legs and sub-states) and one node per
+reflex (its steps); edges are the transitions with their exit conditions, and for every
+reflex an edge from each state where its trigger can fire, and one to where it resumes.
+"""
+from __future__ import annotations
+
+from pmfsm.dsl.compiled import CompiledFSM, Reflex, State
+
+
+def _swing(state: State) -> str:
+    legs = " ".join(state.swing_legs) or "none"
+    half = state.name.split(".", 1)[1]
+    return f"{legs} {half}"
+
+
+def _steps(reflex: Reflex) -> list[str]:
+    out = []
+    for i, step in enumerate(reflex.steps, start=1):
+        actions = ", ".join(
+            f"{a.kind} {a.selector.kind if a.selector.kind != 'legs' else ' '.join(a.selector.legs)}"
+            + (f" {a.amount:g}" if a.amount else "")
+            for a in step.actions
+        )
+        out.append(f"{i}: {actions}; until {step.exit}")
+    return out
+
+
+def reflex_edges(fsm: CompiledFSM, reflex: Reflex) -> list[tuple[str, str]]:
+    """(state where the trigger can fire, state resumed) pairs."""
+    edges = []
+    for state in fsm.states:
+        if reflex.trigger.state not in state.phases.values():
+            continue
+        target = state.next if reflex.resume == "next" else state.name
+        edges.append((state.name, target))
+    return edges
+
+
+def _trigger(reflex: Reflex) -> str:
+    when = "" if reflex.trigger.when == "any" else f" {reflex.trigger.when.replace('_', ' ')}"
+    return f"{reflex.trigger.event.replace('_', ' ')} in {reflex.trigger.state}{when}"
+
+
+def mermaid(fsm: CompiledFSM) -> str:
+    ident = lambda name: "s_" + name.replace(".", "_")  # noqa: E731
+    lines = ["stateDiagram-v2", f"    %% {fsm.gait}: {' '.join(fsm.legs)}",
+             f"    [*] --> {ident(fsm.start)}"]
+    for state in fsm.states:
+        lines.append(f'    state "{state.name}: {_swing(state)}" as {ident(state.name)}')
+    for state in fsm.states:
+        lines.append(f"    {ident(state.name)} --> {ident(state.next)}: {state.exit}")
+    for reflex in fsm.reflexes:
+        node = f"r_{reflex.id}"
+        steps = "<br/>".join(_steps(reflex))
+        lines.append(f'    state "reflex {reflex.id} (code {reflex.code})<br/>{steps}" as {node}')
+        for source, target in reflex_edges(fsm, reflex):
+            lines.append(f"    {ident(source)} --> {node}: {_trigger(reflex)}")
+            lines.append(f"    {node} --> {ident(target)}: {reflex.resume}")
+    return "\n".join(lines) + "\n"
+
+
+def dot(fsm: CompiledFSM) -> str:
+    q = lambda text: '"' + text.replace('"', r"\"") + '"'  # noqa: E731
+    lines = [f"digraph {q(fsm.gait)} {{", "    rankdir=LR;", "    node [shape=box, style=rounded];",
+             '    start [shape=point];', f"    start -> {q(fsm.start)};"]
+    for state in fsm.states:
+        lines.append(f"    {q(state.name)} [label={q(state.name + chr(92) + 'n' + _swing(state))}];")
+    for state in fsm.states:
+        lines.append(f"    {q(state.name)} -> {q(state.next)} [label={q(state.exit)}];")
+    for reflex in fsm.reflexes:
+        node = f"reflex {reflex.id}"
+        label = (chr(92) + "n").join([f"reflex {reflex.id} (code {reflex.code})", *_steps(reflex)])
+        lines.append(f"    {q(node)} [shape=octagon, label={q(label)}];")
+        for source, target in reflex_edges(fsm, reflex):
+            lines.append(f"    {q(source)} -> {q(node)} [style=dashed, label={q(_trigger(reflex))}];")
+            lines.append(f"    {q(node)} -> {q(target)} [style=dashed, label={q(reflex.resume)}];")
+    lines.append("}")
+    return "\n".join(lines) + "\n"

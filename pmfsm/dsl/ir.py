@@ -1,0 +1,161 @@
+"""The intermediate representation of specs: pydantic models, unknown fields rejected.
+
+Both surface syntaxes (`.fsm`, YAML) build this IR (through `pmfsm.dsl.build`). Every node
+keeps the source span of its value, and `spans` the span of each field's value, so that
+semantic checks (`pmfsm.dsl.validate`) point at the right place. Defaults reproduce the
+paper (durations 0.34 / 0.16 / 0.50, Section III-F) and the project's settled readings
+(`../shared/DESIGN.md`).
+"""
+from __future__ import annotations
+
+from typing import get_args, get_type_hints
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from pmfsm.dsl import compiled
+from pmfsm.dsl.diagnostics import Span
+
+# ---- vocabularies, taken from the runtime contract (compiled.py) -------------------------
+SUB_STATES: tuple[str, ...] = compiled.SUB_STATES
+POSE_FIELDS = ("hip", "knee", "lift")
+ACTIONS: tuple[str, ...] = get_args(get_type_hints(compiled.Action)["kind"])
+SELECTOR_WORDS: tuple[str, ...] = tuple(
+    k for k in get_args(get_type_hints(compiled.Selector)["kind"]) if k != "legs"
+)
+EVENTS: tuple[str, ...] = get_args(get_type_hints(compiled.Trigger)["event"])
+WHENS: tuple[str, ...] = get_args(get_type_hints(compiled.Trigger)["when"])
+STEP_EXITS: tuple[str, ...] = get_args(get_type_hints(compiled.ReflexStep)["exit"])
+RESUMES: tuple[str, ...] = get_args(get_type_hints(compiled.Reflex)["resume"])
+VARIABLES: tuple[str, ...] = compiled.VARIABLES
+# actions that move a target by a distance (m) and so need `by`; `swing` takes rad
+AMOUNT_ACTIONS = ("lift", "extend", "bend", "lower_torso", "swing")
+
+# ---- defaults ----------------------------------------------------------------------------
+DEFAULT_CONSTANTS = {"hip_nom": 0.9, "knee_nom": -1.8}  # A1 home pose, rad
+DEFAULT_POSES = {  # expression text per sub-state (hip rad, lift m)
+    "extension": {"hip": "hip_nom - 1.5*A", "lift": "h"},
+    "retraction": {"hip": "hip_nom - 0.5*A", "lift": "-0.02"},
+    "support": {"hip": "hip_nom + 0.5*A", "lift": "0"},
+}
+DEFAULT_STEP_TIMEOUT = 20  # control steps a reflex step may last (0.5 s at 40 Hz)
+
+
+class Node(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    span: Span | None = Field(default=None, exclude=True)  # the whole node
+    spans: dict[str, Span] = Field(default_factory=dict, exclude=True)  # field -> its value
+
+    def at(self, name: str) -> Span | None:
+        """Where field `name` was written (or the node itself, if it was defaulted)."""
+        return self.spans.get(name, self.span)
+
+
+class Name(Node):
+    value: str
+
+
+class Cell(Node):
+    symbol: str  # "S" or "T" once valid
+
+
+class Row(Node):
+    cells: list[Cell]
+
+
+class Durations(Node):
+    extension: float = 0.34
+    retraction: float = 0.16
+    support: float = 0.50
+
+
+class Range(Node):
+    min: float
+    max: float
+
+
+def _range(lo: float, hi: float) -> Range:
+    return Range(min=lo, max=hi)
+
+
+class Modulation(Node):
+    f: Range = Field(default_factory=lambda: _range(1.0, 3.0))  # Hz
+    A: Range = Field(default_factory=lambda: _range(0.0, 0.5))  # rad
+    h: Range = Field(default_factory=lambda: _range(0.02, 0.10))  # m
+
+
+class Expression(Node):
+    text: str  # as written; parsed and folded by pmfsm.dsl.expr
+
+
+class Pose(Node):
+    hip: Expression | None = None
+    knee: Expression | None = None
+    lift: Expression | None = None
+
+
+class PoseOverride(Node):
+    target: Name  # a group or a leg
+    state: str
+    pose: Pose
+
+
+class Group(Node):
+    name: str
+    legs: list[Name]
+
+
+class Constant(Node):
+    name: str
+    expr: Expression
+
+
+class GaitSpec(Node):
+    gait: str
+    description: str = ""
+    legs: list[Name]
+    matrix: list[Row]
+    durations: Durations = Field(default_factory=Durations)
+    modulation: Modulation = Field(default_factory=Modulation)
+    feedback_scale: float = 0.2  # rad
+    tolerance: float = 0.1  # rad
+    timeout: float = 2.0  # x a state's ideal steps
+    constants: list[Constant] = Field(default_factory=list)
+    poses: dict[str, Pose] = Field(default_factory=dict)  # sub-state -> pose (declared)
+    overrides: list[PoseOverride] = Field(default_factory=list)
+    groups: list[Group] = Field(default_factory=list)
+    reflexes: list[Name] = Field(default_factory=list)  # paths of included reflex specs
+    source: str = ""
+
+
+class Action(Node):
+    do: str
+    legs: list[Name]
+    by: float | None = None
+
+
+class Step(Node):
+    number: int | None = None
+    actions: list[Action]
+    exit: str = "targets_reached"
+    steps: int | None = None  # the count for exit "steps"
+    timeout: int | None = None  # control steps
+
+
+class Trigger(Node):
+    event: str
+    state: str
+    when: str = "any"
+
+
+class ReflexSpec(Node):
+    reflex: str  # its id, e.g. "UR"
+    description: str = ""
+    code: int | None = None
+    trigger: Trigger
+    steps: list[Step]
+    resume: str
+    source: str = ""
+
+
+Spec = GaitSpec | ReflexSpec

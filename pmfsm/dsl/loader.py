@@ -1,0 +1,132 @@
+"""Files -> checked specs: read, parse by suffix, build the IR, validate, follow includes.
+
+`check` is the one place that runs the whole front end on a gait (with its reflexes) or on
+a lone reflex, and gathers every diagnostic of every file involved.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pmfsm.dsl import ir, parse_fsm, parse_yaml, validate
+from pmfsm.dsl.build import build
+from pmfsm.dsl.diagnostics import Diagnostic, Span
+from pmfsm.errors import UsageError
+
+SUFFIXES = {".fsm": parse_fsm.parse, ".yaml": parse_yaml.parse, ".yml": parse_yaml.parse}
+PACKAGE_ROOT = Path(__file__).resolve().parents[2]  # the repository, for reflexes/
+
+
+@dataclass
+class Checked:
+    spec: ir.Spec | None
+    reflexes: list[ir.ReflexSpec] = field(default_factory=list)
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+    sources: dict[str, str] = field(default_factory=dict)  # file -> text, for rendering
+
+    @property
+    def ok(self) -> bool:
+        return not any(d.severity == "error" for d in self.diagnostics)
+
+
+def display(path: Path) -> str:
+    """A path as people read it: relative to the working directory when inside it."""
+    try:
+        return os.path.relpath(path) if not os.path.relpath(path).startswith("..") else str(path)
+    except ValueError:
+        return str(path)
+
+
+def read_text(path: str | Path) -> str:
+    p = Path(path)
+    if p.suffix not in SUFFIXES:
+        raise UsageError(f"{path}: not a spec file (expected .fsm, .yaml or .yml)")
+    try:
+        return p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UsageError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise UsageError(f"{path}: is a directory, not a spec file") from None
+    except UnicodeDecodeError as err:
+        raise UsageError(f"{path}: not UTF-8 text ({err.reason})") from None
+    except OSError as err:
+        raise UsageError(f"{path}: cannot read ({err.strerror})") from None
+
+
+def parse_text(text: str, file: str, suffix: str) -> tuple[ir.Spec | None, list[Diagnostic]]:
+    """Text of a spec -> (IR or None, diagnostics of parsing and building)."""
+    root, diagnostics = SUFFIXES[suffix](text, file)
+    if root is None:
+        return None, diagnostics
+    spec, more = build(root, file, file)
+    return spec, diagnostics + more
+
+
+def load_spec(path: str | Path) -> tuple[ir.Spec | None, list[Diagnostic]]:
+    text = read_text(path)
+    return parse_text(text, display(Path(path)), Path(path).suffix)
+
+
+def resolve_include(name: str, gait_file: Path) -> Path | None:
+    """A reflex named by a gait: relative to the gait file, else in a reflexes/ folder
+    (beside the gait or above it, or the repository's); the suffix may be left out."""
+    candidates = [name] if Path(name).suffix in SUFFIXES else [name + s for s in SUFFIXES]
+    folders = [gait_file.parent]
+    folders += [parent / "reflexes" for parent in gait_file.resolve().parents]
+    folders.append(PACKAGE_ROOT / "reflexes")
+    for folder in folders:
+        for candidate in candidates:
+            path = folder / candidate
+            if path.is_file():
+                return path
+    return None
+
+
+def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = ()) -> Checked:
+    """Load and validate a gait (with included and extra reflexes) or a lone reflex."""
+    path = Path(path)
+    file = display(path)
+    text = read_text(path)
+    result = Checked(spec=None, sources={file: text})
+    spec, diagnostics = parse_text(text, file, path.suffix)
+    result.spec, result.diagnostics = spec, diagnostics
+    if spec is None:
+        return result
+    if isinstance(spec, ir.ReflexSpec):
+        result.diagnostics += validate.check_reflex(spec, file)
+        return result
+    result.diagnostics += validate.check_gait(spec, file)
+    legs = [leg.value for leg in spec.legs]
+    known = validate.groups(spec, validate.Checker(file))
+    wanted: list[tuple[Path, ir.Name | None]] = []
+    for name in spec.reflexes:
+        found = resolve_include(name.value, path)
+        if found is None:
+            result.diagnostics.append(Diagnostic(
+                "E006", f"reflex spec '{name.value}' not found", file, name.span,
+                f"looked beside {file} and in reflexes/ folders"))
+        else:
+            wanted.append((found, name))
+    for extra in reflexes:
+        read_text(extra)  # a missing command-line reflex is a usage error
+        wanted.append((Path(extra), None))
+    seen: set[Path] = set()
+    for found, name in wanted:
+        if found.resolve() in seen:
+            continue
+        seen.add(found.resolve())
+        rfile = display(found)
+        rtext = read_text(found)
+        result.sources[rfile] = rtext
+        rspec, rdiags = parse_text(rtext, rfile, found.suffix)
+        result.diagnostics += rdiags
+        if isinstance(rspec, ir.GaitSpec):
+            result.diagnostics.append(Diagnostic(
+                "E011", f"{rfile} is a gait spec, not a reflex", file if name else rfile,
+                name.span if name else Span(1, 1), "include reflex specs only"))
+        elif rspec is not None:
+            result.diagnostics += validate.check_reflex(rspec, rfile, legs, known)
+            result.reflexes.append(rspec)
+    result.diagnostics += validate.check_reflex_set(result.reflexes)
+    return result

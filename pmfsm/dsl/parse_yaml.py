@@ -1,0 +1,59 @@
+"""YAML text -> the positioned document tree (`pmfsm.dsl.tree`).
+
+PyYAML's composer keeps a start and end mark on every node; we keep them as spans (1-based)
+on every key, value and matrix cell. Scalars get their YAML 1.1 types (int, float, bool,
+null, str) from the safe loader's resolver. A YAML syntax error becomes one E002 diagnostic
+at the mark PyYAML reports.
+"""
+from __future__ import annotations
+
+import yaml
+
+from pmfsm.dsl.diagnostics import Diagnostic, Span
+from pmfsm.dsl.tree import Entry, Map, Node, Scalar, Seq
+
+
+def _span(node: yaml.Node) -> Span:
+    start, end = node.start_mark, node.end_mark
+    return Span(start.line + 1, start.column + 1, end.line + 1, end.column + 1)
+
+
+def parse(text: str, file: str = "") -> tuple[Node | None, list[Diagnostic]]:
+    loader = yaml.SafeLoader(text)
+    try:
+        root = loader.get_single_node()
+        if root is None:
+            return Map([], Span(1, 1)), []
+        return _convert(root, loader, set()), []
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        span = Span(mark.line + 1, mark.column + 1) if mark else Span(1, 1)
+        problem = err.problem or err.context or "invalid YAML"
+        hint = f"while {err.context}" if err.context and err.problem else None
+        return None, [Diagnostic("E002", problem, file, span, hint)]
+    except yaml.YAMLError as err:  # e.g. a reader error: bad characters
+        return None, [Diagnostic("E002", str(err).splitlines()[0], file, Span(1, 1))]
+    finally:
+        loader.dispose()
+
+
+def _convert(node: yaml.Node, loader: yaml.SafeLoader, open_nodes: set[int]) -> Node:
+    if id(node) in open_nodes:  # an alias inside its own anchor: a cycle
+        raise yaml.MarkedYAMLError(problem="a recursive alias (a value that contains itself)",
+                                   problem_mark=node.start_mark)
+    if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+        open_nodes.add(id(node))
+        try:
+            if isinstance(node, yaml.MappingNode):
+                entries = [
+                    Entry(str(key.value), _span(key), _convert(value, loader, open_nodes))
+                    for key, value in node.value
+                ]
+                return Map(entries, _span(node))
+            return Seq([_convert(item, loader, open_nodes) for item in node.value], _span(node))
+        finally:
+            open_nodes.discard(id(node))
+    value = loader.construct_object(node, deep=True)
+    quoted = node.style in ('"', "'")
+    span = _span(node)
+    return Scalar(value, span, node.value, text_column=span.column + 1 if quoted else 0)

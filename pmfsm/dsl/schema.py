@@ -1,0 +1,147 @@
+"""The JSON Schema of the YAML form of gait and reflex specs (`pmfsm schema`).
+
+It is also the single list of keys: `pmfsm.dsl.build` takes the allowed and required keys
+of every mapping from here, so the schema an editor validates against and the keys the
+compiler accepts cannot drift apart.
+"""
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from pmfsm.dsl import ir
+
+SCHEMA_ID = "https://github.com/pmfsm/pmfsm/spec.schema.json"
+
+
+def _num(description: str, **extra: Any) -> dict:
+    return {"type": "number", "description": description, **extra}
+
+
+def _obj(properties: dict, required: tuple[str, ...] = (), description: str = "") -> dict:
+    out = {"type": "object", "properties": properties, "additionalProperties": False}
+    if required:
+        out["required"] = list(required)
+    if description:
+        out["description"] = description
+    return out
+
+
+def _enum(values: tuple[str, ...], description: str) -> dict:
+    return {"type": "string", "enum": list(values), "description": description}
+
+
+_NAME = {"type": "string", "pattern": "^[A-Za-z_][A-Za-z0-9_]*$"}
+_NAMES = {"oneOf": [{"type": "array", "items": _NAME}, _NAME]}
+_EXPR = {"type": ["string", "number"],
+         "description": "an expression of f (Hz), A (rad), h (m) and named constants"}
+_RANGE = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
+_POSE = _obj({
+    "hip": {**_EXPR, "description": "hip target, rad"},
+    "knee": {**_EXPR, "description": "knee target, rad (or give lift)"},
+    "lift": {**_EXPR, "description": "foot height above the nominal stance, m (or give knee)"},
+})
+_POSES = _obj({state: _POSE for state in ir.SUB_STATES})
+
+GAIT = _obj(
+    {
+        "gait": {**_NAME, "description": "the gait's name"},
+        "description": {"type": "string"},
+        "legs": {"type": "array", "items": _NAME, "description": "leg names, in order"},
+        "matrix": {
+            "type": "array",
+            "description": "gait matrix: one row per gait state (cyclic), S support, "
+            "T transfer, one cell per leg",
+            "items": {"oneOf": [
+                {"type": "string", "pattern": "^[ ST]*$"},
+                {"type": "array", "items": {"enum": ["S", "T"]}},
+            ]},
+        },
+        "durations": _obj({s: _num(f"fraction of the cycle in {s}") for s in ir.SUB_STATES},
+                          description="duration distribution tau; sums to 1"),
+        "modulation": _obj({
+            "f": {**_RANGE, "description": "frequency range, Hz"},
+            "A": {**_RANGE, "description": "amplitude range, rad"},
+            "h": {**_RANGE, "description": "foot lift range, m"},
+        }),
+        "feedback_scale": _num("rad per unit of feedback action"),
+        "tolerance": _num("target tolerance delta, rad"),
+        "timeout": _num("a state times out after this many times its ideal steps"),
+        "constants": {"type": "object", "additionalProperties": _EXPR,
+                      "propertyNames": _NAME},
+        "poses": _POSES,
+        "pose_overrides": {"type": "object", "additionalProperties": _POSES,
+                           "description": "per leg group or leg: poses that replace the "
+                           "gait's"},
+        "groups": {"type": "object", "additionalProperties": {"type": "array", "items": _NAME}},
+        "reflexes": {"type": "array", "items": {"type": "string"},
+                     "description": "reflex spec paths (relative to this file or reflexes/)"},
+    },
+    required=("gait", "legs", "matrix"),
+)
+
+ACTION = _obj(
+    {
+        "do": _enum(ir.ACTIONS, "what to do"),
+        "legs": {**_NAMES, "description": "self, others, swing, stance, all, a group or legs"},
+        "by": _num("amount: m (lift, extend, bend, lower_torso) or rad (swing)"),
+    },
+    required=("do", "legs"),
+)
+STEP = _obj(
+    {
+        "number": {"type": "integer"},
+        "actions": {"type": "array", "items": ACTION},
+        "exit": _enum(ir.STEP_EXITS, "when the step ends"),
+        "steps": {"type": "integer", "description": "control steps, for exit: steps"},
+        "timeout": {"type": "integer", "description": "control steps before giving up"},
+    },
+    required=("actions",),
+)
+TRIGGER = _obj(
+    {
+        "event": _enum(ir.EVENTS, "what the leg senses"),
+        "state": _enum(ir.SUB_STATES, "the sub-automaton state watched"),
+        "when": _enum(ir.WHENS, "relative to the state's targets"),
+    },
+    required=("event", "state"),
+)
+REFLEX = _obj(
+    {
+        "reflex": {**_NAME, "description": "the reflex id, e.g. UR"},
+        "description": {"type": "string"},
+        "code": {"type": "integer", "minimum": 1,
+                 "description": "observed reflex state (default: include order)"},
+        "trigger": TRIGGER,
+        "steps": {"type": "array", "items": STEP},
+        "resume": _enum(ir.RESUMES, "where the FSM resumes"),
+    },
+    required=("reflex", "trigger", "steps", "resume"),
+)
+
+# mapping name -> (allowed keys, required keys), for pmfsm.dsl.build
+KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    name: (tuple(schema["properties"]), tuple(schema.get("required", ())))
+    for name, schema in {
+        "gait": GAIT, "reflex": REFLEX, "trigger": TRIGGER, "step": STEP, "action": ACTION,
+        "durations": GAIT["properties"]["durations"],
+        "modulation": GAIT["properties"]["modulation"], "pose": _POSE,
+        "poses": _POSES,
+    }.items()
+}
+
+
+def json_schema(kind: str = "any") -> dict:
+    """The JSON Schema of a YAML gait spec, reflex spec, or either ("any")."""
+    top = {"$schema": "https://json-schema.org/draft/2020-12/schema", "$id": SCHEMA_ID}
+    if kind == "gait":
+        return {**top, "title": "pmfsm gait spec", **GAIT}
+    if kind == "reflex":
+        return {**top, "title": "pmfsm reflex spec", **REFLEX}
+    return {**top, "title": "pmfsm spec (gait or reflex)",
+            "oneOf": [{"$ref": "#/$defs/gait"}, {"$ref": "#/$defs/reflex"}],
+            "$defs": {"gait": GAIT, "reflex": REFLEX}}
+
+
+def dumps(kind: str = "any") -> str:
+    return json.dumps(json_schema(kind), indent=2)

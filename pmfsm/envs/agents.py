@@ -1,0 +1,93 @@
+"""The four agents of the paper: which prior each runs and what each observes.
+
+All agents share 8 observations (DESIGN.md): the body z-axis in the world frame (3), the
+forward velocity (1), the body angular velocity (3) and the target velocity (1). On top:
+
+| agent          | prior                          | extra observations               | D  |
+|----------------|--------------------------------|----------------------------------|----|
+| `pmtg`         | trajectory generator (PMTG)    | TG phase (cos, sin)         (2)  | 10 |
+| `pmtg-contact` | trajectory generator (PMTG)    | TG phase (2) + foot contacts (4) | 14 |
+| `pmfsm`        | FSM from a gait spec           | the 4 legs' sub-automaton states | 12 |
+| `pmfsm-reflex` | FSM from a gait + reflex specs | 4 leg states + reflex state (1)  | 13 |
+
+Every agent acts with 11 numbers in [-1, 1]: the prior's (f, A, h) and the feedback for
+the 8 pitch joints (pmfsm.runtime.ActionMap). Gaits and reflexes are spec files: any file
+the DSL compiles plugs in, no Python per gait.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from pmfsm.errors import UserError
+
+REPO = Path(__file__).resolve().parents[2]
+DEFAULT_GAIT = REPO / "gaits" / "trot.fsm"
+DEFAULT_TG = REPO / "gaits" / "tg" / "trot.yaml"
+DEFAULT_REFLEXES = (REPO / "reflexes" / "upstairs.fsm", REPO / "reflexes" / "downstairs.fsm")
+COMMON_OBS = 8  # z-axis (3), forward velocity (1), angular velocity (3), target velocity (1)
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    name: str
+    prior: str  # "tg" (PMTG trajectory generator) or "fsm" (compiled gait FSM)
+    # observed features after the 8 common ones, in order: (name, width); "contacts" comes
+    # from the simulator, the others from the prior's PriorOutput.features
+    features: tuple[tuple[str, int], ...]
+    reflexes: bool = False  # compile the reflex specs into the FSM
+
+    @property
+    def obs_dim(self) -> int:
+        return COMMON_OBS + sum(width for _, width in self.features)
+
+
+AGENTS: dict[str, AgentSpec] = {
+    "pmtg": AgentSpec("pmtg", "tg", (("phase", 2),)),
+    "pmtg-contact": AgentSpec("pmtg-contact", "tg", (("phase", 2), ("contacts", 4))),
+    "pmfsm": AgentSpec("pmfsm", "fsm", (("leg_states", 4),)),
+    "pmfsm-reflex": AgentSpec("pmfsm-reflex", "fsm", (("leg_states", 4), ("reflex", 1)),
+                              reflexes=True),
+}
+
+
+def agent_spec(name: str) -> AgentSpec:
+    if name not in AGENTS:
+        raise UserError(f"unknown agent {name!r}", hint=f"one of: {', '.join(AGENTS)}")
+    return AGENTS[name]
+
+
+def _existing(path: str | Path, what: str) -> Path:
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"{what} file not found: {path}")
+    return path
+
+
+def build_prior(agent: AgentSpec, num_envs: int, dt: float, kinematics, device,
+                gait: str | Path | None = None, reflexes=None):
+    """The agent's prior (FSMExecutor or TrajectoryGenerator) and its ActionMap.
+
+    gait: a gait spec (`.fsm`/`.yaml`) for the FSM agents, a TG spec (`gaits/tg/*.yaml`) for
+    the PMTG agents; None = the stock trot. reflexes: reflex spec paths for
+    `pmfsm-reflex` (None = stock upstairs + downstairs); ignored by the other agents.
+    """
+    from pmfsm import runtime
+
+    if agent.prior == "fsm":
+        from pmfsm.dsl import compile_file
+
+        gait_path = _existing(gait or DEFAULT_GAIT, "gait spec")
+        reflex_paths = ()
+        if agent.reflexes:
+            reflex_paths = tuple(_existing(p, "reflex spec")
+                                 for p in (DEFAULT_REFLEXES if reflexes is None else reflexes))
+        compiled = compile_file(gait_path, reflexes=reflex_paths)
+        prior = runtime.FSMExecutor(compiled, num_envs, dt, kinematics, device=device)
+        modulation, scale = compiled.modulation, compiled.feedback_scale
+    else:
+        spec = runtime.load_tg_spec(_existing(gait or DEFAULT_TG, "trajectory generator spec"))
+        prior = runtime.TrajectoryGenerator(spec, num_envs, dt, kinematics, device=device)
+        modulation, scale = spec.modulation, spec.feedback_scale
+    action_map = runtime.ActionMap(modulation, scale, kinematics)
+    return prior, action_map

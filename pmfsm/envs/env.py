@@ -1,0 +1,247 @@
+"""`A1Env`: N Unitree A1 robots on MuJoCo as one TorchRL `EnvBase` (batch size [N]).
+
+One control step (40 Hz, or 20 Hz if the task says so) is, for all N robots at once:
+
+    action [N,11] in [-1,1] --ActionMap.split--> rho [N,3] (f, A, h), u_fb [N,4,3]
+    prior.step(rho, contacts, joint_pos)  -> targets [N,4,3]   (one call: FSM or TG)
+    ActionMap.compose(targets, u_fb)      -> joint targets, clipped to the joint limits
+    dropped control steps hold the previous targets; pushes from the episode's schedule
+    BatchedSim.step(ctrl [N,12], force [N,3]) -> substeps of MuJoCo on both cores
+    observation, reward, fall and truncation as batched tensors
+
+No per-robot Python loop and no `.item()` in the step or the reset. A robot whose physics
+blows up (NaN, runaway velocity, MuJoCo warning) is reset alone, reported as truncated and
+counted in `env.blowups` and `("info", "blowups")`.
+
+Keys (docs/architecture.md): "observation" [N,D] float32, "action" [N,11], "reward" [N,1],
+"done"/"terminated"/"truncated" [N,1] bool, and under "info" ([N,1] float32 each):
+forward_velocity (m/s, world +x, the course direction), target_velocity (m/s), distance
+(m along +x since reset), fell (0/1), blowups (robot's count since construction).
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from pmfsm.envs.agents import AgentSpec, build_prior
+from pmfsm.envs.scenario import Scenario
+from pmfsm.envs.task import TaskSpec
+
+INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups")
+ACTION_DIM = 11
+
+
+def speed_reward(v_robot, v_target, v_max):
+    """The PMTG speed term: v_max * exp(-(v_R - v_T)^2 / (2 v_max^2)) (m/s, [N])."""
+    return v_max * torch.exp(-((v_robot - v_target) ** 2) / (2.0 * v_max**2))
+
+
+def reward(v_robot, v_target, v_max, torque, fell, c_tau: float, fall_penalty: float):
+    """r = speed term - c_tau * ||tau||^2 - fall_penalty * [fell]; torque [N,12] N*m."""
+    return (speed_reward(v_robot, v_target, v_max) - c_tau * (torque**2).sum(-1)
+            - fall_penalty * fell.to(v_robot.dtype))
+
+
+def body_z_axis(quat: torch.Tensor) -> torch.Tensor:
+    """[N,3]: the body frame's z axis in world coordinates, from quaternions (w,x,y,z)."""
+    w, x, y, z = quat.unbind(-1)
+    return torch.stack((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)), -1)
+
+
+class A1Env(EnvBase):
+    batch_locked = True
+
+    def __init__(self, task: TaskSpec, agent: AgentSpec, num_envs: int = 16, seed: int = 0,
+                 gait=None, reflexes=None, device="cpu", nthread: int | None = None):
+        super().__init__(device=device, batch_size=torch.Size([num_envs]))
+        from pmfsm.envs.sim import BatchedSim
+
+        self.task, self.agent, self.num_envs = task, agent, num_envs
+        self.sim = BatchedSim(str(task.robot_path()), num_envs, control_dt=task.control_dt,
+                              physics_dt=task.physics_dt, nthread=nthread,
+                              terrain=_course_spec(task))
+        self.kinematics = self.sim.kinematics.to(self.device) \
+            if hasattr(self.sim.kinematics, "to") else self.sim.kinematics
+        self.prior, self.action_map = build_prior(agent, num_envs, task.control_dt,
+                                                  self.kinematics, self.device, gait, reflexes)
+        self.scenario = Scenario(task, num_envs, self.device)
+        self.blowups = 0  # robots reset after a physics blow-up, all robots together
+        n, dev = num_envs, self.device
+        self._steps = torch.zeros(n, dtype=torch.long, device=dev)
+        self._start_x = torch.zeros(n, device=dev)
+        self._blowups = torch.zeros(n, device=dev)
+        self._qpos_adr = torch.as_tensor(self.sim.index.qpos_adr, device=dev)
+        self._home = self.kinematics.nominal.reshape(1, 12).to(dev)  # rad
+        self._prev_ctrl = self._home.expand(n, 12).clone()  # [N,12] last joint targets, rad
+        self._drops = task.randomization.drop_probability > 0
+        self._pushes = task.pushes.count[1] > 0 and (task.pushes.f_xy_max > 0
+                                                      or task.pushes.f_z_max > 0)
+        self._features = self._initial_features(torch.ones(n, dtype=torch.bool, device=dev), {})
+        self.last_prior_output = None  # the prior's last PriorOutput (demo, eval)
+        self._make_specs()
+        self._set_seed(seed)
+
+    # ---- specs (declared once, batch dim first) -------------------------------------
+    def _make_specs(self) -> None:
+        n, dev = self.num_envs, self.device
+        col = (n, 1)
+        self.observation_spec = Composite(
+            observation=Unbounded((n, self.agent.obs_dim), dtype=torch.float32, device=dev),
+            info=Composite({k: Unbounded(col, dtype=torch.float32, device=dev)
+                            for k in INFO_KEYS}, shape=(n,), device=dev),
+            shape=(n,), device=dev)
+        self.action_spec = Bounded(-1.0, 1.0, (n, ACTION_DIM), dtype=torch.float32, device=dev)
+        self.reward_spec = Unbounded(col, dtype=torch.float32, device=dev)
+        self.done_spec = Composite(
+            {k: Categorical(2, col, dtype=torch.bool, device=dev)
+             for k in ("done", "terminated", "truncated")}, shape=(n,), device=dev)
+
+    def _set_seed(self, seed: int | None) -> None:
+        self._gen = torch.Generator(device=self.device)
+        self._gen.manual_seed(0 if seed is None else int(seed))
+        # the simulator's numpy generator is derived from the torch one (seeding only)
+        sim_seed = torch.randint(0, 2**62, (1,), generator=self._gen, device=self.device)
+        self._rng = np.random.default_rng(int(sim_seed.cpu()))
+
+    # ---- state read-out ---------------------------------------------------------------
+    def _tensor(self, array) -> torch.Tensor:
+        return torch.from_numpy(np.asarray(array, dtype=np.float32)).to(self.device)
+
+    def _read(self) -> dict[str, torch.Tensor]:
+        """The simulator's state as float32 tensors, two copies for all of it ([N, ...])."""
+        sim = self.sim
+        qpos, qvel = self._tensor(sim.qpos), self._tensor(sim.qvel)
+        return {"pos": qpos[:, 0:3], "quat": qpos[:, 3:7], "linvel": qvel[:, 0:3],
+                "angvel": qvel[:, 3:6],  # free joint: world-frame linear, body-frame angular
+                "joint_pos": qpos[:, self._qpos_adr].reshape(self.num_envs, 4, 3),
+                "contacts": torch.from_numpy(sim.foot_contact).to(self.device),
+                "torque": self._tensor(sim.joint_torque)}
+
+    def _ground_height(self, pos: torch.Tensor) -> torch.Tensor:
+        """[N] m: the terrain height under each trunk (0 on flat ground)."""
+        if self.task.terrain.kind != "stairs":
+            return torch.zeros_like(pos[:, 0])
+        return self._tensor(self.sim.course.height_at(pos[:, 0].cpu().numpy()))
+
+    def _observe(self, v_target: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Everything the step reports, from the simulator's current state."""
+        task, st = self.task, self._read()
+        self._state = st  # the next step's prior inputs (contacts, joint angles)
+        pos = st["pos"]
+        z_axis = body_z_axis(st["quat"])
+        v_fwd = st["linvel"][:, 0]
+        height = pos[:, 2] - self._ground_height(pos)
+        fell = (height < task.fall.min_height) | (z_axis[:, 2] < task.max_tilt_cos)
+        r = reward(v_fwd, v_target, self.scenario.v_max, st["torque"], fell,
+                   task.reward.c_tau, task.reward.fall_penalty)
+        parts = [z_axis, v_fwd[:, None], st["angvel"], v_target[:, None]]
+        for name, _ in self.agent.features:
+            parts.append(st["contacts"].to(torch.float32) if name == "contacts"
+                         else self._features[name])
+        return {"observation": torch.cat(parts, -1), "reward": r[:, None], "fell": fell,
+                "v_fwd": v_fwd, "distance": pos[:, 0] - self._start_x}
+
+    def _initial_features(self, mask: torch.Tensor, old: dict) -> dict[str, torch.Tensor]:
+        """The prior's observed features right after a reset (where mask), else `old`."""
+        n, dev = self.num_envs, self.device
+        initial = getattr(self.prior, "initial_features", None) if hasattr(self, "prior") \
+            else None
+        fresh = initial() if callable(initial) else {}
+        out = {}
+        for name, width in self.agent.features:
+            if name == "contacts":
+                continue
+            value = fresh.get(name)
+            if value is None:
+                value = torch.zeros(n, width, device=dev)
+            value = value.reshape(n, width).to(dev, torch.float32)
+            out[name] = torch.where(mask[:, None], value, old[name]) if name in old else value
+        return out
+
+    def _pack(self, seen: dict, terminated, truncated) -> TensorDict:
+        col = lambda x: x.to(torch.float32)[:, None]  # noqa: E731
+        info = TensorDict({
+            "forward_velocity": col(seen["v_fwd"]),
+            "target_velocity": col(seen["v_target"]),
+            "distance": col(seen["distance"]),
+            "fell": col(seen["fell"]),
+            "blowups": self._blowups[:, None].clone(),
+        }, batch_size=self.batch_size, device=self.device)
+        return TensorDict({
+            "observation": seen["observation"], "reward": seen["reward"], "info": info,
+            "terminated": terminated[:, None], "truncated": truncated[:, None],
+            "done": (terminated | truncated)[:, None],
+        }, batch_size=self.batch_size, device=self.device)
+
+    # ---- reset ------------------------------------------------------------------------
+    def _reset_robots(self, mask: torch.Tensor) -> None:
+        """Fresh episode for the masked robots ([N] bool); the others are untouched."""
+        task = self.task
+        mask_np = mask.cpu().numpy()
+        self.sim.reset(mask_np, self._rng, stairs=task.terrain.kind == "stairs",
+                       com_offset_max=task.randomization.com_offset_max)
+        self.prior.reset(mask)
+        self.scenario.sample(mask, self._gen)
+        self._steps = torch.where(mask, 0, self._steps)
+        self._start_x = torch.where(mask, self._tensor(self.sim.base_pos)[:, 0], self._start_x)
+        self._prev_ctrl = torch.where(mask[:, None], self._home, self._prev_ctrl)
+        self._features = self._initial_features(mask, self._features)
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDict:
+        n = self.num_envs
+        mask = None if tensordict is None else tensordict.get("_reset", None)
+        if mask is None:
+            mask = torch.ones(n, dtype=torch.bool, device=self.device)
+        mask = mask.reshape(n).to(self.device)
+        self._reset_robots(mask)
+        v_target = self.scenario.target_velocity(self._steps * self.task.control_dt)
+        seen = self._observe(v_target)
+        seen["v_target"] = v_target
+        seen["fell"] = seen["fell"] & ~mask
+        out = self._pack(seen, torch.zeros(n, dtype=torch.bool, device=self.device),
+                         torch.zeros(n, dtype=torch.bool, device=self.device))
+        del out["reward"]
+        return out
+
+    # ---- step -------------------------------------------------------------------------
+    def _step(self, tensordict: TensorDictBase) -> TensorDict:
+        n, task, st = self.num_envs, self.task, self._state
+        action = tensordict.get("action").to(self.device).clamp(-1.0, 1.0)
+        rho, u_fb = self.action_map.split(action)
+        out = self.prior.step(rho, st["contacts"], st["joint_pos"])
+        self.last_prior_output = out
+        for name, _ in self.agent.features:
+            if name != "contacts":
+                self._features[name] = out.features[name].reshape(n, -1).to(torch.float32)
+        ctrl = self.action_map.compose(out.targets, u_fb).reshape(n, 12)
+        if self._drops:  # dropped control steps: those robots keep their previous targets
+            ctrl = torch.where(self.scenario.dropped(self._gen)[:, None], self._prev_ctrl, ctrl)
+        self._prev_ctrl = ctrl
+        force = None
+        if self._pushes:
+            force = self.scenario.force(self._steps * task.control_dt).cpu().numpy()
+        unstable = self.sim.step(ctrl.detach().cpu().numpy(), force)
+        self._steps = self._steps + 1
+        blown = torch.from_numpy(unstable).to(self.device)
+        if unstable.any():  # rare: reset only those robots so every output stays finite
+            self.blowups += int(unstable.sum())
+            self._blowups += blown.to(torch.float32)
+            self._reset_robots(blown)
+        v_target = self.scenario.target_velocity(self._steps * task.control_dt)
+        seen = self._observe(v_target)
+        seen["v_target"] = v_target
+        terminated = seen["fell"] & ~blown
+        truncated = (self._steps >= task.max_steps) | blown
+        return self._pack(seen, terminated, truncated)
+
+
+def _course_spec(task: TaskSpec):
+    """The simulator's CourseSpec for a stairs task, None for flat ground."""
+    if task.terrain.kind != "stairs":
+        return None
+    from pmfsm.envs.terrain import CourseSpec
+
+    return CourseSpec(**task.terrain.stairs.model_dump())

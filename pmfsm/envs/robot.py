@@ -1,0 +1,158 @@
+"""Reading the A1 model: compile it (with the stairs boxes), and find its indices.
+
+`load_model` compiles `envs/robots/a1.xml` through `mujoco.MjSpec`, adding a fixed number
+of static stairs boxes (one static body each, so that a box's bounding volumes are its own
+and can be rewritten per robot at reset, see `pmfsm.envs.terrain`), and optionally the
+slower contact settings the benchmark compares against. `RobotIndex` gathers, in the
+project's order (legs FL, FR, RL, RR; per leg abduction, hip, knee), every address the
+simulation layer reads. Units: m, kg, rad.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+LEG_NAMES: tuple[str, ...] = ("FL", "FR", "RL", "RR")
+JOINT_SUFFIXES: tuple[str, ...] = ("hip_joint", "thigh_joint", "calf_joint")  # abduction, hip, knee
+DEFAULT_XML = Path(__file__).resolve().parents[2] / "envs" / "robots" / "a1.xml"
+STEP_PREFIX = "terrain_step_"
+from pmfsm.envs.terrain import HIDDEN_Z  # m: where unused stairs boxes wait
+
+CONTACT_MODES = ("fast", "all")  # fast: feet + trunk vs world; all: every geom collides
+CONES = ("pyramidal", "elliptic")
+
+
+def load_model(
+    xml_path: str | Path = DEFAULT_XML,
+    num_steps: int = 0,
+    contacts: str = "fast",
+    cone: str = "pyramidal",
+    impratio: float = 1.0,
+) -> mujoco.MjModel:
+    """Compile the robot with `num_steps` hidden stairs boxes (static bodies).
+
+    `contacts="all"` makes every robot geom collide with the world and with the other
+    legs (the published description's behaviour); `cone`/`impratio` set the friction
+    cone. The defaults are the fast settings the project uses.
+    """
+    if contacts not in CONTACT_MODES:
+        raise ValueError(f"contacts must be one of {CONTACT_MODES}, got {contacts!r}")
+    if cone not in CONES:
+        raise ValueError(f"cone must be one of {CONES}, got {cone!r}")
+    spec = mujoco.MjSpec.from_file(str(xml_path))
+    spec.option.cone = (
+        mujoco.mjtCone.mjCONE_PYRAMIDAL if cone == "pyramidal" else mujoco.mjtCone.mjCONE_ELLIPTIC
+    )
+    spec.option.impratio = impratio
+    floor = spec.geom("floor")
+    step_material = "step"
+    for k in range(num_steps):
+        body = spec.worldbody.add_body(name=f"{STEP_PREFIX}{k}", pos=[0.0, 0.0, HIDDEN_Z])
+        body.add_geom(
+            name=f"{STEP_PREFIX}{k}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.5, 0.5, 0.5],  # rewritten per robot at reset
+            contype=floor.contype,
+            conaffinity=floor.conaffinity,
+            condim=floor.condim,
+            friction=floor.friction,
+            material=step_material,
+        )
+    if contacts == "all":
+        for geom in spec.geoms:
+            geom.contype, geom.conaffinity = 1, 1
+    return spec.compile()
+
+
+@dataclass(frozen=True)
+class RobotIndex:
+    """Addresses into one compiled model, every per-joint array in the project's order."""
+
+    qpos_adr: np.ndarray  # [12] int: joint angles in qpos
+    dof_adr: np.ndarray  # [12] int: joint velocities in qvel
+    actuator_ids: np.ndarray  # [12] int: position servo of each joint
+    touch_adr: np.ndarray  # [4] int: touch sensor of each foot in sensordata
+    foot_geom_ids: np.ndarray  # [4] int
+    trunk_body_id: int
+    step_body_ids: np.ndarray  # [K] int: static bodies of the stairs boxes
+    step_geom_ids: np.ndarray  # [K] int
+    home_qpos: np.ndarray  # [nq] from the "home" keyframe
+    home_ctrl: np.ndarray  # [12] in actuator order (= project order, checked)
+    joint_lower: np.ndarray  # [12] rad
+    joint_upper: np.ndarray  # [12] rad
+    thigh_length: float  # m: hip joint -> knee joint
+    calf_length: float  # m: knee joint -> foot centre
+    foot_radius: float  # m
+    total_mass: float  # kg
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel) -> "RobotIndex":
+        joints = [f"{leg}_{suffix}" for leg in LEG_NAMES for suffix in JOINT_SUFFIXES]
+        jnt_ids = np.array([model.joint(name).id for name in joints])
+        act_ids = np.array(
+            [_actuator_of(model, jid) for jid in jnt_ids], dtype=np.int64
+        )
+        if not np.array_equal(act_ids, np.arange(12)):
+            raise ValueError("a1.xml: actuators must be declared in the order FL, FR, RL, RR x (hip, thigh, calf)")
+        touch_adr = np.array(
+            [model.sensor_adr[model.sensor(f"{leg}_touch").id] for leg in LEG_NAMES]
+        )
+        foot_ids = np.array([model.geom(f"{leg}_foot").id for leg in LEG_NAMES])
+        trunk = model.body("trunk").id
+        step_bodies, step_geoms = [], []
+        for b in range(model.nbody):
+            if model.body(b).name.startswith(STEP_PREFIX):
+                step_bodies.append(b)
+                step_geoms.append(model.body_geomadr[b])
+        key = model.keyframe("home")
+        calf_body = model.body("FL_calf").id
+        thigh = float(np.linalg.norm(model.body_pos[calf_body]))
+        calf = float(np.linalg.norm(model.geom_pos[foot_ids[0]]))
+        return cls(
+            qpos_adr=model.jnt_qposadr[jnt_ids].copy(),
+            dof_adr=model.jnt_dofadr[jnt_ids].copy(),
+            actuator_ids=act_ids,
+            touch_adr=touch_adr,
+            foot_geom_ids=foot_ids,
+            trunk_body_id=trunk,
+            step_body_ids=np.array(step_bodies, dtype=np.int64),
+            step_geom_ids=np.array(step_geoms, dtype=np.int64),
+            home_qpos=key.qpos.copy(),
+            home_ctrl=key.ctrl.copy(),
+            joint_lower=model.jnt_range[jnt_ids, 0].copy(),
+            joint_upper=model.jnt_range[jnt_ids, 1].copy(),
+            thigh_length=thigh,
+            calf_length=calf,
+            foot_radius=float(model.geom_size[foot_ids[0], 0]),
+            total_mass=float(model.body_subtreemass[trunk]),
+        )
+
+
+def _actuator_of(model: mujoco.MjModel, joint_id: int) -> int:
+    hits = np.flatnonzero(
+        (model.actuator_trntype == mujoco.mjtTrn.mjTRN_JOINT) & (model.actuator_trnid[:, 0] == joint_id)
+    )
+    if len(hits) != 1:
+        raise ValueError(f"a1.xml: joint {model.joint(joint_id).name} needs exactly one actuator")
+    return int(hits[0])
+
+
+def leg_kinematics(index: RobotIndex):
+    """`pmfsm.runtime.LegKinematics` from the model: lengths, home pose, joint limits [4,3]."""
+    import torch
+
+    from pmfsm.runtime import LegKinematics
+
+    def per_leg(values: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor(values.reshape(len(LEG_NAMES), 3), dtype=torch.float32)
+
+    return LegKinematics(
+        thigh=index.thigh_length,
+        calf=index.calf_length,
+        nominal=per_leg(index.home_qpos[index.qpos_adr]),
+        lower=per_leg(index.joint_lower),
+        upper=per_leg(index.joint_upper),
+    )

@@ -1,0 +1,270 @@
+"""Batched MuJoCo simulation of N A1 robots: the physics layer under the TorchRL env.
+
+One `mujoco.batch.Batch` holds every robot as a row of integration state and steps them on
+its own thread pool (GIL released, results bit-identical at any thread count). Per-robot
+model fields (the stairs boxes' poses and sizes, the trunk's centre of mass) are
+`Batch.expand`ed, so each robot gets its own course and CoM offset at every reset with no
+recompilation. `benchmarks/bench_physics.py --backends` measured this against
+`mujoco.rollout.Rollout` and a thread pool around `mj_step` (docs/sim.md).
+
+Everything here is numpy, batch first, float64. Units: m, s, rad, N, N·m. Derived
+quantities MuJoCo computes inside a step (contacts, actuator torques, foot positions) are
+those of the last physics substep (at most `physics_dt` old); base and joint state are
+current.
+"""
+from __future__ import annotations
+
+import os
+
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless offscreen rendering; before mujoco
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+from pmfsm.envs.robot import DEFAULT_XML, LEG_NAMES, RobotIndex, leg_kinematics, load_model
+from pmfsm.envs.terrain import CourseSpec, Courses, box_geometry, num_boxes, sample_courses
+
+CONTACT_FORCE_THRESHOLD = 1.0  # N: a foot touches when its touch sensor reads more
+MAX_QVEL = 100.0  # m/s or rad/s: any generalised velocity above this is a runaway
+
+
+class BatchedSim:
+    """N robots, each on its own copy of the model's per-robot fields."""
+
+    def __init__(
+        self,
+        xml_path: str | Path = DEFAULT_XML,
+        num_envs: int = 16,
+        control_dt: float = 0.025,
+        physics_dt: float = 0.005,
+        nthread: int | None = None,
+        terrain: CourseSpec | None = None,
+        contacts: str = "fast",
+        cone: str = "pyramidal",
+        impratio: float = 1.0,
+    ):
+        substeps = round(control_dt / physics_dt)
+        if substeps < 1 or abs(substeps * physics_dt - control_dt) > 1e-9:
+            raise ValueError(
+                f"control_dt ({control_dt} s) must be a whole multiple of physics_dt ({physics_dt} s)"
+            )
+        self.num_envs = int(num_envs)
+        self.substeps = substeps
+        self.control_dt, self.physics_dt = control_dt, physics_dt
+        self.leg_names: tuple[str, ...] = LEG_NAMES
+        self.terrain = terrain
+        self.model = load_model(
+            xml_path, num_terrain_boxes(terrain), contacts=contacts, cone=cone, impratio=impratio
+        )
+        self.model.opt.timestep = physics_dt
+        self.index = RobotIndex.from_model(self.model)
+        self.nthread = default_nthread() if nthread is None else int(nthread)
+        self._batch = mjbatch.Batch(self.model, self.num_envs, nthread=self.nthread)
+        self._home_key = self.model.keyframe("home").id
+        b = self._batch
+        # live (N, ...) views of state rows (writable) and of outputs (refreshed each call)
+        self._qpos, self._qvel, self._ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+        self._xfrc, self._time = b.bind("xfrc_applied"), b.bind("time")
+        self._sensordata = b.bind("sensordata")
+        self._actuator_force = b.bind("actuator_force")
+        self._geom_xpos = b.bind("geom_xpos")
+        self._warning_count = b.warning[:, :, 1]  # [N, mjNWARNING] live counters
+        # per-robot model fields
+        self._body_ipos = b.expand("body_ipos")
+        self._trunk_ipos0 = self.model.body_ipos[self.index.trunk_body_id].copy()
+        if len(self.index.step_body_ids):
+            self._body_pos = b.expand("body_pos")
+            self._geom_size = b.expand("geom_size")
+            self._geom_aabb = b.expand("geom_aabb")
+            self._geom_rbound = b.expand("geom_rbound")
+            self._bvh_aabb = b.expand("bvh_aabb")
+            self._step_bvh = self.model.body_bvhadr[self.index.step_body_ids]
+        nb = len(self.index.step_body_ids)
+        self.course = Courses.flat(self.num_envs, nb)
+        self.com_offset = np.zeros((self.num_envs, 3))  # m, trunk CoM shift from the published one
+        self.blowups = 0  # robots found unstable since construction
+        self._kinematics = None
+        self._renderer: mujoco.Renderer | None = None
+        self.reset(np.ones(self.num_envs, dtype=bool), np.random.default_rng(0))
+
+    # ------------------------------------------------------------------ reset / step
+    def reset(
+        self,
+        mask: np.ndarray,
+        rng: np.random.Generator,
+        stairs: bool = False,
+        com_offset_max: float = 0.0,
+    ) -> None:
+        """Home pose, zero velocity and time, new course and CoM offset for masked robots."""
+        mask = np.asarray(mask, dtype=bool)
+        ids = np.flatnonzero(mask).astype(np.int32)
+        n = len(ids)
+        if n == 0:
+            return
+        if stairs and self.terrain is None:
+            raise ValueError("reset(stairs=True) needs BatchedSim(terrain=CourseSpec(...))")
+        b = self._batch
+        b.reset(ids, keyframe=self._home_key, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self._xfrc[ids] = 0.0
+        # terrain: write the new (or flat) courses' boxes into these robots' models
+        if len(self.index.step_body_ids):
+            courses = sample_courses(self.terrain, n, rng) if stairs else Courses.flat(n, self.course.x0.shape[1])
+            self.course.assign(mask, courses)
+            self._write_boxes(ids, courses)
+        # centre of mass: uniform in a cube of half-width com_offset_max (m)
+        offset = rng.uniform(-com_offset_max, com_offset_max, size=(n, 3)) if com_offset_max > 0 else np.zeros((n, 3))
+        self.com_offset[ids] = offset
+        self._body_ipos[ids, self.index.trunk_body_id] = self._trunk_ipos0 + offset
+        b.set_const(ids)  # invweights follow the new inertia; cheap (~30 µs a robot)
+        b.forward(ids)  # derived fields (contacts, foot positions) at the new state
+
+    def _write_boxes(self, ids: np.ndarray, courses: Courses) -> None:
+        centre, size = box_geometry(courses, self.terrain.width if self.terrain else 1.0)
+        bodies, geoms = self.index.step_body_ids, self.index.step_geom_ids
+        rows = ids[:, None]
+        self._body_pos[rows, bodies] = centre
+        self._geom_size[rows, geoms] = size
+        self._geom_aabb[rows, geoms, 3:] = size  # box aabb: centred, half-sizes
+        self._geom_rbound[rows, geoms] = np.linalg.norm(size, axis=-1)
+        self._bvh_aabb[rows, self._step_bvh, :3] = 0.0
+        self._bvh_aabb[rows, self._step_bvh, 3:] = size  # one-geom body: its box is the geom's
+
+    def step(self, ctrl: np.ndarray, force: np.ndarray | None = None) -> np.ndarray:
+        """Advance every robot one control step (`substeps` physics steps).
+
+        ctrl: [N, 12] joint position targets (rad), clamped by MuJoCo to the joint ranges.
+        force: [N, 3] world-frame force (N) on the trunk's centre of mass, held over the step.
+        Returns [N] bool "unstable": NaN/inf state, runaway velocity, a MuJoCo warning or
+        error this step. Those robots are left as MuJoCo left them (the env resets them).
+        """
+        self._ctrl[:] = ctrl
+        trunk_force = self._xfrc[:, self.index.trunk_body_id, :3]
+        trunk_force[:] = 0.0 if force is None else force
+        warnings_before = self._warning_count.sum(axis=1)
+        failed = np.zeros(self.num_envs, dtype=bool)
+        try:
+            self._batch.step(nstep=self.substeps)
+        except mjbatch.SimulationError as err:  # those robots kept their previous state
+            failed[err.ids] = True
+        unstable = failed | (self._warning_count.sum(axis=1) > warnings_before)
+        qvel = self._qvel
+        unstable |= ~np.isfinite(self._qpos).all(axis=1) | ~np.isfinite(qvel).all(axis=1)
+        with np.errstate(invalid="ignore"):
+            unstable |= (np.abs(qvel) > MAX_QVEL).any(axis=1)
+        self.blowups += int(unstable.sum())
+        return unstable
+
+    # ------------------------------------------------------------------ state (copies)
+    @property
+    def base_pos(self) -> np.ndarray:  # [N, 3] m, world
+        return self._qpos[:, 0:3].copy()
+
+    @property
+    def base_quat(self) -> np.ndarray:  # [N, 4] (w, x, y, z), body -> world
+        return self._qpos[:, 3:7].copy()
+
+    @property
+    def base_linvel(self) -> np.ndarray:  # [N, 3] m/s, world frame (free joint's qvel)
+        return self._qvel[:, 0:3].copy()
+
+    @property
+    def base_angvel(self) -> np.ndarray:  # [N, 3] rad/s, body frame (free joint's qvel)
+        return self._qvel[:, 3:6].copy()
+
+    @property
+    def joint_pos(self) -> np.ndarray:  # [N, 12] rad
+        return self._qpos[:, self.index.qpos_adr]
+
+    @property
+    def joint_vel(self) -> np.ndarray:  # [N, 12] rad/s
+        return self._qvel[:, self.index.dof_adr]
+
+    @property
+    def joint_torque(self) -> np.ndarray:  # [N, 12] N·m, servo output of the last substep
+        return self._actuator_force[:, self.index.actuator_ids]
+
+    @property
+    def foot_contact(self) -> np.ndarray:  # [N, 4] bool
+        return self._sensordata[:, self.index.touch_adr] > CONTACT_FORCE_THRESHOLD
+
+    @property
+    def foot_force(self) -> np.ndarray:  # [N, 4] N, normal force on each foot
+        return self._sensordata[:, self.index.touch_adr]
+
+    @property
+    def foot_pos(self) -> np.ndarray:  # [N, 4, 3] m, world, foot sphere centres
+        return self._geom_xpos[:, self.index.foot_geom_ids]
+
+    @property
+    def time(self) -> np.ndarray:  # [N] s since each robot's reset
+        return self._time.copy()
+
+    @property
+    def kinematics(self):
+        """`pmfsm.runtime.LegKinematics` read from the model (imports torch on first use)."""
+        if self._kinematics is None:
+            self._kinematics = leg_kinematics(self.index)
+        return self._kinematics
+
+    # live, writable views for tests and tools: write, then call forward()
+    @property
+    def state(self) -> np.ndarray:
+        """[N, nstate] every robot's full integration state row (mjSTATE_INTEGRATION)."""
+        return self._batch.state
+
+    @property
+    def qpos(self) -> np.ndarray:  # [N, nq] live view
+        return self._qpos
+
+    @property
+    def qvel(self) -> np.ndarray:  # [N, nv] live view
+        return self._qvel
+
+    @property
+    def ctrl(self) -> np.ndarray:  # [N, 12] live view
+        return self._ctrl
+
+    def forward(self, mask: np.ndarray | None = None) -> None:
+        """Recompute derived quantities (contacts, foot positions) after writing state."""
+        self._batch.forward(None if mask is None else np.flatnonzero(mask).astype(np.int32))
+
+    # ------------------------------------------------------------------ rendering
+    def render(self, index: int, width: int = 640, height: int = 480, camera: str | int | None = "track") -> np.ndarray:
+        """[H, W, 3] uint8 offscreen image of robot `index` with its own course."""
+        model = self._batch.get_model(index)
+        data = self._batch.get_data(index)
+        mujoco.mj_forward(model, data)
+        r = self._renderer
+        if r is None or r.width != width or r.height != height:
+            if r is not None:
+                r.close()
+            try:
+                r = self._renderer = mujoco.Renderer(model, height, width)
+            except Exception as exc:  # no GL platform: say how to get one
+                raise RuntimeError(
+                    f"offscreen rendering failed ({exc}); set MUJOCO_GL=egl or osmesa before starting Python"
+                ) from exc
+        r._model = model  # the renderer's scene follows this robot's model (its stairs)
+        r.update_scene(data, camera=-1 if camera is None else camera)
+        return r.render().copy()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def num_terrain_boxes(terrain: CourseSpec | None) -> int:
+    return 0 if terrain is None else num_boxes(terrain)
+
+
+def default_nthread() -> int:
+    """Threads for the batch: the CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)

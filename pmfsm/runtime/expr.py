@@ -1,0 +1,163 @@
+"""Pose expressions -> one batched tensor evaluator, built once, never re-parsed.
+
+The compiler hands poses over as small nested-list ASTs of the modulation variables
+(f Hz, A rad, h m); see `pmfsm.dsl.compiled`. `ExprBank(exprs)` folds constant subtrees,
+then groups the expressions by *skeleton* (the AST with its numbers blanked out): every
+group is evaluated once for the whole batch with its numbers as a [M_group] tensor, so a
+gait whose legs share one formula with different constants costs one formula's worth of
+tensor ops per step, however many legs and poses it has.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import torch
+
+from pmfsm.dsl.compiled import VARIABLES
+
+VAR_INDEX = {name: i for i, name in enumerate(VARIABLES)}  # column of rho [N, 3]
+
+_BINARY = {
+    "add": (torch.add, lambda a, b: a + b),
+    "sub": (torch.sub, lambda a, b: a - b),
+    "mul": (torch.mul, lambda a, b: a * b),
+    "div": (torch.div, lambda a, b: a / b),
+    "pow": (torch.pow, lambda a, b: a**b),
+}
+_UNARY_CALLS = {
+    "abs": (torch.abs, abs),
+    "sin": (torch.sin, math.sin),
+    "cos": (torch.cos, math.cos),
+    "sqrt": (torch.sqrt, math.sqrt),
+}
+
+Node = tuple  # internal, hashable form of an AST
+Evaluator = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # (rho [N,3], consts [K,M]) -> [N|1, M]
+
+
+def _normalize(expr) -> Node:
+    """Nested lists -> nested tuples, checked; constant subtrees folded to ("num", value)."""
+    if not isinstance(expr, (list, tuple)) or not expr:
+        raise ValueError(f"bad expression node {expr!r}")
+    op = expr[0]
+    if op == "num":
+        return ("num", float(expr[1]))
+    if op == "var":
+        if expr[1] not in VAR_INDEX:
+            raise ValueError(f"unknown variable {expr[1]!r} (expected one of {VARIABLES})")
+        return ("var", expr[1])
+    if op == "neg":
+        (x,) = (_normalize(expr[1]),)
+        return ("num", -x[1]) if x[0] == "num" else ("neg", x)
+    if op in _BINARY:
+        a, b = _normalize(expr[1]), _normalize(expr[2])
+        if a[0] == "num" and b[0] == "num":
+            return ("num", float(_BINARY[op][1](a[1], b[1])))
+        return (op, a, b)
+    if op == "call":
+        name, args = expr[1], tuple(_normalize(a) for a in expr[2])
+        expected = {"min": None, "max": None, "clip": 3, **{k: 1 for k in _UNARY_CALLS}}
+        if name not in expected:
+            raise ValueError(f"unknown function {name!r}")
+        if expected[name] is not None and len(args) != expected[name]:
+            raise ValueError(f"{name} takes {expected[name]} argument(s), got {len(args)}")
+        if name in ("min", "max") and not args:
+            raise ValueError(f"{name} needs at least one argument")
+        if all(a[0] == "num" for a in args):
+            vals = [a[1] for a in args]
+            if name == "min":
+                return ("num", min(vals))
+            if name == "max":
+                return ("num", max(vals))
+            if name == "clip":
+                return ("num", min(max(vals[0], vals[1]), vals[2]))
+            return ("num", float(_UNARY_CALLS[name][1](vals[0])))
+        return ("call", name, args)
+    raise ValueError(f"unknown expression operator {op!r}")
+
+
+def _skeleton(node: Node, consts: list[float]) -> Node:
+    """The node with its numbers replaced by ("#",), appending them to `consts` in order."""
+    if node[0] == "num":
+        consts.append(node[1])
+        return ("#",)
+    if node[0] == "var":
+        return node
+    if node[0] == "neg":
+        return ("neg", _skeleton(node[1], consts))
+    if node[0] == "call":
+        return ("call", node[1], tuple(_skeleton(a, consts) for a in node[2]))
+    return (node[0], _skeleton(node[1], consts), _skeleton(node[2], consts))
+
+
+def _build(skel: Node, counter: list[int]) -> Evaluator:
+    """Closure evaluating a skeleton: numbers read row k of consts [K, M] in order."""
+    kind = skel[0]
+    if kind == "#":
+        k = counter[0]
+        counter[0] += 1
+        return lambda rho, consts: consts[k]
+    if kind == "var":
+        col = VAR_INDEX[skel[1]]
+        return lambda rho, consts: rho[:, col : col + 1]
+    if kind == "neg":
+        inner = _build(skel[1], counter)
+        return lambda rho, consts: torch.neg(inner(rho, consts))
+    if kind == "call":
+        name, args = skel[1], [_build(a, counter) for a in skel[2]]
+        if name in _UNARY_CALLS:
+            fn, (arg,) = _UNARY_CALLS[name][0], args
+            return lambda rho, consts: fn(arg(rho, consts))
+        if name == "clip":
+            x, lo, hi = args
+            return lambda rho, consts: torch.minimum(torch.maximum(x(rho, consts), lo(rho, consts)), hi(rho, consts))
+        reduce = torch.minimum if name == "min" else torch.maximum
+
+        def minmax(rho, consts):
+            out = args[0](rho, consts)
+            for arg in args[1:]:
+                out = reduce(torch.as_tensor(out), arg(rho, consts))
+            return out
+
+        return minmax
+    fn = _BINARY[kind][0]
+    a, b = _build(skel[1], counter), _build(skel[2], counter)
+    return lambda rho, consts: fn(a(rho, consts), b(rho, consts))
+
+
+class ExprBank:
+    """M expressions of (f, A, h), evaluated together: `bank(rho [N,3]) -> [N, M]`."""
+
+    def __init__(self, exprs: list, device: torch.device | str | None = None, dtype=torch.float32):
+        self.size = len(exprs)
+        groups: dict[Node, tuple[list[int], list[list[float]]]] = {}
+        for i, expr in enumerate(exprs):
+            consts: list[float] = []
+            skel = _skeleton(_normalize(expr), consts)
+            members, table = groups.setdefault(skel, ([], []))
+            members.append(i)
+            table.append(consts)
+        # order: the numbers-only group first (one column per constant expression)
+        self._groups: list[tuple[Evaluator, torch.Tensor]] = []
+        order: list[int] = []
+        self._constant: torch.Tensor | None = None
+        for skel, (members, table) in groups.items():
+            consts = torch.tensor(table, dtype=dtype, device=device).T.contiguous()  # [K, M_g]
+            if skel == ("#",):
+                self._constant = consts[0].unsqueeze(0)  # [1, M_g]
+                order = members + order
+            else:
+                self._groups.append((_build(skel, [0]), consts))
+                order += members
+        # position of expression i in the concatenated output
+        self._perm = torch.argsort(torch.tensor(order, dtype=torch.long)).to(device)
+        self._identity = order == list(range(self.size))
+
+    def __call__(self, rho: torch.Tensor) -> torch.Tensor:
+        n = rho.shape[0]
+        parts = [] if self._constant is None else [self._constant.expand(n, -1)]
+        for fn, consts in self._groups:
+            parts.append(torch.as_tensor(fn(rho, consts)).expand(n, consts.shape[1]))
+        out = parts[0] if len(parts) == 1 else torch.cat(parts, dim=1)
+        return out if self._identity else out.index_select(1, self._perm)

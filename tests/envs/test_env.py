@@ -1,0 +1,159 @@
+"""The TorchRL environment end to end: specs, shapes, seeding, resets, pushes, reward."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from torchrl.envs.utils import check_env_specs
+
+from pmfsm.envs import AGENTS, STOCK_TASKS, make_env
+from pmfsm.envs.task import ENVS_DIR, TaskError
+
+OBS_DIM = {"pmtg": 10, "pmtg-contact": 14, "pmfsm": 12, "pmfsm-reflex": 13}
+
+
+@pytest.mark.parametrize("task", STOCK_TASKS)
+@pytest.mark.parametrize("agent", sorted(AGENTS))
+def test_check_env_specs(task, agent):
+    env = make_env(task, agent, num_envs=2, seed=1)
+    check_env_specs(env, seed=3)
+    assert env.observation_spec["observation"].shape == (2, OBS_DIM[agent])
+    assert env.action_spec.shape == (2, 11)
+
+
+def test_batched_rollout_shapes():
+    env = make_env("per", "pmfsm-reflex", num_envs=4, seed=0)
+    td = env.rollout(6, break_when_any_done=False)
+    assert td.batch_size == (4, 6)
+    assert td["next", "observation"].shape == (4, 6, 13)
+    assert td["next", "reward"].shape == (4, 6, 1)
+    for key in ("done", "terminated", "truncated"):
+        assert td["next", key].shape == (4, 6, 1) and td["next", key].dtype == torch.bool
+    for key in ("forward_velocity", "target_velocity", "distance", "fell", "blowups"):
+        assert td["next", "info", key].shape == (4, 6, 1)
+    assert torch.isfinite(td["next", "observation"]).all()
+    # the target velocity observed (column 7) is the one reported in info
+    assert torch.equal(td["next", "observation"][..., 7], td["next", "info", "target_velocity"][..., 0])
+
+
+def _run(seed, steps=25, task="train-flat"):
+    env = make_env(task, "pmfsm", num_envs=3, seed=seed)
+    gen = torch.Generator().manual_seed(7)
+    td = env.reset()
+    observations = [td["observation"]]
+    for _ in range(steps):
+        td["action"] = torch.rand(3, 11, generator=gen) * 2 - 1
+        td = env.step(td)["next"]
+        observations.append(td["observation"])
+    return torch.stack(observations), env
+
+
+def test_same_seed_same_rollout():
+    a, env_a = _run(seed=5)
+    b, env_b = _run(seed=5)
+    assert torch.equal(a, b)
+    assert torch.equal(env_a.scenario.push_force, env_b.scenario.push_force)
+    c, env_c = _run(seed=6)
+    assert not torch.equal(env_a.scenario.v_max, env_c.scenario.v_max)
+    assert not torch.equal(a, c)
+
+
+def test_partial_reset_leaves_others_untouched():
+    env = make_env("str", "pmfsm", num_envs=4, seed=2)
+    td = env.reset()
+    td["action"] = torch.zeros(4, 11)
+    for _ in range(15):
+        td = env.step(td)["next"]
+        td["action"] = torch.zeros(4, 11)
+    before_obs = td["observation"].clone()
+    before_qpos = env.sim.qpos.copy()
+    before_course = env.sim.course.height.copy()
+    before_vmax = env.scenario.v_max.clone()
+    mask = torch.tensor([True, False, True, False])
+    out = env.reset(td.set("_reset", mask[:, None]))
+    keep = ~mask
+    assert torch.equal(out["observation"][keep], before_obs[keep])
+    assert np.array_equal(env.sim.qpos[keep.numpy()], before_qpos[keep.numpy()])
+    assert np.array_equal(env.sim.course.height[keep.numpy()], before_course[keep.numpy()])
+    assert torch.equal(env.scenario.v_max[keep], before_vmax[keep])
+    # the reset robots are back home, at distance 0, with a new course
+    assert np.allclose(env.sim.qpos[mask.numpy(), :3], [0.0, 0.0, 0.27])
+    assert torch.equal(out["info", "distance"][mask], torch.zeros(2, 1))
+    assert not np.array_equal(env.sim.course.height[mask.numpy()], before_course[mask.numpy()])
+
+
+def test_pushes_act_as_declared():
+    """The force handed to the physics is the declared schedule, and it moves the trunk."""
+    env = make_env("per", "pmfsm", num_envs=2, seed=0)
+    td = env.reset()
+    s = env.scenario  # robot 0: +y 30 N during [0.25, 0.75) s; robot 1: no push
+    s.push_start = torch.full_like(s.push_start, math.inf)
+    s.push_end = torch.full_like(s.push_end, math.inf)
+    s.push_force = torch.zeros_like(s.push_force)
+    s.push_start[0, 0], s.push_end[0, 0] = 0.25, 0.75
+    s.push_force[0, 0] = torch.tensor([0.0, 30.0, 0.0])
+    applied = []
+    physics_step = env.sim.step
+
+    def recording_step(ctrl, force=None):
+        applied.append(np.array(force))
+        return physics_step(ctrl, force)
+
+    env.sim.step = recording_step
+    for _ in range(40):  # 1 s at 40 Hz
+        td["action"] = torch.zeros(2, 11)
+        td = env.step(td)["next"]
+    applied = np.stack(applied)  # [40, 2, 3]
+    times = np.arange(40) * 0.025  # control step k applies the force at t = k * dt
+    inside = (times >= 0.25) & (times < 0.75)
+    assert np.array_equal(applied[inside, 0], np.tile([0.0, 30.0, 0.0], (inside.sum(), 1)))
+    assert not applied[~inside, 0].any() and not applied[:, 1].any()
+    dy = env.sim.base_pos[0, 1] - env.sim.base_pos[1, 1]
+    assert dy > 0.005  # the twins started identical; only robot 0 was pushed, along +y
+
+
+def test_reward_equals_the_formula_on_a_hand_set_state():
+    env = make_env("vel", "pmfsm", num_envs=2, seed=0)
+    env.reset()
+    sim = env.sim
+    home = sim.index.home_ctrl
+    sim.ctrl[:] = home + 0.1  # every servo 0.1 rad off: 100 N*m/rad * 0.1 = 10 N*m each
+    sim.qvel[:] = 0.0
+    sim.qvel[0, 0] = 0.4  # robot 0 runs at 0.4 m/s along +x
+    sim.qpos[1, 2] = 0.05  # robot 1's trunk 5 cm above the floor: fallen
+    sim.forward()
+    env.scenario.v_max = torch.tensor([0.8, 0.8])
+    seen = env._observe(torch.tensor([0.6, 0.6]))
+    c_tau = env.task.reward.c_tau  # 1e-4 in envs/vel.yaml
+    torque_term = c_tau * 12 * 10.0**2
+    r0 = 0.8 * math.exp(-((0.4 - 0.6) ** 2) / (2 * 0.8**2)) - torque_term
+    r1 = 0.8 * math.exp(-((0.0 - 0.6) ** 2) / (2 * 0.8**2)) - torque_term - 0.5
+    assert seen["reward"][:, 0].tolist() == pytest.approx([r0, r1], abs=1e-5)
+    assert seen["fell"].tolist() == [False, True]
+
+
+def test_fall_terminates_and_blowup_resets_one_robot():
+    env = make_env("vel", "pmfsm", num_envs=3, seed=0)
+    td = env.reset()
+    env.sim.qvel[1, :] = np.nan  # robot 1 blows up
+    env.sim.qpos[2, 3:7] = [0.0, 1.0, 0.0, 0.0]  # robot 2 upside down
+    td["action"] = torch.zeros(3, 11)
+    out = env.step(td)["next"]
+    assert out["truncated"][:, 0].tolist() == [False, True, False]
+    assert out["terminated"][:, 0].tolist() == [False, False, True]
+    assert out["info", "fell"][:, 0].tolist() == [0.0, 0.0, 1.0]
+    assert env.blowups == 1 and out["info", "blowups"][:, 0].tolist() == [0.0, 1.0, 0.0]
+    assert torch.isfinite(out["observation"]).all()
+    assert np.allclose(env.sim.qpos[1, :3], [0.0, 0.0, 0.27])  # reset alone
+
+
+def test_bad_task_file_has_a_position(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((ENVS_DIR / "vel.yaml").read_text().replace("c_tau: 0.0001", "c_tau: -1"))
+    with pytest.raises(TaskError) as info:
+        make_env(bad, "pmfsm", num_envs=1)
+    lines = bad.read_text().splitlines()
+    line = next(i for i, text in enumerate(lines, 1) if "c_tau" in text)
+    assert f"{bad}:{line}:10: error" in info.value.render()  # column of the value -1
