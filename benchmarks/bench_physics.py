@@ -8,7 +8,9 @@ The workload is the same everywhere: N robots on the model `pmfsm.envs.sim.Batch
 builds (per-robot stairs when `stairs`), each driven open loop by a trot-like sinusoid on
 hip and knee (random phase per robot) so that contacts make and break as in walking; on
 stairs the robots start spread over the steps zone. A rate is the best of `repeats`
-timed runs (the machines are shared: take figures as indicative). No TorchRL, no FSM.
+timed runs, interleaved between the compared runners (the machines are shared: take
+figures as indicative); the tables also give work per CPU-second of the process, which a
+busy machine disturbs less than wall-clock time. No TorchRL, no FSM.
 
 `raw_physics_rate(num_envs, stairs)` is what `pmfsm bench` calls for its env/raw ratio.
 """
@@ -118,6 +120,22 @@ class _ThreadRunner:
             list(self.pool.map(self._chunk, self.chunks, [u] * len(self.chunks)))
 
 
+def make_runner(backend: str, sim: BatchedSim):
+    """A function ctrl [T, N, 12] -> None that steps the sim's robots with one backend."""
+    if backend == "batch":
+        return lambda ctrl: _run_batch(sim, ctrl)
+    if backend == "rollout":
+        return _RolloutRunner(sim, sim.nthread).run
+    if backend == "threads":
+        return _ThreadRunner(sim, sim.nthread).run
+    if backend == "layer":  # BatchedSim.step itself, bookkeeping included
+        def run(ctrl: np.ndarray) -> None:
+            for u in ctrl:
+                sim.step(u)
+        return run
+    raise ValueError(f"backend must be one of {BACKENDS + ('layer',)}")
+
+
 def raw_physics_rate(
     num_envs: int,
     stairs: bool = False,
@@ -130,36 +148,50 @@ def raw_physics_rate(
     **sim_kwargs,
 ) -> float:
     """Control steps per second (robots x control steps / s) of bare physics."""
-    if backend not in BACKENDS:
-        raise ValueError(f"backend must be one of {BACKENDS}")
-    sim = make_workload(num_envs, stairs, seed=seed, nthread=nthread, **sim_kwargs)
-    ctrl = gait_controls(sim, num_steps, seed)
-    if backend == "batch":
-        run = lambda: _run_batch(sim, ctrl)  # noqa: E731
-    elif backend == "rollout":
-        run = lambda r=_RolloutRunner(sim, sim.nthread): r.run(ctrl)  # noqa: E731
-    else:
-        run = lambda r=_ThreadRunner(sim, sim.nthread): r.run(ctrl)  # noqa: E731
-    run()  # warm up (caches, thread pools); the robots move on, as in a long run
-    best = 0.0
+    return compare_rates(num_envs, stairs, (backend,), nthread=nthread, num_steps=num_steps,
+                         repeats=repeats, seed=seed, **sim_kwargs)[backend]
+
+
+def compare_rates(
+    num_envs: int,
+    stairs: bool,
+    backends: tuple[str, ...],
+    *,
+    nthread: int | None = None,
+    num_steps: int = 80,
+    repeats: int = 3,
+    seed: int = 0,
+    setup=None,
+    cpu_rates: dict | None = None,
+    **sim_kwargs,
+) -> dict[str, float]:
+    """Best-of-`repeats` rates of several backends on identical workloads, timed in
+    interleaved rounds so that each sees the same share of a busy machine's load.
+    `setup(sim)` may adjust each sim (e.g. model options) before its runner is built."""
+    runners, ctrl = {}, None
+    for backend in backends:
+        sim = make_workload(num_envs, stairs, seed=seed, nthread=nthread, **sim_kwargs)
+        if setup is not None:
+            setup(sim)
+        ctrl = gait_controls(sim, num_steps, seed) if ctrl is None else ctrl
+        runners[backend] = make_runner(backend, sim)
+        runners[backend](ctrl)  # warm up (caches, thread pools); the robots move on
+    return _timed_rounds(runners, ctrl, num_envs * num_steps, repeats, cpu_rates)
+
+
+def _timed_rounds(runners: dict, ctrl: np.ndarray, work: int, repeats: int, cpu_rates: dict | None) -> dict:
+    """Best wall-clock rate of each runner over interleaved rounds; with `cpu_rates`, also
+    fill it with work per CPU-second of this process (all threads), the figure that a
+    busy shared machine disturbs least."""
+    best = dict.fromkeys(runners, 0.0)
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        run()
-        best = max(best, num_envs * num_steps / (time.perf_counter() - t0))
-    return best
-
-
-def layer_rate(num_envs: int, stairs: bool = False, num_steps: int = 80, repeats: int = 3, **sim_kwargs) -> float:
-    """Control steps/s through BatchedSim.step (its numpy bookkeeping included)."""
-    sim = make_workload(num_envs, stairs, **sim_kwargs)
-    ctrl = gait_controls(sim, num_steps)
-    best = 0.0
-    for rep in range(repeats + 1):
-        t0 = time.perf_counter()
-        for u in ctrl:
-            sim.step(u)
-        if rep:
-            best = max(best, num_envs * num_steps / (time.perf_counter() - t0))
+        for name, run in runners.items():
+            t0, c0 = time.perf_counter(), time.process_time()
+            run(ctrl)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            best[name] = max(best[name], work / wall)
+            if cpu_rates is not None:
+                cpu_rates[name] = max(cpu_rates.get(name, 0.0), work / max(cpu, 1e-9))
     return best
 
 
@@ -173,22 +205,6 @@ CONTACT_VARIANTS = {
 }
 
 
-def _contact_rate(num_envs: int, stairs: bool, variant: dict, nthread: int | None) -> float:
-    kwargs = dict(variant)
-    noslip = kwargs.pop("noslip", None)
-    sim = make_workload(num_envs, stairs, nthread=nthread, **kwargs)
-    if noslip is not None:
-        sim._batch.expand("opt.noslip_iterations")[:] = noslip  # noqa: SLF001
-    ctrl = gait_controls(sim, 80)
-    _run_batch(sim, ctrl)
-    best = 0.0
-    for _ in range(3):
-        t0 = time.perf_counter()
-        _run_batch(sim, ctrl)
-        best = max(best, num_envs * 80 / (time.perf_counter() - t0))
-    return best
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--backends", action="store_true", help="compare rollout, batch and a thread pool")
@@ -196,28 +212,49 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--num-envs", type=int, nargs="+", default=[16, 64, 256])
     p.add_argument("--nthread", type=int, default=None, help="threads (default: the CPUs available)")
     p.add_argument("--control-dt", type=float, default=0.025)
+    p.add_argument("--repeats", type=int, default=5, help="timed rounds; the best counts")
     args = p.parse_args(argv)
     physics_steps = round(args.control_dt / 0.005)
     print(f"control_dt {args.control_dt} s, physics_dt 0.005 s, {physics_steps} substeps; "
           f"rates in control steps/s (x{physics_steps} = physics steps/s)")
-    if args.contacts:
+    if args.contacts:  # every variant on the batch backend, interleaved per (terrain, N)
         for stairs in (False, True):
-            for name, variant in CONTACT_VARIANTS.items():
-                for n in args.num_envs:
-                    r = _contact_rate(n, stairs, variant, args.nthread)
-                    print(f"{'stairs' if stairs else 'flat':6s} N={n:4d}  {name:45s} {r:9.0f}")
+            for n in args.num_envs:
+                rates = {}
+                for name, variant in CONTACT_VARIANTS.items():
+                    kwargs = dict(variant)
+                    noslip = kwargs.pop("noslip", None)
+                    setup = None if noslip is None else (
+                        lambda sim, k=noslip: sim._batch.expand("opt.noslip_iterations").__setitem__(..., k))
+                    rates[name] = (kwargs, setup)
+                cpu: dict = {}
+                measured = _compare_variants(n, stairs, rates, args, cpu)
+                for name, r in measured.items():
+                    print(f"{'stairs' if stairs else 'flat':6s} N={n:4d}  {name:48s} wall {r:8.0f}"
+                          f"  per CPU-s {cpu[name]:8.0f}", flush=True)
         return 0
-    backends = BACKENDS if args.backends else ("rollout",)
+    backends = BACKENDS + ("layer",) if args.backends else ("rollout",)
     for stairs in (False, True):
         for n in args.num_envs:
-            cells = []
-            for backend in backends:
-                r = raw_physics_rate(n, stairs, backend=backend, nthread=args.nthread, control_dt=args.control_dt)
-                cells.append(f"{backend} {r:8.0f}")
-            if args.backends:
-                cells.append(f"BatchedSim.step {layer_rate(n, stairs, nthread=args.nthread, control_dt=args.control_dt):8.0f}")
-            print(f"{'stairs' if stairs else 'flat':6s} N={n:4d}  " + "  ".join(cells))
+            cpu: dict = {}
+            rates = compare_rates(n, stairs, backends, nthread=args.nthread, repeats=args.repeats,
+                                  control_dt=args.control_dt, cpu_rates=cpu)
+            cells = "  ".join(f"{b} {r:7.0f} ({cpu[b]:7.0f}/CPU-s)" for b, r in rates.items())
+            print(f"{'stairs' if stairs else 'flat':6s} N={n:4d}  {cells}", flush=True)
     return 0
+
+
+def _compare_variants(n: int, stairs: bool, variants: dict, args, cpu_rates: dict) -> dict[str, float]:
+    """Like compare_rates, across model variants (batch backend), interleaved."""
+    runners, ctrl = {}, None
+    for name, (kwargs, setup) in variants.items():
+        sim = make_workload(n, stairs, nthread=args.nthread, control_dt=args.control_dt, **kwargs)
+        if setup is not None:
+            setup(sim)
+        ctrl = gait_controls(sim, 80) if ctrl is None else ctrl
+        runners[name] = make_runner("batch", sim)
+        runners[name](ctrl)
+    return _timed_rounds(runners, ctrl, n * 80, args.repeats, cpu_rates)
 
 
 if __name__ == "__main__":

@@ -50,7 +50,9 @@ def run(args: argparse.Namespace) -> int:
           + (f", {summary['frames_this_session']} this session in "
              f"{summary['wall_s_this_session']:.1f} s = {fps:.0f} frames/s" if fps else ""))
     print(f"time split: simulation {split['sim_s']}%, policy {split['policy_s']}%, "
-          f"updates {split['update_s']}%  ({summary['time_split_s']})")
+          f"updates {split['update_s']}%  ({summary['time_split_s']})"
+          + ("  [worker processes: policy time is inside simulation]"
+             if summary.get("processes", 1) > 1 else ""))
     print(f"checkpoint: {out / 'latest.pt'}   logs: {out / 'progress.csv'}, {out / 'tb'}")
     if "interrupted" in summary:
         return 130

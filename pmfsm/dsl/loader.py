@@ -130,3 +130,15 @@ def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = ()) -> Che
             result.reflexes.append(rspec)
     result.diagnostics += validate.check_reflex_set(result.reflexes)
     return result
+
+
+def check_text(text: str, suffix: str = ".fsm", file: str = "<spec>") -> Checked:
+    """Check spec text without files: no includes are followed (for tests and tools)."""
+    result = Checked(spec=None, sources={file: text})
+    spec, result.diagnostics = parse_text(text, file, suffix)
+    result.spec = spec
+    if isinstance(spec, ir.GaitSpec):
+        result.diagnostics += validate.check_gait(spec, file)
+    elif isinstance(spec, ir.ReflexSpec):
+        result.diagnostics += validate.check_reflex(spec, file)
+    return result

@@ -9,7 +9,7 @@ shape of the YAML form. A syntax error becomes one E001 diagnostic at the offend
 from __future__ import annotations
 
 import difflib
-import json
+import re
 from pathlib import Path
 
 from lark import Lark, Token, Tree
@@ -151,7 +151,8 @@ def scalar(item: Token | Tree) -> Scalar:
         number = float(value) if any(c in value for c in ".eE") else int(value)
         return Scalar(number, tok_span(value), value.value)
     if item.data == "string":
-        return Scalar(json.loads(value.value), tok_span(value), value.value,
+        inner = re.sub(r'\\(["\\])', r"\1", value.value[1:-1])  # escapes: \" and \\ only
+        return Scalar(inner, tok_span(value), value.value,
                       text_column=value.column + 1)
     raise AssertionError(item.data)
 

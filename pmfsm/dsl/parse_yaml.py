@@ -19,7 +19,10 @@ def _span(node: yaml.Node) -> Span:
 
 
 def parse(text: str, file: str = "") -> tuple[Node | None, list[Diagnostic]]:
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = yaml.SafeLoader(text)
+    except yaml.reader.ReaderError as err:  # a character YAML does not allow
+        return None, [_reader_error(err, text, file)]
     try:
         root = loader.get_single_node()
         if root is None:
@@ -31,10 +34,20 @@ def parse(text: str, file: str = "") -> tuple[Node | None, list[Diagnostic]]:
         problem = err.problem or err.context or "invalid YAML"
         hint = f"while {err.context}" if err.context and err.problem else None
         return None, [Diagnostic("E002", problem, file, span, hint)]
-    except yaml.YAMLError as err:  # e.g. a reader error: bad characters
+    except yaml.reader.ReaderError as err:
+        return None, [_reader_error(err, text, file)]
+    except yaml.YAMLError as err:
         return None, [Diagnostic("E002", str(err).splitlines()[0], file, Span(1, 1))]
     finally:
         loader.dispose()
+
+
+def _reader_error(err: yaml.reader.ReaderError, text: str, file: str) -> Diagnostic:
+    before = text[: err.position]
+    line = before.count("\n") + 1
+    column = len(before) - (before.rfind("\n") + 1) + 1
+    return Diagnostic("E002", f"the character {err.character!r} is not allowed in YAML", file,
+                      Span(line, column), "remove it, or quote it as an escape in a string")
 
 
 def _convert(node: yaml.Node, loader: yaml.SafeLoader, open_nodes: set[int]) -> Node:

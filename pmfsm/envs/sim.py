@@ -89,6 +89,8 @@ class BatchedSim:
         self.blowups = 0  # robots found unstable since construction
         self._kinematics = None
         self._renderer: mujoco.Renderer | None = None
+        self._render_model: mujoco.MjModel | None = None
+        self._render_data: mujoco.MjData | None = None
         self.reset(np.ones(self.num_envs, dtype=bool), np.random.default_rng(0))
 
     # ------------------------------------------------------------------ reset / step
@@ -235,8 +237,12 @@ class BatchedSim:
     # ------------------------------------------------------------------ rendering
     def render(self, index: int, width: int = 640, height: int = 480, camera: str | int | None = "track") -> np.ndarray:
         """[H, W, 3] uint8 offscreen image of robot `index` with its own course."""
-        model = self._batch.get_model(index)
-        data = self._batch.get_data(index)
+        # one model and data reused across frames, overwritten with robot `index`'s
+        if self._render_model is None:
+            self._render_model = self._batch.get_model(index)
+            self._render_data = mujoco.MjData(self._render_model)
+        model = self._batch.get_model(index, self._render_model)
+        data = self._batch.get_data(index, self._render_data)
         mujoco.mj_forward(model, data)
         r = self._renderer
         if r is None or r.width != width or r.height != height:

@@ -77,6 +77,35 @@ def _normalize(expr) -> Node:
     raise ValueError(f"unknown expression operator {op!r}")
 
 
+def _affine(node: Node) -> list[float] | None:
+    """[c0, c_f, c_A, c_h] if node == c0 + c_f·f + c_A·A + c_h·h, else None."""
+    kind = node[0]
+    if kind == "num":
+        return [node[1], 0.0, 0.0, 0.0]
+    if kind == "var":
+        out = [0.0] * 4
+        out[1 + VAR_INDEX[node[1]]] = 1.0
+        return out
+    if kind == "neg":
+        inner = _affine(node[1])
+        return None if inner is None else [-c for c in inner]
+    if kind in ("add", "sub", "mul", "div"):
+        a, b = _affine(node[1]), _affine(node[2])
+        if a is None or b is None:
+            return None
+        if kind == "add":
+            return [x + y for x, y in zip(a, b)]
+        if kind == "sub":
+            return [x - y for x, y in zip(a, b)]
+        a_const, b_const = not any(a[1:]), not any(b[1:])
+        if kind == "mul" and (a_const or b_const):
+            scale, other = (a[0], b) if a_const else (b[0], a)
+            return [scale * c for c in other]
+        if kind == "div" and b_const and b[0] != 0.0:
+            return [c / b[0] for c in a]
+    return None
+
+
 def _skeleton(node: Node, consts: list[float]) -> Node:
     """The node with its numbers replaced by ("#",), appending them to `consts` in order."""
     if node[0] == "num":
@@ -127,36 +156,45 @@ def _build(skel: Node, counter: list[int]) -> Evaluator:
 
 
 class ExprBank:
-    """M expressions of (f, A, h), evaluated together: `bank(rho [N,3]) -> [N, M]`."""
+    """M expressions of (f, A, h), evaluated together: `bank(rho [N,3]) -> [N, M]`.
+
+    Affine expressions (the usual case: poses like 0.9 - 0.5·A) are evaluated all at once
+    as one matrix product rho @ W + c; the others per skeleton group."""
 
     def __init__(self, exprs: list, device: torch.device | str | None = None, dtype=torch.float32):
         self.size = len(exprs)
+        affine_members: list[int] = []
+        affine_rows: list[list[float]] = []
         groups: dict[Node, tuple[list[int], list[list[float]]]] = {}
         for i, expr in enumerate(exprs):
+            node = _normalize(expr)
+            coefficients = _affine(node)
+            if coefficients is not None:
+                affine_members.append(i)
+                affine_rows.append(coefficients)
+                continue
             consts: list[float] = []
-            skel = _skeleton(_normalize(expr), consts)
+            skel = _skeleton(node, consts)
             members, table = groups.setdefault(skel, ([], []))
             members.append(i)
             table.append(consts)
-        # order: the numbers-only group first (one column per constant expression)
+        order: list[int] = list(affine_members)
+        self._affine: tuple[torch.Tensor, torch.Tensor] | None = None
+        if affine_members:
+            w = torch.tensor(affine_rows, dtype=dtype, device=device).T.contiguous()  # [4, M_a]
+            self._affine = (w[0].contiguous(), w[1:].contiguous())  # bias [M_a], weight [3, M_a]
         self._groups: list[tuple[Evaluator, torch.Tensor]] = []
-        order: list[int] = []
-        self._constant: torch.Tensor | None = None
         for skel, (members, table) in groups.items():
             consts = torch.tensor(table, dtype=dtype, device=device).T.contiguous()  # [K, M_g]
-            if skel == ("#",):
-                self._constant = consts[0].unsqueeze(0)  # [1, M_g]
-                order = members + order
-            else:
-                self._groups.append((_build(skel, [0]), consts))
-                order += members
+            self._groups.append((_build(skel, [0]), consts))
+            order += members
         # position of expression i in the concatenated output
         self._perm = torch.argsort(torch.tensor(order, dtype=torch.long)).to(device)
         self._identity = order == list(range(self.size))
 
     def __call__(self, rho: torch.Tensor) -> torch.Tensor:
         n = rho.shape[0]
-        parts = [] if self._constant is None else [self._constant.expand(n, -1)]
+        parts = [] if self._affine is None else [torch.addmm(self._affine[0], rho, self._affine[1])]
         for fn, consts in self._groups:
             parts.append(torch.as_tensor(fn(rho, consts)).expand(n, consts.shape[1]))
         out = parts[0] if len(parts) == 1 else torch.cat(parts, dim=1)

@@ -16,18 +16,18 @@ CEIL_SLACK = 1e-4
 
 
 def ideal_cycle_steps(f: torch.Tensor, dt: float) -> torch.Tensor:
-    """T = ⌈1/(f·dt)⌉ (float tensor, same shape as f, f in Hz, dt in s); f <= 0 is treated
-    as a tiny positive frequency (an enormous T: the state just waits)."""
-    return torch.ceil(1.0 / (f.clamp_min(1e-6) * dt) - CEIL_SLACK).clamp_min(1.0)
+    """T = ⌈1/(f·dt)⌉ (float tensor shaped like f; f in Hz, dt in s), at least 1.
+    f = 0 gives T = inf: the FSM never times out and the interpolation stands still."""
+    return f.reciprocal().mul_(1.0 / dt).sub_(CEIL_SLACK).ceil_().clamp_min_(1.0)
 
 
-def interpolation_steps(T: torch.Tensor, d: torch.Tensor) -> torch.Tensor:
-    """n = max(1, ⌊T·d + 0.5⌋), broadcast."""
-    return torch.floor(T * d + 0.5).clamp_min(1.0)
+def inverse_steps(T: torch.Tensor, d: torch.Tensor) -> torch.Tensor:
+    """1/n with n = max(1, ⌊T·d + 0.5⌋), broadcast (T [N, 1] and d [3] -> [N, 3])."""
+    return torch.mul(T, d).add_(0.5).floor_().clamp_min_(1.0).reciprocal_()
 
 
-def gain(distance: torch.Tensor, n: torch.Tensor, tolerance: float) -> torch.Tensor:
-    """K = 1 - (δ/|Δe|)^(1/n), clamped to [0, 1], 1 where |Δe| <= δ (no division by 0)."""
-    ratio = tolerance / distance.clamp_min(tolerance)  # in (0, 1]; 1 where |Δe| <= δ
-    k = 1.0 - torch.pow(ratio, 1.0 / n)
-    return torch.where(distance <= tolerance, torch.ones_like(k), k.clamp(0.0, 1.0))
+def gain(distance: torch.Tensor, inv_n: torch.Tensor, tolerance: float) -> torch.Tensor:
+    """K = 1 - (δ/|Δe|)^(1/n) in [0, 1], and 1 where |Δe| <= δ (|Δe| = 0 included)."""
+    ratio = distance.reciprocal().mul_(tolerance)  # δ/|Δe|, inf at 0
+    ratio.masked_fill_(ratio >= 1.0, 0.0)  # within tolerance: 0^(1/n) = 0, so K = 1
+    return torch.pow(ratio, inv_n).neg_().add_(1.0)

@@ -1,13 +1,16 @@
 """Target poses of every leg in every sub-automaton state, for a batch, from the spec.
 
-`PoseTable(compiled, kinematics)` compiles the 2·L·3 pose expressions into one `ExprBank`.
-`targets(rho, lift_offset, hip_offset)` returns the (hip, knee) target of every leg in every
-sub-state, [N, L, 3, 2] rad, clamped to the joint limits:
+`PoseTable(compiled, kinematics)` compiles the 2·L·3 pose expressions once into one
+`ExprBank`. `targets(rho, lift_offset, hip_offset)` returns the (hip, knee) target of every
+leg in every sub-state, [N, L, 3, 2] rad, clamped to the joint limits:
   * (hip, knee) poses are used as given; (hip, lift) poses solve the knee through the leg's
-    kinematics with the hip fixed (lift = foot height above the nominal depth, m);
+    kinematics with the hip fixed (lift = foot height above the nominal depth H_nom, m):
+        κ = −acos(clamp((−z − l1·cos θ)/l2, −1, 1)) − θ,   z = −H_nom + lift;
+    the bank evaluates −z/l2 = (H_nom − lift)/l2 directly (affine in lift, so it folds into
+    the bank's one matrix product), leaving cos, acos and three cheap ops per step;
   * reflex modifiers: the hip offset (rad) is added to the hip; a non-zero lift offset (m)
-    moves the foot up (knee re-solved at the modified hip; for a (hip, knee) pose the foot
-    height is first computed from the pose by forward kinematics).
+    raises the foot (knee re-solved at the modified hip; for a (hip, knee) pose the foot
+    height is first found from the pose by forward kinematics).
 """
 from __future__ import annotations
 
@@ -22,29 +25,33 @@ from pmfsm.runtime.kinematics import HIP, KNEE, LegKinematics
 class PoseTable:
     def __init__(self, compiled: CompiledFSM, kinematics: LegKinematics, device=None):
         legs = list(compiled.legs)
+        self.kin = kinematics.to(device)
+        depth = self.kin.nominal_depth().tolist()  # H_nom per leg, m
+        l1, l2 = self.kin.thigh, self.kin.calf
         hips, seconds, is_lift = [], [], []
-        for leg in legs:
+        for leg, leg_depth in zip(legs, depth):
             by_sub = compiled.poses.get(leg, {})
             row = []
             for sub in SUB_STATES:
                 pose = by_sub.get(sub)
+                where = compiled.source or compiled.gait
                 if pose is None:
-                    raise UserError(f"{compiled.source or compiled.gait}: leg {leg} has no {sub} pose")
+                    raise UserError(f"{where}: leg {leg} has no {sub} pose")
                 if (pose.knee is None) == (pose.lift is None):
-                    raise UserError(
-                        f"{compiled.source or compiled.gait}: the {sub} pose of leg {leg} must set "
-                        "exactly one of knee and lift"
-                    )
+                    raise UserError(f"{where}: the {sub} pose of leg {leg} must set exactly one of knee and lift")
                 hips.append(pose.hip)
-                seconds.append(pose.lift if pose.lift is not None else pose.knee)
+                if pose.lift is not None:  # -z/l2 = (H_nom - lift)/l2
+                    seconds.append(["div", ["sub", ["num", leg_depth], pose.lift], ["num", l2]])
+                else:
+                    seconds.append(pose.knee)
                 row.append(pose.lift is not None)
             is_lift.append(row)
         self.num_legs = len(legs)
         self.bank = ExprBank(hips + seconds, device=device)
         self.is_lift = torch.tensor(is_lift, dtype=torch.bool, device=device)  # [L, 3]
         self.all_lift = bool(self.is_lift.all())
-        self.kin = kinematics.to(device)
-        self.depth = self.kin.nominal_depth().view(-1, 1)  # [L, 1] m
+        self.ratio = l1 / l2
+        self.inv_calf = 1.0 / l2
         # joint limits of (hip, knee), broadcast against [N, L, 3, 2]
         self.lower = self.kin.lower[:, HIP : KNEE + 1].reshape(1, -1, 1, 2).contiguous()
         self.upper = self.kin.upper[:, HIP : KNEE + 1].reshape(1, -1, 1, 2).contiguous()
@@ -53,16 +60,18 @@ class PoseTable:
         """rho [N, 3] (f, A, h); offsets [N, L] or None -> [N, L, 3, 2] (hip, knee) rad."""
         n, L = rho.shape[0], self.num_legs
         values = self.bank(rho)  # [N, 2·L·3]
-        hip0 = values[:, : L * 3].reshape(n, L, 3)
-        second = values[:, L * 3 :].reshape(n, L, 3)  # lift (m) or knee (rad)
+        hip0 = values[:, : L * 3].view(n, L, 3)
+        second = values[:, L * 3 :].view(n, L, 3)  # -z/l2 for lift poses, knee for knee poses
         hip = hip0 if hip_offset is None else hip0 + hip_offset.unsqueeze(-1)
         if self.all_lift:
-            z = second - self.depth
-        else:
-            z = torch.where(self.is_lift, second - self.depth, self.kin.foot_z(hip0, second))
-        if lift_offset is not None:
-            z = z + lift_offset.unsqueeze(-1)
-        knee = self.kin.knee_for_z(hip, z)
+            depth_term = second
+        else:  # -z/l2 of a knee pose by forward kinematics: (l1 cos θ + l2 cos(θ+κ))/l2
+            fk = torch.add(torch.cos(hip0 + second), torch.cos(hip0), alpha=self.ratio)
+            depth_term = torch.where(self.is_lift, second, fk)
+        if lift_offset is not None:  # foot higher by the offset: -z/l2 smaller by offset/l2
+            depth_term = torch.add(depth_term, lift_offset.unsqueeze(-1), alpha=-self.inv_calf)
+        cos_rel = torch.add(depth_term, torch.cos(hip), alpha=-self.ratio).clamp_(-1.0, 1.0)
+        knee = torch.neg(torch.acos(cos_rel)).sub_(hip)
         if not self.all_lift:
             keep = ~self.is_lift if lift_offset is None else ~self.is_lift & (lift_offset.unsqueeze(-1) == 0)
             knee = torch.where(keep, second, knee)

@@ -1,14 +1,22 @@
 """Reflexes as data: tensor tables built once from a CompiledFSM's `reflexes`.
 
-Indices: R reflexes (sorted by code, so a lower index is a lower code and wins ties),
-S = the most steps any reflex has, A = the most actions any step has, L legs. Every
-(reflex, step) pair is flattened to one row `r * S + s` of the per-step tables so a batch
-of robots, each in its own reflex and step, gathers its row with one index op.
+A robot's reflex situation is one integer, its *row*: 0 = no reflex, 1 + r·S + s = step s
+of reflex r (reflexes sorted by code, so a lower r is a lower code and wins ties; S = the
+most steps any reflex has). Per-row tables say how the step exits and what follows it.
 
-An action changes the *modifiers* of the legs it selects: a foot-lift offset (m), a hip
-offset (rad), "use the retraction pose instead of the current one", "hold the target it
-had when the step began". Modifiers accumulate over the steps of one reflex and are
-cleared when the reflex ends. See docs/runtime.md.
+What a step does to the legs depends only on (row, FSM state, the leg that fired): the FSM
+state is frozen while a reflex runs and "self" is fixed when it fires. So the *cumulative*
+modifiers of every step (the sum of its own and its earlier steps' actions) are tabulated
+once per key = (row·S_fsm + state)·L + self_leg, and a batch of robots, each in its own
+reflex, step, state and trigger leg, reads its modifiers with one index op.
+
+Modifiers per leg (column of `modifiers` [K, L, 4]):
+  0 foot lift offset (m, + = foot higher: "lift", "bend", "lower_torso"; − = "extend"),
+  1 hip offset (rad, "swing"),
+  2 retract: 1 = aim at the leg's retraction (s2) pose instead of its current one,
+  3 hold: 1 = keep the target the leg had when the holding step began.
+"lower_torso" applies to the selected legs that are in support; every other action
+applies to all the legs its selector picks. Modifiers vanish when the reflex ends.
 """
 from __future__ import annotations
 
@@ -16,121 +24,137 @@ from dataclasses import dataclass
 
 import torch
 
-from pmfsm.dsl.compiled import SUB_STATE_CODE, CompiledFSM
+from pmfsm.dsl.compiled import CompiledFSM
 
-SELECTOR_KINDS = ("self", "others", "swing", "stance", "all")  # "legs" is the fixed mask
-EVENTS = ("contact", "no_contact")
-WHEN = ("before_targets", "at_targets", "any")
-STEP_EXITS = ("targets_reached", "contact", "steps")
-RESUMES = ("retry", "next", "continue")
-# per action kind: (lift coefficient: m of foot lift per unit amount, hip coefficient,
-# retract, hold, only support legs)
-ACTION_EFFECTS = {
-    "lift": (1.0, 0.0, 0.0, 0.0, False),
-    "extend": (-1.0, 0.0, 0.0, 0.0, False),
-    "bend": (1.0, 0.0, 0.0, 0.0, False),
-    "lower_torso": (1.0, 0.0, 0.0, 0.0, True),
-    "swing": (0.0, 1.0, 0.0, 0.0, False),
-    "retract": (0.0, 0.0, 1.0, 0.0, False),
-    "hold": (0.0, 0.0, 0.0, 1.0, False),
+# rows of the per-leg condition stack built each step (see FSMExecutor._reflex_update)
+CONDITIONS = ("contact_after_lift_off", "no_contact", "reached", "not_reached", "always")
+EVENT_ROW = {"contact": 0, "no_contact": 1}
+WHEN_ROW = {"at_targets": 2, "before_targets": 3, "any": 4}
+LIFT, HIP, RETRACT, HOLD = range(4)  # columns of the modifiers
+ACTION_EFFECTS = {  # kind -> (lift coef per unit amount, hip coef, retract, hold)
+    "lift": (1.0, 0.0, 0.0, 0.0),
+    "extend": (-1.0, 0.0, 0.0, 0.0),
+    "bend": (1.0, 0.0, 0.0, 0.0),
+    "lower_torso": (1.0, 0.0, 0.0, 0.0),
+    "swing": (0.0, 1.0, 0.0, 0.0),
+    "retract": (0.0, 0.0, 1.0, 0.0),
+    "hold": (0.0, 0.0, 0.0, 1.0),
 }
-EFFECTS = 4  # columns of `effect`: lift (m), hip (rad), retract (flag), hold (flag)
+
+
+def _selected(selector, legs, self_leg, swing) -> list[bool]:
+    """Which legs a selector picks, given the leg that fired and the state's swing legs."""
+    out = []
+    for leg in legs:
+        me = leg == self_leg
+        out.append({
+            "self": me,
+            "others": not me,
+            "swing": leg in swing and not me,
+            "stance": leg not in swing and not me,
+            "all": True,
+            "legs": leg in selector.legs,
+        }[selector.kind])
+    return out
 
 
 @dataclass
 class ReflexTables:
-    """All reflex data as tensors (see the module docstring for R, S, A, L)."""
-
     count: int  # R
     max_steps: int  # S
-    codes: torch.Tensor  # [R+1] float, codes[0] = 0 (no reflex), codes[1 + r] = code of r
-    trigger_sub: torch.Tensor  # [R] long: sub-state the leg must be in
-    trigger_event: torch.Tensor  # [R] long: index into EVENTS
-    trigger_when: torch.Tensor  # [R] long: index into WHEN
-    resume: torch.Tensor  # [R] long: index into RESUMES
-    num_steps: torch.Tensor  # [R] long
-    step_exit: torch.Tensor  # [R*S] long: index into STEP_EXITS
-    step_limit: torch.Tensor  # [R*S] float: the step's `steps` (0 = default timeout)
-    selector: torch.Tensor  # [R*S, A, 5] float: one-hot over SELECTOR_KINDS
-    fixed_legs: torch.Tensor  # [R*S, A, L] bool: legs of a "legs" selector
-    support_only: torch.Tensor  # [R*S, A] bool: the action applies to support legs only
-    effect: torch.Tensor  # [R*S, A, 4] float: lift coef*amount, hip coef*amount, retract, hold
+    # triggers
+    event_row: torch.Tensor  # [R] long: row of CONDITIONS for the event
+    when_row: torch.Tensor  # [R] long: row of CONDITIONS for the timing
+    match: torch.Tensor  # [S_fsm, R·L] bool: in this FSM state the leg is in the trigger's sub-state
+    first_row: torch.Tensor  # [R·L] long: the row of step 0 of the reflex
+    fired_leg: torch.Tensor  # [R·L] long: the leg
+    # per row [Q = 1 + R·S]
+    exit_targets: torch.Tensor  # bool: exits when every leg the step moves reached its target
+    exit_contact: torch.Tensor  # bool: exits when the leg that fired touches down
+    limit: torch.Tensor  # float: steps field; exits after it (0: default timeout)
+    has_limit: torch.Tensor  # bool
+    next_row: torch.Tensor  # long: the row after this step (0 after the last step)
+    end_retry: torch.Tensor  # bool: last step, resume = retry (re-enter the FSM state)
+    end_next: torch.Tensor  # bool: last step, resume = next (go to the successor state)
+    code: torch.Tensor  # float: observed reflex code (0 for row 0)
+    # per key [K = Q·S_fsm·L]
+    modifiers: torch.Tensor  # [K, L, 4] float, cumulative over the reflex's steps so far
+    moved: torch.Tensor  # [K, L] bool: legs this step's actions select
+    hold_start: torch.Tensor  # [K, L] bool: this step (not an earlier one) holds the leg
+    uses_lift: bool
+    uses_hip: bool
+    uses_retract: bool
+    uses_hold: bool
 
     @classmethod
     def build(cls, compiled: CompiledFSM, device=None) -> "ReflexTables":
-        legs = list(compiled.legs)
+        legs, states = list(compiled.legs), compiled.states
         reflexes = sorted(compiled.reflexes, key=lambda r: r.code)
-        R = len(reflexes)
+        R, L, F = len(reflexes), len(legs), len(states)
         S = max([len(r.steps) for r in reflexes] + [1])
-        A = max([len(st.actions) for r in reflexes for st in r.steps] + [1])
-        L = len(legs)
-        step_exit = torch.zeros(R * S, dtype=torch.long)
-        step_limit = torch.zeros(R * S)
-        selector = torch.zeros(R * S, A, len(SELECTOR_KINDS))
-        fixed = torch.zeros(R * S, A, L, dtype=torch.bool)
-        support_only = torch.zeros(R * S, A, dtype=torch.bool)
-        effect = torch.zeros(R * S, A, EFFECTS)
+        Q = 1 + R * S
+        exit_targets, exit_contact = [False] * Q, [False] * Q
+        limit, next_row, code = [0.0] * Q, [0] * Q, [0.0] * Q
+        end_retry, end_next = [False] * Q, [False] * Q
+        modifiers = torch.zeros(Q, F, L, L, 4)  # [row, state, self leg, leg, column]
+        moved = torch.zeros(Q, F, L, L, dtype=torch.bool)
+        hold_start = torch.zeros(Q, F, L, L, dtype=torch.bool)
         for r, reflex in enumerate(reflexes):
             if not reflex.steps:
                 raise ValueError(f"reflex {reflex.id!r} has no steps")
             for s, step in enumerate(reflex.steps):
-                row = r * S + s
-                step_exit[row] = STEP_EXITS.index(step.exit)
-                step_limit[row] = float(step.steps)
-                for a, action in enumerate(step.actions):
-                    kind = action.selector.kind
-                    if kind == "legs":
-                        for leg in action.selector.legs:
-                            fixed[row, a, legs.index(leg)] = True
-                    else:
-                        selector[row, a, SELECTOR_KINDS.index(kind)] = 1.0
-                    lift, hip, retract, hold, only_support = ACTION_EFFECTS[action.kind]
-                    effect[row, a] = torch.tensor(
-                        [lift * action.amount, hip * action.amount, retract, hold]
-                    )
-                    support_only[row, a] = only_support
-        long = lambda values: torch.tensor(values, dtype=torch.long, device=device)
+                q = 1 + r * S + s
+                exit_targets[q] = step.exit == "targets_reached"
+                exit_contact[q] = step.exit == "contact"
+                last = s == len(reflex.steps) - 1
+                limit[q], next_row[q] = float(step.steps), 0 if last else q + 1
+                end_retry[q] = last and reflex.resume == "retry"
+                end_next[q] = last and reflex.resume == "next"
+                code[q] = float(reflex.code)
+                for j, state in enumerate(states):
+                    swing = set(state.swing_legs)
+                    for me, self_leg in enumerate(legs):
+                        cumulative = modifiers[q - 1, j, me].clone() if s > 0 else torch.zeros(L, 4)
+                        for action in step.actions:
+                            picked = _selected(action.selector, legs, self_leg, swing)
+                            lift, hip, ret, hold = ACTION_EFFECTS[action.kind]
+                            for i, leg in enumerate(legs):
+                                if not picked[i] or (action.kind == "lower_torso" and leg in swing):
+                                    continue
+                                moved[q, j, me, i] = True
+                                cumulative[i, LIFT] += lift * action.amount
+                                cumulative[i, HIP] += hip * action.amount
+                                cumulative[i, RETRACT] = max(cumulative[i, RETRACT], ret)
+                                cumulative[i, HOLD] = max(cumulative[i, HOLD], hold)
+                                hold_start[q, j, me, i] |= bool(hold)
+                        modifiers[q, j, me] = cumulative
+        match = torch.tensor([
+            [states[j].phases[leg] == reflex.trigger.state for reflex in reflexes for leg in legs]
+            for j in range(F)
+        ], dtype=torch.bool).view(F, R * L)
+        dev = lambda x, dtype=None: torch.tensor(x, dtype=dtype, device=device)  # noqa: E731
         return cls(
             count=R,
             max_steps=S,
-            codes=torch.tensor([0.0] + [float(r.code) for r in reflexes], device=device),
-            trigger_sub=long([SUB_STATE_CODE[r.trigger.state] for r in reflexes]),
-            trigger_event=long([EVENTS.index(r.trigger.event) for r in reflexes]),
-            trigger_when=long([WHEN.index(r.trigger.when) for r in reflexes]),
-            resume=long([RESUMES.index(r.resume) for r in reflexes]),
-            num_steps=long([len(r.steps) for r in reflexes]),
-            step_exit=step_exit.to(device),
-            step_limit=step_limit.to(device),
-            selector=selector.to(device),
-            fixed_legs=fixed.to(device),
-            support_only=support_only.to(device),
-            effect=effect.to(device),
+            event_row=dev([EVENT_ROW[r.trigger.event] for r in reflexes], torch.long),
+            when_row=dev([WHEN_ROW[r.trigger.when] for r in reflexes], torch.long),
+            match=match.to(device),
+            first_row=dev([1 + r * S for r in range(R) for _ in legs], torch.long),
+            fired_leg=dev([i for _ in range(R) for i in range(L)], torch.long),
+            exit_targets=dev(exit_targets, torch.bool),
+            exit_contact=dev(exit_contact, torch.bool),
+            limit=dev(limit, torch.float32),
+            has_limit=dev([x > 0 for x in limit], torch.bool),
+            next_row=dev(next_row, torch.long),
+            end_retry=dev(end_retry, torch.bool),
+            end_next=dev(end_next, torch.bool),
+            code=dev(code, torch.float32),
+            modifiers=modifiers.view(Q * F * L, L, 4).to(device),
+            moved=moved.view(Q * F * L, L).to(device),
+            hold_start=hold_start.view(Q * F * L, L).to(device),
+            uses_lift=bool(modifiers[..., LIFT].any()),
+            uses_hip=bool(modifiers[..., HIP].any()),
+            uses_retract=bool(modifiers[..., RETRACT].any()),
+            uses_hold=bool(modifiers[..., HOLD].any()),
         )
 
-    def fire(self, sub, contact_event, no_contact_event, reached, allowed):
-        """Which (reflex, leg) pairs fire: [N, R, L] bool.
-
-        sub [N, L] long; contact_event, no_contact_event, reached [N, L] bool;
-        allowed [N, R] bool (robot not in a reflex and reflex not fired this visit).
-        """
-        events = torch.stack((contact_event, no_contact_event))  # [2, N, L]
-        when = torch.stack((~reached, reached, torch.ones_like(reached)))  # [3, N, L]
-        ok = events[self.trigger_event] & when[self.trigger_when]  # [R, N, L]
-        ok = ok.transpose(0, 1) & (sub.unsqueeze(1) == self.trigger_sub.view(1, -1, 1))
-        return ok & allowed.unsqueeze(-1)
-
-    def step_effects(self, row, self_leg_mask, swing):
-        """The modifier changes of entering step `row` [N] (flattened index):
-        returns (effect [N, L, 4], moved [N, L] bool). self_leg_mask, swing: [N, L] bool."""
-        not_self = ~self_leg_mask
-        basis = torch.stack(
-            (self_leg_mask, not_self, swing & not_self, ~swing & not_self, torch.ones_like(swing)),
-            dim=1,
-        ).to(self.selector.dtype)  # [N, 5, L]
-        mask = torch.bmm(self.selector[row], basis) > 0.5  # [N, A, L]
-        mask = mask | self.fixed_legs[row]
-        mask = mask & ~(self.support_only[row].unsqueeze(-1) & swing.unsqueeze(1))
-        maskf = mask.to(self.effect.dtype)
-        effect = torch.bmm(maskf.transpose(1, 2), self.effect[row])  # [N, L, 4]
-        moved = mask.any(dim=1)
-        return effect, moved

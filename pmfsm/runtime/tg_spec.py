@@ -74,23 +74,26 @@ def offsets_from_gait(compiled: CompiledFSM) -> dict[str, float]:
     return offsets
 
 
-def _line_col(path: Path, text: str, loc: tuple) -> str:
-    """file:line:col of the YAML node at pydantic location `loc` (best effort)."""
+def _locate(path: Path, text: str, loc: tuple) -> str:
+    """"file:line:col" of the YAML key at pydantic location `loc`, with the source line
+    and a caret under it (best effort: the file name alone when it cannot be found)."""
     import yaml
 
     try:
-        node = yaml.compose(text)
+        node, mark = yaml.compose(text), None
         for key in loc:
             if isinstance(node, yaml.MappingNode):
-                node = next(v for k, v in node.value if k.value == str(key))
+                key_node, node = next((k, v) for k, v in node.value if k.value == str(key))
+                mark = key_node.start_mark
             elif isinstance(node, yaml.SequenceNode) and isinstance(key, int):
                 node = node.value[key]
+                mark = node.start_mark
             else:
                 break
-        mark = node.start_mark
-        return f"{path}:{mark.line + 1}:{mark.column + 1}"
+        line = text.splitlines()[mark.line]
+        return f"{path}:{mark.line + 1}:{mark.column + 1}", f"\n  {line}\n  {' ' * mark.column}^"
     except Exception:  # the location is a courtesy; the message stands without it
-        return str(path)
+        return str(path), ""
 
 
 def load_tg_spec(path: str | Path) -> TGSpec:
@@ -116,8 +119,9 @@ def load_tg_spec(path: str | Path) -> TGSpec:
         first = err.errors()[0]
         loc = tuple(first["loc"])
         field = ".".join(str(p) for p in loc) or "spec"
+        where, excerpt = _locate(path, text, loc)
         raise UserError(
-            f"{_line_col(path, text, loc)}: {field}: {first['msg']}",
+            f"{where}: {field}: {first['msg']}{excerpt}",
             hint=f"{len(err.errors())} problem(s) in total" if len(err.errors()) > 1 else None,
         ) from None
 

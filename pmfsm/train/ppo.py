@@ -97,11 +97,14 @@ def build_collector(cfg: PPOConfig, make, policy, total_frames: int, seed: int):
                               total_frames=total_frames, auto_register_policy_transforms=False)
     else:
         from torchrl.envs import EnvCreator
+        from torchrl.weight_update import SharedMemWeightSyncScheme
 
         per = cfg.num_envs // c.processes
         fns = [EnvCreator(partial(make, per, seed + 1000 * i)) for i in range(c.processes)]
-        collector = MultiSyncCollector(fns, policy, frames_per_batch=fpb,
-                                       total_frames=total_frames, cat_results="stack")
+        # atomic: workers see new weights only at update_policy_weights_(), never mid-update
+        collector = MultiSyncCollector(
+            fns, policy, frames_per_batch=fpb, total_frames=total_frames, cat_results="stack",
+            weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)})
     collector.set_seed(seed)
     return collector
 
@@ -357,6 +360,7 @@ def _summary(out, agent, task, seed, frames, timers, cfg, rows, wall=0.0, frames
         "time_split_pct": {k: round(100 * v / total, 1) for k, v in timers.items()},
         "final_reward_per_step": rows[-1]["reward_per_step"] if rows else None,
         "frames_per_batch": cfg.frames_per_batch, "num_envs": cfg.num_envs,
+        "processes": cfg.collector.processes,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary

@@ -134,3 +134,45 @@ def crawl() -> CompiledFSM:
 
 def tripod() -> CompiledFSM:
     return CompiledFSM.from_dict(gait_dict("tripod", HEXAPOD, TRIPOD_ROWS))
+
+
+# ---- expected targets of the test poses, by hand --------------------------------------
+def ext_target(A, h):
+    return (ext_hip(A), knee_for_lift(ext_hip(A), h))
+
+
+def ret_target(A, lift=0.0):
+    return (ret_hip(A), knee_for_lift(ret_hip(A), lift))
+
+
+def sup_target(A, lift=0.0):
+    """Support pose (hip, knee = -1.8); with a lift offset the knee is re-solved from the
+    foot height the pose gives (forward kinematics) plus the offset."""
+    hip = sup_hip(A)
+    if lift == 0.0:
+        return (hip, KNEE0)
+    return (hip, knee_for_lift(hip, foot_z(hip, KNEE0) + DEPTH + lift))
+
+
+def joints(pairs, legs=4):
+    """[1, L, 3] joint angles from (hip, knee) per leg (abduction 0); None = nominal."""
+    rows = [[0.0, *(p if p is not None else (HIP0, KNEE0))] for p in pairs]
+    assert len(rows) == legs
+    return torch.tensor([rows])
+
+
+def contacts(*flags):
+    return torch.tensor([list(flags)], dtype=torch.bool)
+
+
+def rho(f=2.0, A=0.2, h=0.05, n=1):
+    return torch.tensor([[f, A, h]] * n)
+
+
+def gain(distance, n, tol=TOL):
+    return 1.0 if distance <= tol else 1.0 - (tol / distance) ** (1.0 / n)
+
+
+def interpolate(p, e, entry, n, tol=TOL):
+    """One step of the paper's interpolation for one joint, by hand."""
+    return p + gain(abs(e - entry), n, tol) * (e - p)
