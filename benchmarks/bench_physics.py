@@ -1,13 +1,14 @@
 """Raw MuJoCo physics throughput for the A1 model: control steps/s (substeps included).
 
     python benchmarks/bench_physics.py               # mujoco.rollout at N = 16, 64, 256, flat and stairs
-    python benchmarks/bench_physics.py --backends    # rollout vs mujoco.batch vs a thread pool around mj_step
+    python benchmarks/bench_physics.py --backends    # rollout vs mujoco.batch vs a thread pool around mj_step,
+                                                     # and "layer": BatchedSim.step itself (batch + bookkeeping)
     python benchmarks/bench_physics.py --contacts    # contact settings: feet+trunk/pyramidal vs all geoms/elliptic
 
 The workload is the same everywhere: N robots on the model `pmfsm.envs.sim.BatchedSim`
 builds (per-robot stairs when `stairs`), each driven open loop by a trot-like sinusoid on
-hip and knee (random phase per robot) so that contacts make and break as in walking; on
-stairs the robots start spread over the steps zone. A rate is the best of `repeats`
+hip and knee (random phase per robot): they trot forward without falling, so that feet
+make and break contact as in walking; on stairs they start spread over the steps zone. A rate is the best of `repeats`
 timed runs, interleaved between the compared runners (the machines are shared: take
 figures as indicative); the tables also give work per CPU-second of the process, which a
 busy machine disturbs less than wall-clock time. No TorchRL, no FSM.
@@ -27,15 +28,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
 import mujoco  # noqa: E402
-from mujoco import batch as mjbatch  # noqa: E402
 from mujoco import rollout as mjrollout  # noqa: E402
 
 from pmfsm.envs.sim import BatchedSim  # noqa: E402
 from pmfsm.envs.terrain import CourseSpec  # noqa: E402
 
 BACKENDS = ("rollout", "batch", "threads")
-GAIT_HZ = 2.0  # open-loop sinusoid frequency
-GAIT_AMPLITUDE = (0.3, 0.4)  # rad on hip, knee
+GAIT_HZ = 3.0  # open-loop sinusoid frequency (Hz)
+GAIT_AMPLITUDE = (0.1, 0.3)  # rad on hip, knee: the robots trot forward (~0.27 m/s) without falling
 
 
 def make_workload(num_envs: int, stairs: bool, seed: int = 0, **sim_kwargs) -> BatchedSim:

@@ -1,10 +1,13 @@
 """Step cost of the runtime's priors: FSMExecutor (trot + upstairs + downstairs reflexes)
 and the PMTG TrajectoryGenerator, for N = 1, 64, 1024, 4096 robots.
 
-    python benchmarks/bench_runtime.py [--sizes 1 64 1024 4096] [--steps 200] [--repeats 5]
+    python benchmarks/bench_runtime.py [--sizes 1 64 1024 4096] [--steps 200] [--repeats 7]
+                                       [--threads 1] [--device cpu]
 
 Prints µs per batch step and per robot-step (median over repeats, after warm-up), under
-torch.inference_mode as the environment calls it. The FSM uses the stock gaits/trot.fsm and
+torch.inference_mode as the environment calls it. One intra-op thread by default: on a
+shared 2-core machine a second thread mostly waits for a busy core, and the figures then
+scatter by 10x; pass --threads 2 to measure that too. The FSM uses the stock gaits/trot.fsm and
 reflexes/*.fsm when they compile, otherwise the test suite's hand-written trot. Inputs are
 random but realistic: joint angles near the targets, contacts flickering, ρ inside its
 ranges, so transitions and reflexes actually happen during the timed steps.
@@ -54,30 +57,34 @@ def _inputs(n: int, steps: int, ranges, seed: int = 0):
     return rho, contacts, noise
 
 
-def _time(prior, n: int, steps: int, repeats: int, ranges, closed_loop: bool) -> float:
+def _time(prior, n: int, steps: int, repeats: int, ranges, closed_loop: bool) -> tuple[float, float]:
+    """Median (wall, CPU) seconds per batch step."""
     rho, contacts, noise = _inputs(n, steps, ranges)
     with torch.inference_mode():
         q = prior.observe().targets
         for k in range(min(steps, 50)):  # warm-up
             q = prior.step(rho[k], contacts[k], q + noise[k]).targets
-        times = []
+        wall, cpu = [], []
         for _ in range(repeats):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             for k in range(steps):
                 out = prior.step(rho[k], contacts[k], q + noise[k])
                 if closed_loop:
                     q = out.targets
-            times.append((time.perf_counter() - start) / steps)
-    return statistics.median(times)
+            wall.append((time.perf_counter() - start) / steps)
+            cpu.append((time.process_time() - start_cpu) / steps)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 64, 1024, 4096])
     parser.add_argument("--steps", type=int, default=200)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--device", default="cpu")
     args = parser.parse_args(argv)
+    torch.set_num_threads(args.threads)
     from pmfsm.runtime import FSMExecutor, TrajectoryGenerator, load_tg_spec
 
     compiled, origin = _compiled()
@@ -87,16 +94,19 @@ def main(argv=None) -> int:
     tg_ranges = {k: (v.min, v.max) for k, v in tg_spec.modulation.items()}
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, device {args.device}")
     print(f"FSM: {origin}; TG: gaits/tg/trot.yaml; dt = 0.025 s; median of {args.repeats} x {args.steps} steps")
-    print(f"{'prior':<6}{'N':>6}{'us/batch step':>16}{'us/robot-step':>16}")
+    print("wall: elapsed time; cpu: this process's CPU time (what the step costs on a core of")
+    print("its own; on a shared machine wall > cpu while other processes hold the cores)")
+    print(f"{'prior':<6}{'N':>6}{'us/batch step':>15}{'us/robot-step':>15}{'cpu us/batch':>14}{'cpu us/robot':>14}")
     for name in ("fsm", "tg"):
         for n in args.sizes:
             if name == "fsm":
                 prior = FSMExecutor(compiled, n, 0.025, kin, device=args.device)
-                per_step = _time(prior, n, args.steps, args.repeats, fsm_ranges, True)
+                wall, cpu = _time(prior, n, args.steps, args.repeats, fsm_ranges, True)
             else:
                 prior = TrajectoryGenerator(tg_spec, n, 0.025, kin, device=args.device)
-                per_step = _time(prior, n, args.steps, args.repeats, tg_ranges, False)
-            print(f"{name:<6}{n:>6}{per_step * 1e6:>16.1f}{per_step * 1e6 / n:>16.3f}")
+                wall, cpu = _time(prior, n, args.steps, args.repeats, tg_ranges, False)
+            print(f"{name:<6}{n:>6}{wall * 1e6:>15.1f}{wall * 1e6 / n:>15.3f}"
+                  f"{cpu * 1e6:>14.1f}{cpu * 1e6 / n:>14.3f}")
     return 0
 
 

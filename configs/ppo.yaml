@@ -22,6 +22,7 @@ init_log_std: -1.0       # exploration std exp(-1) ~ 0.37 (actions in [-1, 1])
 normalize_observations: true
 reward_scale: 1.0
 checkpoint_every: 200000 # frames
+torch_threads: 1         # learner threads; MuJoCo steps on its own threads
 collector:
   backend: local         # local | ray (docs/training.md)
   processes: 1           # >1: MultiSyncCollector with this many worker processes

@@ -1,8 +1,9 @@
 """`pmfsm bench`: environment throughput next to raw MuJoCo for the same model.
 
 For each terrain (flat = task `vel`, stairs = task `str`) and each N, the environment is
-stepped through TorchRL's `step_and_maybe_reset` (what a collector calls) with random
-actions, and compared with raw physics: `mujoco.rollout` for the same model, substeps and
+stepped through TorchRL's `step_and_maybe_reset` (what a collector calls), by default with
+action 0 (the open-loop FSM walk, the same kind of workload as the raw runs' open-loop trot;
+`--actions random` adds falls and the partial resets they cause), and compared with raw physics: `mujoco.rollout` for the same model, substeps and
 thread count, with no TorchRL and no FSM (`benchmarks/bench_physics.raw_physics_rate`).
 Rates are robot control steps per second (N x batched steps / s).
 """
@@ -23,7 +24,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         default=["flat", "stairs"])
     parser.add_argument("--agent", default="pmfsm-reflex",
                         help="agent whose prior runs in the env (default pmfsm-reflex)")
-    parser.add_argument("--steps", type=int, default=200, help="timed control steps per run")
+    parser.add_argument("--steps", type=int, default=100, help="timed control steps per run")
+    parser.add_argument("--actions", choices=("zero", "random"), default="zero",
+                        help="zero: the open-loop FSM walk; random: uniform in [-1, 1]")
     parser.add_argument("--nthread", type=int, default=None,
                         help="physics threads (default: the simulator's, every core)")
     parser.add_argument("--raw-backend", default="rollout", choices=("rollout", "batch", "threads"),
@@ -44,7 +47,7 @@ def _raw_physics():
 
 
 def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
-             warmup: int = 20, repeats: int = 3) -> tuple[float, int]:
+             warmup: int = 20, repeats: int = 3, actions: str = "zero") -> tuple[float, int]:
     """(robot control steps per second, physics threads): the best of `repeats` runs of
     `steps` env steps (as raw_physics_rate takes its best of 3)."""
     import time
@@ -55,7 +58,10 @@ def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
 
     env = make_env(task, agent, num_envs=num_envs, seed=0, nthread=nthread)
     gen = torch.Generator().manual_seed(0)
+    chosen = actions
     actions = torch.rand(steps, num_envs, 11, generator=gen) * 2 - 1
+    if chosen == "zero":
+        actions.zero_()
     td = env.reset()
     for k in range(warmup):
         td["action"] = actions[k % steps]
@@ -72,13 +78,13 @@ def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
     return num_envs * steps / elapsed, threads
 
 
-def _profile(task: str, agent: str, num_envs: int, steps: int, nthread) -> None:
+def _profile(task: str, agent: str, num_envs: int, steps: int, nthread, actions) -> None:
     import cProfile
     import pstats
 
     profiler = cProfile.Profile()
     profiler.enable()
-    env_rate(task, agent, num_envs, steps, nthread, warmup=0, repeats=1)
+    env_rate(task, agent, num_envs, steps, nthread, warmup=0, repeats=1, actions=actions)
     profiler.disable()
     print(f"\nprofile: {task}, N = {num_envs}, {steps} steps (cumulative time, top 25)")
     pstats.Stats(profiler).sort_stats("tottime").print_stats(25)
@@ -93,13 +99,14 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--num-envs and --steps must be positive")
     torch.set_num_threads(1)  # the cores belong to MuJoCo's threads
     raw_rate = None if args.no_raw else _raw_physics()
-    print(f"pmfsm bench: agent {args.agent}, {args.steps} timed control steps per run; "
-          "rates in robot control steps/s")
+    print(f"pmfsm bench: agent {args.agent}, {args.actions} actions, {args.steps} timed "
+          "control steps per run (best of 3); rates in robot control steps/s")
     print(f"{'terrain':<8} {'N':>5} {'env':>10} {'raw':>10} {'env/raw':>8} {'threads':>8}")
     for terrain in args.terrains:
         task = TERRAINS[terrain]
         for n in args.num_envs:
-            rate, threads = env_rate(task, args.agent, n, args.steps, args.nthread)
+            rate, threads = env_rate(task, args.agent, n, args.steps, args.nthread,
+                                     actions=args.actions)
             raw = None
             if raw_rate is not None:
                 raw = raw_rate(n, stairs=terrain == "stairs", num_steps=args.steps,
@@ -109,5 +116,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"{terrain:<8} {n:>5} {rate:10.0f} {raw_s} {ratio} {threads!s:>8}",
                   flush=True)
     if args.profile:
-        _profile(TERRAINS[args.terrains[0]], args.agent, args.profile, args.steps, args.nthread)
+        _profile(TERRAINS[args.terrains[0]], args.agent, args.profile, args.steps, args.nthread,
+                 args.actions)
     return 0

@@ -13,6 +13,7 @@ from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
 from pmfsm.dsl.schema import KEYS
 from pmfsm.dsl.tree import Entry, Map, Node, Scalar, Seq, kind_name
 
+NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 UNITS = {"f": "Hz", "A": "rad", "h": "m", "tolerance": "rad", "feedback_scale": "rad",
          "timeout": None}
 
@@ -92,10 +93,25 @@ class Builder:
                        f"write it in {expected}" if expected else "leave the unit out")
 
     def name(self, node: Node, what: str) -> ir.Name | None:
-        if isinstance(node, Scalar) and isinstance(node.value, str) and node.value:
+        if isinstance(node, Scalar) and isinstance(node.value, str) and NAME.match(node.value):
             return ir.Name(value=node.value, span=node.span)
-        self.wrong(node, "a name", what)
+        if isinstance(node, Scalar) and isinstance(node.value, str) and \
+                all(NAME.match(w) for w in node.value.split()) and " " in node.value.strip():
+            self.error("E005", f"{what}: expected a name, found '{node.value}'", node.span,
+                       f"write a list: [{', '.join(node.value.split())}]")
+            return None
+        self.wrong(node, "a name (letters, digits, _)", what)
         return None
+
+    def paths(self, node: Node, what: str) -> list[ir.Name]:
+        items = node.items if isinstance(node, Seq) else [node]
+        out = []
+        for item in items:
+            if isinstance(item, Scalar) and isinstance(item.value, str) and item.value.strip():
+                out.append(ir.Name(value=item.value, span=item.span))
+            else:
+                self.wrong(item, "a file name", what)
+        return out
 
     def names(self, node: Node, what: str) -> list[ir.Name]:
         items = node.items if isinstance(node, Seq) else [node]
@@ -162,7 +178,7 @@ class Builder:
                 for e in self.mapping(v("groups"), "groups")
             ]
         if "reflexes" in top:
-            fields["reflexes"] = self.names(v("reflexes"), "reflexes")
+            fields["reflexes"] = self.paths(v("reflexes"), "reflexes")
         return ir.GaitSpec(**fields)
 
     def matrix(self, node: Node) -> list[ir.Row]:

@@ -139,23 +139,29 @@ class Diagnostic:
         lines = [f"{head}[{self.code} {self.name}]: {self.message}"]
         if source is not None and self.span is not None:
             src_lines = source.splitlines()
-            for span in sorted({self.span, *self.also}, key=lambda s: (s.line, s.column)):
-                lines.extend(_excerpt(src_lines, span))
+            spans = sorted({self.span, *self.also}, key=lambda s: (s.line, s.column))
+            for line in sorted({s.line for s in spans}):
+                lines.extend(_excerpt(src_lines, [s for s in spans if s.line == line]))
         if self.hint:
             lines.append(f"  hint: {self.hint}")
         return "\n".join(lines)
 
 
-def _excerpt(src_lines: list[str], span: Span) -> list[str]:
-    """The source line of `span` and a caret line under it."""
-    if not 1 <= span.line <= len(src_lines):
+def _excerpt(src_lines: list[str], spans: list[Span]) -> list[str]:
+    """The source line of `spans` (all on one line) and a caret line under each span."""
+    line = spans[0].line
+    if not 1 <= line <= len(src_lines):
         return []
-    text = src_lines[span.line - 1].expandtabs(1)
-    number = str(span.line)
-    start = max(span.column, 1)
-    end = span.end_column if span.end_line == span.line else len(text) + 1
-    width = max(1, min(end, len(text) + 1) - start)
-    return [f" {number} | {text}", f" {' ' * len(number)} | {' ' * (start - 1)}{'^' * width}"]
+    text = src_lines[line - 1].expandtabs(1)
+    carets = [" "] * (len(text) + 1)
+    for span in spans:
+        start = max(span.column, 1)
+        end = span.end_column if span.end_line == span.line else len(text) + 1
+        end = max(start + 1, min(end, len(text) + 1))
+        for i in range(start - 1, min(end - 1, len(carets))):
+            carets[i] = "^"
+    number = str(line)
+    return [f" {number} | {text}", f" {' ' * len(number)} | {''.join(carets).rstrip()}"]
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str | None:

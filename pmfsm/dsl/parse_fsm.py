@@ -165,13 +165,10 @@ def with_unit(node: Scalar | Seq, unit: Tree | None) -> Scalar | Seq:
 
 
 class _Text:
-    """Keeps the source text so that expressions travel as their own text."""
+    """The source text, so that an expression travels as its own text (with its span)."""
 
     def __init__(self, text: str):
         self.text = text
-        self.offsets = [0]
-        for line in text.splitlines(keepends=True):
-            self.offsets.append(self.offsets[-1] + len(line))
 
     def expression(self, tree: Tree | Token) -> Scalar:
         if isinstance(tree, Token):

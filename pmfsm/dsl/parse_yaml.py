@@ -7,6 +7,8 @@ at the mark PyYAML reports.
 """
 from __future__ import annotations
 
+import re
+
 import yaml
 
 from pmfsm.dsl.diagnostics import Diagnostic, Span
@@ -29,17 +31,44 @@ def parse(text: str, file: str = "") -> tuple[Node | None, list[Diagnostic]]:
             return Map([], Span(1, 1)), []
         return _convert(root, loader, set()), []
     except yaml.MarkedYAMLError as err:
-        mark = err.problem_mark or err.context_mark
-        span = Span(mark.line + 1, mark.column + 1) if mark else Span(1, 1)
-        problem = err.problem or err.context or "invalid YAML"
-        hint = f"while {err.context}" if err.context and err.problem else None
-        return None, [Diagnostic("E002", problem, file, span, hint)]
+        return None, [_syntax_error(err, text, file)]
     except yaml.reader.ReaderError as err:
         return None, [_reader_error(err, text, file)]
     except yaml.YAMLError as err:
         return None, [Diagnostic("E002", str(err).splitlines()[0], file, Span(1, 1))]
     finally:
         loader.dispose()
+
+
+def _syntax_error(err: yaml.MarkedYAMLError, text: str, file: str) -> Diagnostic:
+    mark = err.problem_mark or err.context_mark
+    span = Span(mark.line + 1, mark.column + 1) if mark else Span(1, 1)
+    problem = err.problem or err.context or "invalid YAML"
+    hint = err.context if err.context and err.problem else None
+    also: tuple[Span, ...] = ()
+    if mark and "expected ',' or" in problem:
+        # an unclosed [ or {: PyYAML points at the next token, often lines later; point
+        # just after the last thing written before it, where the ] or } belongs
+        lines = text.splitlines()
+        line, col = mark.line, mark.column
+        before = lines[line][:col] if line < len(lines) else ""
+        if err.context_mark and line > err.context_mark.line:
+            before = ""  # the collection broke on a later line: the closer belongs before it
+        while not before.strip() and line > 0:
+            line -= 1
+            before = re.sub(r"(^|\s)#.*$", "", lines[line]).rstrip()
+            col = len(before)
+        if (line, col) != (mark.line, mark.column):
+            span = Span(line + 1, len(before.rstrip()) + 1)
+        closer = "]" if "']'" in problem else "}"
+        opener = "[" if closer == "]" else "{"
+        opened = err.context_mark
+        if opened:
+            also = (Span(opened.line + 1, opened.column + 1),)
+            problem = (f"the '{opener}' at line {opened.line + 1}, column {opened.column + 1} "
+                       f"is not closed")
+        hint = f"expected ',' or '{closer}' here"
+    return Diagnostic("E002", problem, file, span, hint, also=also)
 
 
 def _reader_error(err: yaml.reader.ReaderError, text: str, file: str) -> Diagnostic:

@@ -190,7 +190,8 @@ def _check_matrix(spec: ir.GaitSpec, legs: list[str], out: Checker) -> None:
             if "S" not in symbols:
                 out.emit("W203", f"row {i + 1} has no leg in support", row.span,
                          "every leg is in the air")
-    _check_duty(spec, legs, out)
+    if not any(d.code == "E103" for d in out.diagnostics):  # else the rows are moot
+        _check_duty(spec, legs, out)
 
 
 def _check_duty(spec: ir.GaitSpec, legs: list[str], out: Checker) -> None:

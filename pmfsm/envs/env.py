@@ -63,8 +63,8 @@ class A1Env(EnvBase):
         self.sim = BatchedSim(str(task.robot_path()), num_envs, control_dt=task.control_dt,
                               physics_dt=task.physics_dt, nthread=nthread,
                               terrain=_course_spec(task))
-        self.kinematics = self.sim.kinematics.to(self.device) \
-            if hasattr(self.sim.kinematics, "to") else self.sim.kinematics
+        _set_friction(self.sim, task.terrain.friction)
+        self.kinematics = self.sim.kinematics.to(self.device)
         self.prior, self.action_map = build_prior(agent, num_envs, task.control_dt,
                                                   self.kinematics, self.device, gait, reflexes)
         self.scenario = Scenario(task, num_envs, self.device)
@@ -236,6 +236,20 @@ class A1Env(EnvBase):
         terminated = seen["fell"] & ~blown
         truncated = (self._steps >= task.max_steps) | blown
         return self._pack(seen, terminated, truncated)
+
+
+def _set_friction(sim, friction: float) -> None:
+    """Give every geom (ground, steps, feet, trunk) the task's sliding friction.
+
+    MuJoCo takes the larger of the two geoms' coefficients, so all of them are set. The
+    model's own value (0.8, the paper's) needs no write; another value is written into
+    every robot's copy of `geom_friction` (a per-robot model field of the batch).
+    """
+    model_friction = sim.model.geom_friction[:, 0]
+    if np.allclose(model_friction, friction):
+        return
+    per_robot = sim._batch.expand("geom_friction")  # noqa: SLF001  [N, ngeom, 3]
+    per_robot[:, :, 0] = friction
 
 
 def _course_spec(task: TaskSpec):

@@ -19,6 +19,7 @@ LEG_NAMES: tuple[str, ...] = ("FL", "FR", "RL", "RR")
 JOINT_SUFFIXES: tuple[str, ...] = ("hip_joint", "thigh_joint", "calf_joint")  # abduction, hip, knee
 DEFAULT_XML = Path(__file__).resolve().parents[2] / "envs" / "robots" / "a1.xml"
 STEP_PREFIX = "terrain_step_"
+STEPS_BODY = "terrain_steps"
 from pmfsm.envs.terrain import HIDDEN_Z  # m: where unused stairs boxes wait
 
 CONTACT_MODES = ("fast", "all")  # fast: feet + trunk vs world; all: every geom collides
@@ -48,19 +49,26 @@ def load_model(
     )
     spec.option.impratio = impratio
     floor = spec.geom("floor")
-    step_material = "step"
-    for k in range(num_steps):
-        body = spec.worldbody.add_body(name=f"{STEP_PREFIX}{k}", pos=[0.0, 0.0, HIDDEN_Z])
-        body.add_geom(
-            name=f"{STEP_PREFIX}{k}",
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[0.5, 0.5, 0.5],  # rewritten per robot at reset
-            contype=floor.contype,
-            conaffinity=floor.conaffinity,
-            condim=floor.condim,
-            friction=floor.friction,
-            material=step_material,
+    if num_steps:
+        # one static body holds every box: a body per box would cost ~25 % of the physics
+        # rate in kinematics and broad phase (measured). Identity inertial frame at the
+        # origin, so that the body's bounding-volume tree is in world coordinates.
+        body = spec.worldbody.add_body(
+            name=STEPS_BODY, pos=[0.0, 0.0, 0.0], mass=1.0, inertia=[1.0, 1.0, 1.0],
+            explicitinertial=True,
         )
+        for k in range(num_steps):  # laid out along x in slot order, as courses are
+            body.add_geom(
+                name=f"{STEP_PREFIX}{k}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                pos=[k + 0.5, 0.0, HIDDEN_Z],
+                size=[0.5, 0.5, 0.05],  # rewritten per robot at reset
+                contype=floor.contype,
+                conaffinity=floor.conaffinity,
+                condim=floor.condim,
+                friction=floor.friction,
+                material="step",
+            )
     if contacts == "all":
         for geom in spec.geoms:
             geom.contype, geom.conaffinity = 1, 1
@@ -77,8 +85,9 @@ class RobotIndex:
     touch_adr: np.ndarray  # [4] int: touch sensor of each foot in sensordata
     foot_geom_ids: np.ndarray  # [4] int
     trunk_body_id: int
-    step_body_ids: np.ndarray  # [K] int: static bodies of the stairs boxes
-    step_geom_ids: np.ndarray  # [K] int
+    step_geom_ids: np.ndarray  # [K] int: the stairs boxes, in course slot order
+    step_bvh_nodes: np.ndarray  # [M] int: nodes of the boxes' body's bounding-volume tree
+    step_bvh_members: np.ndarray  # [M, K] bool: which boxes lie under each node
     home_qpos: np.ndarray  # [nq] from the "home" keyframe
     home_ctrl: np.ndarray  # [12] in actuator order (= project order, checked)
     joint_lower: np.ndarray  # [12] rad
@@ -102,11 +111,10 @@ class RobotIndex:
         )
         foot_ids = np.array([model.geom(f"{leg}_foot").id for leg in LEG_NAMES])
         trunk = model.body("trunk").id
-        step_bodies, step_geoms = [], []
-        for b in range(model.nbody):
-            if model.body(b).name.startswith(STEP_PREFIX):
-                step_bodies.append(b)
-                step_geoms.append(model.body_geomadr[b])
+        step_geoms = np.array(
+            [g for g in range(model.ngeom) if model.geom(g).name.startswith(STEP_PREFIX)], dtype=np.int64
+        )
+        nodes, members = _bvh_membership(model, step_geoms)
         key = model.keyframe("home")
         calf_body = model.body("FL_calf").id
         thigh = float(np.linalg.norm(model.body_pos[calf_body]))
@@ -118,8 +126,9 @@ class RobotIndex:
             touch_adr=touch_adr,
             foot_geom_ids=foot_ids,
             trunk_body_id=trunk,
-            step_body_ids=np.array(step_bodies, dtype=np.int64),
-            step_geom_ids=np.array(step_geoms, dtype=np.int64),
+            step_geom_ids=step_geoms,
+            step_bvh_nodes=nodes,
+            step_bvh_members=members,
             home_qpos=key.qpos.copy(),
             home_ctrl=key.ctrl.copy(),
             joint_lower=model.jnt_range[jnt_ids, 0].copy(),
@@ -129,6 +138,25 @@ class RobotIndex:
             foot_radius=float(model.geom_size[foot_ids[0], 0]),
             total_mass=float(model.body_subtreemass[trunk]),
         )
+
+
+def _bvh_membership(model: mujoco.MjModel, step_geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Global indices of the stairs body's tree nodes, and for each node the boxes (slots)
+    of its subtree: a node's box must bound theirs (pmfsm.envs.sim rewrites them)."""
+    if len(step_geoms) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 0), dtype=bool)
+    body = model.body(STEPS_BODY).id
+    adr, num = int(model.body_bvhadr[body]), int(model.body_bvhnum[body])
+    slot = {int(g): k for k, g in enumerate(step_geoms)}
+    members = np.zeros((num, len(step_geoms)), dtype=bool)
+    for node in range(num - 1, -1, -1):  # children come after their parent
+        left, right = model.bvh_child[adr + node]
+        if left < 0 and right < 0:
+            members[node, slot[int(model.bvh_nodeid[adr + node])]] = True
+        for child in (left, right):
+            if child >= 0:
+                members[node] |= members[child]
+    return np.arange(adr, adr + num, dtype=np.int64), members
 
 
 def _actuator_of(model: mujoco.MjModel, joint_id: int) -> int:

@@ -2,9 +2,9 @@
 
 One `mujoco.batch.Batch` holds every robot as a row of integration state and steps them on
 its own thread pool (GIL released, results bit-identical at any thread count). Per-robot
-model fields (the stairs boxes' poses and sizes, the trunk's centre of mass) are
-`Batch.expand`ed, so each robot gets its own course and CoM offset at every reset with no
-recompilation. `benchmarks/bench_physics.py --backends` measured this against
+model fields (the stairs boxes' poses, sizes and bounding volumes, the trunk's centre of
+mass) are `Batch.expand`ed, so each robot gets its own course and CoM offset at every
+reset with no recompilation. `benchmarks/bench_physics.py --backends` measured this against
 `mujoco.rollout.Rollout` and a thread pool around `mj_step` (docs/sim.md).
 
 Everything here is numpy, batch first, float64. Units: m, s, rad, N, N·m. Derived
@@ -76,14 +76,13 @@ class BatchedSim:
         # per-robot model fields
         self._body_ipos = b.expand("body_ipos")
         self._trunk_ipos0 = self.model.body_ipos[self.index.trunk_body_id].copy()
-        if len(self.index.step_body_ids):
-            self._body_pos = b.expand("body_pos")
+        if len(self.index.step_geom_ids):
+            self._geom_pos = b.expand("geom_pos")
             self._geom_size = b.expand("geom_size")
             self._geom_aabb = b.expand("geom_aabb")
             self._geom_rbound = b.expand("geom_rbound")
             self._bvh_aabb = b.expand("bvh_aabb")
-            self._step_bvh = self.model.body_bvhadr[self.index.step_body_ids]
-        nb = len(self.index.step_body_ids)
+        nb = len(self.index.step_geom_ids)
         self.course = Courses.flat(self.num_envs, nb)
         self.com_offset = np.zeros((self.num_envs, 3))  # m, trunk CoM shift from the published one
         self.blowups = 0  # robots found unstable since construction
@@ -113,7 +112,7 @@ class BatchedSim:
         b.reset(ids, keyframe=self._home_key, stage=mujoco.mjtStage.mjSTAGE_NONE)
         self._xfrc[ids] = 0.0
         # terrain: write the new (or flat) courses' boxes into these robots' models
-        if len(self.index.step_body_ids):
+        if len(self.index.step_geom_ids):
             courses = sample_courses(self.terrain, n, rng) if stairs else Courses.flat(n, self.course.x0.shape[1])
             self.course.assign(mask, courses)
             self._write_boxes(ids, courses)
@@ -125,15 +124,22 @@ class BatchedSim:
         b.forward(ids)  # derived fields (contacts, foot positions) at the new state
 
     def _write_boxes(self, ids: np.ndarray, courses: Courses) -> None:
+        """Write the boxes of `courses` into robots `ids`' models, with bounding volumes
+        that stay valid: each box's own (centred, half-sizes, radius) and, for every node
+        of the boxes' tree, the union of the boxes under it (world frame)."""
         centre, size = box_geometry(courses, self.terrain.width if self.terrain else 1.0)
-        bodies, geoms = self.index.step_body_ids, self.index.step_geom_ids
-        rows = ids[:, None]
-        self._body_pos[rows, bodies] = centre
+        geoms, rows = self.index.step_geom_ids, ids[:, None]
+        self._geom_pos[rows, geoms] = centre
         self._geom_size[rows, geoms] = size
-        self._geom_aabb[rows, geoms, 3:] = size  # box aabb: centred, half-sizes
+        self._geom_aabb[rows, geoms, :3] = 0.0
+        self._geom_aabb[rows, geoms, 3:] = size
         self._geom_rbound[rows, geoms] = np.linalg.norm(size, axis=-1)
-        self._bvh_aabb[rows, self._step_bvh, :3] = 0.0
-        self._bvh_aabb[rows, self._step_bvh, 3:] = size  # one-geom body: its box is the geom's
+        members = self.index.step_bvh_members[None, :, :, None]  # [1, M, K, 1]
+        lo = np.where(members, (centre - size)[:, None], np.inf).min(axis=2)  # [n, M, 3]
+        hi = np.where(members, (centre + size)[:, None], -np.inf).max(axis=2)
+        nodes = self.index.step_bvh_nodes
+        self._bvh_aabb[rows, nodes, :3] = 0.5 * (lo + hi)
+        self._bvh_aabb[rows, nodes, 3:] = 0.5 * (hi - lo)
 
     def step(self, ctrl: np.ndarray, force: np.ndarray | None = None) -> np.ndarray:
         """Advance every robot one control step (`substeps` physics steps).
@@ -229,6 +235,11 @@ class BatchedSim:
     @property
     def ctrl(self) -> np.ndarray:  # [N, 12] live view
         return self._ctrl
+
+    def per_robot_model_field(self, name: str) -> np.ndarray:
+        """[N, ...] writable per-robot values of an MjModel field (`Batch.expand`), e.g.
+        "geom_friction"; fields mj_setConst reads take effect at the next reset."""
+        return self._batch.expand(name)
 
     def forward(self, mask: np.ndarray | None = None) -> None:
         """Recompute derived quantities (contacts, foot positions) after writing state."""

@@ -174,7 +174,8 @@ class TaskSpec(_Strict):
         return math.cos(math.radians(self.fall.max_tilt_deg))
 
     def robot_path(self) -> Path:
-        base = Path(self.source).parent if self.source else ENVS_DIR
+        source = Path(self.source) if self.source else None
+        base = source.parent if source is not None and source.is_file() else ENVS_DIR
         return (base / self.robot).resolve()
 
 

@@ -8,7 +8,7 @@ the zone's end to the course's end at `flat_before + zone_length + flat_after`. 
 are a random walk reflected at the floor (never below it). Every step spans the full
 `width` (centred on y = 0).
 
-Geometry: each robot's model holds `num_boxes(spec)` static boxes (`pmfsm.envs.robot`);
+Geometry: each robot's model holds `num_boxes(spec)` boxes in one static body (`pmfsm.envs.robot`);
 `sample_courses` draws the courses of the robots being reset (vectorised over robots, a
 loop over the few dozen steps), and `box_geometry` turns them into box centres and
 half-sizes that `pmfsm.envs.sim` writes into the per-robot model fields. Unused boxes are
@@ -91,7 +91,7 @@ class Courses:
         squeeze = x.ndim == 1
         xq = x[:, :, None] if not squeeze else x[:, None, None]  # [N, M, 1]
         inside = self.active[:, None, :] & (xq >= self.x0[:, None, :]) & (xq < self.x1[:, None, :])
-        h = np.where(inside, self.height[:, None, :], 0.0).max(axis=-1)
+        h = np.where(inside, self.height[:, None, :], 0.0).max(axis=-1, initial=0.0)
         return h[:, 0] if squeeze else h
 
 
@@ -138,7 +138,11 @@ def box_geometry(courses: Courses, width: float) -> tuple[np.ndarray, np.ndarray
         axis=-1,
     )
     size = np.stack([half_x, np.full_like(half_x, 0.5 * width), half_z], axis=-1)
+    # unused slots: small cubes under the course's end, so that the boxes' bounding-volume
+    # tree (built over slots in x order) stays tight around the active ones
     hidden = ~courses.active
-    centre[hidden] = (0.0, 0.0, HIDDEN_Z)
+    park_x = np.broadcast_to(courses.x1.max(axis=1, keepdims=True), hidden.shape)
+    centre[..., 0] = np.where(hidden, park_x, centre[..., 0])
+    centre[..., 2] = np.where(hidden, HIDDEN_Z, centre[..., 2])
     size[hidden] = (0.05, 0.05, 0.05)
     return centre, size

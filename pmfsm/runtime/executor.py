@@ -25,7 +25,7 @@ from pmfsm.runtime.interpolation import gain, ideal_cycle_steps, inverse_steps
 from pmfsm.runtime.kinematics import LegKinematics
 from pmfsm.runtime.output import PriorOutput
 from pmfsm.runtime.poses import PoseTable
-from pmfsm.runtime.reflexes import HIP, HOLD, LIFT, RETRACT, ReflexTables
+from pmfsm.runtime.reflexes import ReflexTables
 
 
 
@@ -87,7 +87,7 @@ class FSMExecutor:
         )
         self._d_sub = torch.tensor([d[sub] for sub in SUB_STATES], device=dev)  # [3]
         self._start = compiled.state_index(compiled.start)
-        self.poses = PoseTable(compiled, self.kinematics, device=dev)
+        self.poses = PoseTable(compiled, kinematics, device=dev)
         self.reflexes = ReflexTables.build(compiled, device=dev) if compiled.reflexes else None
         nominal = self.kinematics.nominal
         self._nominal_pk = nominal[:, 1:3].unsqueeze(0)  # [1, L, 2] hip, knee
@@ -111,6 +111,7 @@ class FSMExecutor:
         self.reflex_row = torch.zeros(N, dtype=torch.long, device=dev)  # 0, or 1 + r·S + step
         self.reflex_leg = torch.zeros(N, dtype=torch.long, device=dev)  # the leg that fired
         self.reflex_steps = torch.zeros(N, device=dev)  # control steps spent in the step
+        self.reflex_key = torch.zeros(N, dtype=torch.long, device=dev)  # (row·S + state)·L + leg
         self.moved = torch.zeros(N, L, dtype=torch.bool, device=dev)  # legs the step moves
         self.hold_target = torch.zeros(N, L, 2, device=dev)
 
@@ -129,6 +130,7 @@ class FSMExecutor:
             "reflex_row": torch.zeros_like(self.reflex_row),
             "reflex_leg": torch.zeros_like(self.reflex_leg),
             "reflex_steps": torch.zeros_like(self.reflex_steps),
+            "reflex_key": torch.zeros_like(self.reflex_key),
             "moved": torch.zeros_like(self.moved),
             "hold_target": self._nominal_pk.expand_as(self.hold_target),
         }
@@ -148,26 +150,26 @@ class FSMExecutor:
             contacts = contacts > 0.5
         if rho.dtype != self.prior.dtype:
             rho = rho.to(self.prior.dtype)
-        N, L, tol = self.num_envs, len(self.legs), self.tolerance
-        state, sub, prior = self.state, self.sub, self.prior
+        # (table lookups use index_select: several times faster than tensor[index] on CPU)
+        tol, state, sub, prior = self.tolerance, self.state, self.sub, self.prior
         # ---- what the sensors say about the targets of the last step ----
         reached = (joint_pos[..., 1:3] - self.last_target).abs_().le_(tol).all(-1)  # [N, L]
         airborne = self.airborne | ~contacts
-        not_swing = self._not_swing[state]  # [N, L]
+        not_swing = self._not_swing.index_select(0, state)  # [N, L]
         T = ideal_cycle_steps(rho[:, 0], self.dt)  # [N]
-        state_limit = T * self._limit_per_T[state]
+        state_limit = T * self._limit_per_T.index_select(0, state)
         exit_ok = torch.where(
-            self._exit_on_targets[state], (reached | not_swing).all(-1), (contacts | not_swing).all(-1)
+            self._exit_on_targets.index_select(0, state),
+            (reached | not_swing).all(-1),
+            (contacts | not_swing).all(-1),
         ) | (self.steps >= state_limit)
         if self.reflexes is None:
-            advance, reenter, modifiers = exit_ok, exit_ok, None
+            advance = reenter = exit_ok
         else:
-            advance, reenter, modifiers = self._reflex_update(
-                state, reached, contacts, airborne, exit_ok, state_limit
-            )
+            advance, reenter = self._reflex_update(state, reached, contacts, airborne, exit_ok, state_limit)
         # ---- FSM transition ----
-        new_state = torch.where(advance, self._next[state], state)
-        new_sub = self._phase[new_state]
+        new_state = torch.where(advance, self._next.index_select(0, state), state)
+        new_sub = self._phase.index_select(0, new_state)
         changed = new_sub != sub  # legs entering a sub-state (re-entered on a retry)
         if self.reflexes is not None:
             changed |= reenter.unsqueeze(-1) & ~not_swing
@@ -176,21 +178,10 @@ class FSMExecutor:
         self.airborne = airborne & ~changed
         self.state, self.sub = new_state, new_sub
         # ---- targets and interpolation ----
-        if modifiers is None:
-            table = self.poses.targets(rho)  # [N, L, 3, 2]
-            pose_index = new_sub
+        if self.reflexes is None:
+            target = self.poses.targets(rho, new_sub)  # [N, L, 2]
         else:
-            table = self.poses.targets(
-                rho,
-                modifiers[..., LIFT] if self.reflexes.uses_lift else None,
-                modifiers[..., HIP] if self.reflexes.uses_hip else None,
-            )
-            pose_index = new_sub
-            if self.reflexes.uses_retract:
-                pose_index = torch.where(modifiers[..., RETRACT] > 0.5, self._retraction, new_sub)
-        target = table.gather(2, pose_index.view(N, L, 1, 1).expand(N, L, 1, 2)).view(N, L, 2)
-        if modifiers is not None and self.reflexes.uses_hold:
-            target = torch.where((modifiers[..., HOLD] > 0.5).unsqueeze(-1), self.hold_target, target)
+            target = self._reflex_targets(rho, new_sub)
         inv_n = inverse_steps(T.unsqueeze(-1), self._d_sub).gather(1, new_sub)  # [N, L]
         k = gain((target - self.entry).abs_(), inv_n.unsqueeze(-1), tol)
         self.prior = torch.addcmul(prior, k, target - prior)
@@ -198,8 +189,8 @@ class FSMExecutor:
         return self.observe()
 
     def _reflex_update(self, state, reached, contacts, airborne, exit_ok, state_limit):
-        """Triggers, reflex step exits and resumes. Updates the reflex buffers; returns
-        (advance [N], reenter [N], modifiers [N, L, 4] for this step's targets)."""
+        """Triggers, reflex step exits and resumes; updates the reflex buffers (row, leg,
+        steps, key) and returns (advance [N], reenter [N]: advance or retry)."""
         tables, N, L = self.reflexes, self.num_envs, len(self.legs)
         row = self.reflex_row
         in_reflex = row > 0
@@ -207,35 +198,58 @@ class FSMExecutor:
         conditions = torch.stack(
             (contacts & airborne, ~contacts, reached, ~reached, self._true), dim=1
         )  # [N, 5, L], rows as reflexes.CONDITIONS
-        fire = conditions[:, tables.event_row] & conditions[:, tables.when_row]  # [N, R, L]
-        fire = fire.view(N, -1) & tables.match[state]  # [N, R·L], reflex-major
+        fire = conditions.index_select(1, tables.event_row) & conditions.index_select(1, tables.when_row)
+        fire = fire.view(N, -1) & tables.match.index_select(0, state)  # [N, R·L], reflex-major
         fired_now = fire.any(-1) & ~(in_reflex | exit_ok)
         first = fire.to(torch.uint8).argmax(-1)  # lowest code, then lowest leg index
         # (argmax returns the first maximum; Tensor.max(dim) is far slower on CPU)
         # -- the active step: exit, next step, resume --
         moved_reached = (reached | ~self.moved).all(-1)
         self_contact = contacts.gather(1, self.reflex_leg.unsqueeze(-1)).squeeze(-1)
-        done = torch.where(tables.exit_targets[row], moved_reached, tables.exit_contact[row] & self_contact)
-        step_limit = torch.where(tables.has_limit[row], tables.limit[row], state_limit)
+        done = torch.where(
+            tables.exit_targets.index_select(0, row),
+            moved_reached,
+            tables.exit_contact.index_select(0, row) & self_contact,
+        )
+        step_limit = torch.where(
+            tables.has_limit.index_select(0, row), tables.limit.index_select(0, row), state_limit
+        )
         step_exit = in_reflex & (done | (self.reflex_steps >= step_limit))
-        reenter = step_exit & tables.end_retry[row]
-        advance = (exit_ok & ~in_reflex) | (step_exit & tables.end_next[row])
+        reenter = step_exit & tables.end_retry.index_select(0, row)
+        advance = (exit_ok & ~in_reflex) | (step_exit & tables.end_next.index_select(0, row))
         # -- bookkeeping --
         new_row = torch.where(
-            fired_now, tables.first_row[first], torch.where(step_exit, tables.next_row[row], row)
+            fired_now,
+            tables.first_row.index_select(0, first),
+            torch.where(step_exit, tables.next_row.index_select(0, row), row),
         )
-        self.reflex_leg = torch.where(fired_now, tables.fired_leg[first], self.reflex_leg)
+        self.reflex_leg = torch.where(fired_now, tables.fired_leg.index_select(0, first), self.reflex_leg)
         new_step = new_row != row
         self.reflex_steps = torch.where(new_step, 0.0, self.reflex_steps).add_(1.0)
         self.reflex_row = new_row
         # the FSM state is frozen in a reflex, so (row, state, leg) finds its modifiers
-        key = (new_row * len(self.state_names) + state) * L + self.reflex_leg
-        modifiers = tables.modifiers[key]  # [N, L, 4]
-        self.moved = tables.moved[key]
+        self.reflex_key = (new_row * len(self.state_names) + state) * L + self.reflex_leg
+        self.moved = tables.moved.index_select(0, self.reflex_key)
         if tables.uses_hold:
-            start_hold = (new_step & (new_row > 0)).unsqueeze(-1) & tables.hold_start[key]
+            start_hold = (new_step & (new_row > 0)).unsqueeze(-1) & tables.hold_start.index_select(0, self.reflex_key)
             self.hold_target = torch.where(start_hold.unsqueeze(-1), self.prior, self.hold_target)
-        return advance, advance | reenter, modifiers
+        return advance, advance | reenter
+
+    def _reflex_targets(self, rho, sub):
+        """Targets [N, L, 2] with the active reflex's modifiers (looked up by its key)."""
+        tables, key = self.reflexes, self.reflex_key
+        pose_index = sub
+        if tables.uses_retract:
+            pose_index = torch.where(tables.retract.index_select(0, key), self._retraction, sub)
+        target = self.poses.targets(
+            rho,
+            pose_index,
+            tables.lift.index_select(0, key) if tables.uses_lift else None,
+            tables.hip.index_select(0, key) if tables.uses_hip else None,
+        )
+        if tables.uses_hold:
+            target = torch.where(tables.hold.index_select(0, key).unsqueeze(-1), self.hold_target, target)
+        return target
 
     # ---- observation -------------------------------------------------------------------
     def initial_features(self) -> dict[str, torch.Tensor]:
@@ -253,7 +267,7 @@ class FSMExecutor:
         if self.reflexes is None:
             reflex = self._no_reflex
         else:
-            reflex = self.reflexes.code[self.reflex_row].unsqueeze(-1)
+            reflex = self.reflexes.code.index_select(0, self.reflex_row).unsqueeze(-1)
         return PriorOutput(
             targets=targets,
             features={"leg_states": self.sub.to(targets.dtype), "reflex": reflex, "state": self.state},

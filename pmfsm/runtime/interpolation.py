@@ -30,4 +30,6 @@ def gain(distance: torch.Tensor, inv_n: torch.Tensor, tolerance: float) -> torch
     """K = 1 - (δ/|Δe|)^(1/n) in [0, 1], and 1 where |Δe| <= δ (|Δe| = 0 included)."""
     ratio = distance.reciprocal().mul_(tolerance)  # δ/|Δe|, inf at 0
     ratio.masked_fill_(ratio >= 1.0, 0.0)  # within tolerance: 0^(1/n) = 0, so K = 1
-    return torch.pow(ratio, inv_n).neg_().add_(1.0)
+    # ratio^(1/n) as exp(log(ratio)/n) (log 0 = -inf -> 0): several times faster than a
+    # tensor-exponent pow on the CPU
+    return torch.exp(ratio.log_().mul_(inv_n)).neg_().add_(1.0)

@@ -1,8 +1,9 @@
 """Target poses of every leg in every sub-automaton state, for a batch, from the spec.
 
 `PoseTable(compiled, kinematics)` compiles the 2·L·3 pose expressions once into one
-`ExprBank`. `targets(rho, lift_offset, hip_offset)` returns the (hip, knee) target of every
-leg in every sub-state, [N, L, 3, 2] rad, clamped to the joint limits:
+`ExprBank`. `targets(rho, pose_index, lift_offset, hip_offset)` returns the (hip, knee)
+target of every leg in the sub-state it is given, [N, L, 2] rad, clamped to the joint
+limits:
   * (hip, knee) poses are used as given; (hip, lift) poses solve the knee through the leg's
     kinematics with the hip fixed (lift = foot height above the nominal depth H_nom, m):
         κ = −acos(clamp((−z − l1·cos θ)/l2, −1, 1)) − θ,   z = −H_nom + lift;
@@ -26,7 +27,7 @@ class PoseTable:
     def __init__(self, compiled: CompiledFSM, kinematics: LegKinematics, device=None):
         legs = list(compiled.legs)
         self.kin = kinematics.to(device)
-        depth = self.kin.nominal_depth().tolist()  # H_nom per leg, m
+        depth = kinematics.to("cpu").nominal_depth().tolist()  # H_nom per leg, m
         l1, l2 = self.kin.thigh, self.kin.calf
         hips, seconds, is_lift = [], [], []
         for leg, leg_depth in zip(legs, depth):
@@ -49,30 +50,35 @@ class PoseTable:
         self.num_legs = len(legs)
         self.bank = ExprBank(hips + seconds, device=device)
         self.is_lift = torch.tensor(is_lift, dtype=torch.bool, device=device)  # [L, 3]
-        self.all_lift = bool(self.is_lift.all())
+        self.all_lift = all(all(row) for row in is_lift)
         self.ratio = l1 / l2
         self.inv_calf = 1.0 / l2
-        # joint limits of (hip, knee), broadcast against [N, L, 3, 2]
-        self.lower = self.kin.lower[:, HIP : KNEE + 1].reshape(1, -1, 1, 2).contiguous()
-        self.upper = self.kin.upper[:, HIP : KNEE + 1].reshape(1, -1, 1, 2).contiguous()
+        # joint limits of (hip, knee), broadcast against [N, L, 2]
+        self.lower = self.kin.lower[:, HIP : KNEE + 1].reshape(1, -1, 2).contiguous()
+        self.upper = self.kin.upper[:, HIP : KNEE + 1].reshape(1, -1, 2).contiguous()
 
-    def targets(self, rho: torch.Tensor, lift_offset=None, hip_offset=None) -> torch.Tensor:
-        """rho [N, 3] (f, A, h); offsets [N, L] or None -> [N, L, 3, 2] (hip, knee) rad."""
+    def targets(self, rho: torch.Tensor, pose_index: torch.Tensor, lift_offset=None, hip_offset=None):
+        """The (hip, knee) target of each leg in the sub-state `pose_index` [N, L] (long
+        0/1/2) at ρ = rho [N, 3], [N, L, 2] rad, clamped to the joint limits. The sub-state
+        is picked before the kinematics so that only L, not 3·L, knees are solved.
+        lift_offset (m) and hip_offset (rad): [N, L] reflex modifiers, or None."""
         n, L = rho.shape[0], self.num_legs
-        values = self.bank(rho)  # [N, 2·L·3]
-        hip0 = values[:, : L * 3].view(n, L, 3)
-        second = values[:, L * 3 :].view(n, L, 3)  # -z/l2 for lift poses, knee for knee poses
-        hip = hip0 if hip_offset is None else hip0 + hip_offset.unsqueeze(-1)
+        values = self.bank(rho).view(n, 2, L, 3)  # (hip | lift-or-knee) per leg and sub-state
+        index = pose_index.view(n, 1, L, 1).expand(n, 2, L, 1)
+        picked = values.gather(3, index)  # [N, 2, L, 1]
+        hip0, second = picked[:, 0, :, 0], picked[:, 1, :, 0]  # second: -z/l2 or knee
+        hip = hip0 if hip_offset is None else hip0 + hip_offset
         if self.all_lift:
             depth_term = second
         else:  # -z/l2 of a knee pose by forward kinematics: (l1 cos θ + l2 cos(θ+κ))/l2
+            is_lift = self.is_lift.expand(n, L, 3).gather(2, pose_index.unsqueeze(-1)).squeeze(-1)
             fk = torch.add(torch.cos(hip0 + second), torch.cos(hip0), alpha=self.ratio)
-            depth_term = torch.where(self.is_lift, second, fk)
+            depth_term = torch.where(is_lift, second, fk)
         if lift_offset is not None:  # foot higher by the offset: -z/l2 smaller by offset/l2
-            depth_term = torch.add(depth_term, lift_offset.unsqueeze(-1), alpha=-self.inv_calf)
+            depth_term = torch.add(depth_term, lift_offset, alpha=-self.inv_calf)
         cos_rel = torch.add(depth_term, torch.cos(hip), alpha=-self.ratio).clamp_(-1.0, 1.0)
         knee = torch.neg(torch.acos(cos_rel)).sub_(hip)
         if not self.all_lift:
-            keep = ~self.is_lift if lift_offset is None else ~self.is_lift & (lift_offset.unsqueeze(-1) == 0)
+            keep = ~is_lift if lift_offset is None else ~is_lift & (lift_offset == 0)
             knee = torch.where(keep, second, knee)
         return torch.clamp(torch.stack((hip, knee), dim=-1), self.lower, self.upper)

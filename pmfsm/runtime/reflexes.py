@@ -10,11 +10,11 @@ modifiers of every step (the sum of its own and its earlier steps' actions) are 
 once per key = (row·S_fsm + state)·L + self_leg, and a batch of robots, each in its own
 reflex, step, state and trigger leg, reads its modifiers with one index op.
 
-Modifiers per leg (column of `modifiers` [K, L, 4]):
-  0 foot lift offset (m, + = foot higher: "lift", "bend", "lower_torso"; − = "extend"),
-  1 hip offset (rad, "swing"),
-  2 retract: 1 = aim at the leg's retraction (s2) pose instead of its current one,
-  3 hold: 1 = keep the target the leg had when the holding step began.
+Modifiers per leg (tables [K, L]):
+  lift     foot lift offset (m, + = foot higher: "lift", "bend", "lower_torso"; − = "extend"),
+  hip      hip offset (rad, "swing"),
+  retract  aim at the leg's retraction (s2) pose instead of its current one,
+  hold     keep the target the leg had when the holding step began.
 "lower_torso" applies to the selected legs that are in support; every other action
 applies to all the legs its selector picks. Modifiers vanish when the reflex ends.
 """
@@ -30,7 +30,7 @@ from pmfsm.dsl.compiled import CompiledFSM
 CONDITIONS = ("contact_after_lift_off", "no_contact", "reached", "not_reached", "always")
 EVENT_ROW = {"contact": 0, "no_contact": 1}
 WHEN_ROW = {"at_targets": 2, "before_targets": 3, "any": 4}
-LIFT, HIP, RETRACT, HOLD = range(4)  # columns of the modifiers
+LIFT, HIP, RETRACT, HOLD = range(4)  # columns of the modifiers while they are built
 ACTION_EFFECTS = {  # kind -> (lift coef per unit amount, hip coef, retract, hold)
     "lift": (1.0, 0.0, 0.0, 0.0),
     "extend": (-1.0, 0.0, 0.0, 0.0),
@@ -77,8 +77,11 @@ class ReflexTables:
     end_retry: torch.Tensor  # bool: last step, resume = retry (re-enter the FSM state)
     end_next: torch.Tensor  # bool: last step, resume = next (go to the successor state)
     code: torch.Tensor  # float: observed reflex code (0 for row 0)
-    # per key [K = Q·S_fsm·L]
-    modifiers: torch.Tensor  # [K, L, 4] float, cumulative over the reflex's steps so far
+    # per key [K = Q·S_fsm·L], cumulative over the reflex's steps so far
+    lift: torch.Tensor  # [K, L] float, m
+    hip: torch.Tensor  # [K, L] float, rad
+    retract: torch.Tensor  # [K, L] bool
+    hold: torch.Tensor  # [K, L] bool
     moved: torch.Tensor  # [K, L] bool: legs this step's actions select
     hold_start: torch.Tensor  # [K, L] bool: this step (not an earlier one) holds the leg
     uses_lift: bool
@@ -149,7 +152,10 @@ class ReflexTables:
             end_retry=dev(end_retry, torch.bool),
             end_next=dev(end_next, torch.bool),
             code=dev(code, torch.float32),
-            modifiers=modifiers.view(Q * F * L, L, 4).to(device),
+            lift=modifiers[..., LIFT].reshape(Q * F * L, L).to(device),
+            hip=modifiers[..., HIP].reshape(Q * F * L, L).to(device),
+            retract=(modifiers[..., RETRACT] > 0.5).reshape(Q * F * L, L).to(device),
+            hold=(modifiers[..., HOLD] > 0.5).reshape(Q * F * L, L).to(device),
             moved=moved.view(Q * F * L, L).to(device),
             hold_start=hold_start.view(Q * F * L, L).to(device),
             uses_lift=bool(modifiers[..., LIFT].any()),

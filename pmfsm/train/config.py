@@ -66,6 +66,9 @@ class PPOConfig(_Strict):
     normalize_observations: bool = True  # running mean/std, frozen during each update
     reward_scale: float = Field(1.0, gt=0)  # rewards are multiplied by this for PPO only
     checkpoint_every: int = Field(200_000, ge=1)  # frames between periodic checkpoints
+    # torch intra-op threads for the learner. 1: the MLPs are tiny and MuJoCo's stepping
+    # threads use the cores; 2 torch threads on this 2-core box were 10-50x slower.
+    torch_threads: int = Field(1, ge=1)
     collector: CollectorConfig = CollectorConfig()
 
     @model_validator(mode="after")

@@ -25,6 +25,7 @@ from pmfsm.train.specs import materialize
 SCENARIO_SEED_BASE = 10_000
 METRIC = {"vel": ("E_v", "m/s"), "per": ("D", "m"), "str": ("D", "m")}
 MAX_STEPS = 100_000  # safety cap; the stock tasks truncate at 1000 steps
+VIDEO_EVERY = 2  # render every 2nd control step: 20 fps at 40 Hz (software GL is slow)
 FR = 1  # leg index of the front-right leg in FL, FR, RL, RR
 
 
@@ -82,6 +83,7 @@ def evaluate(checkpoint: str | Path, task: str, episodes: int = 10, seed: int = 
     if make_env is None:
         from pmfsm.envs import make_env
     ckpt = load_checkpoint(checkpoint)
+    torch.set_num_threads(ckpt["config"].get("torch_threads", 1))
     actor = load_policy(ckpt)
     scenario_seed = SCENARIO_SEED_BASE + seed
     with tempfile.TemporaryDirectory(prefix="pmfsm-specs-") as tmp:
@@ -102,12 +104,12 @@ def evaluate(checkpoint: str | Path, task: str, episodes: int = 10, seed: int = 
     score = EpisodeScore(episodes)
     td = env.reset()
     with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
-        for _ in range(MAX_STEPS):
+        for t in range(MAX_STEPS):
             td = env.step(actor(td))
             nxt = td["next"]
             first_alive = bool(score.alive[0])
             score.update(nxt["info"], nxt["done"])
-            if frame is not None and first_alive:
+            if frame is not None and first_alive and t % VIDEO_EVERY == 0:
                 frames.append(frame(0))
             if foot is not None and first_alive:
                 q = env.sim.joint_pos[0]
@@ -129,7 +131,7 @@ def evaluate(checkpoint: str | Path, task: str, episodes: int = 10, seed: int = 
         "falls": int(fell.sum()), "steps_per_episode": steps.tolist(),
     }
     if video:
-        _write_video(Path(video), frames, fps=round(1 / _control_dt(env)))
+        _write_video(Path(video), frames, fps=max(1, round(1 / (_control_dt(env) * VIDEO_EVERY))))
         result["video"] = str(video)
     if plot_feet:
         _plot_feet(Path(plot_feet), feet, foot[0], foot[1], ckpt, task)

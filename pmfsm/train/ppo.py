@@ -190,6 +190,7 @@ def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int = 0, resum
         seed, gait, reflexes = state["seed"], state["specs"]["gait_arg"], state["specs"]["reflexes_arg"]
     out.mkdir(parents=True, exist_ok=True)
 
+    torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(seed)
     specs = collect_specs(task, agent, gait, reflexes)
 

@@ -21,7 +21,8 @@ CASES = [
     ("E001", "s.fsm", "gait g\nlegs FL FR\nmatrix {\n    T S\n    S T\n", 5, 8),
     ("E001", "s.fsm", "gait g\npose extension: hip = 1 +\nlegs FL\n", 2, 26),
     ("E001", "s.fsm", "gait g\nlegs FL $ FR\n", 2, 9),
-    ("E002", "s.yaml", "gait: g\nlegs: [FL, FR\nmatrix: []\n", 3, 7),
+    ("E002", "s.yaml", "gait: g\nlegs: [FL, FR\nmatrix: []\n", 2, 14),  # where ] belongs
+    ("E002", "s.yaml", "gait: g\n  legs: x\n", 2, 7),
     ("E003", "s.fsm", GAIT_HEAD + "tolerence 0.1\n", 7, 1),
     ("E003", "s.yaml", "gait: g\nlegs: [FL, FR]\nmatrix: [T S, S T]\nmatirx: []\n", 4, 1),
     ("E003", "s.fsm", "gait g\nlegs FL FR\nmatrx {\n}\n", 3, 1),
@@ -31,6 +32,8 @@ CASES = [
     ("E006", "s.fsm", GAIT_HEAD + "reflexes nowhere\n", 7, 10),
     ("E007", "s.fsm", GAIT_HEAD + "tolerance 0.1\ntolerance 0.2\n", 8, 1),
     ("E001", "s.fsm", GAIT_HEAD + "pose support: hip = (1 + A\n", 7, 27),  # .fsm: grammar
+    ("E007", "s.fsm", GAIT_HEAD + "pose support: hip = 1\npose support: lift = 0\n", 8, 6),
+    ("E007", "s.yaml", "gait: g\nlegs: [FL, FR]\nmatrix: [T S, S T]\nlegs: [FL]\n", 4, 1),
     ("E008", "s.yaml", "gait: g\nlegs: [FL, FR]\nmatrix: [T S, S T]\n"
      "poses: {support: {hip: '0.9 +* A'}}\n", 4, 30),
     ("E009", "s.fsm", GAIT_HEAD + "pose support: hip = hip_nm + A\n", 7, 21),
@@ -137,3 +140,11 @@ def test_rendering_shows_line_and_caret(spec):
     assert f"{path}:5:7: error[E102 bad-symbol]" in text or ":5:7: error[E102 bad-symbol]" in text
     assert " 5 |     S X\n   |       ^" in text
     assert "hint: write S (support) or T (transfer)" in text
+
+
+def test_load_spec_gives_ir_and_parse_diagnostics(spec):
+    from pmfsm.dsl import load_spec
+
+    ir_, diags = load_spec(spec("gait g\nlegs FL FR\nmatrix {\n    T S\n    S T\n}\nfoo 1\n"))
+    assert ir_.gait == "g" and [leg.value for leg in ir_.legs] == ["FL", "FR"]
+    assert [(d.code, d.line) for d in diags] == [("E003", 7)]

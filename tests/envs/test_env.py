@@ -157,3 +157,37 @@ def test_bad_task_file_has_a_position(tmp_path):
     lines = bad.read_text().splitlines()
     line = next(i for i, text in enumerate(lines, 1) if "c_tau" in text)
     assert f"{bad}:{line}:10: error" in info.value.render()  # column of the value -1
+
+
+def _standing_slide(task_text, newtons=30.0, steps=40):
+    """m the trunk moves along +y when a standing robot (servos at home) is pushed."""
+    from pmfsm.envs.agents import agent_spec
+    from pmfsm.envs.env import A1Env
+    from pmfsm.envs.task import parse_task
+
+    env = A1Env(parse_task(task_text), agent_spec("pmfsm"), num_envs=1)
+    env.reset()
+    home = env.sim.index.home_ctrl[None, :]
+    for _ in range(steps):
+        env.sim.step(home, np.array([[0.0, newtons, 0.0]]))
+    return env.sim.base_pos[0, 1]
+
+
+def test_task_friction_reaches_the_physics():
+    """30 N sideways for 1 s on a standing robot: friction 0.2 (0.2 x 12.45 kg x 9.81 =
+    24 N of grip, so about 0.45 m/s^2 of slide) slides, 0.8 (98 N of grip) holds."""
+    text = (ENVS_DIR / "per.yaml").read_text()
+    grip = _standing_slide(text)
+    slide = _standing_slide(text.replace("friction: 0.8", "friction: 0.2"))
+    assert abs(grip) < 0.03 and slide > 0.15
+
+
+def test_open_loop_fsm_walks_forward_on_flat_ground():
+    """The stock trot with action 0 (nominal rho, no feedback) walks and does not fall."""
+    env = make_env("vel", "pmfsm", num_envs=1, seed=0)
+    td = env.reset()
+    for _ in range(400):  # 10 s
+        td["action"] = torch.zeros(1, 11)
+        td = env.step(td)["next"]
+        assert not td["done"].any()
+    assert td["info", "distance"].item() > 3.0  # m in 10 s

@@ -1,0 +1,133 @@
+"""`pmfsm train` / `pmfsm eval` end to end in subprocesses, on the real MuJoCo env, tiny budgets."""
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+REPO = Path(__file__).resolve().parents[2]
+SMOKE = REPO / "configs" / "smoke.yaml"  # 4 robots x 32 steps per batch, 512 frames
+
+
+def pmfsm(*args, timeout=240):
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    return subprocess.run([sys.executable, "-m", "pmfsm", *map(str, args)], cwd=REPO, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def train(out, *extra):
+    return pmfsm("train", "--agent", "pmfsm", "--task", "train-flat", "--config", SMOKE,
+                 "--out", out, "--no-progress", *extra)
+
+
+def rows(out):
+    with (Path(out) / "progress.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "pmfsm"
+    r = train(out)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_smoke_run_writes_finite_losses_and_a_checkpoint(run_dir):
+    log = rows(run_dir)
+    assert [int(r["frames"]) for r in log] == [128, 256, 384, 512]  # 4 x 32 frames per batch
+    for r in log:
+        for key in ("loss_objective", "loss_critic", "reward_per_step"):
+            assert math.isfinite(float(r[key])), (key, r[key])
+    ckpt = torch.load(run_dir / "latest.pt", weights_only=True)
+    assert ckpt["frames"] == 512 and ckpt["agent"] == "pmfsm" and ckpt["task"] == "train-flat"
+    # the spec files travel with the checkpoint as text
+    assert "name: train-flat" in ckpt["specs"]["task"]["text"]
+    assert ckpt["specs"]["gait"]["text"] == (REPO / "gaits" / "trot.fsm").read_text()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert set(summary["time_split_s"]) == {"sim_s", "policy_s", "update_s"}
+
+
+def test_resume_continues_the_frame_counter(run_dir, tmp_path):
+    resumed = tmp_path / "resumed"
+    subprocess.run(["cp", "-r", str(run_dir), str(resumed)], check=True)
+    r = train(resumed, "--resume", "--frames", "768")
+    assert r.returncode == 0, r.stderr
+    frames = [int(x["frames"]) for x in rows(resumed)]
+    assert frames == [128, 256, 384, 512, 640, 768]
+    assert torch.load(resumed / "latest.pt", weights_only=True)["frames"] == 768
+
+
+def test_same_seed_same_run(run_dir, tmp_path):
+    r = train(tmp_path / "again")
+    assert r.returncode == 0, r.stderr
+    cols = ("reward_per_step", "loss_objective", "loss_critic")
+    assert [[x[c] for c in cols] for x in rows(tmp_path / "again")] == \
+        [[x[c] for c in cols] for x in rows(run_dir)]
+
+
+def test_eval_reads_the_checkpoint_and_writes_json(run_dir, tmp_path):
+    out = tmp_path / "vel.json"
+    r = pmfsm("eval", run_dir / "latest.pt", "--task", "vel", "--episodes", "2", "--json", out)
+    assert r.returncode == 0, r.stderr
+    assert "E_v =" in r.stdout
+    res = json.loads(out.read_text())
+    assert res["metric"] == "E_v" and res["scenario_seed"] == 10_000
+    assert len(res["per_episode"]) == 2
+    assert res["mean"] == pytest.approx(sum(res["per_episode"]) / 2)
+    assert all(v >= 0 and math.isfinite(v) for v in res["per_episode"])
+    assert all(1 <= s <= 1000 for s in res["steps_per_episode"])
+
+
+def test_corrupt_checkpoint_is_refused_without_traceback(run_dir, tmp_path):
+    bad = tmp_path / "bad"
+    subprocess.run(["cp", "-r", str(run_dir), str(bad)], check=True)
+    data = (bad / "latest.pt").read_bytes()
+    (bad / "latest.pt").write_bytes(data[: len(data) // 2])
+    for r in (pmfsm("eval", bad / "latest.pt", "--task", "per"), train(bad, "--resume")):
+        assert r.returncode == 1
+        assert "not a readable checkpoint" in r.stderr
+        assert "Traceback" not in r.stderr
+
+
+def test_out_with_another_run_and_foreign_resume_are_refused(run_dir):
+    r = train(run_dir)  # no --resume: the folder holds a run
+    assert r.returncode == 1 and "already holds a run" in r.stderr
+    r = pmfsm("train", "--agent", "pmtg", "--task", "train-flat", "--out", run_dir, "--resume")
+    assert r.returncode == 1 and "trained for agent 'pmfsm', not 'pmtg'" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_unknown_config_key_is_refused(tmp_path):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text("frames: 64\nnum_env: 4\n")
+    r = pmfsm("train", "--agent", "pmfsm", "--task", "train-flat", "--config", cfg,
+              "--out", tmp_path / "x")
+    assert r.returncode == 1
+    assert f"{cfg}:2:1: num_env: unknown key" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "x").exists()  # nothing half-written
+
+
+def test_sigint_writes_a_checkpoint_then_exits(tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "pmfsm", "train", "--agent", "pmfsm", "--task", "train-flat",
+           "--config", str(SMOKE), "--frames", "1000000", "--out", str(out), "--no-progress"]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (out / "progress.csv").exists():
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    ckpt = torch.load(out / "latest.pt", weights_only=True)
+    assert 0 < ckpt["frames"] < 1_000_000
+    assert ckpt["frames"] == int(rows(out)[-1]["frames"])  # the checkpoint is the last batch
+    assert "Traceback" not in err
