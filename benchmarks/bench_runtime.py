@@ -93,10 +93,12 @@ def main(argv=None) -> int:
     fsm_ranges = {k: (v.min, v.max) for k, v in compiled.modulation.items()}
     tg_ranges = {k: (v.min, v.max) for k, v in tg_spec.modulation.items()}
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, device {args.device}")
-    print(f"FSM: {origin}; TG: gaits/tg/trot.yaml; dt = 0.025 s; median of {args.repeats} x {args.steps} steps")
+    print(f"FSM: {origin}; TG: gaits/tg/trot.yaml; dt = 0.025 s; "
+          f"median of {args.repeats} x {args.steps} steps")
     print("wall: elapsed time; cpu: this process's CPU time (what the step costs on a core of")
     print("its own; on a shared machine wall > cpu while other processes hold the cores)")
-    print(f"{'prior':<6}{'N':>6}{'us/batch step':>15}{'us/robot-step':>15}{'cpu us/batch':>14}{'cpu us/robot':>14}")
+    print(f"{'prior':<6}{'N':>6}{'us/batch step':>15}{'us/robot-step':>15}"
+          f"{'cpu us/batch':>14}{'cpu us/robot':>14}")
     for name in ("fsm", "tg"):
         for n in args.sizes:
             if name == "fsm":

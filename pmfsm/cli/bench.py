@@ -5,7 +5,10 @@ stepped through TorchRL's `step_and_maybe_reset` (what a collector calls), by de
 action 0 (the open-loop FSM walk, the same kind of workload as the raw runs' open-loop trot;
 `--actions random` adds falls and the partial resets they cause), and compared with raw physics: `mujoco.rollout` for the same model, substeps and
 thread count, with no TorchRL and no FSM (`benchmarks/bench_physics.raw_physics_rate`).
-Rates are robot control steps per second (N x batched steps / s).
+Rates are robot control steps per second (N x batched steps / s). "physics share" is the
+fraction of the env's wall time spent inside `BatchedSim.step` in the same run: the env's
+efficiency, unaffected by other load on the machine (the env/raw ratio compares two runs
+made at different moments).
 """
 from __future__ import annotations
 
@@ -47,9 +50,12 @@ def _raw_physics():
 
 
 def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
-             warmup: int = 20, repeats: int = 3, actions: str = "zero") -> tuple[float, int]:
-    """(robot control steps per second, physics threads): the best of `repeats` runs of
-    `steps` env steps (as raw_physics_rate takes its best of 3)."""
+             warmup: int = 20, repeats: int = 3, actions: str = "zero"
+             ) -> tuple[float, float, int]:
+    """(robot control steps/s, share of the wall time spent in BatchedSim.step, physics
+    threads) of the best of `repeats` runs of `steps` env steps (raw_physics_rate also
+    takes its best of 3). The share is measured inside the same run, so it is immune to
+    other load on the machine, unlike the env/raw ratio of two separate runs."""
     import time
 
     import torch
@@ -57,6 +63,16 @@ def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
     from pmfsm.envs import make_env
 
     env = make_env(task, agent, num_envs=num_envs, seed=0, nthread=nthread)
+    in_physics = [0.0]  # s spent inside BatchedSim.step
+    physics_step = env.sim.step
+
+    def timed_step(ctrl, force=None):
+        start = time.perf_counter()
+        unstable = physics_step(ctrl, force)
+        in_physics[0] += time.perf_counter() - start
+        return unstable
+
+    env.sim.step = timed_step
     gen = torch.Generator().manual_seed(0)
     chosen = actions
     actions = torch.rand(steps, num_envs, 11, generator=gen) * 2 - 1
@@ -66,16 +82,19 @@ def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
     for k in range(warmup):
         td["action"] = actions[k % steps]
         _, td = env.step_and_maybe_reset(td)
-    elapsed = float("inf")
+    elapsed, share = float("inf"), 0.0
     for _ in range(repeats):
+        in_physics[0] = 0.0
         start = time.perf_counter()
         for k in range(steps):
             td["action"] = actions[k]
             _, td = env.step_and_maybe_reset(td)
-        elapsed = min(elapsed, time.perf_counter() - start)
+        wall = time.perf_counter() - start
+        if wall < elapsed:
+            elapsed, share = wall, in_physics[0] / wall
     threads = getattr(env.sim, "nthread", nthread)
     env.close()
-    return num_envs * steps / elapsed, threads
+    return num_envs * steps / elapsed, share, threads
 
 
 def _profile(task: str, agent: str, num_envs: int, steps: int, nthread, actions) -> None:
@@ -101,20 +120,21 @@ def run(args: argparse.Namespace) -> int:
     raw_rate = None if args.no_raw else _raw_physics()
     print(f"pmfsm bench: agent {args.agent}, {args.actions} actions, {args.steps} timed "
           "control steps per run (best of 3); rates in robot control steps/s")
-    print(f"{'terrain':<8} {'N':>5} {'env':>10} {'raw':>10} {'env/raw':>8} {'threads':>8}")
+    print(f"{'terrain':<8} {'N':>5} {'env':>10} {'raw':>10} {'env/raw':>8} "
+          f"{'physics share':>14} {'threads':>8}")
     for terrain in args.terrains:
         task = TERRAINS[terrain]
         for n in args.num_envs:
-            rate, threads = env_rate(task, args.agent, n, args.steps, args.nthread,
-                                     actions=args.actions)
+            rate, share, threads = env_rate(task, args.agent, n, args.steps, args.nthread,
+                                            actions=args.actions)
             raw = None
             if raw_rate is not None:
                 raw = raw_rate(n, stairs=terrain == "stairs", num_steps=args.steps,
                                nthread=threads, backend=args.raw_backend)
             raw_s = f"{raw:10.0f}" if raw else f"{'-':>10}"
             ratio = f"{rate / raw:8.2f}" if raw else f"{'-':>8}"
-            print(f"{terrain:<8} {n:>5} {rate:10.0f} {raw_s} {ratio} {threads!s:>8}",
-                  flush=True)
+            print(f"{terrain:<8} {n:>5} {rate:10.0f} {raw_s} {ratio} {share:14.2f} "
+                  f"{threads!s:>8}", flush=True)
     if args.profile:
         _profile(TERRAINS[args.terrains[0]], args.agent, args.profile, args.steps, args.nthread,
                  args.actions)

@@ -34,21 +34,24 @@ INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups
 ACTION_DIM = 11
 
 
+# The per-step arithmetic runs in numpy on the simulator's float64 arrays: on [N, <=12]
+# arrays a numpy op costs about 1 us against 3-5 us for a torch op, and the results become
+# tensors once, at the end (measured: 63 us against 219 us for the whole read-out, N = 64).
 def speed_reward(v_robot, v_target, v_max):
     """The PMTG speed term: v_max * exp(-(v_R - v_T)^2 / (2 v_max^2)) (m/s, [N])."""
-    return v_max * torch.exp(-((v_robot - v_target) ** 2) / (2.0 * v_max**2))
+    return v_max * np.exp(-((v_robot - v_target) ** 2) / (2.0 * v_max**2))
 
 
 def reward(v_robot, v_target, v_max, torque, fell, c_tau: float, fall_penalty: float):
     """r = speed term - c_tau * ||tau||^2 - fall_penalty * [fell]; torque [N,12] N*m."""
-    return (speed_reward(v_robot, v_target, v_max) - c_tau * (torque**2).sum(-1)
-            - fall_penalty * fell.to(v_robot.dtype))
+    return (speed_reward(v_robot, v_target, v_max) - c_tau * (torque * torque).sum(-1)
+            - fall_penalty * fell)
 
 
-def body_z_axis(quat: torch.Tensor) -> torch.Tensor:
+def body_z_axis(quat: np.ndarray) -> np.ndarray:
     """[N,3]: the body frame's z axis in world coordinates, from quaternions (w,x,y,z)."""
-    w, x, y, z = quat.unbind(-1)
-    return torch.stack((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)), -1)
+    w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
+    return np.stack((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)), -1)
 
 
 class A1Env(EnvBase):
@@ -73,7 +76,7 @@ class A1Env(EnvBase):
         self._steps = torch.zeros(n, dtype=torch.long, device=dev)
         self._start_x = torch.zeros(n, device=dev)
         self._blowups = torch.zeros(n, device=dev)
-        self._qpos_adr = torch.as_tensor(self.sim.index.qpos_adr, device=dev)
+        self._qpos_adr = self.sim.index.qpos_adr  # [12] numpy indices of the joint angles
         self._home = self.kinematics.nominal.reshape(1, 12).to(dev)  # rad
         self._prev_ctrl = self._home.expand(n, 12).clone()  # [N,12] last joint targets, rad
         self._drops = task.randomization.drop_probability > 0
@@ -81,6 +84,7 @@ class A1Env(EnvBase):
                                                       or task.pushes.f_z_max > 0)
         self._features = self._initial_features(torch.ones(n, dtype=torch.bool, device=dev), {})
         self.last_prior_output = None  # the prior's last PriorOutput (demo, eval)
+        self._state = self._prior_inputs(self.sim.foot_contact)
         self._make_specs()
         self._set_seed(seed)
 
@@ -110,46 +114,46 @@ class A1Env(EnvBase):
     def _tensor(self, array) -> torch.Tensor:
         return torch.from_numpy(np.asarray(array, dtype=np.float32)).to(self.device)
 
-    def _read(self) -> dict[str, torch.Tensor]:
-        """The simulator's state as float32 tensors, two copies for all of it ([N, ...])."""
-        sim = self.sim
-        qpos, qvel = self._tensor(sim.qpos), self._tensor(sim.qvel)
-        return {"pos": qpos[:, 0:3], "quat": qpos[:, 3:7], "linvel": qvel[:, 0:3],
-                "angvel": qvel[:, 3:6],  # free joint: world-frame linear, body-frame angular
-                "joint_pos": qpos[:, self._qpos_adr].reshape(self.num_envs, 4, 3),
-                "contacts": torch.from_numpy(sim.foot_contact).to(self.device),
-                "torque": self._tensor(sim.joint_torque)}
-
-    def _ground_height(self, pos: torch.Tensor) -> torch.Tensor:
+    def _ground_height(self, x: np.ndarray) -> np.ndarray:
         """[N] m: the terrain height under each trunk (0 on flat ground)."""
         if self.task.terrain.kind != "stairs":
-            return torch.zeros_like(pos[:, 0])
-        return self._tensor(self.sim.course.height_at(pos[:, 0].cpu().numpy()))
+            return 0.0
+        return self.sim.course.height_at(x)
+
+    def _prior_inputs(self, contacts: np.ndarray) -> dict[str, torch.Tensor]:
+        """What the prior reads each step: contacts [N,4] bool, joint angles [N,4,3] rad."""
+        joint_pos = self._tensor(self.sim.qpos[:, self._qpos_adr]).reshape(self.num_envs, 4, 3)
+        return {"contacts": torch.from_numpy(contacts).to(self.device), "joint_pos": joint_pos}
 
     def _observe(self, v_target: torch.Tensor) -> dict[str, torch.Tensor]:
-        """Everything the step reports, from the simulator's current state."""
-        task, st = self.task, self._read()
-        self._state = st  # the next step's prior inputs (contacts, joint angles)
-        pos = st["pos"]
-        z_axis = body_z_axis(st["quat"])
-        v_fwd = st["linvel"][:, 0]
-        height = pos[:, 2] - self._ground_height(pos)
+        """Everything the step reports, from the simulator's current state (numpy, then
+        tensors once); also keeps the next step's prior inputs in `self._state`."""
+        task, sim, n = self.task, self.sim, self.num_envs
+        qpos, qvel = sim.qpos, sim.qvel  # live [N, nq], [N, nv] float64 views
+        contacts = sim.foot_contact  # [N, 4] bool
+        self._state = self._prior_inputs(contacts)
+        z_axis = body_z_axis(qpos[:, 3:7])
+        v_fwd = qvel[:, 0]  # m/s, world +x (the course direction)
+        v_t = v_target.cpu().numpy()
+        height = qpos[:, 2] - self._ground_height(qpos[:, 0])
         fell = (height < task.fall.min_height) | (z_axis[:, 2] < task.max_tilt_cos)
-        r = reward(v_fwd, v_target, self.scenario.v_max, st["torque"], fell,
+        r = reward(v_fwd, v_t, self.scenario.v_max.cpu().numpy(), sim.joint_torque, fell,
                    task.reward.c_tau, task.reward.fall_penalty)
-        parts = [z_axis, v_fwd[:, None], st["angvel"], v_target[:, None]]
-        for name, _ in self.agent.features:
-            parts.append(st["contacts"].to(torch.float32) if name == "contacts"
-                         else self._features[name])
-        return {"observation": torch.cat(parts, -1), "reward": r[:, None], "fell": fell,
-                "v_fwd": v_fwd, "distance": pos[:, 0] - self._start_x}
+        obs = np.empty((n, self.agent.obs_dim), dtype=np.float32)
+        obs[:, 0:3], obs[:, 3], obs[:, 4:7], obs[:, 7] = z_axis, v_fwd, qvel[:, 3:6], v_t
+        col = 8
+        for name, width in self.agent.features:
+            value = contacts if name == "contacts" else self._features[name].cpu().numpy()
+            obs[:, col:col + width] = value
+            col += width
+        return {"observation": self._tensor(obs), "reward": self._tensor(r)[:, None],
+                "fell": torch.from_numpy(fell).to(self.device), "v_fwd": self._tensor(v_fwd),
+                "distance": self._tensor(qpos[:, 0]) - self._start_x}
 
     def _initial_features(self, mask: torch.Tensor, old: dict) -> dict[str, torch.Tensor]:
         """The prior's observed features right after a reset (where mask), else `old`."""
         n, dev = self.num_envs, self.device
-        initial = getattr(self.prior, "initial_features", None) if hasattr(self, "prior") \
-            else None
-        fresh = initial() if callable(initial) else {}
+        fresh = self.prior.initial_features()
         out = {}
         for name, width in self.agent.features:
             if name == "contacts":
@@ -186,7 +190,7 @@ class A1Env(EnvBase):
         self.prior.reset(mask)
         self.scenario.sample(mask, self._gen)
         self._steps = torch.where(mask, 0, self._steps)
-        self._start_x = torch.where(mask, self._tensor(self.sim.base_pos)[:, 0], self._start_x)
+        self._start_x = torch.where(mask, self._tensor(self.sim.qpos[:, 0]), self._start_x)
         self._prev_ctrl = torch.where(mask[:, None], self._home, self._prev_ctrl)
         self._features = self._initial_features(mask, self._features)
 

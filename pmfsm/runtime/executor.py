@@ -113,6 +113,9 @@ class FSMExecutor:
         self.reflex_steps = torch.zeros(N, device=dev)  # control steps spent in the step
         self.reflex_key = torch.zeros(N, dtype=torch.long, device=dev)  # (row·S + state)·L + leg
         self.moved = torch.zeros(N, L, dtype=torch.bool, device=dev)  # legs the step moves
+        R = self.reflexes.count if self.reflexes is not None else 0
+        # [N, R·L]: reflexes that fired in this visit of the state (a retry is the same visit)
+        self.fired = torch.zeros(N, R * L, dtype=torch.bool, device=dev)
         self.hold_target = torch.zeros(N, L, 2, device=dev)
 
     @torch.no_grad()
@@ -132,6 +135,7 @@ class FSMExecutor:
             "reflex_steps": torch.zeros_like(self.reflex_steps),
             "reflex_key": torch.zeros_like(self.reflex_key),
             "moved": torch.zeros_like(self.moved),
+            "fired": torch.zeros_like(self.fired),
             "hold_target": self._nominal_pk.expand_as(self.hold_target),
         }
         for name, value in fresh.items():
@@ -166,7 +170,9 @@ class FSMExecutor:
         if self.reflexes is None:
             advance = reenter = exit_ok
         else:
-            advance, reenter = self._reflex_update(state, reached, contacts, airborne, exit_ok, state_limit)
+            advance, reenter = self._reflex_update(
+                state, reached, contacts, airborne, exit_ok, state_limit
+            )
         # ---- FSM transition ----
         new_state = torch.where(advance, self._next.index_select(0, state), state)
         new_sub = self._phase.index_select(0, new_state)
@@ -194,12 +200,13 @@ class FSMExecutor:
         tables, N, L = self.reflexes, self.num_envs, len(self.legs)
         row = self.reflex_row
         in_reflex = row > 0
-        # -- triggers: robots in no reflex whose state does not end this step --
+        # -- triggers: robots in no reflex whose state does not end this step, each reflex
+        # at most once per visit of the state (so a retry loop cannot freeze the FSM) --
         conditions = torch.stack(
             (contacts & airborne, ~contacts, reached, ~reached, self._true), dim=1
         )  # [N, 5, L], rows as reflexes.CONDITIONS
         fire = conditions.index_select(1, tables.event_row) & conditions.index_select(1, tables.when_row)
-        fire = fire.view(N, -1) & tables.match.index_select(0, state)  # [N, R·L], reflex-major
+        fire = fire.view(N, -1) & tables.match.index_select(0, state) & ~self.fired  # [N, R·L]
         fired_now = fire.any(-1) & ~(in_reflex | exit_ok)
         first = fire.to(torch.uint8).argmax(-1)  # lowest code, then lowest leg index
         # (argmax returns the first maximum; Tensor.max(dim) is far slower on CPU)
@@ -223,7 +230,10 @@ class FSMExecutor:
             tables.first_row.index_select(0, first),
             torch.where(step_exit, tables.next_row.index_select(0, row), row),
         )
-        self.reflex_leg = torch.where(fired_now, tables.fired_leg.index_select(0, first), self.reflex_leg)
+        fired_leg = tables.fired_leg.index_select(0, first)
+        self.reflex_leg = torch.where(fired_now, fired_leg, self.reflex_leg)
+        newly = tables.same_reflex.index_select(0, first) & fired_now.unsqueeze(-1)
+        self.fired = (self.fired | newly) & ~advance.unsqueeze(-1)  # a new visit starts afresh
         new_step = new_row != row
         self.reflex_steps = torch.where(new_step, 0.0, self.reflex_steps).add_(1.0)
         self.reflex_row = new_row
@@ -231,7 +241,8 @@ class FSMExecutor:
         self.reflex_key = (new_row * len(self.state_names) + state) * L + self.reflex_leg
         self.moved = tables.moved.index_select(0, self.reflex_key)
         if tables.uses_hold:
-            start_hold = (new_step & (new_row > 0)).unsqueeze(-1) & tables.hold_start.index_select(0, self.reflex_key)
+            starts = (new_step & (new_row > 0)).unsqueeze(-1)
+            start_hold = starts & tables.hold_start.index_select(0, self.reflex_key)
             self.hold_target = torch.where(start_hold.unsqueeze(-1), self.prior, self.hold_target)
         return advance, advance | reenter
 
@@ -248,7 +259,8 @@ class FSMExecutor:
             tables.hip.index_select(0, key) if tables.uses_hip else None,
         )
         if tables.uses_hold:
-            target = torch.where(tables.hold.index_select(0, key).unsqueeze(-1), self.hold_target, target)
+            held = tables.hold.index_select(0, key).unsqueeze(-1)
+            target = torch.where(held, self.hold_target, target)
         return target
 
     # ---- observation -------------------------------------------------------------------

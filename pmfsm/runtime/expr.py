@@ -48,12 +48,15 @@ def _normalize(expr) -> Node:
             raise ValueError(f"unknown variable {expr[1]!r} (expected one of {VARIABLES})")
         return ("var", expr[1])
     if op == "neg":
-        (x,) = (_normalize(expr[1]),)
+        x = _normalize(expr[1])
         return ("num", -x[1]) if x[0] == "num" else ("neg", x)
     if op in _BINARY:
         a, b = _normalize(expr[1]), _normalize(expr[2])
         if a[0] == "num" and b[0] == "num":
-            return ("num", float(_BINARY[op][1](a[1], b[1])))
+            try:
+                return ("num", float(_BINARY[op][1](a[1], b[1])))
+            except (ArithmeticError, ValueError, TypeError):
+                pass  # 1/0, (-1)^0.5: left to torch (inf, nan) like any other value
         return (op, a, b)
     if op == "call":
         name, args = expr[1], tuple(_normalize(a) for a in expr[2])
@@ -72,7 +75,10 @@ def _normalize(expr) -> Node:
                 return ("num", max(vals))
             if name == "clip":
                 return ("num", min(max(vals[0], vals[1]), vals[2]))
-            return ("num", float(_UNARY_CALLS[name][1](vals[0])))
+            try:
+                return ("num", float(_UNARY_CALLS[name][1](vals[0])))
+            except (ArithmeticError, ValueError):
+                pass  # sqrt(-1): left to torch (nan)
         return ("call", name, args)
     raise ValueError(f"unknown expression operator {op!r}")
 
@@ -140,13 +146,15 @@ def _build(skel: Node, counter: list[int]) -> Evaluator:
             return lambda rho, consts: fn(arg(rho, consts))
         if name == "clip":
             x, lo, hi = args
-            return lambda rho, consts: torch.minimum(torch.maximum(x(rho, consts), lo(rho, consts)), hi(rho, consts))
+            return lambda rho, consts: torch.minimum(
+                torch.maximum(x(rho, consts), lo(rho, consts)), hi(rho, consts)
+            )
         reduce = torch.minimum if name == "min" else torch.maximum
 
         def minmax(rho, consts):
             out = args[0](rho, consts)
             for arg in args[1:]:
-                out = reduce(torch.as_tensor(out), arg(rho, consts))
+                out = reduce(out, arg(rho, consts))
             return out
 
         return minmax

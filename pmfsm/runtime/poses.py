@@ -39,7 +39,9 @@ class PoseTable:
                 if pose is None:
                     raise UserError(f"{where}: leg {leg} has no {sub} pose")
                 if (pose.knee is None) == (pose.lift is None):
-                    raise UserError(f"{where}: the {sub} pose of leg {leg} must set exactly one of knee and lift")
+                    raise UserError(
+                        f"{where}: the {sub} pose of leg {leg} must set exactly one of knee and lift"
+                    )
                 hips.append(pose.hip)
                 if pose.lift is not None:  # -z/l2 = (H_nom - lift)/l2
                     seconds.append(["div", ["sub", ["num", leg_depth], pose.lift], ["num", l2]])
@@ -63,10 +65,12 @@ class PoseTable:
         is picked before the kinematics so that only L, not 3·L, knees are solved.
         lift_offset (m) and hip_offset (rad): [N, L] reflex modifiers, or None."""
         n, L = rho.shape[0], self.num_legs
-        values = self.bank(rho).view(n, 2, L, 3)  # (hip | lift-or-knee) per leg and sub-state
-        index = pose_index.view(n, 1, L, 1).expand(n, 2, L, 1)
-        picked = values.gather(3, index)  # [N, 2, L, 1]
-        hip0, second = picked[:, 0, :, 0], picked[:, 1, :, 0]  # second: -z/l2 or knee
+        values = self.bank(rho).view(n, 2 * L, 3)  # (hip | lift-or-knee) per leg, sub-state
+        # (a 3-D gather with a contiguous index: the 4-D one with an expanded index is ~3x
+        # slower on the CPU)
+        index = torch.cat((pose_index, pose_index), dim=1).unsqueeze(-1)  # [N, 2L, 1]
+        picked = values.gather(2, index).view(n, 2, L)
+        hip0, second = picked[:, 0], picked[:, 1]  # second: -z/l2 or knee
         hip = hip0 if hip_offset is None else hip0 + hip_offset
         if self.all_lift:
             depth_term = second

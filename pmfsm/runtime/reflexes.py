@@ -68,6 +68,7 @@ class ReflexTables:
     match: torch.Tensor  # [S_fsm, R·L] bool: in this FSM state the leg is in the trigger's sub-state
     first_row: torch.Tensor  # [R·L] long: the row of step 0 of the reflex
     fired_leg: torch.Tensor  # [R·L] long: the leg
+    same_reflex: torch.Tensor  # [R·L, R·L] bool: both columns belong to the same reflex
     # per row [Q = 1 + R·S]
     exit_targets: torch.Tensor  # bool: exits when every leg the step moves reached its target
     exit_contact: torch.Tensor  # bool: exits when the leg that fired touches down
@@ -144,6 +145,9 @@ class ReflexTables:
             match=match.to(device),
             first_row=dev([1 + r * S for r in range(R) for _ in legs], torch.long),
             fired_leg=dev([i for _ in range(R) for i in range(L)], torch.long),
+            same_reflex=dev(
+                [[a // L == b // L for b in range(R * L)] for a in range(R * L)], torch.bool
+            ),
             exit_targets=dev(exit_targets, torch.bool),
             exit_contact=dev(exit_contact, torch.bool),
             limit=dev(limit, torch.float32),

@@ -134,7 +134,8 @@ def test_reward_equals_the_formula_on_a_hand_set_state():
     assert seen["fell"].tolist() == [False, True]
 
 
-def test_fall_terminates_and_blowup_resets_one_robot():
+def test_fall_terminates_and_blowup_resets_one_robot(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the blow-up warning to ./MUJOCO_LOG.TXT
     env = make_env("vel", "pmfsm", num_envs=3, seed=0)
     td = env.reset()
     env.sim.qvel[1, :] = np.nan  # robot 1 blows up
@@ -191,3 +192,52 @@ def test_open_loop_fsm_walks_forward_on_flat_ground():
         td = env.step(td)["next"]
         assert not td["done"].any()
     assert td["info", "distance"].item() > 3.0  # m in 10 s
+
+
+def _env_from_text(text, agent="pmfsm", num_envs=2, seed=0):
+    from pmfsm.envs.agents import agent_spec
+    from pmfsm.envs.env import A1Env
+    from pmfsm.envs.task import parse_task
+
+    return A1Env(parse_task(text), agent_spec(agent), num_envs=num_envs, seed=seed)
+
+
+def test_20_hz_and_truncation_at_the_episode_end():
+    text = (ENVS_DIR / "vel.yaml").read_text()
+    text = text.replace("control_hz: 40", "control_hz: 20").replace(
+        "episode_seconds: 25", "episode_seconds: 0.5")
+    env = _env_from_text(text)
+    assert env.sim.substeps == 10  # 0.05 s / 0.005 s
+    td = env.reset()
+    for k in range(1, 11):  # 0.5 s at 20 Hz = 10 steps
+        td["action"] = torch.zeros(2, 11)
+        td = env.step(td)["next"]
+        assert td["truncated"].all() == (k == 10) and not td["terminated"].any()
+
+
+def _repeated_targets(drop_probability):
+    text = (ENVS_DIR / "vel.yaml").read_text() + (
+        f"randomization:\n  drop_probability: {drop_probability}\n")
+    env = _env_from_text(text, num_envs=8)
+    sent = []
+    physics_step = env.sim.step
+    env.sim.step = lambda ctrl, force=None: (sent.append(ctrl.copy()), physics_step(ctrl, force))[1]
+    td = env.reset()
+    for _ in range(60):
+        td["action"] = torch.zeros(8, 11)
+        td = env.step(td)["next"]
+    sent = np.stack(sent)  # [60, 8, 12]
+    return (sent[1:] == sent[:-1]).all(-1).mean()  # share of steps that held the last targets
+
+
+def test_dropped_control_steps_hold_the_previous_targets():
+    assert _repeated_targets(0.0) < 0.1  # the FSM's targets move every step
+    assert 0.35 < _repeated_targets(0.5) < 0.7
+
+
+def test_centre_of_mass_offset_within_bounds():
+    env = make_env("train-flat", "pmfsm", num_envs=16, seed=0)  # com_offset_max 0.02 m
+    env.reset()
+    offset = env.sim.com_offset
+    assert np.abs(offset).max() <= 0.02 and np.abs(offset).max() > 0.01
+    assert not np.allclose(offset[0], offset[1])

@@ -228,3 +228,72 @@ def test_steps_are_deterministic():
         oa, ob = a.step(*inputs), b.step(*inputs)
         assert torch.equal(oa.targets, ob.targets)
         assert torch.equal(oa.features["reflex"], ob.features["reflex"])
+
+
+def test_nonlinear_pose_expressions_run_in_the_executor():
+    from pmfsm.dsl.compiled import CompiledFSM
+
+    data = F.gait_dict("trot", F.QUAD, F.TROT_ROWS)
+    for leg in F.QUAD:  # lift = max(h, 0.03); hip = 0.9 - A^2 / f
+        data["poses"][leg]["extension"] = {
+            "hip": ["sub", ["num", 0.9], ["div", ["pow", ["var", "A"], ["num", 2.0]], ["var", "f"]]],
+            "lift": ["call", "max", [["var", "h"], ["num", 0.03]]],
+        }
+    ex = make(CompiledFSM.from_dict(data))
+    ex.step(F.rho(f=2.0, A=0.4, h=0.01), F.contacts(False, True, True, False), F.joints([NOM] * 4))
+    hip = 0.9 - 0.4**2 / 2.0
+    assert ex.last_target[0, 0].tolist() == pytest.approx([hip, F.knee_for_lift(hip, 0.03)], abs=1e-6)
+
+
+def test_random_inputs_keep_targets_finite_within_limits_and_states_consistent():
+    compiled = F.trot([F.UPSTAIRS, F.DOWNSTAIRS])
+    ex = make(compiled, n=32)
+    kin = F.kinematics()
+    gen = torch.Generator().manual_seed(11)
+    low, high = torch.tensor([1.0, 0.0, 0.0]), torch.tensor([3.0, 0.4, 0.1])
+    phases = torch.tensor([[{"extension": 0, "retraction": 1, "support": 2}[s.phases[leg]]
+                            for leg in compiled.legs] for s in compiled.states])
+    seen_states, seen_reflexes = set(), set()
+    for step in range(300):
+        rho = low + (high - low) * torch.rand(32, 3, generator=gen)
+        if step % 50 == 0:
+            rho[:4] = torch.stack([low, high, torch.tensor([1.0, 0.4, 0.0]), torch.tensor([3.0, 0.0, 0.1])])
+        c = torch.rand(32, 4, generator=gen) < 0.5
+        q = ex.observe().targets + 0.08 * torch.randn(32, 4, 3, generator=gen)
+        out = ex.step(rho, c, q)
+        t = out.targets
+        assert torch.isfinite(t).all()
+        assert (t >= kin.lower - 1e-6).all() and (t <= kin.upper + 1e-6).all()
+        assert torch.equal(out.features["leg_states"].long(), phases[out.features["state"]])
+        assert set(out.features["reflex"].flatten().tolist()) <= {0.0, 1.0, 2.0}
+        seen_states |= set(out.features["state"].tolist())
+        seen_reflexes |= set(out.features["reflex"].flatten().tolist())
+        if step % 97 == 0:
+            ex.reset(torch.rand(32, generator=gen) < 0.3)
+    assert seen_states == {0, 1, 2, 3} and seen_reflexes == {0.0, 1.0, 2.0}
+
+
+def test_initial_features_and_observe_before_any_step():
+    ex = make(F.trot([F.UPSTAIRS]), n=2)
+    feats = ex.initial_features()
+    assert feats["leg_states"].tolist() == [[0, 2, 2, 0]] * 2
+    assert feats["reflex"].tolist() == [[0.0]] * 2 and feats["state"].tolist() == [0, 0]
+    out = ex.observe()  # the reset pose: nominal everywhere
+    assert torch.allclose(out.targets, torch.tensor([[[0.0, F.HIP0, F.KNEE0]] * 4] * 2))
+
+
+def test_inconsistent_compiled_fsms_are_refused_with_the_spec_named():
+    data = F.gait_dict("trot", F.QUAD, F.TROT_ROWS)
+    data["states"][1]["next"] = "7.extension"
+    from pmfsm.dsl.compiled import CompiledFSM
+
+    with pytest.raises(UserError, match=r"trot.test: state '7.extension'"):
+        make(CompiledFSM.from_dict(data))
+    data = F.gait_dict("trot", F.QUAD, F.TROT_ROWS)
+    del data["poses"]["RL"]["support"]
+    with pytest.raises(UserError, match="leg RL has no support pose"):
+        make(CompiledFSM.from_dict(data))
+    data = F.gait_dict("trot", F.QUAD, F.TROT_ROWS)
+    data["tolerance"] = 0.0
+    with pytest.raises(UserError, match="tolerance"):
+        make(CompiledFSM.from_dict(data))

@@ -226,3 +226,27 @@ def test_reflex_tables_tolerate_a_spec_round_trip():
         assert torch.equal(a.step(F.rho(), FL_RR_AIR, F.joints([NOM] * 4)).targets,
                            b.step(F.rho(), FL_RR_AIR, F.joints([NOM] * 4)).targets)
     assert copy.deepcopy(compiled) == compiled
+
+
+def test_a_reflex_fires_once_per_visit_so_a_leg_that_keeps_colliding_cannot_freeze_the_fsm():
+    ex = make()
+    home = F.joints([NOM] * 4)
+    fl_hits = F.contacts(True, True, True, False)
+    ex.step(F.rho(), FL_RR_AIR, home)
+    codes = [ex.step(F.rho(), fl_hits, home).features["reflex"].item()]  # UR fires
+    # the UR steps time out (no steps field: timeout·T·d = 13.6, so 14 steps each), then
+    # retry; FL lifts off and hits again: no second UR in this visit, the state times out
+    for _ in range(60):
+        out = ex.step(F.rho(), FL_RR_AIR, home)
+        out = ex.step(F.rho(), fl_hits, home)
+        codes.append(out.features["reflex"].item())
+        if out.features["state"].item() != 0:
+            break
+    assert codes[0] == 1.0 and 0.0 in codes
+    assert codes.index(0.0) < len(codes) - 1 and set(codes[codes.index(0.0):]) == {0.0}
+    assert out.features["state"].tolist() == [1]  # 0.extension ended by its timeout
+    # a new visit of an extension state may fire UR again
+    ex.step(F.rho(), STAND, F.joints([F.ret_target(A), None, None, F.ret_target(A)]))
+    ex.step(F.rho(), F.contacts(True, False, False, True), home)
+    out = ex.step(F.rho(), F.contacts(True, True, False, True), home)  # FR hits in 1.extension
+    assert out.features["reflex"].tolist() == [[1.0]]

@@ -68,3 +68,25 @@ def test_home_pose_stands_and_feet_do_not_slip(flat_sim):
 def _body_z_axis(q: np.ndarray) -> np.ndarray:
     w, x, y, z = q.T
     return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=-1)
+
+
+def test_com_offset_shifts_the_weight_between_front_and_rear_feet(flat_sim):
+    """Moving the trunk's CoM (mass m_t) forward by dx moves the robot's CoM by m_t·dx/M;
+    with the feet a wheelbase L apart, the front pair then carries m_t·g·dx/L more and the
+    rear pair as much less (statics)."""
+    sim = flat_sim
+    sim.reset(np.ones(4, bool), np.random.default_rng(4), com_offset_max=0.05)
+    sim.reset(np.array([True, False, False, False]), np.random.default_rng(0))  # baseline
+    dx = sim.com_offset[:, 0]
+    assert dx[0] == 0 and np.abs(dx[1:]).max() > 0.02
+    trunk = sim.index.trunk_body_id
+    np.testing.assert_allclose(
+        sim.per_robot_model_field("body_ipos")[:, trunk], sim.model.body_ipos[trunk] + sim.com_offset
+    )
+    hold_home(sim, 1.0)
+    f = sim.foot_force
+    front_minus_rear = f[:, :2].sum(1) - f[:, 2:].sum(1)
+    wheelbase = sim.foot_pos[:, 0, 0] - sim.foot_pos[:, 2, 0]
+    m_trunk = sim.model.body_mass[trunk]
+    expected = 2 * m_trunk * G * dx / wheelbase
+    np.testing.assert_allclose(front_minus_rear - front_minus_rear[0], expected, atol=0.25 * np.abs(expected).max())
