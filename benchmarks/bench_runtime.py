@@ -59,18 +59,21 @@ def _inputs(n: int, steps: int, ranges, seed: int = 0):
 
 def _time(prior, n: int, steps: int, repeats: int, ranges, closed_loop: bool) -> tuple[float, float]:
     """Median (wall, CPU) seconds per batch step."""
-    rho, contacts, noise = _inputs(n, steps, ranges)
+    rho, contacts, noise = (x.to(prior.device) for x in _inputs(n, steps, ranges))
+    sync = torch.cuda.synchronize if prior.device.type == "cuda" else (lambda: None)
     with torch.inference_mode():
         q = prior.observe().targets
         for k in range(min(steps, 50)):  # warm-up
             q = prior.step(rho[k], contacts[k], q + noise[k]).targets
         wall, cpu = [], []
         for _ in range(repeats):
+            sync()
             start, start_cpu = time.perf_counter(), time.process_time()
             for k in range(steps):
                 out = prior.step(rho[k], contacts[k], q + noise[k])
                 if closed_loop:
                     q = out.targets
+            sync()
             wall.append((time.perf_counter() - start) / steps)
             cpu.append((time.process_time() - start_cpu) / steps)
     return statistics.median(wall), statistics.median(cpu)

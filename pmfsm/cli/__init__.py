@@ -31,13 +31,17 @@ SUBCOMMANDS = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The full parser, or (with `only`) one holding just that subcommand, so that
+    `pmfsm compile --check` does not pay for importing every other subcommand."""
     parser = argparse.ArgumentParser(
         prog="pmfsm",
         description="Policies Modulating Finite State Machines for legged locomotion.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, module_name in SUBCOMMANDS.items():
+        if only is not None and name != only:
+            continue
         try:
             module = importlib.import_module(f"pmfsm.cli.{module_name}")
         except ModuleNotFoundError as exc:
@@ -51,7 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    only = argv[0] if argv and argv[0] in SUBCOMMANDS else None
+    parser = build_parser(only)
     args = parser.parse_args(argv)  # exits 2 on usage errors
     try:
         code = args._run(args)

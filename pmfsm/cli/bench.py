@@ -79,6 +79,8 @@ def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
     if chosen == "zero":
         actions.zero_()
     td = env.reset()
+    if env.task.terrain.kind == "stairs":  # over the steps zone, like the raw workload
+        _place_over_steps(env)
     for k in range(warmup):
         td["action"] = actions[k % steps]
         _, td = env.step_and_maybe_reset(td)
@@ -95,6 +97,19 @@ def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
     threads = getattr(env.sim, "nthread", nthread)
     env.close()
     return num_envs * steps / elapsed, share, threads
+
+
+def _place_over_steps(env) -> None:
+    """Move every robot to a random x in its course's steps zone, feet on the step there."""
+    import numpy as np
+
+    stairs, sim = env.task.terrain.stairs, env.sim
+    x = np.random.default_rng(0).uniform(stairs.flat_before,
+                                         stairs.flat_before + stairs.zone_length, env.num_envs)
+    sim.qpos[:, 0] = x
+    sim.qpos[:, 2] += sim.course.height_at(x)
+    sim.forward()
+    env._state = env._prior_inputs(sim.foot_contact)  # noqa: SLF001  (the prior's inputs)
 
 
 def _profile(task: str, agent: str, num_envs: int, steps: int, nthread, actions) -> None:

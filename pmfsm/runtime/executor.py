@@ -94,6 +94,7 @@ class FSMExecutor:
         self._abduction = nominal[:, 0:1].unsqueeze(0).expand(N, L, 1)  # [N, L, 1]
         self._retraction = torch.full((N, L), SUB_STATE_CODE["retraction"], device=dev)
         self._true = torch.ones(N, L, dtype=torch.bool, device=dev)
+        self._false = torch.zeros(N, L, dtype=torch.bool, device=dev)
         self._no_reflex = torch.zeros(N, 1, device=dev)
         self._allocate()
         self.reset()
@@ -112,7 +113,6 @@ class FSMExecutor:
         self.reflex_leg = torch.zeros(N, dtype=torch.long, device=dev)  # the leg that fired
         self.reflex_steps = torch.zeros(N, device=dev)  # control steps spent in the step
         self.reflex_key = torch.zeros(N, dtype=torch.long, device=dev)  # (row·S + state)·L + leg
-        self.moved = torch.zeros(N, L, dtype=torch.bool, device=dev)  # legs the step moves
         R = self.reflexes.count if self.reflexes is not None else 0
         # [N, R·L]: reflexes that fired in this visit of the state (a retry is the same visit)
         self.fired = torch.zeros(N, R * L, dtype=torch.bool, device=dev)
@@ -134,7 +134,6 @@ class FSMExecutor:
             "reflex_leg": torch.zeros_like(self.reflex_leg),
             "reflex_steps": torch.zeros_like(self.reflex_steps),
             "reflex_key": torch.zeros_like(self.reflex_key),
-            "moved": torch.zeros_like(self.moved),
             "fired": torch.zeros_like(self.fired),
             "hold_target": self._nominal_pk.expand_as(self.hold_target),
         }
@@ -210,18 +209,13 @@ class FSMExecutor:
         fired_now = fire.any(-1) & ~(in_reflex | exit_ok)
         first = fire.to(torch.uint8).argmax(-1)  # lowest code, then lowest leg index
         # (argmax returns the first maximum; Tensor.max(dim) is far slower on CPU)
-        # -- the active step: exit, next step, resume --
-        moved_reached = (reached | ~self.moved).all(-1)
-        self_contact = contacts.gather(1, self.reflex_leg.unsqueeze(-1)).squeeze(-1)
-        done = torch.where(
-            tables.exit_targets.index_select(0, row),
-            moved_reached,
-            tables.exit_contact.index_select(0, row) & self_contact,
-        )
+        # -- the active step: exit, next step, resume (row 0 never exits) --
+        met = torch.stack((reached, contacts, self._false), dim=-1)  # [N, L, 3]
+        done = (met | tables.exit_free.index_select(0, self.reflex_key)).view(N, -1).all(-1)
         step_limit = torch.where(
             tables.has_limit.index_select(0, row), tables.limit.index_select(0, row), state_limit
         )
-        step_exit = in_reflex & (done | (self.reflex_steps >= step_limit))
+        step_exit = done | (self.reflex_steps >= step_limit)
         reenter = step_exit & tables.end_retry.index_select(0, row)
         advance = (exit_ok & ~in_reflex) | (step_exit & tables.end_next.index_select(0, row))
         # -- bookkeeping --
@@ -238,8 +232,8 @@ class FSMExecutor:
         self.reflex_steps = torch.where(new_step, 0.0, self.reflex_steps).add_(1.0)
         self.reflex_row = new_row
         # the FSM state is frozen in a reflex, so (row, state, leg) finds its modifiers
-        self.reflex_key = (new_row * len(self.state_names) + state) * L + self.reflex_leg
-        self.moved = tables.moved.index_select(0, self.reflex_key)
+        key = torch.add(self.reflex_leg, state, alpha=L)
+        self.reflex_key = torch.add(key, new_row, alpha=len(self.state_names) * L)
         if tables.uses_hold:
             starts = (new_step & (new_row > 0)).unsqueeze(-1)
             start_hold = starts & tables.hold_start.index_select(0, self.reflex_key)

@@ -70,10 +70,8 @@ class ReflexTables:
     fired_leg: torch.Tensor  # [R·L] long: the leg
     same_reflex: torch.Tensor  # [R·L, R·L] bool: both columns belong to the same reflex
     # per row [Q = 1 + R·S]
-    exit_targets: torch.Tensor  # bool: exits when every leg the step moves reached its target
-    exit_contact: torch.Tensor  # bool: exits when the leg that fired touches down
-    limit: torch.Tensor  # float: steps field; exits after it (0: default timeout)
-    has_limit: torch.Tensor  # bool
+    limit: torch.Tensor  # float: steps field; exits after it (row 0: inf, never)
+    has_limit: torch.Tensor  # bool: False = the default timeout (timeout·T·d_state)
     next_row: torch.Tensor  # long: the row after this step (0 after the last step)
     end_retry: torch.Tensor  # bool: last step, resume = retry (re-enter the FSM state)
     end_next: torch.Tensor  # bool: last step, resume = next (go to the successor state)
@@ -83,7 +81,10 @@ class ReflexTables:
     hip: torch.Tensor  # [K, L] float, rad
     retract: torch.Tensor  # [K, L] bool
     hold: torch.Tensor  # [K, L] bool
-    moved: torch.Tensor  # [K, L] bool: legs this step's actions select
+    # [K, L, 3] bool: what the step's exit does NOT need, per leg: (0) reached, (1) contact,
+    # (2) a third, never-true condition: the step exits when, for every leg, each column is
+    # met or free; column 2 is free only for steps that exit on a condition (not "steps")
+    exit_free: torch.Tensor
     hold_start: torch.Tensor  # [K, L] bool: this step (not an earlier one) holds the leg
     uses_lift: bool
     uses_hip: bool
@@ -97,19 +98,18 @@ class ReflexTables:
         R, L, F = len(reflexes), len(legs), len(states)
         S = max([len(r.steps) for r in reflexes] + [1])
         Q = 1 + R * S
-        exit_targets, exit_contact = [False] * Q, [False] * Q
-        limit, next_row, code = [0.0] * Q, [0] * Q, [0.0] * Q
+        limit, next_row, code = [float("inf")] + [0.0] * (Q - 1), [0] * Q, [0.0] * Q
         end_retry, end_next = [False] * Q, [False] * Q
         modifiers = torch.zeros(Q, F, L, L, 4)  # [row, state, self leg, leg, column]
         moved = torch.zeros(Q, F, L, L, dtype=torch.bool)
+        exit_free = torch.ones(Q, F, L, L, 3, dtype=torch.bool)
+        exit_free[0, ..., 2] = False  # no reflex: nothing to exit
         hold_start = torch.zeros(Q, F, L, L, dtype=torch.bool)
         for r, reflex in enumerate(reflexes):
             if not reflex.steps:
                 raise ValueError(f"reflex {reflex.id!r} has no steps")
             for s, step in enumerate(reflex.steps):
                 q = 1 + r * S + s
-                exit_targets[q] = step.exit == "targets_reached"
-                exit_contact[q] = step.exit == "contact"
                 last = s == len(reflex.steps) - 1
                 limit[q], next_row[q] = float(step.steps), 0 if last else q + 1
                 end_retry[q] = last and reflex.resume == "retry"
@@ -132,6 +132,12 @@ class ReflexTables:
                                 cumulative[i, HOLD] = max(cumulative[i, HOLD], hold)
                                 hold_start[q, j, me, i] |= bool(hold)
                         modifiers[q, j, me] = cumulative
+                        if step.exit == "targets_reached":
+                            exit_free[q, j, me, :, 0] = ~moved[q, j, me]
+                        elif step.exit == "contact":
+                            exit_free[q, j, me, me, 1] = False
+                        else:  # "steps": only the step count ends it
+                            exit_free[q, j, me, :, 2] = False
         match = torch.tensor([
             [states[j].phases[leg] == reflex.trigger.state for reflex in reflexes for leg in legs]
             for j in range(F)
@@ -148,8 +154,6 @@ class ReflexTables:
             same_reflex=dev(
                 [[a // L == b // L for b in range(R * L)] for a in range(R * L)], torch.bool
             ),
-            exit_targets=dev(exit_targets, torch.bool),
-            exit_contact=dev(exit_contact, torch.bool),
             limit=dev(limit, torch.float32),
             has_limit=dev([x > 0 for x in limit], torch.bool),
             next_row=dev(next_row, torch.long),
@@ -160,7 +164,7 @@ class ReflexTables:
             hip=modifiers[..., HIP].reshape(Q * F * L, L).to(device),
             retract=(modifiers[..., RETRACT] > 0.5).reshape(Q * F * L, L).to(device),
             hold=(modifiers[..., HOLD] > 0.5).reshape(Q * F * L, L).to(device),
-            moved=moved.view(Q * F * L, L).to(device),
+            exit_free=exit_free.view(Q * F * L, L, 3).to(device),
             hold_start=hold_start.view(Q * F * L, L).to(device),
             uses_lift=bool(modifiers[..., LIFT].any()),
             uses_hip=bool(modifiers[..., HIP].any()),

@@ -172,7 +172,17 @@ def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int = 0, resum
 
     On --resume the stored config, seed and specs are used; `resume_frames` (--frames) may
     change the budget, `resume_envs` (--envs) must equal the stored number of envs.
+    SIGINT/SIGTERM are caught from the start, so a signal during set-up also ends in a
+    checkpoint after the first batch.
     """
+    stop = StopFlag()
+    with stop.installed():
+        return _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_env,
+                      resume_frames, resume_envs, stop)
+
+
+def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_env,
+           resume_frames, resume_envs, stop: StopFlag) -> dict:
     from tqdm import tqdm
 
     if make_env is None:
@@ -259,84 +269,82 @@ def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int = 0, resum
     next_ckpt = (frames // cfg.checkpoint_every + 1) * cfg.checkpoint_every
     bar = tqdm(total=cfg.frames, initial=frames, unit="frame", unit_scale=True,
                disable=not progress, dynamic_ncols=True, desc=f"{agent}/{task}")
-    stop = StopFlag()
     rows = []
     t_start = time.perf_counter()
     frames_at_start = frames
     try:
-        with stop.installed():
-            batches = iter(collector)
-            while frames < cfg.frames:
-                # --- collect -------------------------------------------------------------
-                t0, p0 = time.perf_counter(), timed.seconds
-                try:
-                    batch = next(batches)
-                except StopIteration:
-                    break
-                t_collect = time.perf_counter() - t0
-                policy_s = timed.seconds - p0
-                batch = batch.reshape(-1, batch.shape[-1])  # [N, T] (MultiSync: [P, n, T])
-                frames += batch.numel()
-                iteration += 1
-                stats = _episode_stats(batch, ep_return, ep_length)
-                reward_per_step = float(batch["next", "reward"].mean())
+        batches = iter(collector)
+        while frames < cfg.frames:
+            # --- collect -------------------------------------------------------------
+            t0, p0 = time.perf_counter(), timed.seconds
+            try:
+                batch = next(batches)
+            except StopIteration:
+                break
+            t_collect = time.perf_counter() - t0
+            policy_s = timed.seconds - p0
+            batch = batch.reshape(-1, batch.shape[-1])  # [N, T] (MultiSync: [P, n, T])
+            frames += batch.numel()
+            iteration += 1
+            stats = _episode_stats(batch, ep_return, ep_length)
+            reward_per_step = float(batch["next", "reward"].mean())
 
-                # --- update --------------------------------------------------------------
-                t1 = time.perf_counter()
-                lr = cfg.learning_rate * (1 - (frames - batch.numel()) / cfg.frames) \
-                    if cfg.anneal_lr else cfg.learning_rate
-                for group in optimizer.param_groups:
-                    group["lr"] = lr
-                if cfg.reward_scale != 1.0:
-                    batch["next", "reward"] = batch["next", "reward"] * cfg.reward_scale
-                with torch.no_grad():
-                    advantage(batch)
-                flat = batch.reshape(-1)
-                losses = {"loss_objective": 0.0, "loss_critic": 0.0, "loss_entropy": 0.0,
-                          "kl_approx": 0.0, "clip_fraction": 0.0}
-                steps = 0
-                for _ in range(cfg.epochs):
-                    order = torch.randperm(flat.numel())
-                    for idx in order.split(cfg.minibatch_size):
-                        out_td = loss_module(flat[idx])
-                        loss = sum(v for k, v in out_td.items() if k.startswith("loss_"))
-                        optimizer.zero_grad()
-                        loss.backward()
-                        torch.nn.utils.clip_grad_norm_(bundle.parameters(), cfg.max_grad_norm)
-                        optimizer.step()
-                        for k in losses:
-                            if k in out_td.keys():
-                                losses[k] += float(out_td[k].detach())
-                        steps += 1
-                losses = {k: v / steps for k, v in losses.items()}
-                normalizer.update(batch["observation"])  # frozen during the update above
-                collector.update_policy_weights_()
-                t_update = time.perf_counter() - t1
+            # --- update --------------------------------------------------------------
+            t1 = time.perf_counter()
+            lr = cfg.learning_rate * (1 - (frames - batch.numel()) / cfg.frames) \
+                if cfg.anneal_lr else cfg.learning_rate
+            for group in optimizer.param_groups:
+                group["lr"] = lr
+            if cfg.reward_scale != 1.0:
+                batch["next", "reward"] = batch["next", "reward"] * cfg.reward_scale
+            with torch.no_grad():
+                advantage(batch)
+            flat = batch.reshape(-1)
+            losses = {"loss_objective": 0.0, "loss_critic": 0.0, "loss_entropy": 0.0,
+                      "kl_approx": 0.0, "clip_fraction": 0.0}
+            steps = 0
+            for _ in range(cfg.epochs):
+                order = torch.randperm(flat.numel())
+                for idx in order.split(cfg.minibatch_size):
+                    out_td = loss_module(flat[idx])
+                    loss = sum(v for k, v in out_td.items() if k.startswith("loss_"))
+                    optimizer.zero_grad()
+                    loss.backward()
+                    torch.nn.utils.clip_grad_norm_(bundle.parameters(), cfg.max_grad_norm)
+                    optimizer.step()
+                    for k in losses:
+                        if k in out_td.keys():
+                            losses[k] += float(out_td[k].detach())
+                    steps += 1
+            losses = {k: v / steps for k, v in losses.items()}
+            normalizer.update(batch["observation"])  # frozen during the update above
+            collector.update_policy_weights_()
+            t_update = time.perf_counter() - t1
 
-                # --- log -----------------------------------------------------------------
-                timers["sim_s"] += t_collect - policy_s
-                timers["policy_s"] += policy_s
-                timers["update_s"] += t_update
-                wall = time.perf_counter() - t_start
-                row = {"iteration": iteration, "frames": frames, "wall_s": round(wall, 3),
-                       "fps": round((frames - frames_at_start) / max(wall, 1e-9), 1),
-                       "reward_per_step": reward_per_step, **stats, **losses, "lr": lr,
-                       **{k: round(v, 3) for k, v in timers.items()}}
-                csv_writer.writerow(row)
-                csv_file.flush()
-                rows.append(row)
-                for k, v in row.items():
-                    if k not in ("iteration", "frames") and v == v:  # skip NaN
-                        writer.add_scalar(k, v, frames)
-                bar.update(batch.numel())
-                bar.set_postfix(fps=f"{row['fps']:.0f}", reward=f"{reward_per_step:.3f}",
-                                ret=f"{stats['episode_return']:.1f}")
-                if frames >= next_ckpt:
-                    checkpoint(f"{frames:09d}")
-                    next_ckpt = (frames // cfg.checkpoint_every + 1) * cfg.checkpoint_every
-                if stop.signum is not None:
-                    break
-            checkpoint()
+            # --- log -----------------------------------------------------------------
+            timers["sim_s"] += t_collect - policy_s
+            timers["policy_s"] += policy_s
+            timers["update_s"] += t_update
+            wall = time.perf_counter() - t_start
+            row = {"iteration": iteration, "frames": frames, "wall_s": round(wall, 3),
+                   "fps": round((frames - frames_at_start) / max(wall, 1e-9), 1),
+                   "reward_per_step": reward_per_step, **stats, **losses, "lr": lr,
+                   **{k: round(v, 3) for k, v in timers.items()}}
+            csv_writer.writerow(row)
+            csv_file.flush()
+            rows.append(row)
+            for k, v in row.items():
+                if k not in ("iteration", "frames") and v == v:  # skip NaN
+                    writer.add_scalar(k, v, frames)
+            bar.update(batch.numel())
+            bar.set_postfix(fps=f"{row['fps']:.0f}", reward=f"{reward_per_step:.3f}",
+                            ret=f"{stats['episode_return']:.1f}")
+            if frames >= next_ckpt:
+                checkpoint(f"{frames:09d}")
+                next_ckpt = (frames // cfg.checkpoint_every + 1) * cfg.checkpoint_every
+            if stop.signum is not None:
+                break
+        checkpoint()
     finally:
         bar.close()
         csv_file.close()

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -241,3 +242,21 @@ def test_centre_of_mass_offset_within_bounds():
     offset = env.sim.com_offset
     assert np.abs(offset).max() <= 0.02 and np.abs(offset).max() > 0.01
     assert not np.allclose(offset[0], offset[1])
+
+
+@pytest.mark.parametrize("agent, gait, reflexes", [
+    ("pmfsm", "gaits/bound.fsm", None),
+    ("pmfsm", "gaits/trot.yaml", None),
+    ("pmfsm-reflex", "gaits/pace.fsm", ["reflexes/upstairs.yaml"]),
+    ("pmtg", "gaits/tg/walk.yaml", None),
+])
+def test_any_spec_file_plugs_in(agent, gait, reflexes):
+    root = ENVS_DIR.parent
+    env = make_env("vel", agent, num_envs=2, gait=root / gait,
+                   reflexes=None if reflexes is None else [root / r for r in reflexes])
+    td = env.rollout(5)
+    assert td["next", "observation"].shape == (2, 5, OBS_DIM[agent])
+    if agent != "pmtg":
+        assert env.prior.compiled.gait == Path(gait).stem
+        reflex_ids = [r.id for r in env.prior.compiled.reflexes]
+        assert reflex_ids == ([] if reflexes is None else ["UR"])

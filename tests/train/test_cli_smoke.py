@@ -121,9 +121,10 @@ def test_sigint_writes_a_checkpoint_then_exits(tmp_path):
            "--config", str(SMOKE), "--frames", "1000000", "--out", str(out), "--no-progress"]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (out / "progress.csv").exists():
-        time.sleep(0.2)
-    time.sleep(1.0)
+    # run.json is written early in set-up, before the env and collector exist: the signal
+    # handler must already be in place then
+    while time.monotonic() < deadline and not (out / "run.json").exists():
+        time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
