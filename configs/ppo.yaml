@@ -20,7 +20,7 @@ critic_hidden: [128, 64]
 activation: tanh
 init_log_std: -1.0       # exploration std exp(-1) ~ 0.37 (actions in [-1, 1])
 normalize_observations: true
-reward_scale: 1.0
+reward_scale: 0.1        # PPO sees r x 0.1: values ~5 instead of ~50, easier for the critic
 checkpoint_every: 200000 # frames
 torch_threads: 1         # learner threads; MuJoCo steps on its own threads
 collector:

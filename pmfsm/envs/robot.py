@@ -1,9 +1,9 @@
 """Reading the A1 model: compile it (with the stairs boxes), and find its indices.
 
 `load_model` compiles `envs/robots/a1.xml` through `mujoco.MjSpec`, adding a fixed number
-of static stairs boxes (one static body each, so that a box's bounding volumes are its own
-and can be rewritten per robot at reset, see `pmfsm.envs.terrain`), and optionally the
-slower contact settings the benchmark compares against. `RobotIndex` gathers, in the
+of stairs boxes in one static body (rewritten per robot at reset, with their bounding
+volumes: `pmfsm.envs.sim`), and optionally the slower contact settings the benchmark
+compares against. `RobotIndex` gathers, in the
 project's order (legs FL, FR, RL, RR; per leg abduction, hip, knee), every address the
 simulation layer reads. Units: m, kg, rad.
 """
@@ -15,12 +15,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from pmfsm.envs.terrain import HIDDEN_Z  # m: where unused stairs boxes wait
+
 LEG_NAMES: tuple[str, ...] = ("FL", "FR", "RL", "RR")
 JOINT_SUFFIXES: tuple[str, ...] = ("hip_joint", "thigh_joint", "calf_joint")  # abduction, hip, knee
 DEFAULT_XML = Path(__file__).resolve().parents[2] / "envs" / "robots" / "a1.xml"
 STEP_PREFIX = "terrain_step_"
 STEPS_BODY = "terrain_steps"
-from pmfsm.envs.terrain import HIDDEN_Z  # m: where unused stairs boxes wait
 
 CONTACT_MODES = ("fast", "all")  # fast: feet + trunk vs world; all: every geom collides
 CONES = ("pyramidal", "elliptic")
@@ -33,7 +34,7 @@ def load_model(
     cone: str = "pyramidal",
     impratio: float = 1.0,
 ) -> mujoco.MjModel:
-    """Compile the robot with `num_steps` hidden stairs boxes (static bodies).
+    """Compile the robot with `num_steps` hidden stairs boxes (one static body).
 
     `contacts="all"` makes every robot geom collide with the world and with the other
     legs (the published description's behaviour); `cone`/`impratio` set the friction

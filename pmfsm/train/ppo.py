@@ -36,7 +36,7 @@ RUN_FILE = "run.json"
 CSV_FIELDS = (
     "iteration", "frames", "wall_s", "fps", "reward_per_step", "episode_return",
     "episode_length", "episodes", "falls", "loss_objective", "loss_critic", "loss_entropy",
-    "kl_approx", "clip_fraction", "lr", "sim_s", "policy_s", "update_s",
+    "kl_approx", "clip_fraction", "explained_variance", "lr", "sim_s", "policy_s", "update_s",
 )
 
 
@@ -253,6 +253,8 @@ def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_e
     remaining = cfg.frames - frames
     if remaining <= 0:
         print(f"{out}: already trained for {frames} frames (budget {cfg.frames})")
+        if (out / "summary.json").exists():  # keep the summary of the session that trained
+            return json.loads((out / "summary.json").read_text())
         return _summary(out, agent, task, seed, frames, timers, cfg, [])
 
     timed = TimedPolicy(actor)
@@ -301,7 +303,7 @@ def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_e
                 advantage(batch)
             flat = batch.reshape(-1)
             losses = {"loss_objective": 0.0, "loss_critic": 0.0, "loss_entropy": 0.0,
-                      "kl_approx": 0.0, "clip_fraction": 0.0}
+                      "kl_approx": 0.0, "clip_fraction": 0.0, "explained_variance": 0.0}
             steps = 0
             for _ in range(cfg.epochs):
                 order = torch.randperm(flat.numel())
