@@ -132,3 +132,25 @@ def test_sigint_writes_a_checkpoint_then_exits(tmp_path):
     assert 0 < ckpt["frames"] < 1_000_000
     assert ckpt["frames"] == int(rows(out)[-1]["frames"])  # the checkpoint is the last batch
     assert "Traceback" not in err
+
+
+def test_table_pipeline_for_one_agent(tmp_path):
+    res = tmp_path / "results"
+    r = pmfsm("table", "--agent", "pmfsm", "--frames", "256", "--config", SMOKE, "--episodes", "1",
+              "--results", res, "--no-progress", timeout=400)
+    assert r.returncode == 0, r.stderr
+    for task in ("train-flat", "train-stairs"):
+        assert torch.load(res / "checkpoints" / task / "pmfsm.pt", weights_only=True)["frames"] == 256
+        assert (res / "logs" / task / "pmfsm.csv").exists()
+    text = (res / "table1.md").read_text()
+    evals = {t: json.loads((res / "eval" / t / "pmfsm.json").read_text()) for t in ("vel", "per", "str")}
+    row = next(line for line in text.splitlines() if line.startswith("| PM-FSM |"))
+    assert f"{evals['vel']['mean']:.3f} ± {evals['vel']['std']:.3f} [0.055]" in row
+    assert f"{evals['str']['mean']:.2f} ± {evals['str']['std']:.2f} [1.71]" in row
+    assert "`pmfsm eval" in text and (res / "curves.png").stat().st_size > 0
+    # a second run loads the checkpoints instead of training again
+    before = (res / "checkpoints" / "train-flat" / "pmfsm.pt").stat().st_mtime_ns
+    r = pmfsm("table", "--agent", "pmfsm", "--config", SMOKE, "--episodes", "1",
+              "--results", res, "--no-progress", timeout=400)
+    assert r.returncode == 0, r.stderr
+    assert (res / "checkpoints" / "train-flat" / "pmfsm.pt").stat().st_mtime_ns == before
