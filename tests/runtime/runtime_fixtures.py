@@ -59,10 +59,14 @@ def sup_hip(A):
     return HIP0 + 0.5 * A
 
 
+KNEE_RANGE = (-2.69653, -0.916298)  # the A1's knee limits (rad), as in kinematics() above
+
+
 def knee_for_lift(hip, lift):
-    """The architecture's IK, written out by hand."""
+    """The architecture's IK, written out by hand, clamped to the knee's joint range."""
     z = -DEPTH + lift
-    return -math.acos(max(-1.0, min(1.0, (-z - THIGH * math.cos(hip)) / CALF))) - hip
+    knee = -math.acos(max(-1.0, min(1.0, (-z - THIGH * math.cos(hip)) / CALF))) - hip
+    return min(max(knee, KNEE_RANGE[0]), KNEE_RANGE[1])
 
 
 def foot_z(hip, knee):
