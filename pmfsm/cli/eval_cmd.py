@@ -21,6 +21,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
 
 
+def _check_gl_backend() -> None:
+    """Import mujoco (and its GL binding) now, so a missing backend is one clear message."""
+    from pmfsm.errors import UserError
+
+    backend = os.environ.get("MUJOCO_GL")
+    try:
+        import mujoco  # noqa: F401  (imports the MUJOCO_GL backend's bindings)
+    except Exception as exc:  # PyOpenGL raises AttributeError/ImportError for a missing lib
+        hint = ("apt-get install -y libosmesa6" if backend == "osmesa" else
+                "use MUJOCO_GL=egl (works without a GPU through Mesa) or osmesa")
+        raise UserError(f"MUJOCO_GL={backend}: the OpenGL backend cannot be loaded "
+                        f"({type(exc).__name__}: {str(exc)[:120]})", hint=hint) from None
+
+
 def run(args: argparse.Namespace) -> int:
     from pmfsm.errors import UsageError
 
@@ -30,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"no checkpoint at {args.checkpoint}")
     if args.video is not None:
         os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
+        _check_gl_backend()
     from pmfsm.train.evaluate import evaluate
 
     r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,

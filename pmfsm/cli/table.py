@@ -18,6 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--results", type=Path, help="results folder (default results/)")
     parser.add_argument("--agent", action="append", dest="agents", metavar="AGENT",
                         help="only these agents (repeat; default all four)")
+    parser.add_argument("--train-task", action="append", dest="train_tasks",
+                        choices=("train-flat", "train-stairs"),
+                        help="only these training tasks (repeat; default both)")
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -35,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = run_table(frames=args.frames, seed=args.seed, train=args.train, episodes=args.episodes,
                     config=args.config, results=args.results or RESULTS,
-                    agents=tuple(args.agents or AGENTS), progress=not args.no_progress)
+                    agents=tuple(args.agents or AGENTS), progress=not args.no_progress,
+                    train_tasks=tuple(args.train_tasks or ("train-flat", "train-stairs")))
     print(f"wrote {out} and {out.parent / 'curves.png'}")
     return 0

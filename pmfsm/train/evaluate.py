@@ -20,7 +20,7 @@ from pmfsm.errors import UserError
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
 from pmfsm.train.networks import ModelBundle, build_modules
-from pmfsm.train.specs import materialize
+from pmfsm.train.specs import materialize, warn_if_task_changed
 
 SCENARIO_SEED_BASE = 10_000
 METRIC = {"vel": ("E_v", "m/s"), "per": ("D", "m"), "str": ("D", "m")}
@@ -88,6 +88,7 @@ def evaluate(checkpoint: str | Path, task: str, episodes: int = 10, seed: int = 
     scenario_seed = SCENARIO_SEED_BASE + seed
     with tempfile.TemporaryDirectory(prefix="pmfsm-specs-") as tmp:
         gait, reflexes = materialize(ckpt["specs"], Path(tmp))
+        warn_if_task_changed(ckpt["specs"])
         env = make_env(task, ckpt["agent"], num_envs=episodes, seed=scenario_seed,
                        gait=gait, reflexes=reflexes)
     obs_dim = env.observation_spec["observation"].shape[-1]
@@ -124,7 +125,9 @@ def evaluate(checkpoint: str | Path, task: str, episodes: int = 10, seed: int = 
     std = math.sqrt(sum((v - mean) ** 2 for v in values) / len(values))
     result = {
         "checkpoint": str(checkpoint), "agent": ckpt["agent"], "train_task": ckpt["task"],
-        "trained_frames": ckpt["frames"], "task": task, "episodes": episodes, "seed": seed,
+        "trained_frames": ckpt["frames"], "budget_frames": ckpt["config"].get("frames"),
+        "train_seed": ckpt["seed"],
+        "task": task, "episodes": episodes, "seed": seed,
         "scenario_seed": scenario_seed, "metric": name, "unit": unit,
         "mean": mean, "std": std, "per_episode": values,
         "E_v_per_episode": e_v, "distance_per_episode": dist,

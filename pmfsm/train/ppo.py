@@ -29,7 +29,7 @@ from pmfsm.errors import UserError
 from pmfsm.train.checkpoint import LATEST, latest_checkpoint, load_checkpoint, save_checkpoint
 from pmfsm.train.config import PPOConfig
 from pmfsm.train.networks import ModelBundle, build_modules
-from pmfsm.train.specs import collect_specs
+from pmfsm.train.specs import collect_specs, materialize, warn_if_task_changed
 
 CSV_NAME = "progress.csv"
 RUN_FILE = "run.json"
@@ -197,12 +197,15 @@ def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_e
             raise UserError(f"--resume: the run in {out} uses {stored.num_envs} envs, not "
                             f"{resume_envs}", hint="drop --envs when resuming")
         cfg = stored.model_copy(update={"frames": resume_frames or stored.frames})
-        seed, gait, reflexes = state["seed"], state["specs"]["gait_arg"], state["specs"]["reflexes_arg"]
-    out.mkdir(parents=True, exist_ok=True)
+        seed, specs = state["seed"], state["specs"]
+        # the gait/reflex texts the run started with, even if the files changed since
+        gait, reflexes = materialize(specs, out / "specs")
+        warn_if_task_changed(specs)
+    else:
+        specs = collect_specs(task, agent, gait, reflexes)
 
     torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(seed)
-    specs = collect_specs(task, agent, gait, reflexes)
 
     def make(num_envs, env_seed):
         return make_env(task, agent, num_envs=num_envs, seed=env_seed, gait=gait, reflexes=reflexes)
@@ -211,6 +214,7 @@ def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_e
     obs_dim = probe.observation_spec["observation"].shape[-1]
     action_dim = probe.action_spec.shape[-1]
     del probe
+    out.mkdir(parents=True, exist_ok=True)  # only once the env could be built
 
     normalizer, actor, critic = build_modules(cfg, obs_dim, action_dim)
     bundle = ModelBundle(normalizer, actor, critic)
@@ -258,6 +262,8 @@ def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_e
         return _summary(out, agent, task, seed, frames, timers, cfg, [])
 
     timed = TimedPolicy(actor)
+    # whole batches: the budget is rounded up to a multiple of frames_per_batch
+    remaining = -(-remaining // cfg.frames_per_batch) * cfg.frames_per_batch
     collector = build_collector(cfg, make, timed, remaining, seed + iteration)
     from torch.utils.tensorboard import SummaryWriter
 

@@ -89,6 +89,17 @@ def materialize(specs: dict, folder: Path) -> tuple[str | None, list[str] | None
     return gait, [p if p is not None else e["path"] for p, e in zip(paths, reflex_entries)]
 
 
+def warn_if_task_changed(specs: dict) -> None:
+    """The task YAML is read from disk (its robot path is relative to it): say if it changed."""
+    import sys
+
+    entry = specs.get("task") or {}
+    path = Path(entry.get("path", ""))
+    if entry.get("text") is not None and path.is_file() and path.read_text() != entry["text"]:
+        print(f"warning: {path} changed since the checkpoint was written; using the file as it "
+              "is now (the stored text is in the checkpoint's specs.task)", file=sys.stderr)
+
+
 def check_task_name(task: str) -> None:
     if task in STOCK_TASKS:
         return

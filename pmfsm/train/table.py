@@ -68,11 +68,13 @@ def train_command(task: str, agent: str, frames: int, seed: int, config: Path | 
 
 def run_table(frames: int | None = None, seed: int = 0, train: bool = False, episodes: int = 10,
               config: Path | None = None, results: Path = RESULTS, agents=AGENTS,
-              progress: bool = True) -> Path:
+              progress: bool = True, train_tasks=tuple(TESTS)) -> Path:
     from pmfsm.train.evaluate import evaluate
 
     made = {}
     for task, tests in TESTS.items():
+        if task not in train_tasks:
+            continue
         for agent in agents:
             made[task, agent] = train_or_load(task, agent, frames, seed, train, config, results,
                                               progress)
@@ -124,6 +126,7 @@ def write_table(results: Path, made: dict, config: Path | None) -> Path:
     for test in ("vel", "per", "str"):
         have = [a for a in AGENTS if (a, test) in evals]
         if len(have) < len(AGENTS):
+            lines.append(f"* {test.upper()}: not yet compared ({len(have)} of 4 agents measured).")
             continue
         key = (lambda a, t=test: evals[a, t]["mean"])
         paper_key = (lambda a, t=test: PAPER[a][t])
@@ -140,7 +143,8 @@ def write_table(results: Path, made: dict, config: Path | None) -> Path:
         ckpt = Path(r["checkpoint"])
         task = r["train_task"]
         info = made.get((task, agent), {})
-        tcmd = train_command(task, agent, r["trained_frames"], info.get("seed", 0), config)
+        seed = info.get("seed", r.get("train_seed", 0))
+        tcmd = train_command(task, agent, r.get("budget_frames") or r["trained_frames"], seed, config)
         ecmd = (f"pmfsm eval {_rel(ckpt)} --task {test} --episodes {r['episodes']} "
                 f"--seed {r['seed']}")
         lines.append(f"| {LABEL[agent]} | {test} | `{tcmd}` | `{ecmd}` | "
@@ -159,8 +163,13 @@ def write_table(results: Path, made: dict, config: Path | None) -> Path:
     return out
 
 
-def plot_curves(results: Path, window: int = 5) -> Path | None:
-    """Mean reward per step against frames, 4 agents, one panel per training task."""
+def plot_curves(results: Path, window: int = 8) -> Path | None:
+    """Mean reward per step against frames, 4 agents, one panel per training task.
+
+    The robots start their episodes together, so one batch (128 steps) covers one phase of
+    the 1000-step velocity profile; a running mean over `window` = 8 batches (one episode)
+    removes that phase from the curve.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
