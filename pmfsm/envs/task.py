@@ -15,35 +15,17 @@ import math
 from pathlib import Path
 from typing import Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
-from pmfsm.dsl.diagnostics import Diagnostic, SpecError, Span, render_all
 from pmfsm.errors import UserError
+from pmfsm.typed_yaml import Interval, Strict, TypedYAMLError, parse_model
 
 # Stock task names -> files under <repo>/envs/ (the repo root is two levels above here).
 ENVS_DIR = Path(__file__).resolve().parents[2] / "envs"
 STOCK_TASKS = ("vel", "per", "str", "train-flat", "train-stairs")
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class Interval(_Strict):
-    """A closed interval [min, max] a quantity is drawn from uniformly."""
-
-    min: float
-    max: float
-
-    @model_validator(mode="after")
-    def _ordered(self) -> "Interval":
-        if not self.min <= self.max:
-            raise ValueError(f"min ({self.min}) must not exceed max ({self.max})")
-        return self
-
-
-class StairsSpec(_Strict):
+class StairsSpec(Strict):
     """The stairs course along +x: flat run-up, random steps, flat to the end (m)."""
 
     flat_before: float = Field(3.0, gt=0)
@@ -61,7 +43,7 @@ class StairsSpec(_Strict):
         return self
 
 
-class TerrainSpec(_Strict):
+class TerrainSpec(Strict):
     kind: Literal["flat", "stairs"] = "flat"
     friction: float = Field(0.8, gt=0)  # sliding friction of the ground
     stairs: StairsSpec | None = None
@@ -75,7 +57,7 @@ class TerrainSpec(_Strict):
         return self
 
 
-class VelocitySpec(_Strict):
+class VelocitySpec(Strict):
     """Target forward velocity: ramp 0 -> v_max, hold, ramp v_max -> 0, then 0 (m/s, s)."""
 
     v_max: Interval  # m/s, drawn per episode
@@ -93,7 +75,7 @@ class VelocitySpec(_Strict):
         return self
 
 
-class PushSpec(_Strict):
+class PushSpec(Strict):
     """Random pushes on the trunk: count per episode, start times, durations, forces.
 
     Horizontal force: a uniform direction and magnitude in [0, f_xy_max]; vertical force
@@ -116,26 +98,26 @@ class PushSpec(_Strict):
         return self
 
 
-class RewardSpec(_Strict):
+class RewardSpec(Strict):
     """r = v_max*exp(-(v_R - v_T)^2 / (2 v_max^2)) - c_tau*||tau||^2 - fall_penalty*[fell]."""
 
     c_tau: float = Field(ge=0)  # per (N*m)^2
     fall_penalty: float = Field(0.5, ge=0)
 
 
-class FallSpec(_Strict):
+class FallSpec(Strict):
     """The robot has fallen when the trunk is too low above the ground under it, or tilted."""
 
     min_height: float = Field(0.12, gt=0)  # m, trunk origin above the terrain
     max_tilt_deg: float = Field(60.0, gt=0, le=180)  # angle between body z and world z
 
 
-class RandomizationSpec(_Strict):
+class RandomizationSpec(Strict):
     drop_probability: float = Field(0.0, ge=0, lt=1)  # per control step: hold last target
     com_offset_max: float = Field(0.0, ge=0, le=0.05)  # m, per axis, trunk CoM shift
 
 
-class TaskSpec(_Strict):
+class TaskSpec(Strict):
     name: str
     description: str = ""
     robot: str = "robots/a1.xml"  # relative to the task file
@@ -180,108 +162,17 @@ class TaskSpec(_Strict):
 
 
 # ---- errors with file:line:col -------------------------------------------------------
-class TaskError(SpecError):
-    """A bad task file: every problem as a spec-language diagnostic (file:line:col, the
-    line, a caret). `problems` lists them as (line, column, message) for tools and tests."""
-
-    def __init__(self, path: str, problems: list[tuple[int, int, str, str]], text: str):
-        diagnostics = [Diagnostic(code, message, file=path, span=Span(line, col),
-                                  hint="see docs/environments.md for the task schema")
-                       for line, col, message, code in problems]
-        super().__init__(diagnostics, {path: text})
-        self.message = f"{len(diagnostics)} error(s) in task {path}"
-        self.problems = [(d.line, d.column, d.message) for d in self.diagnostics]
-
-    def render(self) -> str:
-        text = render_all(self.diagnostics, self.sources)
-        return f"{text}\n{len(self.diagnostics)} error(s) in task file"
+TASK_HINT = "see docs/environments.md for the task schema"
 
 
-# ---- YAML with positions -------------------------------------------------------------
-Loc = tuple  # a path of keys / indices into the document
-
-
-def _positions(node: yaml.Node, loc: Loc, out: dict, problems: list) -> None:
-    """Record (line, col) (1-based) for every key path; flag duplicate keys."""
-    out.setdefault(loc, (node.start_mark.line + 1, node.start_mark.column + 1))
-    if isinstance(node, yaml.MappingNode):
-        seen: set = set()
-        for key_node, value_node in node.value:
-            key = key_node.value
-            mark = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
-            if key in seen:
-                problems.append((*mark, f"duplicate key {key!r}", "E007"))
-            seen.add(key)
-            out[loc + (key, "__key__")] = mark
-            out[loc + (key,)] = (value_node.start_mark.line + 1, value_node.start_mark.column + 1)
-            _positions(value_node, loc + (key,), out, problems)
-    elif isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            _positions(item, loc + (i,), out, problems)
-
-
-def _where(loc: Loc, positions: dict, unknown_key: bool) -> tuple[int, int]:
-    if unknown_key and loc + ("__key__",) in positions:
-        return positions[loc + ("__key__",)]
-    while loc:
-        if loc in positions:
-            return positions[loc]
-        loc = loc[:-1]
-    return positions.get((), (1, 1))
-
-
-def _message(err: dict) -> str:
-    loc = ".".join(str(p) for p in err["loc"])
-    kind = err["type"]
-    if kind == "extra_forbidden":
-        return f"unknown key {err['loc'][-1]!r}"
-    if kind == "missing":
-        return f"missing key {err['loc'][-1]!r}"
-    msg = err["msg"].removeprefix("Value error, ")
-    return f"{loc}: {msg}" if loc else msg
-
-
-def _code(err: dict) -> str:
-    kind = err["type"]
-    if kind == "extra_forbidden":
-        return "E003"
-    if kind == "missing":
-        return "E004"
-    if kind.endswith("_type") or kind.endswith("_parsing"):
-        return "E005"
-    return "E010"
+class TaskError(TypedYAMLError):
+    """A bad task file: every problem as a spec-language diagnostic."""
 
 
 def parse_task(text: str, path: str = "<task>") -> TaskSpec:
     """Parse and validate a task from YAML text; raise TaskError with positions."""
-    try:
-        loader = yaml.SafeLoader(text)
-        try:
-            node = loader.get_single_node()
-            data = loader.construct_document(node) if node is not None else None
-        finally:
-            loader.dispose()
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        raise TaskError(path, [(line, col, f"invalid YAML: {exc.problem}", "E002")], text) from None
-    if not isinstance(data, dict):
-        raise TaskError(path, [(1, 1, "a task file must be a YAML mapping of keys", "E005")], text)
-    positions: dict = {}
-    problems: list = []
-    _positions(node, (), positions, problems)
-    if "source" in data:
-        problems.append((*positions[("source", "__key__")], "unknown key 'source'", "E003"))
-    if problems:
-        raise TaskError(path, problems, text)
-    try:
-        return TaskSpec(**data, source=path)
-    except ValidationError as exc:
-        for err in exc.errors():
-            loc = tuple(p for p in err["loc"] if not isinstance(p, str) or p != "__root__")
-            where = _where(loc, positions, err["type"] == "extra_forbidden")
-            problems.append((*where, _message(err), _code(err)))
-        raise TaskError(path, sorted(set(problems)), text) from None
+    return parse_model(TaskSpec, text, path, "task", TASK_HINT, set_fields={"source": path},
+                       error=TaskError)
 
 
 def load_task(task: str | Path) -> TaskSpec:

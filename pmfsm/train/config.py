@@ -8,20 +8,16 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
-from pmfsm.errors import UserError
+from pmfsm.typed_yaml import Strict, load_model
 
 AGENTS = ("pmtg", "pmtg-contact", "pmfsm", "pmfsm-reflex")
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_CONFIG = REPO_ROOT / "configs" / "ppo.yaml"
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class RayConfig(_Strict):
+class RayConfig(Strict):
     """Where a Ray cluster is and how many remote collectors to start on it."""
 
     address: str | None = None  # None: start a local Ray instance; "auto": join a running one
@@ -29,7 +25,7 @@ class RayConfig(_Strict):
     num_cpus_per_collector: float = Field(1.0, gt=0)
 
 
-class CollectorConfig(_Strict):
+class CollectorConfig(Strict):
     """How frames are collected.
 
     backend "local": one process collects (`torchrl.collectors.Collector`) when
@@ -43,7 +39,7 @@ class CollectorConfig(_Strict):
     ray: RayConfig = RayConfig()
 
 
-class PPOConfig(_Strict):
+class PPOConfig(Strict):
     frames: int = Field(2_000_000, ge=1)  # paper: 2000 rollouts x 25 s x 40 Hz
     num_envs: int = Field(64, ge=1)  # robots simulated in one batched MuJoCo env
     steps_per_env: int = Field(128, ge=1)  # control steps per robot per batch
@@ -85,62 +81,11 @@ class PPOConfig(_Strict):
         return self.num_envs * self.steps_per_env
 
 
-def _key_marks(text: str) -> dict[tuple, object]:
-    """Map each key path of a YAML mapping to the yaml Mark of its key (for diagnostics)."""
-    import yaml
-
-    marks: dict[tuple, object] = {}
-
-    def walk(node, path):
-        if isinstance(node, yaml.MappingNode):
-            for key, value in node.value:
-                p = path + (key.value,)
-                marks[p] = key.start_mark
-                walk(value, p)
-
-    try:
-        walk(yaml.compose(text), ())
-    except yaml.YAMLError:
-        pass
-    return marks
-
-
-def _render_at(path: Path, text: str, mark, message: str) -> str:
-    if mark is None:
-        return f"{path}: {message}"
-    line = text.splitlines()[mark.line] if mark.line < len(text.splitlines()) else ""
-    caret = " " * mark.column + "^"
-    return f"{path}:{mark.line + 1}:{mark.column + 1}: {message}\n    {line}\n    {caret}"
-
-
 def load_config(path: str | Path | None = None, **overrides) -> PPOConfig:
-    """Read a config YAML (default configs/ppo.yaml), apply non-None overrides, validate."""
-    import yaml
-
-    path = Path(path) if path is not None else DEFAULT_CONFIG
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise UserError(f"cannot read config {path}: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text) or {}
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise UserError(_render_at(path, text, mark, f"not valid YAML ({exc.problem})")) from None
-    if not isinstance(data, dict):
-        raise UserError(f"{path}: a config is a mapping of keys to values")
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    try:
-        return PPOConfig.model_validate(data)
-    except ValidationError as exc:
-        marks = _key_marks(text)
-        lines = []
-        for err in exc.errors():
-            loc = tuple(str(p) for p in err["loc"])
-            mark = next((marks[loc[:i]] for i in range(len(loc), 0, -1) if loc[:i] in marks), None)
-            what = "unknown key" if err["type"] == "extra_forbidden" else err["msg"]
-            lines.append(_render_at(path, text, mark, f"{'.'.join(loc) or 'config'}: {what}"))
-        raise UserError(
-            "\n".join(lines),
-            hint=f"the keys and their types are those of PPOConfig in {Path(__file__).name}",
-        ) from None
+    """Read a config YAML (default configs/ppo.yaml), apply non-None overrides, validate;
+    every problem is reported with file:line:col and a caret."""
+    return load_model(
+        PPOConfig, DEFAULT_CONFIG if path is None else path, "config",
+        hint=f"the keys and their types are those of PPOConfig in {Path(__file__).name}",
+        set_fields={k: v for k, v in overrides.items() if v is not None},
+    )

@@ -103,11 +103,11 @@ def test_bad_tg_specs_are_user_errors_with_a_location(tmp_path):
     with pytest.raises(UserError) as err:
         load_tg_spec(bad)
     line = next(i for i, l in enumerate(text.splitlines(), 1) if l.startswith("alpah"))
-    assert f"bad.yaml:{line}:1" in err.value.message and "alpah" in err.value.message
+    assert f"bad.yaml:{line}:1" in err.value.render() and "alpah" in err.value.render()
     bad.write_text("name: [unclosed\n")
     with pytest.raises(UserError, match="invalid YAML"):
         load_tg_spec(bad)
-    with pytest.raises(UserError, match="cannot read"):
+    with pytest.raises(UserError, match="not found"):
         load_tg_spec(tmp_path / "missing.yaml")
     bad.write_text(text.replace("min: 1.0, max: 3.0", "min: 3.0, max: 1.0"))
     with pytest.raises(UserError, match="modulation.f"):

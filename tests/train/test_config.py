@@ -27,8 +27,8 @@ def test_unknown_key_is_refused_with_line_and_caret(tmp_path: Path):
     with pytest.raises(UserError) as exc:
         load_config(f)
     text = exc.value.render()
-    assert f"{f}:3:1: lerning_rate: unknown key" in text
-    assert "    lerning_rate: 3\n    ^" in text
+    assert f"{f}:3:1: error[E003 unknown-key]" in text and "unknown key 'lerning_rate'" in text
+    assert exc.value.problems == [(3, 1, "unknown key 'lerning_rate'")]
 
 
 def test_nested_unknown_key_and_bad_value(tmp_path: Path):
@@ -37,8 +37,9 @@ def test_nested_unknown_key_and_bad_value(tmp_path: Path):
     with pytest.raises(UserError) as exc:
         load_config(f)
     text = exc.value.render()
-    assert f"{f}:3:3: collector.procs: unknown key" in text
-    assert f"{f}:4:1: epochs:" in text
+    lines = [(line, col) for line, col, _ in exc.value.problems]
+    assert lines == [(3, 3), (4, 9)], exc.value.problems  # the key, then the bad value
+    assert "unknown key 'procs'" in text and "epochs:" in text
 
 
 def test_envs_must_split_over_processes():
@@ -47,9 +48,9 @@ def test_envs_must_split_over_processes():
 
 
 def test_missing_and_malformed_files(tmp_path: Path):
-    with pytest.raises(UserError, match="cannot read config"):
+    with pytest.raises(UserError, match="config file not found"):
         load_config(tmp_path / "nope.yaml")
     f = tmp_path / "broken.yaml"
     f.write_text("frames: [1, 2\n")
-    with pytest.raises(UserError, match="not valid YAML"):
+    with pytest.raises(UserError, match="invalid YAML"):
         load_config(f)

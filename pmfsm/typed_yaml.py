@@ -1,0 +1,170 @@
+"""Typed YAML files: task specs, trajectory-generator specs, training configs.
+
+Each is a pydantic model (unknown keys rejected) read from YAML. Every problem — bad YAML,
+a duplicate key, an unknown or missing key, a wrong type, a bad value — becomes a
+spec-language diagnostic (`pmfsm.dsl.diagnostics`): file:line:col, the source line and a
+caret, all problems of a file at once. Imports neither torch nor mujoco.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+
+from pmfsm.dsl.diagnostics import Diagnostic, SpecError, Span, render_all
+from pmfsm.errors import UserError
+
+Model = TypeVar("Model", bound=BaseModel)
+Loc = tuple  # a path of keys / indices into the document
+
+
+class Strict(BaseModel):
+    """Base of every typed file's models: unknown keys are errors; values are frozen."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Interval(Strict):
+    """A closed interval [min, max] (a quantity drawn uniformly, or a parameter's range)."""
+
+    min: float
+    max: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "Interval":
+        if not self.min <= self.max:
+            raise ValueError(f"min ({self.min}) must not exceed max ({self.max})")
+        return self
+
+
+class TypedYAMLError(SpecError):
+    """A bad typed YAML file. `problems` lists (line, column, message) for tools and tests."""
+
+    def __init__(self, what: str, path: str, problems: list[tuple[int, int, str, str]],
+                 text: str, hint: str | None = None):
+        diagnostics = [Diagnostic(code, message, file=path, span=Span(line, col), hint=hint)
+                       for line, col, message, code in problems]
+        super().__init__(diagnostics, {path: text})
+        self.what = what
+        self.message = f"{len(diagnostics)} error(s) in {what} {path}"
+        self.problems = [(d.line, d.column, d.message) for d in self.diagnostics]
+
+    def render(self) -> str:
+        text = render_all(self.diagnostics, self.sources)
+        return f"{text}\n{len(self.diagnostics)} error(s) in {self.what} file"
+
+
+def _positions(node: yaml.Node, loc: Loc, out: dict, problems: list) -> None:
+    """Record (line, col) (1-based) for every key path; flag duplicate keys."""
+    out.setdefault(loc, (node.start_mark.line + 1, node.start_mark.column + 1))
+    if isinstance(node, yaml.MappingNode):
+        seen: set = set()
+        for key_node, value_node in node.value:
+            key = key_node.value
+            mark = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
+            if key in seen:
+                problems.append((*mark, f"duplicate key {key!r}", "E007"))
+            seen.add(key)
+            out[loc + (key, "__key__")] = mark
+            out[loc + (key,)] = (value_node.start_mark.line + 1, value_node.start_mark.column + 1)
+            _positions(value_node, loc + (key,), out, problems)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _positions(item, loc + (i,), out, problems)
+
+
+def _where(loc: Loc, positions: dict, unknown_key: bool) -> tuple[int, int]:
+    """The position of the deepest part of `loc` the document has (a key's own position
+    for an unknown key, so the caret sits under the key, not its value)."""
+    if unknown_key and loc + ("__key__",) in positions:
+        return positions[loc + ("__key__",)]
+    while loc:
+        if loc in positions:
+            return positions[loc]
+        loc = loc[:-1]
+    return positions.get((), (1, 1))
+
+
+def _message(err: dict) -> str:
+    loc = ".".join(str(p) for p in err["loc"])
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        return f"unknown key {err['loc'][-1]!r}"
+    if kind == "missing":
+        return f"missing key {err['loc'][-1]!r}"
+    msg = err["msg"].removeprefix("Value error, ")
+    return f"{loc}: {msg}" if loc else msg
+
+
+def _code(err: dict) -> str:
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        return "E003"
+    if kind == "missing":
+        return "E004"
+    if kind.endswith("_type") or kind.endswith("_parsing"):
+        return "E005"
+    return "E010"
+
+
+def parse_model(model: type[Model], text: str, path: str, what: str,
+                hint: str | None = None, set_fields: dict[str, Any] | None = None,
+                error: type[TypedYAMLError] = TypedYAMLError) -> Model:
+    """Validate YAML `text` as `model`; raise TypedYAMLError listing every problem.
+
+    set_fields: values the program sets (e.g. the file's own path, command-line
+    overrides); a set field that is also a key of the file replaces it, except `source`,
+    which a file may not write. error: the TypedYAMLError subclass to raise.
+    """
+    set_fields = set_fields or {}
+
+    def fail(problems):
+        return error(what, path, problems, text, hint)
+
+    try:
+        loader = yaml.SafeLoader(text)
+        try:
+            node = loader.get_single_node()
+            data = loader.construct_document(node) if node is not None else None
+        finally:
+            loader.dispose()
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        raise fail([(line, col, f"invalid YAML: {exc.problem}", "E002")]) from None
+    if data is None:  # an empty file: every key takes its default (or is missing)
+        data = {}
+    if not isinstance(data, dict):
+        raise fail([(1, 1, f"a {what} file must be a YAML mapping of keys", "E005")])
+    positions: dict = {}
+    problems: list = []
+    if node is not None:
+        _positions(node, (), positions, problems)
+    if "source" in data and "source" in set_fields:
+        problems.append((*positions[("source", "__key__")], "unknown key 'source'", "E003"))
+    if problems:
+        raise fail(problems)
+    try:
+        return model.model_validate({**data, **set_fields})
+    except ValidationError as exc:
+        for err in exc.errors():
+            loc = tuple(err["loc"])
+            where = _where(loc, positions, err["type"] == "extra_forbidden")
+            problems.append((*where, _message(err), _code(err)))
+        raise fail(sorted(set(problems))) from None
+
+
+def load_model(model: type[Model], path: str | Path, what: str, hint: str | None = None,
+               set_fields: dict[str, Any] | None = None,
+               error: type[TypedYAMLError] = TypedYAMLError) -> Model:
+    """Read `path` and `parse_model` it; a missing or unreadable file is a UserError."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UserError(f"{what} file not found: {path}") from None
+    except OSError as exc:
+        raise UserError(f"cannot read {what} file {path}: {exc.strerror}") from None
+    return parse_model(model, text, str(path), what, hint, set_fields, error)
