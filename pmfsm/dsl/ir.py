@@ -41,7 +41,8 @@ DEFAULT_STEP_TIMEOUT = 20  # control steps a reflex step may last (0.5 s at 40 H
 
 
 class Node(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # defer_build: validators are built on first use, not at import (faster `--check`)
+    model_config = ConfigDict(extra="forbid", defer_build=True)
 
     span: Span | None = Field(default=None, exclude=True)  # the whole node
     spans: dict[str, Span] = Field(default_factory=dict, exclude=True)  # field -> its value
