@@ -7,6 +7,8 @@ caret, all problems of a file at once. Imports neither torch nor mujoco.
 """
 from __future__ import annotations
 
+import difflib
+import typing
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -42,10 +44,12 @@ class Interval(Strict):
 class TypedYAMLError(SpecError):
     """A bad typed YAML file. `problems` lists (line, column, message) for tools and tests."""
 
-    def __init__(self, what: str, path: str, problems: list[tuple[int, int, str, str]],
+    def __init__(self, what: str, path: str, problems: list[tuple],
                  text: str, hint: str | None = None):
-        diagnostics = [Diagnostic(code, message, file=path, span=Span(line, col), hint=hint)
-                       for line, col, message, code in problems]
+        # a problem is (line, column, message, code[, its own hint])
+        diagnostics = [Diagnostic(p[3], p[2], file=path, span=Span(p[0], p[1]),
+                                  hint=p[4] if len(p) > 4 and p[4] else hint)
+                       for p in problems]
         super().__init__(diagnostics, {path: text})
         self.what = what
         self.message = f"{len(diagnostics)} error(s) in {what} {path}"
@@ -96,6 +100,31 @@ def _message(err: dict) -> str:
         return f"missing key {err['loc'][-1]!r}"
     msg = err["msg"].removeprefix("Value error, ")
     return f"{loc}: {msg}" if loc else msg
+
+
+def _model_at(model: type[BaseModel], loc: Loc) -> type[BaseModel] | None:
+    """The pydantic model that holds the last key of `loc` (None if it is not one)."""
+    for part in loc[:-1]:
+        field = model.model_fields.get(part) if isinstance(part, str) else None
+        if field is None:
+            return None
+        models = [t for t in (field.annotation, *typing.get_args(field.annotation))
+                  if isinstance(t, type) and issubclass(t, BaseModel)]
+        if not models:
+            return None
+        model = models[0]
+    return model
+
+
+def _suggest(model: type[BaseModel], err: dict) -> str | None:
+    """"did you mean ...?" for an unknown key close to a field of its model."""
+    if err["type"] != "extra_forbidden":
+        return None
+    holder = _model_at(model, tuple(err["loc"]))
+    if holder is None:
+        return None
+    close = difflib.get_close_matches(str(err["loc"][-1]), list(holder.model_fields), n=1)
+    return f"did you mean {close[0]!r}?" if close else None
 
 
 def _code(err: dict) -> str:
@@ -152,7 +181,7 @@ def parse_model(model: type[Model], text: str, path: str, what: str,
         for err in exc.errors():
             loc = tuple(err["loc"])
             where = _where(loc, positions, err["type"] == "extra_forbidden")
-            problems.append((*where, _message(err), _code(err)))
+            problems.append((*where, _message(err), _code(err), _suggest(model, err)))
         raise fail(sorted(set(problems))) from None
 
 

@@ -111,7 +111,8 @@ def test_unknown_config_key_is_refused(tmp_path):
     r = pmfsm("train", "--agent", "pmfsm", "--task", "train-flat", "--config", cfg,
               "--out", tmp_path / "x")
     assert r.returncode == 1
-    assert f"{cfg}:2:1: num_env: unknown key" in r.stderr and "Traceback" not in r.stderr
+    assert f"{cfg}:2:1: error[E003 unknown-key]: unknown key 'num_env'" in r.stderr
+    assert "did you mean 'num_envs'?" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "x").exists()  # nothing half-written
 
 
