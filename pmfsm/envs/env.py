@@ -252,7 +252,7 @@ def _set_friction(sim, friction: float) -> None:
     model_friction = sim.model.geom_friction[:, 0]
     if np.allclose(model_friction, friction):
         return
-    per_robot = sim._batch.expand("geom_friction")  # noqa: SLF001  [N, ngeom, 3]
+    per_robot = sim.per_robot_model_field("geom_friction")  # [N, ngeom, 3]
     per_robot[:, :, 0] = friction
 
 
