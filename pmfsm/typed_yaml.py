@@ -7,7 +7,6 @@ caret, all problems of a file at once. Imports neither torch nor mujoco.
 """
 from __future__ import annotations
 
-import difflib
 import typing
 from pathlib import Path
 from typing import Any, TypeVar
@@ -15,8 +14,9 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 
-from pmfsm.dsl.diagnostics import Diagnostic, SpecError, Span, render_all
-from pmfsm.errors import UserError
+from pmfsm.dsl import parse_yaml
+from pmfsm.dsl.diagnostics import Diagnostic, SpecError, Span, did_you_mean, render_all
+from pmfsm.errors import UsageError, UserError
 
 Model = TypeVar("Model", bound=BaseModel)
 Loc = tuple  # a path of keys / indices into the document
@@ -123,8 +123,7 @@ def _suggest(model: type[BaseModel], err: dict) -> str | None:
     holder = _model_at(model, tuple(err["loc"]))
     if holder is None:
         return None
-    close = difflib.get_close_matches(str(err["loc"][-1]), list(holder.model_fields), n=1)
-    return f"did you mean {close[0]!r}?" if close else None
+    return did_you_mean(str(err["loc"][-1]), holder.model_fields)
 
 
 def _code(err: dict) -> str:
@@ -152,17 +151,18 @@ def parse_model(model: type[Model], text: str, path: str, what: str,
     def fail(problems):
         return error(what, path, problems, text, hint)
 
+    # the spec language's YAML checks: syntax (caret where the error is), characters YAML
+    # forbids, alias cycles; then load the plain data
+    _, syntax = parse_yaml.parse(text, path)
+    if syntax:
+        raise fail([(d.line, d.column, f"invalid YAML: {d.message}", d.code, d.hint)
+                    for d in syntax])
+    loader = yaml.SafeLoader(text)
     try:
-        loader = yaml.SafeLoader(text)
-        try:
-            node = loader.get_single_node()
-            data = loader.construct_document(node) if node is not None else None
-        finally:
-            loader.dispose()
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        raise fail([(line, col, f"invalid YAML: {exc.problem}", "E002")]) from None
+        node = loader.get_single_node()
+        data = loader.construct_document(node) if node is not None else None
+    finally:
+        loader.dispose()
     if data is None:  # an empty file: every key takes its default (or is missing)
         data = {}
     if not isinstance(data, dict):
@@ -178,6 +178,11 @@ def parse_model(model: type[Model], text: str, path: str, what: str,
     try:
         return model.model_validate({**data, **set_fields})
     except ValidationError as exc:
+        given = [e for e in exc.errors() if e["loc"] and e["loc"][0] in set_fields]
+        if given:  # a value the program set (a command-line flag): the file is not to blame
+            raise UsageError("; ".join(
+                f"{'.'.join(map(str, e['loc']))} = {set_fields[e['loc'][0]]!r} (given on the "
+                f"command line): {e['msg'].removeprefix('Value error, ')}" for e in given)) from None
         for err in exc.errors():
             loc = tuple(err["loc"])
             where = _where(loc, positions, err["type"] == "extra_forbidden")

@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pmfsm.train.config import AGENTS  # light: pydantic only
+
 HELP = ("train (or load) the 4 agents on train-flat and train-stairs, evaluate them on "
         "vel/per/str, write results/table1.md and results/curves.png")
 
@@ -16,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--config", type=Path, help="hyper-parameters YAML (default configs/ppo.yaml)")
     parser.add_argument("--results", type=Path, help="results folder (default results/)")
-    parser.add_argument("--agent", action="append", dest="agents", metavar="AGENT",
+    parser.add_argument("--agent", action="append", dest="agents", choices=AGENTS,
                         help="only these agents (repeat; default all four)")
     parser.add_argument("--train-task", action="append", dest="train_tasks",
                         choices=("train-flat", "train-stairs"),
@@ -25,14 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pmfsm.errors import UsageError
-    from pmfsm.train.config import AGENTS, load_config
+    from pmfsm.train.config import load_config
 
-    if args.frames is not None and args.frames <= 0:
-        raise UsageError("--frames must be positive")
-    bad = [a for a in args.agents or () if a not in AGENTS]
-    if bad:
-        raise UsageError(f"unknown agent(s) {', '.join(bad)}", hint=f"one of {', '.join(AGENTS)}")
     load_config(args.config, frames=args.frames)  # refuse a bad config before any work
     from pmfsm.train.table import RESULTS, run_table
 

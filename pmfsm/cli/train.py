@@ -5,7 +5,7 @@ import argparse
 from pathlib import Path
 
 HELP = "train an agent with PPO (TorchRL); checkpoints, CSV and TensorBoard logs in --out"
-AGENTS = ("pmtg", "pmtg-contact", "pmfsm", "pmfsm-reflex")
+from pmfsm.train.config import AGENTS  # light: pydantic only
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,15 +26,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pmfsm.errors import UsageError
     from pmfsm.train.config import load_config
     from pmfsm.train.specs import check_task_name
 
     check_task_name(args.task)
-    if args.frames is not None and args.frames <= 0:
-        raise UsageError("--frames must be positive")
-    if args.envs is not None and args.envs <= 0:
-        raise UsageError("--envs must be positive")
     cfg = load_config(args.config, frames=args.frames, num_envs=args.envs)
     task_name = Path(args.task).stem
     out = args.out or Path("runs") / task_name / f"{args.agent}-s{args.seed}"

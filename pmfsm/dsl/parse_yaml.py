@@ -75,7 +75,7 @@ def _reader_error(err: yaml.reader.ReaderError, text: str, file: str) -> Diagnos
     before = text[: err.position]
     line = before.count("\n") + 1
     column = len(before) - (before.rfind("\n") + 1) + 1
-    return Diagnostic("E002", f"the character {err.character!r} is not allowed in YAML", file,
+    return Diagnostic("E002", f"the character U+{err.character:04X} is not allowed in YAML", file,
                       Span(line, column), "remove it, or quote it as an escape in a string")
 
 
