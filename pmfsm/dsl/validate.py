@@ -78,24 +78,34 @@ def leg_poses(spec: ir.GaitSpec, consts: dict[str, float], known: dict[str, tupl
               out: Checker) -> dict[str, dict[str, dict[str, list]]]:
     """leg -> sub-state -> {"hip": ast, "knee" or "lift": ast}: defaults, the gait's poses,
     then the overrides in order (a later one wins; knee replaces lift and vice versa)."""
-    def fold(pose: ir.Pose, state: str, base: dict[str, list]) -> dict[str, list]:
-        result = dict(base)
+    def parse(pose: ir.Pose, state: str) -> dict[str, list]:
+        """The pose's fields as ASTs; its diagnostics are emitted once, here."""
         if pose.knee is not None and pose.lift is not None:
             out.emit("E120", f"the {state} pose gives both knee and lift", pose.at("lift"),
                      "give the knee angle (rad) or the foot lift (m), not both")
+        parsed = {}
         for name in ir.POSE_FIELDS:
             expr = getattr(pose, name)
             if expr is None:
                 continue
             ast, diags = parse_expression(expr, consts, out.file, what=f"the {state} {name}")
             out.diagnostics.extend(diags)
-            if ast is None:
-                continue
+            if ast is not None:
+                parsed[name] = ast
+        return parsed
+
+    def merge(base: dict[str, list], parsed: dict[str, list]) -> dict[str, list]:
+        """`parsed` over `base`: a knee replaces a lift and vice versa."""
+        result = dict(base)
+        for name, ast in parsed.items():
             if name in ("knee", "lift"):
                 result.pop("knee", None)
                 result.pop("lift", None)
             result[name] = ast
         return result
+
+    def fold(pose: ir.Pose, state: str, base: dict[str, list]) -> dict[str, list]:
+        return merge(base, parse(pose, state))
 
     base: dict[str, dict[str, list]] = {}
     for state in ir.SUB_STATES:
@@ -113,8 +123,9 @@ def leg_poses(spec: ir.GaitSpec, consts: dict[str, float], known: dict[str, tupl
                      did_you_mean(target, [*known, *legs])
                      or f"groups: {', '.join(known) or 'none'}; legs: {' '.join(legs)}")
             continue
+        parsed = parse(over.pose, over.state)  # once per override, not once per member leg
         for leg in members:
-            per_leg[leg][over.state] = fold(over.pose, over.state, per_leg[leg][over.state])
+            per_leg[leg][over.state] = merge(per_leg[leg][over.state], parsed)
     return per_leg
 
 
@@ -231,6 +242,10 @@ def _check_numbers(spec: ir.GaitSpec, out: Checker) -> None:
         if rng.min > rng.max:
             out.emit("E112", f"the range of {name} is [{rng.min:g}, {rng.max:g}]: min > max",
                      rng.span, "write [min, max]")
+    f = spec.modulation.f
+    if f.min <= 0:  # T = ceil(1/(f dt)) needs f > 0: f <= 0 would jump every target at once
+        out.emit("E113", f"the range of f starts at {f.min:g} Hz; it must be > 0", f.span,
+                 "the ideal cycle lasts 1/f s")
     for name, strict in (("tolerance", True), ("timeout", True), ("feedback_scale", False)):
         value = getattr(spec, name)
         if value < 0 or (strict and value == 0):

@@ -53,6 +53,7 @@ CASES = [
      7, 11),
     ("E112", "s.fsm", GAIT_HEAD + "modulation {\n    f in [3.0, 1.0] Hz\n}\n", 8, 10),
     ("E113", "s.fsm", GAIT_HEAD + "tolerance -0.1 rad\n", 7, 11),
+    ("E113", "s.fsm", GAIT_HEAD + "modulation {\n    f in [0.0, 1.0] Hz\n}\n", 8, 10),
     ("E114", "s.fsm", GAIT_HEAD + "tolerance 0.1 m\n", 7, 15),
     ("E120", "s.fsm", GAIT_HEAD + "pose support: hip = 1, knee = -1.8, lift = 0\n", 7, 37),
     ("E121", "s.fsm", GAIT_HEAD + "pose support for hind: hip = 1\n", 7, 18),
@@ -148,3 +149,8 @@ def test_load_spec_gives_ir_and_parse_diagnostics(spec):
     ir_, diags = load_spec(spec("gait g\nlegs FL FR\nmatrix {\n    T S\n    S T\n}\nfoo 1\n"))
     assert ir_.gait == "g" and [leg.value for leg in ir_.legs] == ["FL", "FR"]
     assert [(d.code, d.line) for d in diags] == [("E003", 7)]
+
+
+def test_a_group_override_reports_its_error_once_not_once_per_leg(diagnose):
+    diags = diagnose(GAIT_HEAD + "pose extension for front: hip = hip_nomm + A\n", "s.fsm")
+    assert [(d.code, d.line) for d in diags if d.severity == "error"] == [("E009", 7)]
