@@ -71,12 +71,10 @@ class A1Env(EnvBase):
         self.prior, self.action_map = build_prior(agent, num_envs, task.control_dt,
                                                   self.kinematics, self.device, gait, reflexes)
         self.scenario = Scenario(task, num_envs, self.device)
-        self.blowups = 0  # robots reset after a physics blow-up, all robots together
         n, dev = num_envs, self.device
         self._steps = torch.zeros(n, dtype=torch.long, device=dev)
         self._start_x = torch.zeros(n, device=dev)
         self._blowups = torch.zeros(n, device=dev)
-        self._qpos_adr = self.sim.index.qpos_adr  # [12] numpy indices of the joint angles
         self._home = self.kinematics.nominal.reshape(1, 12).to(dev)  # rad
         self._prev_ctrl = self._home.expand(n, 12).clone()  # [N,12] last joint targets, rad
         self._drops = task.randomization.drop_probability > 0
@@ -120,9 +118,14 @@ class A1Env(EnvBase):
             return 0.0
         return self.sim.course.height_at(x)
 
+    @property
+    def blowups(self) -> int:
+        """Robots reset after a physics blow-up since construction, all robots together."""
+        return int(self._blowups.sum())
+
     def _prior_inputs(self, contacts: np.ndarray) -> dict[str, torch.Tensor]:
         """What the prior reads each step: contacts [N,4] bool, joint angles [N,4,3] rad."""
-        joint_pos = self._tensor(self.sim.qpos[:, self._qpos_adr]).reshape(self.num_envs, 4, 3)
+        joint_pos = self._tensor(self.sim.joint_pos).reshape(self.num_envs, 4, 3)
         return {"contacts": torch.from_numpy(contacts).to(self.device), "joint_pos": joint_pos}
 
     def _observe(self, v_target: torch.Tensor) -> dict[str, torch.Tensor]:
@@ -213,8 +216,8 @@ class A1Env(EnvBase):
     # ---- step -------------------------------------------------------------------------
     def _step(self, tensordict: TensorDictBase) -> TensorDict:
         n, task, st = self.num_envs, self.task, self._state
-        action = tensordict.get("action").to(self.device).clamp(-1.0, 1.0)
-        rho, u_fb = self.action_map.split(action)
+        action = tensordict.get("action").to(self.device)
+        rho, u_fb = self.action_map.split(action)  # clamps the raw action to [-1, 1]
         out = self.prior.step(rho, st["contacts"], st["joint_pos"])
         self.last_prior_output = out
         for name, _ in self.agent.features:
@@ -231,7 +234,6 @@ class A1Env(EnvBase):
         self._steps = self._steps + 1
         blown = torch.from_numpy(unstable).to(self.device)
         if unstable.any():  # rare: reset only those robots so every output stays finite
-            self.blowups += int(unstable.sum())
             self._blowups += blown.to(torch.float32)
             self._reset_robots(blown)
         v_target = self.scenario.target_velocity(self._steps * task.control_dt)
