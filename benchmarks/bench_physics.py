@@ -31,7 +31,7 @@ import mujoco  # noqa: E402
 from mujoco import rollout as mjrollout  # noqa: E402
 
 from pmfsm.envs.sim import BatchedSim  # noqa: E402
-from pmfsm.envs.terrain import CourseSpec  # noqa: E402
+from pmfsm.envs.task import load_task  # noqa: E402
 
 BACKENDS = ("rollout", "batch", "threads")
 GAIT_HZ = 3.0  # open-loop sinusoid frequency (Hz)
@@ -40,7 +40,7 @@ GAIT_AMPLITUDE = (0.1, 0.3)  # rad on hip, knee: the robots trot forward (~0.27 
 
 def make_workload(num_envs: int, stairs: bool, seed: int = 0, **sim_kwargs) -> BatchedSim:
     """A BatchedSim reset to home, on stairs robots placed over the steps zone."""
-    terrain = CourseSpec() if stairs else None
+    terrain = load_task("str").terrain.stairs if stairs else None  # the STR course
     sim = BatchedSim(num_envs=num_envs, terrain=terrain, **sim_kwargs)
     rng = np.random.default_rng(seed)
     sim.reset(np.ones(num_envs, bool), rng, stairs=stairs)

@@ -43,12 +43,16 @@ DEFAULT_CONFIG = "ppo"  # configs/ppo.yaml
 
 
 @functools.cache
+def checkout_root() -> Path | None:
+    """The repository when pmfsm runs from a checkout (or an editable install), else None."""
+    installed = resources.files("pmfsm") / "_data"  # only a wheel or sdist install has it
+    return None if installed.is_dir() else Path(__file__).resolve().parents[1]
+
+
 def data_root() -> Path:
     """The folder holding gaits/, reflexes/, envs/ and configs/."""
-    installed = resources.files("pmfsm") / "_data"  # a wheel or sdist install
-    if installed.is_dir():
-        return Path(str(installed))  # pip unpacks wheels, so this is a real folder
-    return Path(__file__).resolve().parents[1]  # a checkout: the repository root
+    # pip unpacks wheels, so the installed data is a real folder
+    return checkout_root() or Path(str(resources.files("pmfsm") / "_data"))
 
 
 def folder(kind: str) -> Path:

@@ -14,11 +14,9 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-from pathlib import Path
 
 HELP = "measure env control-steps/s against raw MuJoCo physics (N = 16, 64, 256)"
 TERRAINS = {"flat": "vel", "stairs": "str"}
-BENCH_PHYSICS = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_physics.py"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,17 +31,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--nthread", type=int, default=None,
                         help="physics threads (default: the simulator's, every core)")
     parser.add_argument("--raw-backend", default="rollout", choices=("rollout", "batch", "threads"),
-                        help="raw physics runner (default mujoco.rollout, as the issue asks)")
+                        help="raw physics runner (default mujoco.rollout)")
     parser.add_argument("--no-raw", action="store_true", help="skip the raw physics runs")
     parser.add_argument("--profile", type=int, default=0, metavar="N",
                         help="also cProfile the env at N robots on the first terrain")
 
 
 def _raw_physics():
-    """`raw_physics_rate` from benchmarks/bench_physics.py (a script, not a package)."""
-    if not BENCH_PHYSICS.is_file():
+    """`raw_physics_rate` from benchmarks/bench_physics.py (a script of the checkout, not
+    installed with the package): None when pmfsm runs from an install."""
+    from pmfsm.assets import checkout_root
+
+    root = checkout_root()
+    script = root / "benchmarks" / "bench_physics.py" if root else None
+    if script is None or not script.is_file():
         return None
-    spec = importlib.util.spec_from_file_location("pmfsm_bench_physics", BENCH_PHYSICS)
+    spec = importlib.util.spec_from_file_location("pmfsm_bench_physics", script)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return getattr(module, "raw_physics_rate", None)

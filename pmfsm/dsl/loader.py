@@ -9,13 +9,13 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pmfsm import assets
 from pmfsm.dsl import ir, parse_fsm, parse_yaml, validate
 from pmfsm.dsl.build import build
 from pmfsm.dsl.diagnostics import Diagnostic, Span
 from pmfsm.errors import UsageError
 
 SUFFIXES = {".fsm": parse_fsm.parse, ".yaml": parse_yaml.parse, ".yml": parse_yaml.parse}
-PACKAGE_ROOT = Path(__file__).resolve().parents[2]  # the repository, for reflexes/
 
 
 @dataclass
@@ -41,7 +41,9 @@ def display(path: Path) -> str:
 def read_text(path: str | Path) -> str:
     p = Path(path)
     if p.suffix not in SUFFIXES:
-        raise UsageError(f"{path}: not a spec file (expected .fsm, .yaml or .yml)")
+        stock = ", ".join(assets.stock_names("gait") + assets.stock_names("reflex"))
+        raise UsageError(f"{path}: not a spec file (expected .fsm, .yaml or .yml)",
+                         hint=f"or a stock spec: {stock}" if assets.is_bare_name(str(path)) else None)
     try:
         return p.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -70,11 +72,11 @@ def load_spec(path: str | Path) -> tuple[ir.Spec | None, list[Diagnostic]]:
 
 def resolve_include(name: str, gait_file: Path) -> Path | None:
     """A reflex named by a gait: relative to the gait file, else in a reflexes/ folder
-    (beside the gait or above it, or the repository's); the suffix may be left out."""
+    (beside the gait or above it, or pmfsm's stock reflexes); the suffix may be left out."""
     candidates = [name] if Path(name).suffix in SUFFIXES else [name + s for s in SUFFIXES]
     folders = [gait_file.parent]
     folders += [parent / "reflexes" for parent in gait_file.resolve().parents]
-    folders.append(PACKAGE_ROOT / "reflexes")
+    folders.append(assets.folder("reflex"))
     for folder in folders:
         for candidate in candidates:
             path = folder / candidate
@@ -84,8 +86,10 @@ def resolve_include(name: str, gait_file: Path) -> Path | None:
 
 
 def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = ()) -> Checked:
-    """Load and validate a gait (with included and extra reflexes) or a lone reflex."""
-    path = Path(path)
+    """Load and validate a gait (with included and extra reflexes) or a lone reflex.
+    `path` and `reflexes` are paths or stock names (`trot`, `upstairs`: pmfsm.assets)."""
+    path = assets.resolve(path, "gait", "reflex")
+    reflexes = [assets.resolve(extra, "reflex") for extra in reflexes]
     file = display(path)
     text = read_text(path)
     result = Checked(spec=None, sources={file: text})

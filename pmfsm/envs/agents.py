@@ -19,12 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from pmfsm import assets
 from pmfsm.errors import UserError
 
-REPO = Path(__file__).resolve().parents[2]
-DEFAULT_GAIT = REPO / "gaits" / "trot.fsm"
-DEFAULT_TG = REPO / "gaits" / "tg" / "trot.yaml"
-DEFAULT_REFLEXES = (REPO / "reflexes" / "upstairs.fsm", REPO / "reflexes" / "downstairs.fsm")
 COMMON_OBS = 8  # z-axis (3), forward velocity (1), angular velocity (3), target velocity (1)
 
 
@@ -57,13 +54,6 @@ def agent_spec(name: str) -> AgentSpec:
     return AGENTS[name]
 
 
-def _existing(path: str | Path, what: str) -> Path:
-    path = Path(path)
-    if not path.is_file():
-        raise UserError(f"{what} file not found: {path}")
-    return path
-
-
 def build_prior(agent: AgentSpec, num_envs: int, dt: float, kinematics, device,
                 gait: str | Path | None = None, reflexes=None):
     """The agent's prior (FSMExecutor or TrajectoryGenerator) and its ActionMap.
@@ -71,22 +61,23 @@ def build_prior(agent: AgentSpec, num_envs: int, dt: float, kinematics, device,
     gait: a gait spec (`.fsm`/`.yaml`) for the FSM agents, a TG spec (`gaits/tg/*.yaml`) for
     the PMTG agents; None = the stock trot. reflexes: reflex spec paths for
     `pmfsm-reflex` (None = stock upstairs + downstairs); ignored by the other agents.
+    Each is a path or a stock name (pmfsm.assets).
     """
     from pmfsm import runtime
 
     if agent.prior == "fsm":
         from pmfsm.dsl import compile_file
 
-        gait_path = _existing(gait or DEFAULT_GAIT, "gait spec")
+        gait_path = assets.find(gait or assets.DEFAULT_GAIT, "gait")
         reflex_paths = ()
         if agent.reflexes:
-            reflex_paths = tuple(_existing(p, "reflex spec")
-                                 for p in (DEFAULT_REFLEXES if reflexes is None else reflexes))
+            names = assets.DEFAULT_REFLEXES if reflexes is None else reflexes
+            reflex_paths = tuple(assets.find(p, "reflex") for p in names)
         compiled = compile_file(gait_path, reflexes=reflex_paths)
         prior = runtime.FSMExecutor(compiled, num_envs, dt, kinematics, device=device)
         modulation, scale = compiled.modulation, compiled.feedback_scale
     else:
-        spec = runtime.load_tg_spec(_existing(gait or DEFAULT_TG, "trajectory generator spec"))
+        spec = runtime.load_tg_spec(assets.find(gait or assets.DEFAULT_TG, "tg"))
         prior = runtime.TrajectoryGenerator(spec, num_envs, dt, kinematics, device=device)
         modulation, scale = spec.modulation, spec.feedback_scale
     action_map = runtime.ActionMap(modulation, scale, kinematics)

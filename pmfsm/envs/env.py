@@ -259,9 +259,5 @@ def _set_friction(sim, friction: float) -> None:
 
 
 def _course_spec(task: TaskSpec):
-    """The simulator's CourseSpec for a stairs task, None for flat ground."""
-    if task.terrain.kind != "stairs":
-        return None
-    from pmfsm.envs.terrain import CourseSpec
-
-    return CourseSpec(**task.terrain.stairs.model_dump())
+    """The simulator's stairs course for a stairs task, None for flat ground."""
+    return task.terrain.stairs if task.terrain.kind == "stairs" else None

@@ -15,11 +15,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from pmfsm import assets
 from pmfsm.envs.terrain import HIDDEN_Z  # m: where unused stairs boxes wait
 
 LEG_NAMES: tuple[str, ...] = ("FL", "FR", "RL", "RR")
 JOINT_SUFFIXES: tuple[str, ...] = ("hip_joint", "thigh_joint", "calf_joint")  # abduction, hip, knee
-DEFAULT_XML = Path(__file__).resolve().parents[2] / "envs" / "robots" / "a1.xml"
+DEFAULT_XML = assets.folder("robot") / f"{assets.DEFAULT_ROBOT}.xml"  # envs/robots/a1.xml
 STEP_PREFIX = "terrain_step_"
 STEPS_BODY = "terrain_steps"
 

@@ -26,7 +26,8 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from pmfsm.envs.robot import DEFAULT_XML, LEG_NAMES, RobotIndex, leg_kinematics, load_model
-from pmfsm.envs.terrain import CourseSpec, Courses, box_geometry, num_boxes, sample_courses
+from pmfsm.envs.task import StairsSpec
+from pmfsm.envs.terrain import Courses, box_geometry, num_boxes, sample_courses
 
 CONTACT_FORCE_THRESHOLD = 1.0  # N: a foot touches when its touch sensor reads more
 MAX_QVEL = 100.0  # m/s or rad/s: any generalised velocity above this is a runaway
@@ -42,7 +43,7 @@ class BatchedSim:
         control_dt: float = 0.025,
         physics_dt: float = 0.005,
         nthread: int | None = None,
-        terrain: CourseSpec | None = None,
+        terrain: StairsSpec | None = None,
         contacts: str = "fast",
         cone: str = "pyramidal",
         impratio: float = 1.0,
@@ -107,7 +108,7 @@ class BatchedSim:
         if n == 0:
             return
         if stairs and self.terrain is None:
-            raise ValueError("reset(stairs=True) needs BatchedSim(terrain=CourseSpec(...))")
+            raise ValueError("reset(stairs=True) needs BatchedSim(terrain=StairsSpec(...))")
         b = self._batch
         b.reset(ids, keyframe=self._home_key, stage=mujoco.mjtStage.mjSTAGE_NONE)
         self._xfrc[ids] = 0.0
@@ -275,7 +276,7 @@ class BatchedSim:
             self._renderer = None
 
 
-def num_terrain_boxes(terrain: CourseSpec | None) -> int:
+def num_terrain_boxes(terrain: StairsSpec | None) -> int:
     return 0 if terrain is None else num_boxes(terrain)
 
 

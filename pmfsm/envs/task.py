@@ -17,30 +17,34 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from pmfsm.errors import UserError
+from pmfsm import assets
+from pmfsm.assets import STOCK_TASKS  # noqa: F401  (re-exported: pmfsm.envs.STOCK_TASKS)
 from pmfsm.typed_yaml import Interval, Strict, TypedYAMLError, parse_model
-
-# Stock task names -> files under <repo>/envs/ (the repo root is two levels above here).
-ENVS_DIR = Path(__file__).resolve().parents[2] / "envs"
-STOCK_TASKS = ("vel", "per", "str", "train-flat", "train-stairs")
 
 
 class StairsSpec(Strict):
-    """The stairs course along +x: flat run-up, random steps, flat to the end (m)."""
+    """The stairs course along +x: flat run-up, random steps, flat to the end (m). The one
+    description of a course: the simulator builds it (`pmfsm.envs.terrain`) and the
+    benchmarks time the `str` task's."""
 
-    flat_before: float = Field(3.0, gt=0)
-    zone_length: float = Field(8.0, gt=0)
-    max_rise: float = Field(0.05, ge=0, le=0.2)  # between neighbouring steps
-    min_tread: float = Field(0.3, gt=0)
+    flat_before: float = Field(3.0, gt=0)  # run-up on the floor before the first step
+    zone_length: float = Field(8.0, gt=0)  # the steps fill at most this length
+    max_rise: float = Field(0.05, ge=0, le=0.2)  # |height difference| of neighbouring steps
+    min_tread: float = Field(0.3, gt=0)  # step length along x
     max_tread: float = Field(1.0, gt=0)
-    flat_after: float = Field(4.0, gt=0)
-    width: float = Field(4.0, gt=0)  # steps span the full terrain width
+    flat_after: float = Field(4.0, gt=0)  # at least this much flat after the zone
+    width: float = Field(4.0, gt=0)  # across y: every step spans the full terrain width
 
     @model_validator(mode="after")
     def _treads(self) -> "StairsSpec":
         if self.min_tread > self.max_tread:
             raise ValueError("min_tread must not exceed max_tread")
         return self
+
+    @property
+    def length(self) -> float:
+        """m: from the start (x = 0) to the end of the final flat."""
+        return self.flat_before + self.zone_length + self.flat_after
 
 
 class TerrainSpec(Strict):
@@ -157,7 +161,7 @@ class TaskSpec(Strict):
 
     def robot_path(self) -> Path:
         source = Path(self.source) if self.source else None
-        base = source.parent if source is not None and source.is_file() else ENVS_DIR
+        base = source.parent if source is not None and source.is_file() else assets.folder("task")
         return (base / self.robot).resolve()
 
 
@@ -177,14 +181,5 @@ def parse_task(text: str, path: str = "<task>") -> TaskSpec:
 
 def load_task(task: str | Path) -> TaskSpec:
     """A stock task name (`vel`, `per`, `str`, `train-flat`, `train-stairs`) or a path."""
-    path = Path(task)
-    if str(task) in STOCK_TASKS:
-        path = ENVS_DIR / f"{task}.yaml"
-    elif not path.exists() and not path.suffix:
-        raise UserError(
-            f"unknown task {str(task)!r}",
-            hint=f"a stock task ({', '.join(STOCK_TASKS)}) or a path to a task YAML",
-        )
-    if not path.is_file():
-        raise UserError(f"task file not found: {path}")
+    path = assets.find(task, "task")
     return parse_task(path.read_text(encoding="utf-8"), str(path))

@@ -8,7 +8,8 @@ the zone's end to the course's end at `flat_before + zone_length + flat_after`. 
 are a random walk reflected at the floor (never below it). Every step spans the full
 `width` (centred on y = 0).
 
-Geometry: each robot's model holds `num_boxes(spec)` boxes in one static body (`pmfsm.envs.robot`);
+The course is the task's `StairsSpec` (`envs/*.yaml`, `terrain.stairs`). Geometry:
+each robot's model holds `num_boxes(spec)` boxes in one static body (`pmfsm.envs.robot`);
 `sample_courses` draws the courses of the robots being reset (vectorised over robots, a
 loop over the few dozen steps), and `box_geometry` turns them into box centres and
 half-sizes that `pmfsm.envs.sim` writes into the per-robot model fields. Unused boxes are
@@ -22,45 +23,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pmfsm.envs.task import StairsSpec  # the course's fields, bounds and length
+
 BOX_BOTTOM = -0.1  # m: bottom face of every stairs box (below the floor plane at z = 0)
 HIDDEN_Z = -10.0  # m: centre height of an unused box
 
 
-@dataclass(frozen=True)
-class CourseSpec:
-    """A stairs course, lengths in m along +x, heights in m. The env fills it from the task YAML."""
-
-    flat_before: float = 3.0  # run-up on the floor before the first step
-    zone_length: float = 9.0  # the steps fill at most this length
-    max_rise: float = 0.05  # |height difference| between neighbouring steps
-    min_tread: float = 0.3  # step length along x
-    max_tread: float = 1.0
-    flat_after: float = 3.0  # at least this much flat after the zone (more if the zone ends early)
-    width: float = 4.0  # across y, every step spans all of it
-
-    def __post_init__(self) -> None:
-        for name in ("flat_before", "zone_length", "max_rise", "flat_after"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"CourseSpec.{name} must be >= 0, got {getattr(self, name)}")
-        if not 0 < self.min_tread <= self.max_tread:
-            raise ValueError(
-                f"CourseSpec needs 0 < min_tread <= max_tread, got {self.min_tread}, {self.max_tread}"
-            )
-        if self.width <= 0:
-            raise ValueError(f"CourseSpec.width must be > 0, got {self.width}")
-
-    @property
-    def length(self) -> float:
-        """m: from the start (x = 0) to the end of the final flat."""
-        return self.flat_before + self.zone_length + self.flat_after
-
-
-def max_zone_steps(spec: CourseSpec) -> int:
+def max_zone_steps(spec: StairsSpec) -> int:
     """The most steps a zone can hold (all treads at min_tread)."""
     return int(math.floor(spec.zone_length / spec.min_tread + 1e-9))
 
 
-def num_boxes(spec: CourseSpec) -> int:
+def num_boxes(spec: StairsSpec) -> int:
     """Boxes each model needs: the zone's steps plus the final flat."""
     return max_zone_steps(spec) + 1
 
@@ -95,7 +69,7 @@ class Courses:
         return h[:, 0] if squeeze else h
 
 
-def sample_courses(spec: CourseSpec, n: int, rng: np.random.Generator) -> Courses:
+def sample_courses(spec: StairsSpec, n: int, rng: np.random.Generator) -> Courses:
     """Draw `n` random courses (vectorised over robots)."""
     k_max = max_zone_steps(spec)
     treads = rng.uniform(spec.min_tread, spec.max_tread, size=(n, k_max))

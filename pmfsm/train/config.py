@@ -10,11 +10,11 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
+from pmfsm import assets
+from pmfsm.envs import agents
 from pmfsm.typed_yaml import Strict, load_model
 
-AGENTS = ("pmtg", "pmtg-contact", "pmfsm", "pmfsm-reflex")
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_CONFIG = REPO_ROOT / "configs" / "ppo.yaml"
+AGENTS = tuple(agents.AGENTS)  # the agents' names, in the paper's order
 
 
 class RayConfig(Strict):
@@ -82,10 +82,11 @@ class PPOConfig(Strict):
 
 
 def load_config(path: str | Path | None = None, **overrides) -> PPOConfig:
-    """Read a config YAML (default configs/ppo.yaml), apply non-None overrides, validate;
-    every problem is reported with file:line:col and a caret."""
+    """Read a config YAML (a path or a stock name: `ppo`, the default, or `smoke`), apply
+    non-None overrides, validate; every problem is reported with file:line:col and a caret."""
     return load_model(
-        PPOConfig, DEFAULT_CONFIG if path is None else path, "config",
+        PPOConfig, assets.resolve(assets.DEFAULT_CONFIG if path is None else path, "config"),
+        "config",
         hint=f"the keys and their types are those of PPOConfig in {Path(__file__).name}",
         set_fields={k: v for k, v in overrides.items() if v is not None},
     )

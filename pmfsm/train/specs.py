@@ -8,32 +8,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from pmfsm import assets
+from pmfsm.assets import STOCK_TASKS
 from pmfsm.errors import UserError
-from pmfsm.train.config import REPO_ROOT
-
-STOCK_TASKS = ("vel", "per", "str", "train-flat", "train-stairs")
-DEFAULT_GAIT = REPO_ROOT / "gaits" / "trot.fsm"  # FSM agents (the env's default)
-DEFAULT_TG = REPO_ROOT / "gaits" / "tg" / "trot.yaml"  # PMTG agents
-DEFAULT_REFLEXES = ("upstairs", "downstairs")
 
 
 def task_path(task: str) -> Path:
     """A stock task name or a path to a task YAML -> the file."""
-    p = Path(task)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        return p
-    return REPO_ROOT / "envs" / f"{task}.yaml"
-
-
-def _default_reflexes() -> list[Path]:
-    found = []
-    for name in DEFAULT_REFLEXES:
-        for ext in (".fsm", ".yaml", ".yml"):
-            p = REPO_ROOT / "reflexes" / f"{name}{ext}"
-            if p.exists():
-                found.append(p)
-                break
-    return found
+    return assets.resolve(task, "task")
 
 
 def _entry(path: Path | None) -> dict | None:
@@ -47,11 +29,12 @@ def _entry(path: Path | None) -> dict | None:
 
 def collect_specs(task: str, agent: str, gait: str | None, reflexes: list[str] | None) -> dict:
     """The spec files this run reads, with their text, plus the arguments as given."""
-    gait_path = Path(gait) if gait else (DEFAULT_GAIT if agent.startswith("pmfsm") else DEFAULT_TG)
-    if reflexes:
-        reflex_paths = [Path(r) for r in reflexes]
-    else:
-        reflex_paths = _default_reflexes() if agent == "pmfsm-reflex" else []
+    # the files the env reads: the same defaults and stock names (pmfsm.assets)
+    fsm = agent.startswith("pmfsm")
+    gait_path = assets.resolve(gait or (assets.DEFAULT_GAIT if fsm else assets.DEFAULT_TG),
+                               "gait" if fsm else "tg")
+    names = reflexes or (assets.DEFAULT_REFLEXES if agent == "pmfsm-reflex" else ())
+    reflex_paths = [assets.resolve(name, "reflex") for name in names]
     return {
         "task": _entry(task_path(task)),
         "gait": _entry(gait_path),
@@ -101,10 +84,5 @@ def warn_if_task_changed(specs: dict) -> None:
 
 
 def check_task_name(task: str) -> None:
-    if task in STOCK_TASKS:
-        return
-    if not Path(task).is_file():
-        raise UserError(
-            f"unknown task '{task}'",
-            hint=f"a stock task ({', '.join(STOCK_TASKS)}) or the path to a task YAML",
-        )
+    """A stock task or an existing file, else a UserError naming the stock tasks."""
+    assets.find(task, "task")

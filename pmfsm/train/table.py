@@ -16,9 +16,11 @@ import os
 import shutil
 from pathlib import Path
 
-from pmfsm.train.config import AGENTS, REPO_ROOT, load_config
+from pmfsm.assets import checkout_root
+from pmfsm.train.config import AGENTS, load_config
 
-RESULTS = REPO_ROOT / "results"
+ROOT = checkout_root() or Path(".")  # the checkout, or (installed) the working directory
+RESULTS = ROOT / "results"
 TESTS = {"train-flat": ("vel", "per"), "train-stairs": ("str",)}
 # Table I of the paper (E_v in m/s for VEL; D in m for PER and STR)
 PAPER = {
@@ -91,7 +93,7 @@ def run_table(frames: int | None = None, seed: int = 0, train: bool = False, epi
 
 def _rel(path: Path) -> str:
     try:
-        return str(path.resolve().relative_to(REPO_ROOT))
+        return str(path.resolve().relative_to(ROOT.resolve()))
     except ValueError:
         return str(path)
 

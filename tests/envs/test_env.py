@@ -10,7 +10,8 @@ import torch
 from torchrl.envs.utils import check_env_specs
 
 from pmfsm.envs import AGENTS, STOCK_TASKS, make_env
-from pmfsm.envs.task import ENVS_DIR, TaskError
+from pmfsm import assets
+from pmfsm.envs.task import TaskError
 
 OBS_DIM = {"pmtg": 10, "pmtg-contact": 14, "pmfsm": 12, "pmfsm-reflex": 13}
 
@@ -153,7 +154,7 @@ def test_fall_terminates_and_blowup_resets_one_robot(tmp_path, monkeypatch):
 
 def test_bad_task_file_has_a_position(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text((ENVS_DIR / "vel.yaml").read_text().replace("c_tau: 0.0001", "c_tau: -1"))
+    bad.write_text((assets.folder("task") / "vel.yaml").read_text().replace("c_tau: 0.0001", "c_tau: -1"))
     with pytest.raises(TaskError) as info:
         make_env(bad, "pmfsm", num_envs=1)
     lines = bad.read_text().splitlines()
@@ -178,7 +179,7 @@ def _standing_slide(task_text, newtons=30.0, steps=40):
 def test_task_friction_reaches_the_physics():
     """30 N sideways for 1 s on a standing robot: friction 0.2 (0.2 x 12.45 kg x 9.81 =
     24 N of grip, so about 0.45 m/s^2 of slide) slides, 0.8 (98 N of grip) holds."""
-    text = (ENVS_DIR / "per.yaml").read_text()
+    text = (assets.folder("task") / "per.yaml").read_text()
     grip = _standing_slide(text)
     slide = _standing_slide(text.replace("friction: 0.8", "friction: 0.2"))
     assert abs(grip) < 0.03 and slide > 0.15
@@ -204,7 +205,7 @@ def _env_from_text(text, agent="pmfsm", num_envs=2, seed=0):
 
 
 def test_20_hz_and_truncation_at_the_episode_end():
-    text = (ENVS_DIR / "vel.yaml").read_text()
+    text = (assets.folder("task") / "vel.yaml").read_text()
     text = text.replace("control_hz: 40", "control_hz: 20").replace(
         "episode_seconds: 25", "episode_seconds: 0.5")
     env = _env_from_text(text)
@@ -217,7 +218,7 @@ def test_20_hz_and_truncation_at_the_episode_end():
 
 
 def _repeated_targets(drop_probability):
-    text = (ENVS_DIR / "vel.yaml").read_text() + (
+    text = (assets.folder("task") / "vel.yaml").read_text() + (
         f"randomization:\n  drop_probability: {drop_probability}\n")
     env = _env_from_text(text, num_envs=8)
     sent = []
@@ -251,7 +252,7 @@ def test_centre_of_mass_offset_within_bounds():
     ("pmtg", "gaits/tg/walk.yaml", None),
 ])
 def test_any_spec_file_plugs_in(agent, gait, reflexes):
-    root = ENVS_DIR.parent
+    root = assets.data_root()
     env = make_env("vel", agent, num_envs=2, gait=root / gait,
                    reflexes=None if reflexes is None else [root / r for r in reflexes])
     td = env.rollout(5)

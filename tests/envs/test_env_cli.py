@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from pmfsm.cli import main
-from pmfsm.envs.task import ENVS_DIR
+from pmfsm import assets
 
 
 def test_demo_reports_distance_falls_and_states(capsys):
@@ -15,7 +15,7 @@ def test_demo_reports_distance_falls_and_states(capsys):
 
 def test_demo_bad_task_file(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
-    bad.write_text((ENVS_DIR / "vel.yaml").read_text().replace("episode_seconds", "episode_secs"))
+    bad.write_text((assets.folder("task") / "vel.yaml").read_text().replace("episode_seconds", "episode_secs"))
     assert main(["demo", "--task", str(bad)]) == 1
     err = capsys.readouterr().err
     assert f"{bad}:8:1: error[E003 unknown-key]: unknown key 'episode_secs'" in err

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pmfsm.envs.sim import BatchedSim
-from pmfsm.envs.terrain import CourseSpec
+from pmfsm.envs.task import StairsSpec
 
 
 @pytest.fixture(scope="module")
@@ -15,7 +15,7 @@ def flat_sim() -> BatchedSim:
 
 @pytest.fixture(scope="module")
 def stairs_sim() -> BatchedSim:
-    return BatchedSim(num_envs=4, nthread=2, terrain=CourseSpec())
+    return BatchedSim(num_envs=4, nthread=2, terrain=StairsSpec())
 
 
 def hold_home(sim: BatchedSim, seconds: float, force: np.ndarray | None = None) -> np.ndarray:

@@ -5,7 +5,7 @@ import numpy as np
 
 from conftest import wiggle
 from pmfsm.envs.sim import BatchedSim
-from pmfsm.envs.terrain import CourseSpec
+from pmfsm.envs.task import StairsSpec
 
 G = 9.81
 
@@ -39,7 +39,7 @@ def test_push_moves_the_trunk_as_f_equals_m_a(flat_sim):
 
 
 def test_reset_by_mask_leaves_other_robots_bit_identical():
-    spec = CourseSpec()
+    spec = StairsSpec()
     a = BatchedSim(num_envs=4, nthread=2, terrain=spec)
     b = BatchedSim(num_envs=4, nthread=2, terrain=spec)
     for sim in (a, b):
@@ -63,7 +63,7 @@ def test_reset_by_mask_leaves_other_robots_bit_identical():
 
 def test_same_seed_same_rollout():
     def rollout(seed: int) -> tuple[np.ndarray, np.ndarray]:
-        sim = BatchedSim(num_envs=3, nthread=2, terrain=CourseSpec())
+        sim = BatchedSim(num_envs=3, nthread=2, terrain=StairsSpec())
         sim.reset(np.ones(3, bool), np.random.default_rng(seed), stairs=True, com_offset_max=0.03)
         run(sim, range(20))
         return sim.state.copy(), sim.course.height.copy()

@@ -8,10 +8,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import hold_home
-from pmfsm.envs.terrain import CourseSpec, box_geometry, num_boxes, sample_courses
+from pmfsm.envs.task import StairsSpec
+from pmfsm.envs.terrain import box_geometry, num_boxes, sample_courses
 
 
-def check_course_bounds(spec: CourseSpec, courses) -> None:
+def check_course_bounds(spec: StairsSpec, courses) -> None:
     n, b = courses.active.shape
     assert b == num_boxes(spec)
     for i in range(n):  # test code: per-course checks are fine here
@@ -37,34 +38,35 @@ def check_course_bounds(spec: CourseSpec, courses) -> None:
 
 
 def test_stock_course_bounds_for_many_seeds():
-    spec = CourseSpec()
+    spec = StairsSpec()
     for seed in range(200):
         check_course_bounds(spec, sample_courses(spec, 8, np.random.default_rng(seed)))
 
 
 @settings(max_examples=60, deadline=None)
 @given(
-    flat_before=st.floats(0.0, 5.0),
-    zone=st.floats(0.0, 12.0),
-    max_rise=st.floats(0.0, 0.1),
+    flat_before=st.floats(0.01, 5.0),
+    zone=st.floats(0.01, 12.0),
+    max_rise=st.just(0.0) | st.floats(1e-4, 0.1),  # a task value fits a float32
     min_tread=st.floats(0.05, 1.0),
     extra=st.floats(0.0, 1.0),
-    flat_after=st.floats(0.0, 5.0),
+    flat_after=st.floats(0.01, 5.0),
     seed=st.integers(0, 2**31),
 )
 def test_course_bounds_for_any_spec(flat_before, zone, max_rise, min_tread, extra, flat_after, seed):
-    spec = CourseSpec(flat_before, zone, max_rise, min_tread, min_tread + extra, flat_after, 3.0)
+    spec = StairsSpec(flat_before=flat_before, zone_length=zone, max_rise=max_rise, min_tread=min_tread,
+                      max_tread=min_tread + extra, flat_after=flat_after, width=3.0)
     check_course_bounds(spec, sample_courses(spec, 4, np.random.default_rng(seed)))
 
 
 def test_steps_go_both_up_and_down():
-    c = sample_courses(CourseSpec(), 64, np.random.default_rng(0))
+    c = sample_courses(StairsSpec(), 64, np.random.default_rng(0))
     d = np.diff(np.where(c.active, c.height, np.nan), axis=1)
     assert np.nanmax(d) > 0.02 and np.nanmin(d) < -0.02
 
 
 def test_height_at_and_box_geometry_agree():
-    spec = CourseSpec(flat_before=1.0, zone_length=2.0, min_tread=0.5, max_tread=0.5, flat_after=1.0)
+    spec = StairsSpec(flat_before=1.0, zone_length=2.0, min_tread=0.5, max_tread=0.5, flat_after=1.0)
     c = sample_courses(spec, 1, np.random.default_rng(3))  # 4 steps of 0.5 m, then a 1 m flat
     h = c.height[0]
     x = np.array([[0.5, 1.25, 1.75, 2.25, 2.75, 3.5, 4.5]])
@@ -84,8 +86,10 @@ def test_robots_stand_on_their_own_steps(stairs_sim):
     sim.reset(np.array([True, True, True, False]), rng, stairs=True)
     sim.reset(np.array([False, False, False, True]), rng, stairs=False)
     assert not sim.course.active[3].any()
-    # middle of the highest step of robots 0-2 (the last robot: x = 6 m on flat ground)
-    heights = np.where(sim.course.active, sim.course.height, -1.0)
+    # middle of the highest step of robots 0-2 that the robot fits on (tread >= 0.6 m: the
+    # feet are 0.37 m apart along x); the last robot: x = 6 m on flat ground
+    wide = sim.course.active & (sim.course.x1 - sim.course.x0 >= 0.6)
+    heights = np.where(wide, sim.course.height, -1.0)
     j = heights.argmax(axis=1)
     rows = np.arange(4)
     x = 0.5 * (sim.course.x0[rows, j] + sim.course.x1[rows, j])

@@ -4,21 +4,22 @@ from pathlib import Path
 import pytest
 
 from pmfsm.errors import UserError
-from pmfsm.train.config import DEFAULT_CONFIG, REPO_ROOT, PPOConfig, load_config
+from pmfsm.train.config import PPOConfig, load_config
 
 
 def test_stock_configs_validate():
-    cfg = load_config(DEFAULT_CONFIG)
+    cfg = load_config()  # the stock configs/ppo.yaml
     assert cfg.frames == 2_000_000  # the paper's 2000 rollouts x 25 s x 40 Hz
     assert cfg.actor_hidden == (128, 64) and cfg.critic_hidden == (128, 64)
     assert cfg.frames_per_batch == cfg.num_envs * cfg.steps_per_env
-    smoke = load_config(REPO_ROOT / "configs" / "smoke.yaml")
+    smoke = load_config("smoke")  # a stock name, like configs/smoke.yaml
+    assert smoke == load_config(Path(__file__).parents[2] / "configs" / "smoke.yaml")
     assert smoke.frames < 10_000
 
 
 def test_overrides_apply_and_none_is_ignored():
-    cfg = load_config(DEFAULT_CONFIG, frames=1234, num_envs=None)
-    assert cfg.frames == 1234 and cfg.num_envs == load_config(DEFAULT_CONFIG).num_envs
+    cfg = load_config(frames=1234, num_envs=None)
+    assert cfg.frames == 1234 and cfg.num_envs == load_config().num_envs
 
 
 def test_unknown_key_is_refused_with_line_and_caret(tmp_path: Path):
