@@ -26,3 +26,14 @@ class UsageError(UserError):
     """A bad command line: unknown flag value, missing file. Exit code 2."""
 
     exit_code = 2
+
+
+class Interrupted(UserError):
+    """SIGINT/SIGTERM stopped the command; exit code 128 + the signal number (130, 143)."""
+
+    def __init__(self, signum: int, when: str = ""):
+        import signal
+
+        name = signal.Signals(signum).name
+        super().__init__(f"interrupted by {name}" + (f" ({when})" if when else ""))
+        self.exit_code = 128 + int(signum)

@@ -5,17 +5,23 @@ Each subcommand module defines `HELP` (one line), `add_arguments(parser)` and
 no mujoco): `pmfsm compile --check` must start as fast as lark and pydantic allow, so
 heavy imports live inside `run`.
 
-Exit codes: 0 success, 1 errors in the input (a bad spec, a corrupt checkpoint),
-2 usage errors (unknown flag, missing file). Errors meant for people are `UserError`s and
-print without a traceback.
+Exit codes: 0 success, 1 errors in the input (a bad spec, a corrupt checkpoint, an
+unreadable file), 2 usage errors (unknown flag, bad flag value, missing file), 70 an
+internal error (a one-line message; PMFSM_DEBUG=1 shows the traceback), 130/143 stopped by
+SIGINT/SIGTERM, 141 stdout closed early (`pmfsm demo | head -1`, silent). Errors meant
+for people are `UserError`s and print without a traceback.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from pmfsm.errors import UserError
+
+EXIT_INTERNAL = 70  # EX_SOFTWARE (sysexits.h): a bug in pmfsm
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a killed writer
 
 # name -> module under pmfsm.cli (order is the order of `pmfsm --help`)
 SUBCOMMANDS = {
@@ -28,12 +34,14 @@ SUBCOMMANDS = {
     "train": "train",
     "eval": "eval_cmd",
     "table": "table",
+    "sweep": "sweep",
 }
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The full parser, or (with `only`) one holding just that subcommand, so that
-    `pmfsm compile --check` does not pay for importing every other subcommand."""
+    `pmfsm compile --check` does not pay for importing every other subcommand. A
+    subcommand module that fails to import is an error, never a hidden subcommand."""
     parser = argparse.ArgumentParser(
         prog="pmfsm",
         description="Policies Modulating Finite State Machines for legged locomotion.",
@@ -42,32 +50,57 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     for name, module_name in SUBCOMMANDS.items():
         if only is not None and name != only:
             continue
-        try:
-            module = importlib.import_module(f"pmfsm.cli.{module_name}")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"pmfsm.cli.{module_name}":
-                continue  # subcommand not built yet
-            raise
+        module = importlib.import_module(f"pmfsm.cli.{module_name}")
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)
     return parser
 
 
+def _quiet_stdout() -> None:
+    """stdout's reader went away (`pmfsm demo | head -1`): drop what is left to write."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
+def _os_error(err: OSError) -> str:
+    where = " -> ".join(str(f) for f in (err.filename, err.filename2) if f is not None)
+    return f"error: {err.strerror or err}" + (f": {where}" if where else "")
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand; every outcome is a message and an exit code, never a traceback
+    (set PMFSM_DEBUG=1 to get the traceback of an internal error)."""
     argv = sys.argv[1:] if argv is None else argv
     only = argv[0] if argv and argv[0] in SUBCOMMANDS else None
-    parser = build_parser(only)
-    args = parser.parse_args(argv)  # exits 2 on usage errors
     try:
-        code = args._run(args)
+        args = build_parser(only).parse_args(argv)  # exits 2 on usage errors
+        code = int(args._run(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return code
     except UserError as err:
         print(err.render(), file=sys.stderr)
         return err.exit_code
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    return int(code or 0)
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
+    except OSError as err:  # a file the command reads or writes
+        print(_os_error(err), file=sys.stderr)
+        return 1
+    except Exception as err:  # a bug: one line, the traceback on request
+        if os.environ.get("PMFSM_DEBUG"):
+            raise
+        text = " ".join(str(err).split())[:200]
+        print(f"internal error: {type(err).__name__}: {text}\n"
+              "  hint: rerun with PMFSM_DEBUG=1 to see the traceback, and report it",
+              file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # python -m pmfsm.cli

@@ -8,30 +8,34 @@ from __future__ import annotations
 
 import argparse
 
+from pmfsm.cli.argtypes import positive_float, positive_int, seed
+
 HELP = "run the open-loop PM-FSM (no policy) and report distance, falls and FSM states"
+MAX_STEPS = 10_000_000  # control steps: --seconds beyond this is a typo, not a demo
 TERRAINS = {"flat": "vel", "str": "str", "stairs": "str"}  # --task shorthand -> stock task
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", default="flat",
                         help="flat, str (stairs), or any stock task name / task YAML path")
-    parser.add_argument("--seconds", type=float, default=25.0, help="simulated time (s)")
+    parser.add_argument("--seconds", type=positive_float, default=25.0,
+                        help="simulated time (s)")
     parser.add_argument("--gait", default=None, help="gait spec (default gaits/trot.fsm)")
     parser.add_argument("--reflexes", nargs="*", default=None, metavar="SPEC",
                         help="run pmfsm-reflex with these reflex specs "
                              "(no value: the stock upstairs + downstairs)")
-    parser.add_argument("--num-envs", type=int, default=1, help="robots side by side")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--num-envs", type=positive_int, default=1, help="robots side by side")
+    parser.add_argument("--seed", type=seed, default=0)
 
 
 def run(args: argparse.Namespace) -> int:
     import torch
 
     from pmfsm.envs import make_env
-    from pmfsm.errors import UsageError
+    from pmfsm.errors import UsageError, UserError
 
-    if args.seconds <= 0 or args.num_envs < 1:
-        raise UsageError("--seconds must be > 0 and --num-envs >= 1")
+    if args.seconds * 40 > MAX_STEPS:
+        raise UsageError(f"--seconds {args.seconds:g}: at most {MAX_STEPS // 40} s")
     agent = "pmfsm" if args.reflexes is None else "pmfsm-reflex"
     env = make_env(TERRAINS.get(args.task, args.task), agent, num_envs=args.num_envs,
                    seed=args.seed, gait=args.gait, reflexes=args.reflexes or None)
@@ -42,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
     alive = torch.ones(n, dtype=torch.bool)  # still in its first episode
     falls = torch.zeros(n, dtype=torch.long)
     distance = torch.zeros(n)
+    blew_up = torch.zeros(n, dtype=torch.bool)  # the physics diverged at least once
     td = env.reset()
     td["action"] = torch.zeros(n, 11)
     for _ in range(steps):
@@ -49,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
         state = env.last_prior_output.features["state"].long().cpu()
         visits[torch.arange(n), state] += alive.long()
         info = td["info"]
+        blew_up |= info["blowups"][:, 0].cpu() > 0
         distance = torch.where(alive, info["distance"][:, 0].cpu(), distance)
         falls += (alive & td["terminated"][:, 0].cpu()).long()
         alive &= ~td["done"][:, 0].cpu()
@@ -68,4 +74,8 @@ def run(args: argparse.Namespace) -> int:
     for name, count in zip(names, total.tolist()):
         print(f"    {name:<20} {count:>7d}")
     print(f"  physics blow-ups: {env.blowups}")
+    if bool(blew_up.all()):
+        raise UserError(f"the physics blew up on every robot ({n} of {n}): the gait's targets "
+                        "or modulation drive MuJoCo out of range",
+                        hint="check the poses and modulation ranges of the gait spec")
     return 0

@@ -5,14 +5,18 @@ import argparse
 import os
 from pathlib import Path
 
+from pmfsm.cli.argtypes import positive_int, seed
+
+VIDEO_SUFFIXES = (".mp4", ".mkv", ".mov")  # containers for imageio-ffmpeg's libx264
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")  # matplotlib's Agg/PDF/SVG backends, no extras
 HELP = "evaluate a checkpoint on a test task: E_v (vel) or travel distance D (per, str)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("checkpoint", type=Path)
     parser.add_argument("--task", required=True, choices=("vel", "per", "str"))
-    parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=0,
+    parser.add_argument("--episodes", type=positive_int, default=10)
+    parser.add_argument("--seed", type=seed, default=0,
                         help="scenario seed S; scenarios are drawn with seed 10000 + S")
     parser.add_argument("--video", type=Path, metavar="FILE.mp4",
                         help="render episode 0 offscreen (MUJOCO_GL=egl unless set)")
@@ -35,13 +39,33 @@ def _check_gl_backend() -> None:
                         f"({type(exc).__name__}: {str(exc)[:120]})", hint=hint) from None
 
 
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Every file eval will write, checked before the evaluation runs (minutes)."""
+    import importlib.util
+
+    from pmfsm.cli.paths import check_output_file
+    from pmfsm.errors import UsageError
+
+    for flag, path, suffixes, module in (("--json", args.json, (".json",), None),
+                                         ("--video", args.video, VIDEO_SUFFIXES, "imageio"),
+                                         ("--plot-feet", args.plot_feet, PLOT_SUFFIXES,
+                                          "matplotlib")):
+        if path is None:
+            continue
+        check_output_file(path, flag, suffixes)
+        if module and importlib.util.find_spec(module) is None:
+            raise UsageError(f"{flag} needs the Python package {module}, not installed")
+
+
 def run(args: argparse.Namespace) -> int:
     from pmfsm.errors import UsageError
 
-    if args.episodes <= 0:
-        raise UsageError("--episodes must be positive")
-    if not args.checkpoint.is_file():
+    if not args.checkpoint.exists():
         raise UsageError(f"no checkpoint at {args.checkpoint}")
+    _check_outputs(args)
+    from pmfsm.train.checkpoint import load_checkpoint
+
+    load_checkpoint(args.checkpoint)  # a bad checkpoint refused before mujoco/GL start
     if args.video is not None:
         os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
         _check_gl_backend()

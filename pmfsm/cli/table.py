@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pmfsm.cli.argtypes import positive_int, seed
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 HELP = ("train (or load) the 4 agents on train-flat and train-stairs, evaluate them on "
@@ -11,11 +12,11 @@ HELP = ("train (or load) the 4 agents on train-flat and train-stairs, evaluate t
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--frames", type=int, help="training budget per agent (default: the config's, 2 M)")
-    parser.add_argument("--seed", type=int, default=0, help="training seed and scenario seed S")
+    parser.add_argument("--frames", type=positive_int, help="training budget per agent (default: the config's, 2 M)")
+    parser.add_argument("--seed", type=seed, default=0, help="training seed and scenario seed S")
     parser.add_argument("--train", action="store_true",
                         help="train even where results/checkpoints/<task>/<agent>.pt exists")
-    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--episodes", type=positive_int, default=10)
     parser.add_argument("--config", type=Path, help="hyper-parameters YAML (default configs/ppo.yaml)")
     parser.add_argument("--results", type=Path, help="results folder (default results/)")
     parser.add_argument("--agent", action="append", dest="agents", choices=AGENTS,
@@ -29,8 +30,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pmfsm.train.config import load_config
 
+    from pmfsm.cli.paths import check_output_dir
+
     load_config(args.config, frames=args.frames)  # refuse a bad config before any work
     from pmfsm.train.table import RESULTS, run_table
+
+    check_output_dir(args.results or RESULTS, "--results")
 
     out = run_table(frames=args.frames, seed=args.seed, train=args.train, episodes=args.episodes,
                     config=args.config, results=args.results or RESULTS,

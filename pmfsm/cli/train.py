@@ -4,17 +4,20 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-HELP = "train an agent with PPO (TorchRL); checkpoints, CSV and TensorBoard logs in --out"
+from pmfsm.cli.argtypes import positive_int, seed
 from pmfsm.train.config import AGENTS  # light: pydantic only
+
+HELP = "train an agent with PPO (TorchRL); checkpoints, CSV and TensorBoard logs in --out"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--agent", required=True, choices=AGENTS)
     parser.add_argument("--task", required=True, help="train-flat, train-stairs or a task YAML")
-    parser.add_argument("--frames", type=int, help="budget in env steps (default: the "
+    parser.add_argument("--frames", type=positive_int, help="budget in env steps (default: the "
                         "config's, 2 M = the paper's 2000 rollouts x 25 s x 40 Hz)")
-    parser.add_argument("--envs", type=int, help="robots simulated side by side (config num_envs)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--envs", type=positive_int, help="robots simulated side by side (config num_envs)")
+    parser.add_argument("--seed", type=seed, default=None,
+                        help="training seed (default 0; on --resume the run's own)")
     parser.add_argument("--out", type=Path, help="run folder (default runs/<task>/<agent>-s<seed>)")
     parser.add_argument("--resume", action="store_true",
                         help="continue from the latest checkpoint in --out")
@@ -26,13 +29,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import signal
+
+    from pmfsm.cli.paths import check_output_dir
+    from pmfsm.errors import UsageError
     from pmfsm.train.config import load_config
     from pmfsm.train.specs import check_task_name
 
+    if args.reflexes and args.agent != "pmfsm-reflex":
+        # the other agents do not observe the reflex state, so a reflex would act unseen
+        # by the policy and change what the agent is: refused rather than compiled in
+        raise UsageError(f"--reflex needs --agent pmfsm-reflex (agent {args.agent} runs no "
+                         "reflexes and does not observe a reflex state)")
     check_task_name(args.task)
     cfg = load_config(args.config, frames=args.frames, num_envs=args.envs)
     task_name = Path(args.task).stem
-    out = args.out or Path("runs") / task_name / f"{args.agent}-s{args.seed}"
+    out = args.out or Path("runs") / task_name / f"{args.agent}-s{args.seed or 0}"
+    check_output_dir(out, "--out")
 
     from pmfsm.train.ppo import train  # heavy: torch, torchrl
 
@@ -50,5 +63,5 @@ def run(args: argparse.Namespace) -> int:
              if summary.get("processes", 1) > 1 else ""))
     print(f"checkpoint: {out / 'latest.pt'}   logs: {out / 'progress.csv'}, {out / 'tb'}")
     if "interrupted" in summary:
-        return 130
+        return 128 + signal.Signals[summary["interrupted"]].value
     return 0

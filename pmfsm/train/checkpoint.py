@@ -2,50 +2,131 @@
 
 A checkpoint carries everything needed to resume or re-evaluate a run without the files it
 was trained with: the config, the agent and task names, the TEXT of the spec files (task,
-gait, reflexes), the network and optimiser states, the observation normaliser, the frame
-counter and the RNG state. Only tensors, numbers, strings, lists and dicts are stored, so
-it loads with `torch.load(weights_only=True)` (no pickled code is ever executed).
+gait, reflexes), the network (observation normaliser included) and optimiser states, the
+frame counter and the RNG state. Only tensors, numbers, strings, lists and dicts are
+stored, so it loads with `torch.load(weights_only=True)` (no pickled code is ever run).
+
+A checkpoint is untrusted input (they are shared between people): `load_checkpoint`
+checks the type of every field it hands on, and each way a file can be unreadable gets
+its own one-line message.
 """
 from __future__ import annotations
 
-import os
-import tempfile
+import stat
+import warnings
 from pathlib import Path
 from typing import Any
 
 import torch
 
+from pmfsm import atomic
 from pmfsm.errors import UserError
 
 FORMAT = "pmfsm-checkpoint"
 FORMAT_VERSION = 1
 REQUIRED_KEYS = (
     "format", "version", "agent", "task", "config", "specs", "frames", "iteration",
-    "seed", "obs_dim", "action_dim", "model", "optimizer", "normalizer", "rng",
+    "seed", "obs_dim", "action_dim", "model", "optimizer", "rng",
 )
 LATEST = "latest.pt"  # name of the newest checkpoint in a run's folder
+ZIP_MAGIC = b"PK\x03\x04"  # torch.save writes a zip archive
+MAX_DIM = 100_000  # observation / action widths beyond this are not a real checkpoint
 
 
 def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> Path:
-    """Write `payload` to `path` atomically (temp file in the same folder + os.replace)."""
+    """Write `payload` to `path` atomically (pmfsm.atomic: temp file, fsync, rename)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     data = {"format": FORMAT, "version": FORMAT_VERSION, **payload}
     missing = [k for k in REQUIRED_KEYS if k not in data]
     if missing:  # a bug in the caller, not a user error
         raise ValueError(f"checkpoint payload lacks {missing}")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(data, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic.replacing(path, fsync=True) as tmp:
+        torch.save(data, tmp)
     return path
+
+
+def _read_torch_file(path: Path) -> Any:
+    """torch.load(weights_only=True) with a precise message for each unreadable file."""
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        raise UserError(f"no checkpoint at {path}") from None
+    except OSError as exc:
+        raise UserError(f"cannot read checkpoint {path}: {exc.strerror}") from None
+    if stat.S_ISDIR(mode):
+        raise UserError(f"{path} is a directory, not a checkpoint",
+                        hint=f"pass the checkpoint file in it, e.g. {path / LATEST}")
+    if not stat.S_ISREG(mode):
+        raise UserError(f"{path} is not a regular file (a checkpoint is a file torch.save wrote)")
+    try:
+        with path.open("rb") as f:
+            head = f.read(len(ZIP_MAGIC))
+    except OSError as exc:  # permission denied, I/O error
+        raise UserError(f"cannot read checkpoint {path}: {exc.strerror}") from None
+    if not head:
+        raise UserError(f"{path} is empty, not a checkpoint")
+    if head != ZIP_MAGIC:
+        raise UserError(f"{path} is not a PyTorch checkpoint file (torch.save writes a zip "
+                        f"archive; this file starts with {head!r})")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # zip/pickle/EOF errors
+        text = str(exc).strip()
+        reason = text.splitlines()[0].split(". ")[0] if text else type(exc).__name__
+        if "Weights only load failed" in text or "Unsupported global" in text:
+            raise UserError(f"{path} holds objects other than tensors, numbers and strings; "
+                            "refused without running them (weights_only)") from None
+        raise UserError(
+            f"{path} is not a readable checkpoint (truncated or damaged: {reason[:120]})",
+            hint="delete it, or resume from an earlier checkpoint (ckpt-*.pt in the same folder)",
+        ) from None
+
+
+def _is_int(value, lo: int, hi: int) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and lo <= value <= hi
+
+
+def _spec_entry_ok(entry) -> bool:
+    if entry is None:
+        return True
+    return (isinstance(entry, dict) and isinstance(entry.get("path", ""), str)
+            and isinstance(entry.get("name", ""), str)
+            and isinstance(entry.get("text"), (str, type(None))))
+
+
+def _specs_ok(specs) -> bool:
+    if not isinstance(specs, dict):
+        return False
+    reflexes = specs.get("reflexes") or []
+    args = specs.get("reflexes_arg")
+    return (_spec_entry_ok(specs.get("task")) and _spec_entry_ok(specs.get("gait"))
+            and isinstance(reflexes, list) and all(_spec_entry_ok(e) and e for e in reflexes)
+            and isinstance(specs.get("gait_arg"), (str, type(None)))
+            and (args is None or (isinstance(args, list) and all(isinstance(a, str) for a in args))))
+
+
+def _bad_fields(data: dict) -> list[str]:
+    """Names of fields whose type or range no checkpoint we write could have."""
+    checks = {
+        "agent": isinstance(data["agent"], str),
+        "task": isinstance(data["task"], str),
+        "config": isinstance(data["config"], dict),
+        "specs": _specs_ok(data["specs"]),
+        "frames": _is_int(data["frames"], 0, 2**62),
+        "iteration": _is_int(data["iteration"], 0, 2**62),
+        "seed": _is_int(data["seed"], 0, 2**63),
+        "obs_dim": _is_int(data["obs_dim"], 1, MAX_DIM),
+        "action_dim": _is_int(data["action_dim"], 1, MAX_DIM),
+        "model": isinstance(data["model"], dict) and all(
+            isinstance(k, str) and isinstance(v, torch.Tensor) for k, v in data["model"].items()),
+        "optimizer": isinstance(data["optimizer"], dict),
+        "rng": isinstance(data["rng"], dict)
+        and isinstance(data["rng"].get("torch"), torch.Tensor)
+        and data["rng"]["torch"].dtype == torch.uint8,
+    }
+    return [name for name, ok in checks.items() if not ok]
 
 
 def load_checkpoint(path: str | Path, agent: str | None = None, task: str | None = None) -> dict:
@@ -53,39 +134,73 @@ def load_checkpoint(path: str | Path, agent: str | None = None, task: str | None
 
     `agent` / `task`, when given, must match what the checkpoint was trained with.
     """
+    from pydantic import ValidationError
+
+    from pmfsm.train.config import PPOConfig
+
     path = Path(path)
-    if not path.is_file():
-        raise UserError(f"no checkpoint at {path}")
-    try:
-        data = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # zip/pickle/EOF errors: all mean "not a readable checkpoint"
-        text = str(exc).strip()
-        reason = text.splitlines()[0].split(". ")[0] if text else type(exc).__name__
-        raise UserError(
-            f"{path} is not a readable checkpoint (corrupt or truncated file: {reason[:120]})",
-            hint="delete it, or resume from an earlier checkpoint (ckpt-*.pt in the same folder)",
-        ) from None
+    data = _read_torch_file(path)
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise UserError(f"{path} is not a pmfsm checkpoint (no '{FORMAT}' marker)")
     if data.get("version") != FORMAT_VERSION:
         raise UserError(
-            f"{path} has checkpoint format version {data.get('version')}; "
+            f"{path} has checkpoint format version {data.get('version')!r:.40}; "
             f"this pmfsm reads version {FORMAT_VERSION}"
         )
     missing = [k for k in REQUIRED_KEYS if k not in data]
     if missing:
         raise UserError(f"{path} is an incomplete checkpoint: it lacks {', '.join(missing)}")
+    bad = _bad_fields(data)
+    if bad:
+        raise UserError(f"{path} is a damaged checkpoint: wrong type or value in "
+                        f"{', '.join(bad)}")
+    try:
+        PPOConfig.model_validate(data["config"])
+    except ValidationError as exc:
+        raise UserError(f"{path} is a damaged checkpoint: its config is invalid "
+                        f"({exc.error_count()} problem(s), first: {exc.errors()[0]['msg']})") from None
     if agent is not None and data["agent"] != agent:
         raise UserError(
-            f"{path} was trained for agent '{data['agent']}', not '{agent}'",
+            f"{path} was trained for agent '{data['agent']:.40}', not '{agent}'",
             hint="pass the same --agent, or a different --out for a new run",
         )
     if task is not None and data["task"] != task:
         raise UserError(
-            f"{path} was trained on task '{data['task']}', not '{task}'",
+            f"{path} was trained on task '{data['task']:.80}', not '{task}'",
             hint="pass the same --task, or a different --out for a new run",
         )
     return data
+
+
+def _same_text(path: str, entry) -> bool:
+    try:
+        return Path(path).read_text(encoding="utf-8") == (entry or {}).get("text")
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def check_resume_conflicts(state: dict, out: Path, seed, gait, reflexes, frames) -> None:
+    """--resume continues the stored run: refuse flags that ask for a different one
+    (--agent/--task are checked by load_checkpoint, --envs by the caller)."""
+    def refuse(what: str, hint: str) -> None:
+        raise UserError(f"--resume: {what}", hint=hint)
+
+    keep = "drop it to continue the run as it was trained, or choose another --out"
+    if seed is not None and seed != state["seed"]:
+        refuse(f"the run in {out} was trained with seed {state['seed']}, not --seed {seed}", keep)
+    specs = state["specs"]
+    if gait is not None and not _same_text(gait, specs.get("gait")):
+        name = (specs.get("gait") or {}).get("name", "?")
+        refuse(f"--gait {gait} is not the gait the run in {out} was trained with "
+               f"({str(name)[:60]}, stored in the checkpoint)", keep)
+    stored = specs.get("reflexes") or []
+    if reflexes and (len(reflexes) != len(stored)
+                     or not all(_same_text(r, e) for r, e in zip(reflexes, stored))):
+        refuse(f"--reflex {' '.join(map(str, reflexes))} are not the reflexes the run in {out} "
+               f"was trained with ({len(stored)} stored in the checkpoint)", keep)
+    if frames is not None and frames < state["frames"]:
+        refuse(f"--frames {frames} is below the {state['frames']} frames the run in {out} has "
+               "already trained", "--frames on --resume sets a larger budget")
 
 
 def latest_checkpoint(run_dir: str | Path) -> Path | None:

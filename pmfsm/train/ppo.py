@@ -11,10 +11,13 @@ restores the torch RNG, and its envs start fresh episodes seeded with seed + ite
 """
 from __future__ import annotations
 
+import atexit
 import csv
 import json
+import shutil
 import signal
 import sys
+import tempfile
 import time
 from contextlib import contextmanager
 from functools import partial
@@ -25,8 +28,10 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from pmfsm.errors import UserError
-from pmfsm.train.checkpoint import LATEST, latest_checkpoint, load_checkpoint, save_checkpoint
+from pmfsm import atomic
+from pmfsm.errors import Interrupted, UserError
+from pmfsm.train.checkpoint import (LATEST, check_resume_conflicts, latest_checkpoint,
+                                    load_checkpoint, save_checkpoint)
 from pmfsm.train.config import PPOConfig
 from pmfsm.train.networks import ModelBundle, build_modules
 from pmfsm.train.specs import collect_specs, materialize, warn_if_task_changed
@@ -57,19 +62,28 @@ class TimedPolicy(TensorDictModuleBase):
 
 
 class StopFlag:
-    """SIGINT/SIGTERM set the flag; the loop checkpoints and exits after the current batch.
+    """SIGINT/SIGTERM handling in two phases.
 
-    A second signal raises KeyboardInterrupt at once (for a stuck process).
+    Set-up (loading specs, building envs): a signal stops the process at once with
+    `Interrupted` (exit 128 + signal number), nothing written. Training (from `arm()`,
+    once the run folder is being written): the flag is set and the loop checkpoints and
+    exits after the current batch; a second signal stops at once.
     """
 
     def __init__(self):
         self.signum: int | None = None
+        self.armed = False  # True once a signal should end in a checkpoint
+
+    def arm(self) -> None:
+        self.armed = True
 
     def __call__(self, signum, frame):
-        if self.signum is not None:
-            raise KeyboardInterrupt
+        name = signal.Signals(signum).name
+        if not self.armed or self.signum is not None:
+            raise Interrupted(signum, "before training started, nothing written"
+                              if not self.armed else "a second time: stopped without a checkpoint")
         self.signum = signum
-        print(f"\nsignal {signal.Signals(signum).name}: checkpointing, then exiting",
+        print(f"\nsignal {name}: checkpointing after this batch, then exiting",
               file=sys.stderr)
 
     @contextmanager
@@ -164,16 +178,18 @@ def _truncate_csv(path: Path, frames: int) -> None:
         w.writerows(rows)
 
 
-def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int = 0, resume: bool = False,
+def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int | None = None,
+          resume: bool = False,
           gait: str | None = None, reflexes: list[str] | None = None, progress: bool = True,
           make_env=None, resume_frames: int | None = None,
           resume_envs: int | None = None) -> dict:
     """Train one agent; returns the run summary (also written to out/summary.json).
 
-    On --resume the stored config, seed and specs are used; `resume_frames` (--frames) may
-    change the budget, `resume_envs` (--envs) must equal the stored number of envs.
-    SIGINT/SIGTERM are caught from the start, so a signal during set-up also ends in a
-    checkpoint after the first batch.
+    seed None: 0 for a new run. On --resume the stored config, seed and specs are used; a
+    `seed`, `gait` or `reflexes` that differ from the stored ones are refused,
+    `resume_frames` (--frames) may raise the budget, `resume_envs` (--envs) must equal the
+    stored number of envs. SIGINT/SIGTERM: during set-up the process stops at once, nothing
+    written (`Interrupted`); once the run folder is written, a checkpoint after the batch.
     """
     stop = StopFlag()
     with stop.installed():
@@ -196,12 +212,17 @@ def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_e
         if resume_envs is not None and resume_envs != stored.num_envs:
             raise UserError(f"--resume: the run in {out} uses {stored.num_envs} envs, not "
                             f"{resume_envs}", hint="drop --envs when resuming")
+        check_resume_conflicts(state, out, seed, gait, reflexes, resume_frames)
         cfg = stored.model_copy(update={"frames": resume_frames or stored.frames})
         seed, specs = state["seed"], state["specs"]
-        # the gait/reflex texts the run started with, even if the files changed since
-        gait, reflexes = materialize(specs, out / "specs")
-        warn_if_task_changed(specs)
+        # the gait/reflex texts the run started with, even if the files changed since; in a
+        # private folder (a checkpoint is untrusted input: nothing of it becomes a path)
+        spec_dir = tempfile.mkdtemp(prefix="pmfsm-specs-")
+        atexit.register(shutil.rmtree, spec_dir, True)
+        gait, reflexes = materialize(specs, Path(spec_dir))
+        warn_if_task_changed(specs, task)
     else:
+        seed = 0 if seed is None else seed
         specs = collect_specs(task, agent, gait, reflexes)
 
     torch.set_num_threads(cfg.torch_threads)
@@ -215,6 +236,7 @@ def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_e
     action_dim = probe.action_spec.shape[-1]
     del probe
     out.mkdir(parents=True, exist_ok=True)  # only once the env could be built
+    stop.arm()  # from here a signal ends in a checkpoint
 
     normalizer, actor, critic = build_modules(cfg, obs_dim, action_dim)
     bundle = ModelBundle(normalizer, actor, critic)
@@ -245,14 +267,14 @@ def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_e
             "agent": agent, "task": task, "config": cfg.model_dump(mode="json"), "specs": specs,
             "frames": frames, "iteration": iteration, "seed": seed, "obs_dim": obs_dim,
             "action_dim": action_dim, "model": bundle.state_dict(),
-            "optimizer": optimizer.state_dict(), "normalizer": normalizer.state_dict(),
+            "optimizer": optimizer.state_dict(),  # the normaliser is in "model"
             "rng": {"torch": torch.get_rng_state()}, "timers": dict(timers),
         }
 
     def checkpoint(tag: str | None = None):
-        save_checkpoint(out / LATEST, payload())
-        if tag:
-            save_checkpoint(out / f"ckpt-{tag}.pt", payload())
+        saved = save_checkpoint(out / (f"ckpt-{tag}.pt" if tag else LATEST), payload())
+        if tag:  # serialised once, copied to latest
+            atomic.copy_file(saved, out / LATEST, fsync=True)
 
     remaining = cfg.frames - frames
     if remaining <= 0:

@@ -12,10 +12,9 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import shutil
 from pathlib import Path
 
+from pmfsm import atomic
 from pmfsm.assets import checkout_root
 from pmfsm.train.config import AGENTS, load_config
 
@@ -35,10 +34,7 @@ LABEL = {"pmtg": "PMTG", "pmtg-contact": "PMTG-contact", "pmfsm": "PM-FSM",
 
 
 def _copy_atomic(src: Path, dst: Path) -> None:
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    tmp = dst.with_name(f".{dst.name}.tmp")
-    shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)
+    atomic.copy_file(src, dst)
 
 
 def train_or_load(task: str, agent: str, frames: int | None, seed: int, train: bool,
@@ -158,10 +154,7 @@ def write_table(results: Path, made: dict, config: Path | None) -> Path:
     if notes.exists():
         lines += [notes.read_text()]
     out = results / "table1.md"
-    results.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(".table1.md.tmp")
-    tmp.write_text("\n".join(lines))
-    os.replace(tmp, out)
+    atomic.write_text(out, "\n".join(lines))
     return out
 
 
@@ -200,8 +193,7 @@ def plot_curves(results: Path, window: int = 8) -> Path | None:
     fig.tight_layout()
     out = results / "curves.png"
     if drawn:
-        tmp = out.with_name(".curves.tmp.png")
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, out)
+        with atomic.replacing(out) as tmp:
+            fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
     return out if drawn else None

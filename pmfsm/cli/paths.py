@@ -1,0 +1,58 @@
+"""Output paths checked before any work: a one-line usage error (exit 2) instead of a
+traceback after a whole evaluation or training run.
+
+`check_output_file` for a file a command will write (`-o`, `--json`, `--video`, ...),
+`check_output_dir` for a folder it will fill (`--out`, `--results`). Missing parent folders
+are fine (the writers in `pmfsm.atomic` create them) as long as the nearest existing one is
+a writable folder. Nothing is created here. No heavy imports.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from pmfsm.errors import UsageError
+
+
+def _nearest_existing(path: Path) -> Path:
+    for parent in path.parents:
+        if parent.exists():
+            return parent
+    return Path(".")
+
+
+def _check_parent(path: Path, flag: str) -> None:
+    parent = _nearest_existing(path)
+    if not parent.is_dir():
+        raise UsageError(f"{flag} {path}: {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"{flag} {path}: cannot write in {parent} (permission denied)")
+
+
+def check_output_file(path: str | Path, flag: str, suffixes: tuple[str, ...] = ()) -> Path:
+    """`path` can be written as a file; `suffixes` (e.g. (".mp4",)): the allowed ones."""
+    path = Path(path)
+    if path.is_dir():
+        raise UsageError(f"{flag} {path}: is a folder; give a file name"
+                         + (f" ending in {'/'.join(suffixes)}" if suffixes else ""))
+    if suffixes and path.suffix.lower() not in suffixes:
+        got = f"'{path.suffix}'" if path.suffix else "no extension"
+        raise UsageError(f"{flag} {path}: {got}; expected {' or '.join(suffixes)}")
+    if path.exists() and not path.is_file():
+        raise UsageError(f"{flag} {path}: exists and is not a regular file")
+    if path.is_file() and not os.access(path, os.W_OK):
+        raise UsageError(f"{flag} {path}: the file is not writable (permission denied)")
+    _check_parent(path, flag)
+    return path
+
+
+def check_output_dir(path: str | Path, flag: str) -> Path:
+    """`path` is a folder, or can be created as one."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{flag} {path}: exists and is not a folder")
+    if path.is_dir() and not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f"{flag} {path}: cannot write in it (permission denied)")
+    if not path.exists():
+        _check_parent(path, flag)
+    return path
