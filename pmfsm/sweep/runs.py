@@ -1,0 +1,182 @@
+"""Run folders: what a run is (params.json), where it lives, how far it got (no torch).
+
+A run folder `OUT/<train_task>/<agent>/s<seed>[-<hash of overrides>]` holds:
+
+* `params.json`: agent, task, seed, frames, the config after overrides, the gait/reflex
+  files given and their sha256: what makes the training what it is. A folder whose
+  params.json differs from the run's is never touched (no mixing of runs);
+* `config.yaml`: the config that `pmfsm train --config` reads;
+* the trainer's files (`latest.pt`, `progress.csv`, `summary.json`, ...) and `train.log`;
+* `eval/<test>.json` (`pmfsm eval --json`) and `eval/<test>.log`.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+from pmfsm.errors import UsageError, UserError
+from pmfsm.sweep.spec import FILE_KEYS, Run, SweepSpec
+from pmfsm.train.config import PPOConfig, load_config
+
+PARAMS = "params.json"
+CONFIG = "config.yaml"
+TRAIN_LOG = "train.log"
+# what the trainer leaves before its first checkpoint; removed to start such a run afresh
+TRAINER_FILES = ("run.json", "progress.csv", "summary.json", "tb", "specs")
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write through a temp file in the same folder + os.replace (permissions per umask)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def sha256(path: str) -> str:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError as exc:
+        raise UsageError(f"cannot read {path}: {exc.strerror}") from None
+
+
+def _set_dotted(data: dict, key: str, value) -> None:
+    *parents, last = key.split(".")
+    for p in parents:
+        data = data.setdefault(p, {})
+    data[last] = value
+
+
+def run_config(spec: SweepSpec, run: Run) -> PPOConfig:
+    """The base config (file:line:col errors) with the run's overrides and frames."""
+    data = load_config(spec.config).model_dump(mode="json")
+    for key, value in run.overrides.items():
+        if key not in FILE_KEYS:
+            _set_dotted(data, key, value)
+    if spec.frames is not None:
+        data["frames"] = spec.frames
+    from pydantic import ValidationError
+
+    try:
+        return PPOConfig.model_validate(data)
+    except ValidationError as exc:
+        given = ", ".join(f"{k}={v!r}" for k, v in run.overrides.items()) or "none"
+        raise UsageError(f"run {run.name}: the config after the overrides ({given}) is invalid: "
+                         + "; ".join(f"{'.'.join(map(str, e['loc']))}: "
+                                     f"{e['msg'].removeprefix('Value error, ')}"
+                                     for e in exc.errors())) from None
+
+
+def spec_files(run: Run) -> tuple[str | None, list[str]]:
+    """The gait file and reflex files ('a.fsm+b.fsm') the run's overrides name."""
+    gait = run.overrides.get("gait.file")
+    reflex = run.overrides.get("reflex.file")
+    reflexes = [r for r in str(reflex).split("+") if r] if reflex else []
+    return (str(gait) if gait else None), reflexes
+
+
+def params_for(spec: SweepSpec, run: Run) -> dict:
+    cfg = run_config(spec, run)
+    gait, reflexes = spec_files(run)
+    params = {
+        "agent": run.agent, "task": run.task, "train_task": run.train_task, "seed": run.seed,
+        "frames": cfg.frames, "overrides": run.overrides, "config": cfg.model_dump(mode="json"),
+        "gait": {"path": gait, "sha256": sha256(gait)} if gait else None,
+        "reflexes": [{"path": r, "sha256": sha256(r)} for r in reflexes],
+    }
+    return json.loads(json.dumps(params))  # as stored: tuples become lists
+
+
+@dataclass
+class Planned:
+    """A run, its folder and what is left to do: 'done', 'eval', 'resume', 'train' or 'refused'."""
+
+    run: Run
+    folder: Path
+    params: dict
+    todo: str
+    tests: tuple[str, ...]
+    reason: str = ""
+
+
+def eval_json(folder: Path, test: str) -> Path:
+    return folder / "eval" / f"{test}.json"
+
+
+def eval_episodes(result: dict) -> int | None:
+    """Episodes of an eval JSON: a list of episodes, or (older files) their number."""
+    eps = result.get("episodes")
+    return len(eps) if isinstance(eps, list) else eps
+
+
+def _evals_done(folder: Path, tests, episodes: int) -> bool:
+    for test in tests:
+        try:
+            r = json.loads(eval_json(folder, test).read_text())
+        except (OSError, ValueError):
+            return False
+        if eval_episodes(r) != episodes:
+            return False
+    return True
+
+
+def trained(folder: Path, frames: int) -> bool:
+    """The final checkpoint is there: latest.pt, and the last session reached the budget."""
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return (folder / "latest.pt").is_file() and summary.get("frames", 0) >= frames
+
+
+def plan(out: Path, spec: SweepSpec, run: Run, tests: tuple[str, ...]) -> Planned:
+    folder = out / run.name
+    params = params_for(spec, run)
+    p = Planned(run, folder, params, "train", tests)
+    stored_path = folder / PARAMS
+    if stored_path.exists():
+        try:
+            stored = json.loads(stored_path.read_text())
+        except ValueError:
+            stored = None
+        if stored != params:
+            diff = sorted(k for k in params if not stored or stored.get(k) != params[k])
+            p.todo, p.reason = "refused", (
+                f"{stored_path} holds a run with other parameters (differs in: "
+                f"{', '.join(diff) or 'unreadable file'}); it is left as it is")
+        elif trained(folder, params["frames"]):
+            p.todo = "done" if _evals_done(folder, tests, spec.episodes) else "eval"
+        elif (folder / "latest.pt").is_file():
+            p.todo = "resume"
+    elif folder.exists() and any(folder.iterdir()):
+        p.todo, p.reason = "refused", f"{folder} holds files but no {PARAMS}; it is left as it is"
+    return p
+
+
+def prepare_folder(p: Planned) -> None:
+    """Before training: params.json and config.yaml; a run that never checkpointed starts
+    afresh (its partial trainer files are removed); stale eval JSONs are removed."""
+    import yaml
+
+    if p.todo == "refused":
+        raise UserError(p.reason)
+    p.folder.mkdir(parents=True, exist_ok=True)
+    if not (p.folder / PARAMS).exists():
+        write_atomic(p.folder / PARAMS, json.dumps(p.params, indent=2))
+    write_atomic(p.folder / CONFIG, yaml.safe_dump(p.params["config"], sort_keys=False))
+    if p.todo == "train":
+        for name in TRAINER_FILES:
+            target = p.folder / name
+            if target.is_dir():
+                shutil.rmtree(target)
+            else:
+                target.unlink(missing_ok=True)
+    if p.todo in ("train", "resume"):
+        shutil.rmtree(p.folder / "eval", ignore_errors=True)
