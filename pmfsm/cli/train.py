@@ -21,7 +21,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, help="run folder (default runs/<task>/<agent>-s<seed>)")
     parser.add_argument("--resume", action="store_true",
                         help="continue from the latest checkpoint in --out")
-    parser.add_argument("--config", type=Path, help="hyper-parameters YAML (default configs/ppo.yaml)")
+    parser.add_argument("--config", help="hyper-parameters: a YAML path or a stock config "
+                        "(ppo, the default: configs/ppo.yaml; smoke)")
     parser.add_argument("--gait", help="gait spec file (default: the env's, gaits/trot.fsm)")
     parser.add_argument("--reflex", action="append", dest="reflexes", metavar="FILE",
                         help="reflex spec file (repeat; default for pmfsm-reflex: upstairs + downstairs)")
