@@ -83,6 +83,7 @@ class BatchedSim:
             self._geom_aabb = b.expand("geom_aabb")
             self._geom_rbound = b.expand("geom_rbound")
             self._bvh_aabb = b.expand("bvh_aabb")
+            self._bvh_gather, self._bvh_starts = node_ranges(self.index.step_bvh_members)
         nb = len(self.index.step_geom_ids)
         self.course = Courses.flat(self.num_envs, nb)
         self.com_offset = np.zeros((self.num_envs, 3))  # m, trunk CoM shift from the published one
@@ -135,9 +136,11 @@ class BatchedSim:
         self._geom_aabb[rows, geoms, :3] = 0.0
         self._geom_aabb[rows, geoms, 3:] = size
         self._geom_rbound[rows, geoms] = np.linalg.norm(size, axis=-1)
-        members = self.index.step_bvh_members[None, :, :, None]  # [1, M, K, 1]
-        lo = np.where(members, (centre - size)[:, None], np.inf).min(axis=2)  # [n, M, 3]
-        hi = np.where(members, (centre + size)[:, None], -np.inf).max(axis=2)
+        # per node, min/max over its boxes: the boxes gathered node after node, then one
+        # reduceat (~40x cheaper than a masked [n, M, K, 3] min/max at N = 64, same values:
+        # results/bench/reset.txt)
+        lo = np.minimum.reduceat((centre - size)[:, self._bvh_gather], self._bvh_starts, axis=1)
+        hi = np.maximum.reduceat((centre + size)[:, self._bvh_gather], self._bvh_starts, axis=1)
         nodes = self.index.step_bvh_nodes
         self._bvh_aabb[rows, nodes, :3] = 0.5 * (lo + hi)
         self._bvh_aabb[rows, nodes, 3:] = 0.5 * (hi - lo)
@@ -274,6 +277,18 @@ class BatchedSim:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def node_ranges(members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For members [M, K] (box k lies under tree node m): the box indices node after node
+    (`gather`, [sum of members]) and where each node's run starts in it (`starts`, [M]),
+    for `np.minimum.reduceat(x[:, gather], starts, axis=1)`. Every node holds a box."""
+    counts = members.sum(axis=1)
+    if counts.min(initial=1) < 1:
+        raise ValueError("a bounding-volume node of the stairs body holds no box")
+    _, gather = np.nonzero(members)  # row-major: node 0's boxes, then node 1's, ...
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    return gather, starts
 
 
 def num_terrain_boxes(terrain: StairsSpec | None) -> int:
