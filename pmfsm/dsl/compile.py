@@ -1,6 +1,6 @@
 """Validated IR -> `CompiledFSM`, the table the runtime executes (see compiled.py).
 
-Each gait row i becomes two FSM states (DESIGN.md, "Expansion"): `i.extension` (the row's
+Each gait row i becomes two FSM states (docs/spec-language.md, "Expansion"): `i.extension` (the row's
 T legs in s1, the others in s3), exiting when every swing leg reaches its targets, and
 `i.retraction` (T legs in s2), exiting when every swing leg touches down; rows are cyclic
 and the start state is `0.extension`. Reflexes become `Reflex` records with their leg

@@ -1,6 +1,6 @@
 """The four agents of the paper: which prior each runs and what each observes.
 
-All agents share 8 observations (DESIGN.md): the body z-axis in the world frame (3), the
+All agents share 8 observations: the body z-axis in the world frame (3), the
 forward velocity (1), the body angular velocity (3) and the target velocity (1). On top:
 
 | agent          | prior                          | extra observations               | D  |

@@ -1,4 +1,4 @@
-"""TrajectoryGenerator: the PMTG baseline's TG (../shared/reference/pmtg.md), batched.
+"""TrajectoryGenerator: the PMTG baseline's TG (Iscen et al., CoRL 2018), batched.
 
 One phase φ ∈ [0, 2π) per robot, advanced each step by the modulated frequency f:
     dφ/dt = 2π f (r+1)/(2r) while φ < π (stance half), 2π f (r+1)/2 otherwise (swing half);
