@@ -15,25 +15,27 @@ from __future__ import annotations
 import argparse
 import importlib.util
 
+from pmfsm.cli.argtypes import non_negative_int, positive_int
+
 HELP = "measure env control-steps/s against raw MuJoCo physics (N = 16, 64, 256)"
 TERRAINS = {"flat": "vel", "stairs": "str"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--num-envs", type=int, nargs="+", default=[16, 64, 256])
+    parser.add_argument("--num-envs", type=positive_int, nargs="+", default=[16, 64, 256])
     parser.add_argument("--terrains", nargs="+", choices=sorted(TERRAINS),
                         default=["flat", "stairs"])
     parser.add_argument("--agent", default="pmfsm-reflex",
                         help="agent whose prior runs in the env (default pmfsm-reflex)")
-    parser.add_argument("--steps", type=int, default=100, help="timed control steps per run")
+    parser.add_argument("--steps", type=positive_int, default=100, help="timed control steps per run")
     parser.add_argument("--actions", choices=("zero", "random"), default="zero",
                         help="zero: the open-loop FSM walk; random: uniform in [-1, 1]")
-    parser.add_argument("--nthread", type=int, default=None,
+    parser.add_argument("--nthread", type=positive_int, default=None,
                         help="physics threads (default: the simulator's, every core)")
     parser.add_argument("--raw-backend", default="rollout", choices=("rollout", "batch", "threads"),
                         help="raw physics runner (default mujoco.rollout)")
     parser.add_argument("--no-raw", action="store_true", help="skip the raw physics runs")
-    parser.add_argument("--profile", type=int, default=0, metavar="N",
+    parser.add_argument("--profile", type=non_negative_int, default=0, metavar="N",
                         help="also cProfile the env at N robots on the first terrain")
 
 

@@ -236,3 +236,40 @@ class CompiledFSM:
     @classmethod
     def from_json(cls, text: str) -> "CompiledFSM":
         return cls.from_dict(json.loads(text))
+
+    # ---- binding to a robot ----------------------------------------------------------
+    def bound_to(self, robot_legs: tuple[str, ...],
+                 leg_map: dict[str, str] | None = None) -> "CompiledFSM":
+        """The same FSM with each gait leg renamed to the robot leg it drives (by name, or
+        by `leg_map` gait leg -> robot leg) and `legs` in the robot's order, so that every
+        per-leg tensor of the runtime lines up with the robot's joints. Raises ValueError
+        when the legs do not correspond."""
+        to = bind_legs(self.legs, robot_legs, leg_map)
+        if tuple(robot_legs) == self.legs and all(k == v for k, v in to.items()):
+            return self
+        names = lambda legs: tuple(to[leg] for leg in legs)  # noqa: E731
+        states = tuple(replace(s, phases={to[leg]: sub for leg, sub in s.phases.items()},
+                               swing_legs=names(s.swing_legs)) for s in self.states)
+        reflexes = tuple(replace(r, steps=tuple(replace(step, actions=tuple(
+            replace(a, selector=replace(a.selector, legs=names(a.selector.legs)))
+            for a in step.actions)) for step in r.steps)) for r in self.reflexes)
+        return replace(self, legs=tuple(robot_legs), states=states, reflexes=reflexes,
+                       poses={to[leg]: by_sub for leg, by_sub in self.poses.items()},
+                       groups={g: names(legs) for g, legs in self.groups.items()})
+
+
+def bind_legs(spec_legs, robot_legs, leg_map: dict[str, str] | None = None) -> dict[str, str]:
+    """spec leg -> robot leg: through `leg_map` when the spec's legs are its keys, else by
+    name; ValueError if they do not correspond."""
+    spec_legs, robot_legs = tuple(spec_legs), tuple(robot_legs)
+    robot = " ".join(robot_legs)
+    if leg_map and set(leg_map) == set(spec_legs):
+        if sorted(leg_map.values()) != sorted(robot_legs):
+            raise ValueError(f"leg_map must map onto the robot's legs {robot}, each once; it "
+                             f"maps onto {' '.join(leg_map.values())}")
+        return dict(leg_map)
+    if set(spec_legs) != set(robot_legs):
+        keys = f" nor the leg_map's {' '.join(leg_map)}" if leg_map else ""
+        raise ValueError(f"the gait's legs {' '.join(spec_legs)} are not the robot's legs "
+                         f"{robot}{keys}")
+    return {leg: leg for leg in spec_legs}

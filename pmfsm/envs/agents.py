@@ -55,13 +55,17 @@ def agent_spec(name: str) -> AgentSpec:
 
 
 def build_prior(agent: AgentSpec, num_envs: int, dt: float, kinematics, device,
-                gait: str | Path | None = None, reflexes=None):
+                gait: str | Path | None = None, reflexes=None,
+                robot_legs: tuple[str, ...] | None = None, leg_map: dict | None = None):
     """The agent's prior (FSMExecutor or TrajectoryGenerator) and its ActionMap.
 
     gait: a gait spec (`.fsm`/`.yaml`) for the FSM agents, a TG spec (`gaits/tg/*.yaml`) for
     the PMTG agents; None = the stock trot. reflexes: reflex spec paths for
     `pmfsm-reflex` (None = stock upstairs + downstairs); ignored by the other agents.
     Each is a path or a stock name (pmfsm.assets).
+    robot_legs: the robot's leg names in its joint order (default the A1's FL FR RL RR);
+    the spec's legs are bound to them by name, or by `leg_map` (spec leg -> robot leg,
+    the task's `leg_map:`), never by column position.
     """
     from pmfsm import runtime
 
@@ -73,12 +77,50 @@ def build_prior(agent: AgentSpec, num_envs: int, dt: float, kinematics, device,
         if agent.reflexes:
             names = assets.DEFAULT_REFLEXES if reflexes is None else reflexes
             reflex_paths = tuple(assets.find(p, "reflex") for p in names)
-        compiled = compile_file(gait_path, reflexes=reflex_paths)
+        compiled = _bound(compile_file(gait_path, reflexes=reflex_paths), gait_path,
+                          robot_legs, leg_map)
         prior = runtime.FSMExecutor(compiled, num_envs, dt, kinematics, device=device)
         modulation, scale = compiled.modulation, compiled.feedback_scale
     else:
-        spec = runtime.load_tg_spec(assets.find(gait or assets.DEFAULT_TG, "tg"))
+        tg_path = assets.find(gait or assets.DEFAULT_TG, "tg")
+        spec = _bound_tg(runtime.load_tg_spec(tg_path), tg_path, robot_legs, leg_map)
         prior = runtime.TrajectoryGenerator(spec, num_envs, dt, kinematics, device=device)
         modulation, scale = spec.modulation, spec.feedback_scale
     action_map = runtime.ActionMap(modulation, scale, kinematics)
     return prior, action_map
+
+
+def _robot_legs(robot_legs) -> tuple[str, ...]:
+    if robot_legs is None:
+        from pmfsm.envs.robot import LEG_NAMES
+
+        return LEG_NAMES
+    return tuple(robot_legs)
+
+
+def _binding_error(path, exc: ValueError) -> UserError:
+    return UserError(f"{path}: {exc}", hint="name the spec's legs after the robot's, or map "
+                     "them with `leg_map: {SPEC_LEG: ROBOT_LEG, ...}` in the task file")
+
+
+def _bound(compiled, path, robot_legs, leg_map):
+    """The compiled gait with its legs bound to the robot's by name (CompiledFSM.bound_to)."""
+    try:
+        return compiled.bound_to(_robot_legs(robot_legs), leg_map)
+    except ValueError as exc:
+        raise _binding_error(path, exc) from None
+
+
+def _bound_tg(spec, path, robot_legs, leg_map):
+    """A TG spec with legs (and per-leg offsets) renamed and ordered as the robot's."""
+    from pmfsm.dsl.compiled import bind_legs
+
+    legs = _robot_legs(robot_legs)
+    try:
+        to = bind_legs(spec.legs, legs, leg_map)
+    except ValueError as exc:
+        raise _binding_error(path, exc) from None
+    offsets = spec.offsets
+    if isinstance(offsets, dict):
+        offsets = {to[leg]: value for leg, value in offsets.items()}
+    return spec.model_copy(update={"legs": legs, "offsets": offsets})

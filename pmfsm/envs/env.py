@@ -65,11 +65,13 @@ class A1Env(EnvBase):
         self.task, self.agent, self.num_envs = task, agent, num_envs
         self.sim = BatchedSim(str(task.robot_path()), num_envs, control_dt=task.control_dt,
                               physics_dt=task.physics_dt, nthread=nthread,
-                              terrain=_course_spec(task))
+                              terrain=_course_spec(task),
+                              leg_collisions=task.terrain.leg_collisions)
         _set_friction(self.sim, task.terrain.friction)
         self.kinematics = self.sim.kinematics.to(self.device)
         self.prior, self.action_map = build_prior(agent, num_envs, task.control_dt,
-                                                  self.kinematics, self.device, gait, reflexes)
+                                                  self.kinematics, self.device, gait, reflexes,
+                                                  self.sim.leg_names, task.leg_map)
         self.scenario = Scenario(task, num_envs, self.device)
         n, dev = num_envs, self.device
         self._steps = torch.zeros(n, dtype=torch.long, device=dev)

@@ -45,7 +45,7 @@ def load_model(
         raise ValueError(f"contacts must be one of {CONTACT_MODES}, got {contacts!r}")
     if cone not in CONES:
         raise ValueError(f"cone must be one of {CONES}, got {cone!r}")
-    spec = mujoco.MjSpec.from_file(str(xml_path))
+    spec = _read_model(xml_path)
     spec.option.cone = (
         mujoco.mjtCone.mjCONE_PYRAMIDAL if cone == "pyramidal" else mujoco.mjtCone.mjCONE_ELLIPTIC
     )
@@ -74,7 +74,59 @@ def load_model(
     if contacts == "all":
         for geom in spec.geoms:
             geom.contype, geom.conaffinity = 1, 1
-    return spec.compile()
+    elif contacts == "legs":  # the capsules of thighs and calves, like the trunk and feet
+        for geom in spec.geoms:
+            if geom.type == mujoco.mjtGeom.mjGEOM_CAPSULE and \
+                    geom.parent.name.endswith(("_thigh", "_calf")):
+                geom.contype, geom.conaffinity = 1, 0
+    try:
+        model = spec.compile()
+    except ValueError as exc:
+        raise _model_error(xml_path, f"MuJoCo cannot compile it ({_first_line(exc)})") from None
+    _check_a1(model, xml_path)
+    return model
+
+
+def _first_line(exc: Exception) -> str:
+    return (str(exc).strip().splitlines() or [type(exc).__name__])[0][:160]
+
+
+def _model_error(xml_path, why: str):
+    from pmfsm.errors import UserError
+
+    return UserError(f"robot model {xml_path}: {why}",
+                     hint="pmfsm drives the Unitree A1 (envs/robots/a1.xml, or `robot: a1`)")
+
+
+def _read_model(xml_path) -> mujoco.MjSpec:
+    """The model's MjSpec, with a UserError naming the file when it is not a MuJoCo model."""
+    path = Path(xml_path)
+    if not path.is_file():
+        raise _model_error(path, "a folder, not a file" if path.is_dir() else "no such file")
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError as exc:  # XML syntax, unknown elements, missing meshes
+        raise _model_error(path, f"not a valid MuJoCo XML model ({_first_line(exc)})") from None
+    if spec.geom("floor") is None:
+        raise _model_error(path, "no geom named 'floor' (the ground the terrain copies)")
+    return spec
+
+
+def _check_a1(model: mujoco.MjModel, xml_path) -> None:
+    """Every name RobotIndex reads must be in the model: another robot is refused here."""
+    wanted = [(mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_{suffix}")
+              for leg in LEG_NAMES for suffix in JOINT_SUFFIXES]
+    wanted += [(mujoco.mjtObj.mjOBJ_SENSOR, f"{leg}_touch") for leg in LEG_NAMES]
+    wanted += [(mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot") for leg in LEG_NAMES]
+    wanted += [(mujoco.mjtObj.mjOBJ_BODY, "trunk"), (mujoco.mjtObj.mjOBJ_BODY, "FL_calf"),
+               (mujoco.mjtObj.mjOBJ_KEY, "home")]
+    missing = [name for kind, name in wanted if mujoco.mj_name2id(model, kind, name) < 0]
+    if missing:
+        shown = ", ".join(missing[:6]) + (f" and {len(missing) - 6} more" if len(missing) > 6 else "")
+        raise _model_error(xml_path, f"not the A1 model pmfsm expects: it lacks {shown}")
+    if model.nu != len(LEG_NAMES) * len(JOINT_SUFFIXES):
+        raise _model_error(xml_path, f"{model.nu} actuators, the A1 has "
+                           f"{len(LEG_NAMES) * len(JOINT_SUFFIXES)} (one per joint)")
 
 
 @dataclass(frozen=True)

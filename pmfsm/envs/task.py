@@ -18,6 +18,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from pmfsm import assets
+from pmfsm.errors import UserError
 from pmfsm.assets import STOCK_TASKS  # noqa: F401  (re-exported: pmfsm.envs.STOCK_TASKS)
 from pmfsm.typed_yaml import Interval, Strict, TypedYAMLError, parse_model
 
@@ -124,7 +125,11 @@ class RandomizationSpec(Strict):
 class TaskSpec(Strict):
     name: str
     description: str = ""
-    robot: str = "robots/a1.xml"  # relative to the task file
+    # the robot model: a stock name (`a1`) or a path relative to the task file; a relative
+    # path not beside the task falls back to the stock folder (robot_path)
+    robot: str = "robots/a1.xml"
+    # gait/TG leg -> robot leg, for specs whose legs are not named after the robot's
+    leg_map: dict[str, str] | None = None
     control_hz: Literal[20, 40] = 40
     physics_dt: float = Field(0.005, gt=0, le=0.01)  # s
     episode_seconds: float = Field(25.0, gt=0)
@@ -146,6 +151,12 @@ class TaskSpec(Strict):
             )
         return self
 
+    @model_validator(mode="after")
+    def _leg_map_one_to_one(self) -> "TaskSpec":
+        if self.leg_map is not None and len(set(self.leg_map.values())) != len(self.leg_map):
+            raise ValueError("leg_map must map each leg onto a different robot leg")
+        return self
+
     # ---- derived quantities ------------------------------------------------------
     @property
     def control_dt(self) -> float:
@@ -160,9 +171,25 @@ class TaskSpec(Strict):
         return math.cos(math.radians(self.fall.max_tilt_deg))
 
     def robot_path(self) -> Path:
+        """The robot model file: a stock name (`a1`), else the path relative to the task
+        file, else (a relative path copied along without its robot) the same path under
+        the stock tasks' folder. UserError naming every path tried when none is a file."""
+        if assets.is_bare_name(self.robot):
+            return assets.find(self.robot, "robot").resolve()
+        robot = Path(self.robot)
         source = Path(self.source) if self.source else None
-        base = source.parent if source is not None and source.is_file() else assets.folder("task")
-        return (base / self.robot).resolve()
+        tried = [robot] if robot.is_absolute() else [
+            base / robot for base in ((source.parent,) if source is not None else ())
+            + (assets.folder("task"),)]
+        for path in tried:
+            if path.is_file():
+                return path.resolve()
+        where = f"{self.source}: " if self.source else ""
+        raise UserError(f"{where}robot model {self.robot!r} not found; tried "
+                        + ", ".join(f"{p} (a folder)" if p.is_dir() else str(p)
+                            for p in dict.fromkeys(tried)),
+                        hint=f"a stock robot ({', '.join(assets.stock_names('robot'))}) or a "
+                             "path relative to the task file")
 
 
 # ---- errors with file:line:col -------------------------------------------------------

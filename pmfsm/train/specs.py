@@ -1,11 +1,13 @@
 """Which spec files a run uses (task, gait, reflexes), and their text for the checkpoint.
 
-A checkpoint stores the TEXT of these files, so a run can be re-evaluated with exactly the
-specs it was trained with even after the files on disk change: `materialize` writes the
-stored text back out (to a temporary folder) when it differs from what is on disk.
+A checkpoint stores the TEXT of these files, so a run can be re-evaluated or resumed with
+exactly the specs it was trained with even after the files on disk change: `materialize`
+writes the stored texts into a private temporary folder, under sanitized names.
 """
 from __future__ import annotations
 
+import os
+import re
 from pathlib import Path
 
 from pmfsm import assets
@@ -29,6 +31,9 @@ def _entry(path: Path | None) -> dict | None:
 
 def collect_specs(task: str, agent: str, gait: str | None, reflexes: list[str] | None) -> dict:
     """The spec files this run reads, with their text, plus the arguments as given."""
+    if reflexes and agent != "pmfsm-reflex":  # it would record reflexes it never runs
+        raise UserError(f"reflexes need the agent pmfsm-reflex; agent {agent} runs none and "
+                        "does not observe a reflex state")
     # the files the env reads: the same defaults and stock names (pmfsm.assets)
     fsm = agent.startswith("pmfsm")
     gait_path = assets.resolve(gait or (assets.DEFAULT_GAIT if fsm else assets.DEFAULT_TG),
@@ -44,41 +49,77 @@ def collect_specs(task: str, agent: str, gait: str | None, reflexes: list[str] |
     }
 
 
+SPEC_SUFFIXES = (".fsm", ".yaml", ".yml")
+SAFE_CHARS = re.compile(r"[^A-Za-z0-9_-]+")
+
+
+def _safe_name(stored: object, role: str) -> str:
+    """A file name for a spec text restored from a checkpoint: `<role>-<stem><suffix>`
+    with only [A-Za-z0-9_-] in the stem. Nothing of the stored name is used as a path."""
+    name = stored if isinstance(stored, str) else ""
+    suffix = next((s for s in SPEC_SUFFIXES if name.lower().endswith(s)), None)
+    if suffix is None:
+        raise UserError(f"the checkpoint names its {role} spec {name[:60]!r}: not a spec file "
+                        f"name (expected {', '.join(SPEC_SUFFIXES)})")
+    stem = SAFE_CHARS.sub("_", name[: -len(suffix)]).strip("_")[:60] or "spec"
+    return f"{role}-{stem}{suffix}"
+
+
+def _restore(entry: object, role: str, folder: Path) -> str:
+    """Write one stored spec text into `folder` (never over an existing file or through a
+    link: O_EXCL) and return its path."""
+    if not isinstance(entry, dict) or not isinstance(entry.get("text"), str):
+        raise UserError(f"the checkpoint does not hold the text of its {role} spec",
+                        hint="a checkpoint written by `pmfsm train` always does: is it damaged?")
+    path = folder / _safe_name(entry.get("name"), role)
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o666)
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        f.write(entry["text"])
+    return str(path)
+
+
 def materialize(specs: dict, folder: Path) -> tuple[str | None, list[str] | None]:
-    """(gait, reflexes) arguments for make_env that reproduce the stored specs.
+    """(gait, reflexes) arguments for make_env that reproduce the stored specs exactly.
 
-    A spec whose stored text equals the file on disk is passed by its path (or left to the
-    env's default when the run used the default); one that differs is written to `folder`.
+    Every stored spec text is written into `folder`, which must be a fresh private folder
+    (a `tempfile.TemporaryDirectory`), under a sanitized name; the paths and names stored
+    in the checkpoint are never used as paths (a checkpoint is untrusted input). A run
+    that used the env's default reflexes gets them passed explicitly: the same texts.
     """
-
-    def resolve(entry: dict | None, given) -> str | None:
-        if entry is None or entry.get("text") is None:
-            return given
-        on_disk = Path(entry["path"])
-        if on_disk.exists() and on_disk.read_text() == entry["text"]:
-            return given if given is None else str(on_disk)
-        folder.mkdir(parents=True, exist_ok=True)
-        out = folder / entry["name"]
-        out.write_text(entry["text"])
-        return str(out)
-
-    gait = resolve(specs.get("gait"), specs.get("gait_arg"))
-    reflex_entries = specs.get("reflexes") or []
-    reflex_args = specs.get("reflexes_arg")
-    paths = [resolve(e, e["path"] if reflex_args else None) for e in reflex_entries]
-    if reflex_args is None and all(p is None for p in paths):
-        return gait, None
-    # one reflex differs from disk: pass them all explicitly
-    return gait, [p if p is not None else e["path"] for p, e in zip(paths, reflex_entries)]
+    if not isinstance(specs, dict):
+        raise UserError("the checkpoint's spec texts are damaged (specs is not a table)")
+    folder = Path(folder)
+    folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+    gait = specs.get("gait")
+    gait_path = None if gait is None else _restore(gait, "gait", folder)
+    entries = specs.get("reflexes") or []
+    if not isinstance(entries, list):
+        raise UserError("the checkpoint's spec texts are damaged (reflexes is not a list)")
+    reflexes = [_restore(e, f"reflex{i + 1}", folder) for i, e in enumerate(entries)]
+    return gait_path, (reflexes or None)
 
 
-def warn_if_task_changed(specs: dict) -> None:
-    """The task YAML is read from disk (its robot path is relative to it): say if it changed."""
+def warn_if_task_changed(specs: dict, task: str | None = None) -> None:
+    """The task YAML is read from disk (its robot path is relative to it): say if the file
+    differs from the text stored at training. `task` is the task as the user names it now
+    (a stock name or a path); without it only a stock task is compared. The stored path is
+    never opened (it comes from the checkpoint)."""
     import sys
 
-    entry = specs.get("task") or {}
-    path = Path(entry.get("path", ""))
-    if entry.get("text") is not None and path.is_file() and path.read_text() != entry["text"]:
+    entry = specs.get("task") if isinstance(specs, dict) else None
+    if not isinstance(entry, dict) or not isinstance(entry.get("text"), str):
+        return
+    if task is None:
+        name = entry.get("name") if isinstance(entry.get("name"), str) else ""
+        task = name.removesuffix(".yaml")
+        if task not in STOCK_TASKS:
+            return
+    path = task_path(task)
+    try:
+        changed = path.is_file() and path.read_text(encoding="utf-8") != entry["text"]
+    except (OSError, UnicodeDecodeError):
+        return  # loading the task reports it
+    if changed:
         print(f"warning: {path} changed since the checkpoint was written; using the file as it "
               "is now (the stored text is in the checkpoint's specs.task)", file=sys.stderr)
 

@@ -86,22 +86,16 @@ def test_episode_score_stops_counting_at_the_first_done():
     assert not score.alive.any()
 
 
-def test_specs_are_materialized_only_when_they_changed(tmp_path):
+def test_specs_are_restored_from_the_checkpoint_text(tmp_path):
+    """The run's texts, not the files on disk (edited since): always from the checkpoint."""
     from pmfsm.train.specs import materialize
 
     gait = tmp_path / "trot.fsm"
-    gait.write_text("gait v1")
-    r1 = tmp_path / "up.fsm"
-    r1.write_text("reflex v1")
+    gait.write_text("gait v2")  # edited since training
     specs = {"gait": {"path": str(gait), "name": "trot.fsm", "text": "gait v1"},
-             "reflexes": [{"path": str(r1), "name": "up.fsm", "text": "reflex v1"}],
+             "reflexes": [{"path": str(gait), "name": "up.fsm", "text": "reflex v1"}],
              "gait_arg": None, "reflexes_arg": None}
-    # unchanged files and defaults used in training: let the env pick its defaults again
-    assert materialize(specs, tmp_path / "out") == (None, None)
-    gait.write_text("gait v2")  # edited since training: the stored text is written out
     g, refl = materialize(specs, tmp_path / "out")
     assert Path(g).read_text() == "gait v1" and Path(g).parent == tmp_path / "out"
-    assert refl is None
-    r1.write_text("reflex v2")
-    g, refl = materialize(specs, tmp_path / "out2")
     assert [Path(p).read_text() for p in refl] == ["reflex v1"]
+    assert gait.read_text() == "gait v2"
