@@ -12,7 +12,6 @@ import subprocess
 import sys
 import sysconfig
 import tarfile
-import tomllib
 from pathlib import Path
 
 import pytest
@@ -31,6 +30,18 @@ def run(cmd, cwd: Path, env=None, timeout=300) -> subprocess.CompletedProcess:
                        timeout=timeout)
     assert r.returncode == 0, f"{' '.join(map(str, cmd))}\n{r.stdout[-2000:]}\n{r.stderr[-4000:]}"
     return r
+
+
+def clean_copy(dest: Path) -> Path:
+    """The checkout's files (tracked and new, not ignored) without build leftovers: a wheel
+    built in place would also pack stale files from an earlier build/ folder."""
+    listed = run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], REPO)
+    for name in filter(None, listed.stdout.split("\0")):
+        src = REPO / name
+        if src.is_file() and not name.startswith("results/"):
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            (dest / name).write_bytes(src.read_bytes())
+    return dest
 
 
 def build_wheel(source: Path, out: Path) -> Path:
@@ -73,16 +84,20 @@ def check_installed(wheel: Path, tmp: Path) -> None:
 
 
 def test_wheel_installs_and_runs_from_an_empty_folder(tmp_path):
-    check_installed(build_wheel(REPO, tmp_path), tmp_path)
+    source = clean_copy(tmp_path / "src")
+    out = tmp_path / "dist"
+    out.mkdir()
+    check_installed(build_wheel(source, out), tmp_path)
 
 
 def test_sdist_builds_a_wheel_that_installs_and_runs(tmp_path):
     # the PEP 517 hook, as `python -m build --sdist --no-isolation` calls it
     code = "import sys; from setuptools import build_meta; build_meta.build_sdist(sys.argv[1])"
-    run([sys.executable, "-c", code, tmp_path], cwd=REPO)
+    run([sys.executable, "-c", code, tmp_path], cwd=clean_copy(tmp_path / "checkout"))
     (sdist,) = tmp_path.glob("pmfsm-*.tar.gz")
     with tarfile.open(sdist) as tar:
-        tar.extractall(tmp_path / "src", filter="data")
+        safe = {"filter": "data"} if hasattr(tarfile, "data_filter") else {}  # 3.10.12+
+        tar.extractall(tmp_path / "src", **safe)
     (source,) = (tmp_path / "src").iterdir()
     for name in SHIPPED:
         assert (source / name).is_file(), name
@@ -94,6 +109,7 @@ def test_sdist_builds_a_wheel_that_installs_and_runs(tmp_path):
 def test_every_package_is_listed_in_pyproject():
     """Packages are listed by hand (mapped data folders defeat discovery): a new
     subpackage of pmfsm/ must be added there, or the wheel would lack it."""
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
     listed = set(tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
                  ["packages"])
     on_disk = {".".join(p.parent.relative_to(REPO).parts)
