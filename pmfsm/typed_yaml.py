@@ -3,7 +3,9 @@
 Each is a pydantic model (unknown keys rejected) read from YAML. Every problem — bad YAML,
 a duplicate key, an unknown or missing key, a wrong type, a bad value — becomes a
 spec-language diagnostic (`pmfsm.dsl.diagnostics`): file:line:col, the source line and a
-caret, all problems of a file at once. Imports neither torch nor mujoco.
+caret, all problems of a file at once. The limits of the spec language hold here too
+(`pmfsm.dsl.limits`: file size, nesting depth, aliases expanded, numbers that are finite and
+fit a float32). Imports neither torch nor mujoco.
 """
 from __future__ import annotations
 
@@ -12,20 +14,51 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import yaml
-from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from pmfsm.dsl import parse_yaml
 from pmfsm.dsl.diagnostics import Diagnostic, SpecError, Span, did_you_mean, render_all
+from pmfsm.dsl.limits import too_large, unrepresentable
 from pmfsm.errors import UsageError, UserError
 
 Model = TypeVar("Model", bound=BaseModel)
 Loc = tuple  # a path of keys / indices into the document
 
 
+def _representable(value: Any) -> Any:
+    """Every number finite and within float32 (`1e309` or `.nan` would reach the physics),
+    in lists and mappings too; nested models check their own fields."""
+    todo = [value]
+    while todo:
+        item = todo.pop()
+        if isinstance(item, (list, tuple)):
+            todo.extend(item)
+        elif isinstance(item, dict):
+            todo.extend(item.values())
+        elif isinstance(item, (int, float)) and not isinstance(item, bool):
+            why = unrepresentable(item)
+            if why:
+                raise PydanticCustomError(
+                    "number_range", "the value {number} {why}; numbers must be finite and "
+                    "fit a float32", {"number": repr(item), "why": why})
+    return value
+
+
 class Strict(BaseModel):
     """Base of every typed file's models: unknown keys are errors; values are frozen."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _representable_as_written(cls, value: Any) -> Any:
+        return _representable(value)  # before bounds (`gt=0`) judge a NaN
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _representable_as_read(cls, value: Any) -> Any:
+        return _representable(value)  # after "1e309" (a YAML string) became a float
 
 
 class Interval(Strict):
@@ -132,6 +165,8 @@ def _code(err: dict) -> str:
         return "E003"
     if kind == "missing":
         return "E004"
+    if kind == "number_range":
+        return "E012"
     if kind.endswith("_type") or kind.endswith("_parsing"):
         return "E005"
     return "E010"
@@ -155,9 +190,10 @@ def parse_model(model: type[Model], text: str, path: str, what: str,
     # forbids, alias cycles; then load the plain data
     _, syntax = parse_yaml.parse(text, path)
     if syntax:
-        raise fail([(d.line, d.column, f"invalid YAML: {d.message}", d.code, d.hint)
+        prefix = lambda d: "invalid YAML: " if d.code == "E002" else ""  # noqa: E731
+        raise fail([(d.line, d.column, f"{prefix(d)}{d.message}", d.code, d.hint)
                     for d in syntax])
-    loader = yaml.SafeLoader(text)
+    loader = parse_yaml.BoundedLoader(text)
     try:
         node = loader.get_single_node()
         data = loader.construct_document(node) if node is not None else None
@@ -196,9 +232,15 @@ def load_model(model: type[Model], path: str | Path, what: str, hint: str | None
     """Read `path` and `parse_model` it; a missing or unreadable file is a UserError."""
     path = Path(path)
     try:
+        big = too_large(path.stat().st_size, f"{what} file {path}")
+        if big:
+            raise UserError(big)
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise UserError(f"{what} file not found: {path}") from None
+    except UnicodeDecodeError as exc:
+        raise UserError(f"{what} file {path} is not UTF-8 text ({exc.reason} at byte "
+                        f"{exc.start})") from None
     except OSError as exc:
         raise UserError(f"cannot read {what} file {path}: {exc.strerror}") from None
     return parse_model(model, text, str(path), what, hint, set_fields, error)

@@ -34,9 +34,7 @@ def run(args: argparse.Namespace) -> int:
     if args.output and len(args.specs) != 1:
         raise UsageError("-o/--output takes exactly one SPEC",
                          hint=f"got {len(args.specs)}; compile them one at a time")
-    results = [(spec, loader.check(spec, tuple(args.reflex))) for spec in args.specs]
-    diagnostics: list[dg.Diagnostic] = []
-    sources: dict[str, str] = {}
+    results, diagnostics, sources, unreadable = check_all(args.specs, args.reflex)
     for spec, checked in results:
         if not args.check and checked.ok and isinstance(checked.spec, ir.ReflexSpec):
             file = loader.display(Path(spec))
@@ -44,8 +42,7 @@ def run(args: argparse.Namespace) -> int:
                 "E011", f"{file} is a reflex spec; compile a gait with --reflex {file}", file,
                 hint="or check it alone with --check"))
         diagnostics += checked.diagnostics
-        sources.update(checked.sources)
-    failed = dg.has_errors(diagnostics, strict=args.strict)
+    failed = unreadable or dg.has_errors(diagnostics, strict=args.strict)
     if args.format == "json":
         print(dg.to_json(diagnostics))
     elif diagnostics:
@@ -56,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
               + (" (warnings are errors with --strict)" if args.strict and warnings else ""),
               file=sys.stderr)
     if failed or args.check:
-        return 1 if failed else 0
+        return 2 if unreadable else 1 if failed else 0
     from pmfsm.dsl.compile import compile_gait
 
     for spec, checked in results:
@@ -69,6 +66,29 @@ def run(args: argparse.Namespace) -> int:
         elif args.format == "text":
             print(describe(fsm))
     return 0
+
+
+def check_all(specs: list[str], reflexes: list[str]):
+    """Check every spec, whatever happens to the others: (spec, Checked) of those read,
+    every diagnostic (a file that cannot be read is one too), the sources, and whether
+    some file could not be read at all (a usage error: exit 2)."""
+    from pmfsm.dsl import loader
+    from pmfsm.dsl.diagnostics import SpecError
+
+    results, diagnostics, sources, unreadable = [], [], {}, False
+    for spec in specs:
+        try:
+            checked = loader.check(spec, tuple(reflexes))
+        except loader.Unreadable as err:
+            diagnostics.append(err.diagnostic)
+            unreadable = True
+        except SpecError as err:  # binary, not UTF-8, too large
+            diagnostics += err.diagnostics
+            sources.update(err.sources)
+        else:
+            results.append((spec, checked))
+            sources.update(checked.sources)
+    return results, diagnostics, sources, unreadable
 
 
 def write_atomic(path: Path, text: str) -> None:

@@ -10,9 +10,11 @@ import re
 
 from pmfsm.dsl import ir
 from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
+from pmfsm.dsl.limits import unrepresentable
 from pmfsm.dsl.schema import KEYS
 from pmfsm.dsl.tree import Entry, Map, Node, Scalar, Seq, kind_name
 
+START_HINT = "a gait spec starts with `gait NAME`; a reflex spec with `reflex ID`"
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 UNITS = {"f": "Hz", "A": "rad", "h": "m", "tolerance": "rad", "feedback_scale": "rad",
          "timeout": None}
@@ -51,7 +53,8 @@ class Builder:
                 seen[entry.key] = entry
         for key in required:
             if key not in seen:
-                self.error("E004", f"{what} is missing the key '{key}'", _start(node))
+                self.error("E004", f"{what} is missing the key '{key}'", _start(node),
+                           START_HINT if key == kind else None)
         return seen
 
     def mapping(self, node: Node, what: str) -> list[Entry]:
@@ -73,6 +76,11 @@ class Builder:
         if isinstance(node, Scalar) and isinstance(node.value, (int, float)) \
                 and not isinstance(node.value, bool):
             self.unit(node, unit, what)
+            why = unrepresentable(node.value)
+            if why:  # 1e309 is inf, 1e-320 is 0 in float32: neither may reach the runtime
+                self.error("E012", f"{what}: {node.text or node.value} {why}", node.span,
+                           "numbers must be finite and fit a float32")
+                return None
             return float(node.value)
         self.wrong(node, "a number", what)
         return None
@@ -117,6 +125,29 @@ class Builder:
         items = node.items if isinstance(node, Seq) else [node]
         return [n for n in (self.name(item, what) for item in items) if n is not None]
 
+    def legs(self, node: Node) -> list[ir.Name] | None:
+        """The gait's legs; a bad name is reported and kept as written, so that the rows
+        are still checked against the right number of legs (no knock-on E101)."""
+        if isinstance(node, Scalar) and isinstance(node.value, str) and " " in node.value.strip():
+            self.name(node, "legs")  # `legs: FL FR RL RR` in YAML: says to write a list
+            column = node.text_column or node.span.column
+            items = [Scalar(m.group(), Span(node.span.line, column + m.start(), node.span.line,
+                                            column + m.end()), m.group())
+                     for m in re.finditer(r"\S+", node.value)]
+        elif isinstance(node, Seq):
+            items = node.items
+        elif isinstance(node, Scalar) and isinstance(node.value, str):
+            items = [node]
+        else:
+            self.wrong(node, "a list of leg names", "legs")
+            return None
+        out = []
+        for item in items:
+            name = self.name(item, "legs")
+            raw = item.text or str(item.value) if isinstance(item, Scalar) else "?"
+            out.append(name or ir.Name(value=raw, span=item.span))
+        return out
+
     def text(self, node: Node, what: str) -> str:
         if isinstance(node, Scalar) and isinstance(node.value, str):
             return node.value
@@ -145,7 +176,10 @@ class Builder:
         fields["gait"] = name.value if name else ""
         if "description" in top:
             fields["description"] = self.text(v("description"), "description")
-        fields["legs"] = self.names(v("legs"), "legs") if "legs" in top else []
+        fields["legs"] = self.legs(v("legs")) if "legs" in top else []
+        if fields["legs"] is None:  # not a list at all: reported; no "no legs" too
+            fields["legs"] = []
+            del fields["spans"]["legs"]
         fields["matrix"] = self.matrix(v("matrix")) if "matrix" in top else []
         if "durations" in top:
             fields["durations"] = self.durations(v("durations"))
@@ -325,7 +359,7 @@ def build(root: Node, file: str, source: str) -> tuple[ir.Spec | None, list[Diag
         return None, builder.diagnostics
     if "reflex" in keys:
         return builder.reflex(root, source), builder.diagnostics
-    if "gait" not in keys:
-        builder.error("E004", "the spec is missing the key 'gait'", Span(1, 1),
-                      "a gait spec starts with `gait NAME`; a reflex spec with `reflex ID`")
+    if not root.entries:  # one error, not one per required key
+        builder.error("E004", "the spec is empty", Span(1, 1), START_HINT)
+        return None, builder.diagnostics
     return builder.gait(root, source), builder.diagnostics

@@ -36,6 +36,10 @@ CODES: dict[str, str] = {
     "E009": "unknown-name",
     "E010": "bad-value",
     "E011": "wrong-spec-kind",
+    "E012": "number-range",
+    "E013": "too-deep",
+    "E014": "too-large",
+    "E015": "not-text",
     # gaits
     "E101": "row-length",
     "E102": "bad-symbol",
@@ -53,6 +57,7 @@ CODES: dict[str, str] = {
     "E122": "group-unknown-leg",
     "E123": "not-constant",
     "E124": "bad-call",
+    "E125": "pose-not-finite",
     # reflexes
     "E301": "unknown-leg",
     "E302": "unknown-state",
@@ -69,6 +74,9 @@ CODES: dict[str, str] = {
     "W203": "row-without-support",
     "W204": "duty-factor",
 }
+
+
+EXCERPT_WIDTH = 120  # characters of a source line shown under a diagnostic
 
 
 @dataclass(frozen=True)
@@ -160,8 +168,15 @@ def _excerpt(src_lines: list[str], spans: list[Span]) -> list[str]:
         end = max(start + 1, min(end, len(text) + 1))
         for i in range(start - 1, min(end - 1, len(carets))):
             carets[i] = "^"
+    caret_line = "".join(carets)
+    if len(text) > EXCERPT_WIDTH:  # a huge line (a generated or hostile file): a window
+        first = caret_line.find("^")
+        start = max(0, min(first - 10, len(text) - EXCERPT_WIDTH))
+        stop = start + EXCERPT_WIDTH
+        text = ("..." if start else "") + text[start:stop] + ("..." if stop < len(text) else "")
+        caret_line = ("   " if start else "") + caret_line[start:stop]
     number = str(line)
-    return [f" {number} | {text}", f" {' ' * len(number)} | {''.join(carets).rstrip()}"]
+    return [f" {number} | {text}", f" {' ' * len(number)} | {caret_line.rstrip()}"]
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str | None:

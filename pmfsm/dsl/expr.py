@@ -1,43 +1,138 @@
 """Pose expressions: text -> the nested-list AST of `compiled.py`, constants folded.
 
 Expressions use f (Hz), A (rad), h (m), named constants, numbers, `+ - * / ^` (or `**`),
-parentheses and the calls min, max, abs, clip, sin, cos, sqrt. Every named constant is
-replaced by its value and every constant sub-expression is computed, so the runtime only
-sees numbers, variables and operations. The grammar is `expr_start` of grammar.lark, shared
-with `.fsm` files, so an expression reads the same in both syntaxes.
+parentheses and the calls of `pmfsm.dsl.operators` (min, max, abs, clip, sin, cos, sqrt).
+Every named constant is replaced by its value and every constant sub-expression is
+computed, so the runtime only sees numbers, variables and operations. The grammar is
+`expr_start` of grammar.lark, shared with `.fsm` files, so an expression reads the same in
+both syntaxes. `_Fold` has one method per grammar rule and only builds nodes; a problem
+(an unknown name, a constant that cannot be computed) is one located diagnostic.
+
+Depth: nesting ((...), calls, unary signs, powers) is limited to MAX_EXPRESSION_DEPTH
+(E013); a sum or product of any length is one flat node of the grammar and becomes a
+shallow AST (left to right up to LEFT_TO_RIGHT terms, pairwise beyond).
 """
 from __future__ import annotations
 
 import math
 
-from lark import Token, Tree
-from lark.exceptions import UnexpectedInput
+from lark import Token, Transformer, Tree, v_args
+from lark.exceptions import UnexpectedInput, VisitError
 
 from pmfsm.dsl import ir
 from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
-from pmfsm.dsl.parse_fsm import describe_expected, parser
+from pmfsm.dsl.limits import MAX_EXPRESSION_DEPTH, unrepresentable
+from pmfsm.dsl.operators import BINARY, BY_SYMBOL, FUNCTIONS, compute
+from pmfsm.dsl.parse_fsm import describe_expected, parser, too_deep
 
-# call name -> (min args, max args or None, how to compute it on numbers)
-FUNCTIONS = {
-    "min": (1, None, min),
-    "max": (1, None, max),
-    "abs": (1, 1, abs),
-    "clip": (3, 3, lambda x, lo, hi: min(max(x, lo), hi)),
-    "sin": (1, 1, math.sin),
-    "cos": (1, 1, math.cos),
-    "sqrt": (1, 1, math.sqrt),
-}
-BINARY = {
-    "add": lambda a, b: a + b,
-    "sub": lambda a, b: a - b,
-    "mul": lambda a, b: a * b,
-    "div": lambda a, b: a / b,
-    "pow": lambda a, b: a ** b,
-}
+LEFT_TO_RIGHT = 32  # terms of a sum or product computed left to right, as written
+INVERSE = {"add": "sub", "sub": "add", "mul": "div", "div": "mul"}
 
 
 class _Failed(Exception):
-    pass
+    def __init__(self, diagnostic: Diagnostic):
+        super().__init__(diagnostic.message)
+        self.diagnostic = diagnostic
+
+
+class _Fold(Transformer):
+    """lark's expression tree -> folded AST (nested lists), one method per rule."""
+
+    def __init__(self, constants: dict[str, float], variables: tuple[str, ...], what: str,
+                 file: str, span_of):
+        super().__init__(visit_tokens=False)
+        self.constants, self.variables, self.what = constants, variables, what
+        self.file, self.span_of = file, span_of  # span_of(token or meta) -> Span
+
+    def fail(self, code: str, message: str, where, hint: str | None = None):
+        raise _Failed(Diagnostic(code, message, self.file, self.span_of(where), hint))
+
+    def num(self, children: list) -> list:
+        tok = children[0]
+        value = float(tok)
+        why = unrepresentable(value)
+        if why:
+            self.fail("E012", f"the number {tok.value} in {self.what} {why}", tok,
+                      "numbers must be finite and fit a float32")
+        return ["num", value]
+
+    def name(self, children: list) -> list:
+        tok = children[0]
+        if tok.value in self.variables:
+            return ["var", tok.value]
+        if tok.value in self.constants:
+            return ["num", self.constants[tok.value]]
+        if tok.value in ir.VARIABLES:
+            self.fail("E123", f"{self.what} must be a constant, but uses the modulation "
+                      f"parameter {tok.value}", tok)
+        known = [*self.variables, *self.constants]
+        self.fail("E009", f"unknown name '{tok.value}' in {self.what}", tok,
+                  did_you_mean(tok.value, known) or f"known names: {', '.join(known)}")
+
+    def paren(self, children: list) -> list:
+        return children[0]
+
+    def pos(self, children: list) -> list:
+        return children[0]
+
+    def neg(self, children: list) -> list:
+        inner = children[0]
+        return ["num", -inner[1]] if inner[0] == "num" else ["neg", inner]
+
+    @v_args(meta=True)
+    def pow(self, meta, children: list) -> list:
+        return self.binary("pow", children[0], children[1], meta)
+
+    @v_args(meta=True)
+    def sum(self, meta, children: list) -> list:
+        """x1 op x2 op x3 ...: operands and operator tokens alternate."""
+        terms = children[0::2]
+        ops = [BY_SYMBOL[tok.value].name for tok in children[1::2]]
+        if len(terms) <= LEFT_TO_RIGHT:
+            out = terms[0]
+            for op, term in zip(ops, terms[1:]):
+                out = self.binary(op, out, term, meta)
+            return out
+        return self.pairwise(terms, ops, meta)
+
+    product = sum
+
+    def pairwise(self, terms: list, ops: list[str], meta) -> list:
+        """A balanced tree of the chain: a - b + c = a - (b - c), a / b * c = a / (b / c)."""
+        if len(terms) == 1:
+            return terms[0]
+        k = len(terms) // 2
+        join, right_ops = ops[k - 1], ops[k:]
+        if join in ("sub", "div"):
+            right_ops = [INVERSE[op] for op in right_ops]
+        return self.binary(join, self.pairwise(terms[:k], ops[:k - 1], meta),
+                           self.pairwise(terms[k:], right_ops, meta), meta)
+
+    @v_args(meta=True)
+    def call(self, meta, children: list) -> list:
+        tok, args = children[0], children[1:]
+        fn = FUNCTIONS.get(tok.value)
+        if fn is None:
+            self.fail("E124", f"unknown function '{tok.value}' in {self.what}", tok,
+                      did_you_mean(tok.value, FUNCTIONS) or f"functions: {', '.join(FUNCTIONS)}")
+        if len(args) < fn.min_args or (fn.max_args is not None and len(args) > fn.max_args):
+            want = f"{fn.min_args}" if fn.min_args == fn.max_args else f"at least {fn.min_args}"
+            self.fail("E124", f"{tok.value}() takes {want} argument(s), not {len(args)}", tok)
+        if all(a[0] == "num" for a in args):
+            return ["num", self.computed(fn.python, [a[1] for a in args], meta)]
+        return ["call", tok.value, args]
+
+    def binary(self, op: str, a: list, b: list, meta) -> list:
+        if a[0] == "num" and b[0] == "num":
+            return ["num", self.computed(BINARY[op].python, [a[1], b[1]], meta)]
+        return [op, a, b]
+
+    def computed(self, fn, values: list[float], meta) -> float:
+        result, why = compute(fn, *values)
+        if why:
+            code = "E012" if "too large" in why else "E010"
+            self.fail(code, f"{self.what} cannot be computed: {why}", meta)
+        return result
 
 
 def parse_expression(
@@ -49,18 +144,21 @@ def parse_expression(
 ) -> tuple[list | None, list[Diagnostic]]:
     """The folded AST of `expr` (None on error) and the diagnostics found."""
     base = expr.span or Span(1, 1)
-    diagnostics: list[Diagnostic] = []
+    text = expr.text.strip()
+    offset = len(expr.text) - len(expr.text.lstrip())
 
     def at(line: int, column: int, end_column: int = 0) -> Span:
         col = base.column + column - 1 if line == 1 else column
         end = base.column + end_column - 1 if line == 1 and end_column else 0
         return Span(base.line + line - 1, col, base.line + line - 1, end)
 
-    def tok_at(tok: Token) -> Span:
-        return at(tok.line, tok.column, tok.end_column or 0)
+    def span_of(where) -> Span:
+        if isinstance(where, Token):
+            return at(where.line, where.column + offset, (where.end_column or 0) + offset)
+        if getattr(where, "empty", True):
+            return base
+        return at(where.line, where.column + offset, where.end_column + offset)
 
-    text = expr.text.strip()
-    offset = len(expr.text) - len(expr.text.lstrip())
     if not text:
         return None, [Diagnostic("E008", f"{what} is empty", file, base)]
     try:
@@ -74,96 +172,69 @@ def parse_expression(
         column = column if isinstance(column, int) and column > 0 else len(text) + 1
         return None, [Diagnostic("E008", f"cannot read {what} '{text}'", file,
                                  at(getattr(err, "line", 1) or 1, column + offset), hint)]
-
-    def fold(node: Tree | Token) -> list:
-        data = node.data if isinstance(node, Tree) else "tok"
-        if data == "num":
-            return ["num", float(node.children[0])]
-        if data == "paren" or data == "pos":
-            return fold(node.children[0])
-        if data == "name":
-            tok = node.children[0]
-            name = tok.value
-            if name in variables:
-                return ["var", name]
-            if name in constants:
-                return ["num", constants[name]]
-            if name in ir.VARIABLES:
-                diagnostics.append(Diagnostic(
-                    "E123", f"{what} must be a constant, but uses the modulation parameter "
-                    f"{name}", file, tok_at(tok)))
-                raise _Failed
-            known = [*variables, *constants]
-            diagnostics.append(Diagnostic(
-                "E009", f"unknown name '{name}' in {what}", file, tok_at(tok),
-                did_you_mean(name, known) or f"known names: {', '.join(known)}"))
-            raise _Failed
-        if data == "neg":
-            inner = fold(node.children[0])
-            return ["num", -inner[1]] if inner[0] == "num" else ["neg", inner]
-        if data in BINARY:
-            a, b = fold(node.children[0]), fold(node.children[1])
-            if a[0] == "num" and b[0] == "num":
-                return ["num", _compute(BINARY[data], (a[1], b[1]), node)]
-            return [data, a, b]
-        if data == "call":
-            tok, args = node.children[0], node.children[1:]
-            if tok.value not in FUNCTIONS:
-                diagnostics.append(Diagnostic(
-                    "E124", f"unknown function '{tok.value}' in {what}", file, tok_at(tok),
-                    did_you_mean(tok.value, FUNCTIONS)
-                    or f"functions: {', '.join(FUNCTIONS)}"))
-                raise _Failed
-            lo, hi, fn = FUNCTIONS[tok.value]
-            if len(args) < lo or (hi is not None and len(args) > hi):
-                want = f"{lo}" if lo == hi else f"at least {lo}"
-                diagnostics.append(Diagnostic(
-                    "E124", f"{tok.value}() takes {want} argument(s), not {len(args)}",
-                    file, tok_at(tok)))
-                raise _Failed
-            folded = [fold(a) for a in args]
-            if all(a[0] == "num" for a in folded):
-                return ["num", _compute(fn, tuple(a[1] for a in folded), node)]
-            return ["call", tok.value, folded]
-        raise AssertionError(data)
-
-    def _compute(fn, values: tuple, node: Tree) -> float:
-        try:
-            result = float(fn(*values))
-        except (ZeroDivisionError, ValueError, OverflowError, TypeError) as err:
-            result = math.nan
-            reason = str(err)
-        else:
-            reason = "the result is not a finite number"
-        if not math.isfinite(result):
-            m = node.meta
-            diagnostics.append(Diagnostic(
-                "E010", f"{what} cannot be computed: {reason}", file,
-                at(m.line, m.column + offset, m.end_column + offset)
-                if not getattr(m, "empty", True) else base))
-            raise _Failed
-        return result
-
+    deep = too_deep(tree)
+    if deep is not None:
+        return None, [depth_diagnostic(what, file, span_of(deep.meta))]
     try:
-        return fold(tree), diagnostics
-    except _Failed:
-        return None, diagnostics
+        return _Fold(constants, variables, what, file, span_of).transform(tree), []
+    except VisitError as err:
+        if isinstance(err.orig_exc, _Failed):
+            return None, [err.orig_exc.diagnostic]
+        raise
+
+
+def depth_diagnostic(what: str, file: str, span: Span) -> Diagnostic:
+    return Diagnostic("E013", f"{what} nests more than {MAX_EXPRESSION_DEPTH} levels deep",
+                      file, span, "nesting counts parentheses, calls, signs and powers; "
+                      "name a part of it with `const`")
+
+
+# ---- folded ASTs ---------------------------------------------------------------------------
+def evaluate_checked(ast: list, values: dict[str, float]) -> tuple[float, str | None]:
+    """The value of a folded AST for given f, A, h as float32 tensors compute it, and the
+    first reason it is not finite (None if it is)."""
+    op = ast[0]
+    if op == "num":
+        return ast[1], None
+    if op == "var":
+        return values[ast[1]], None
+    if op == "neg":
+        value, why = evaluate_checked(ast[1], values)
+        return -value, why
+    if op in BINARY:
+        args = [evaluate_checked(a, values) for a in ast[1:]]
+        fn = BINARY[op].python
+    elif op == "call":
+        args = [evaluate_checked(a, values) for a in ast[2]]
+        fn = FUNCTIONS[ast[1]].python
+    else:
+        raise ValueError(f"not an expression: {ast!r}")
+    value, why = compute(fn, *(v for v, _ in args))
+    return value, next((w for _, w in args if w), why)
 
 
 def evaluate(ast: list, values: dict[str, float]) -> float:
-    """The value of a folded AST for given f, A, h (used by tests and `compile` output)."""
-    op = ast[0]
-    if op == "num":
-        return ast[1]
-    if op == "var":
-        return values[ast[1]]
-    if op == "neg":
-        return -evaluate(ast[1], values)
-    if op in BINARY:
-        return BINARY[op](evaluate(ast[1], values), evaluate(ast[2], values))
-    if op == "call":
-        return FUNCTIONS[ast[1]][2](*(evaluate(a, values) for a in ast[2]))
-    raise ValueError(f"not an expression: {ast!r}")
+    """The value of a folded AST for given f, A, h (used by tests and checks)."""
+    return evaluate_checked(ast, values)[0]
+
+
+def box_points(modulation: ir.Modulation) -> list[dict[str, float]]:
+    """The corners and the centre of the modulation box (f, A, h)."""
+    ranges = [getattr(modulation, name) for name in ir.VARIABLES]
+    points = [{}]
+    for name, rng in zip(ir.VARIABLES, ranges):
+        points = [{**p, name: v} for p in points for v in (rng.min, rng.max)]
+    points.append({name: (r.min + r.max) / 2 for name, r in zip(ir.VARIABLES, ranges)})
+    return points
+
+
+def not_finite_at(ast: list, points: list[dict[str, float]]) -> tuple[dict, str] | None:
+    """The first point where `ast` is not a finite float32, and why; None if none."""
+    for point in points:
+        value, why = evaluate_checked(ast, point)
+        if why or not math.isfinite(value):
+            return point, why or "the result is not finite"
+    return None
 
 
 def to_text(ast: list) -> str:
@@ -176,8 +247,7 @@ def to_text(ast: list) -> str:
     if op == "neg":
         return f"-{_group(ast[1])}"
     if op in BINARY:
-        sign = {"add": "+", "sub": "-", "mul": "*", "div": "/", "pow": "^"}[op]
-        return f"{_group(ast[1])} {sign} {_group(ast[2])}"
+        return f"{_group(ast[1])} {BINARY[op].symbol} {_group(ast[2])}"
     return f"{ast[1]}({', '.join(to_text(a) for a in ast[2])})"
 
 

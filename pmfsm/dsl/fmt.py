@@ -14,10 +14,16 @@ from dataclasses import dataclass
 from lark import Token, Tree
 
 from pmfsm.dsl.diagnostics import Diagnostic
+from pmfsm.dsl.operators import BINARY, BY_SYMBOL
 from pmfsm.dsl.parse_fsm import parse_tree
 
 INDENT = "    "
-_BINARY = {"add": " + ", "sub": " - ", "mul": "*", "div": "/", "pow": "^"}
+
+
+def _operator(symbol: str) -> str:
+    """Sums spaced (`a + b`), products and powers not (`2*A`, `A^2`)."""
+    op = BY_SYMBOL[symbol]
+    return f" {op.symbol} " if op.level == 1 else op.symbol
 
 
 @dataclass
@@ -40,8 +46,11 @@ def expression(node: Tree | Token) -> str:
         return f"-{expression(kids[0])}"
     if data == "pos":
         return f"+{expression(kids[0])}"
-    if data in _BINARY:
-        return f"{expression(kids[0])}{_BINARY[data]}{expression(kids[1])}"
+    if data in ("sum", "product"):  # operands and operator tokens alternate
+        return "".join(_operator(k.value) if isinstance(k, Token) else expression(k)
+                       for k in kids)
+    if data == "pow":
+        return f"{expression(kids[0])}{BINARY['pow'].symbol}{expression(kids[1])}"
     if data == "call":
         return f"{kids[0].value}({', '.join(expression(k) for k in kids[1:])})"
     raise AssertionError(data)
@@ -81,8 +90,10 @@ def _lines(stmt: Tree) -> list[Line]:
     if data == "group":
         return [Line(line, 0, f"group {kids[0].value}: {' '.join(k.value for k in kids[1:])}")]
     if data == "trigger":
-        return [Line(line, 0, f"on {kids[0].value} during "
-                     + " ".join(k.value for k in kids[1:]))]
+        words = " ".join(k.value for k in kids[1:] if isinstance(k, Token))
+        guards = "".join(", " + " ".join(_atom(c) for c in g.children)
+                         for g in kids if isinstance(g, Tree))
+        return [Line(line, 0, f"on {kids[0].value} during {words}{guards}")]
     # blocks
     items: list[Line] = []
     if data == "matrix":

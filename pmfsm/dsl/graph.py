@@ -23,7 +23,8 @@ def _steps(reflex: Reflex) -> list[str]:
             + (f" {a.amount:g}" if a.amount else "")
             for a in step.actions
         )
-        out.append(f"{i}: {actions}; until {step.exit}")
+        until = f"steps {step.steps}" if step.exit == "steps" else step.exit
+        out.append(f"{i}: {actions}; until {until}")
     return out
 
 

@@ -12,7 +12,8 @@ from pathlib import Path
 from pmfsm import assets
 from pmfsm.dsl import ir, parse_fsm, parse_yaml, validate
 from pmfsm.dsl.build import build
-from pmfsm.dsl.diagnostics import Diagnostic, Span
+from pmfsm.dsl.diagnostics import Diagnostic, Span, SpecError
+from pmfsm.dsl.limits import MAX_FILE_BYTES, too_large
 from pmfsm.errors import UsageError
 
 SUFFIXES = {".fsm": parse_fsm.parse, ".yaml": parse_yaml.parse, ".yml": parse_yaml.parse}
@@ -38,22 +39,54 @@ def display(path: Path) -> str:
         return str(path)
 
 
+class Unreadable(UsageError):
+    """A spec file that cannot be read at all: missing, a folder, not a spec's suffix.
+    A usage error (exit 2); `diagnostic` is the same problem for tools listing them all."""
+
+    def __init__(self, code: str, problem: str, path: str | Path, hint: str | None = None):
+        super().__init__(f"{path}: {problem}", hint=hint)
+        self.diagnostic = Diagnostic(code, problem, display(Path(path)), Span(1, 1), hint)
+
+
 def read_text(path: str | Path) -> str:
+    """The text of a spec file. Unreadable if it cannot be read; SpecError (E014, E015)
+    if it is too large or not UTF-8 text, which is a problem of the file, not the command."""
     p = Path(path)
     if p.suffix not in SUFFIXES:
         stock = ", ".join(assets.stock_names("gait") + assets.stock_names("reflex"))
-        raise UsageError(f"{path}: not a spec file (expected .fsm, .yaml or .yml)",
+        raise Unreadable("E011", "not a spec file (expected .fsm, .yaml or .yml)", path,
                          hint=f"or a stock spec: {stock}" if assets.is_bare_name(str(path)) else None)
+    if p.is_dir():
+        raise Unreadable("E006", "is a directory, not a spec file", path)
+    if p.exists() and not p.is_file():  # a fifo or a device would never end
+        raise Unreadable("E006", "is not a regular file", path)
     try:
-        return p.read_text(encoding="utf-8")
+        with p.open("rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
-        raise UsageError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise UsageError(f"{path}: is a directory, not a spec file") from None
-    except UnicodeDecodeError as err:
-        raise UsageError(f"{path}: not UTF-8 text ({err.reason})") from None
+        raise Unreadable("E006", "no such file", path) from None
     except OSError as err:
-        raise UsageError(f"{path}: cannot read ({err.strerror})") from None
+        raise Unreadable("E006", f"cannot read ({err.strerror})", path) from None
+    file = display(p)
+    big = too_large(p.stat().st_size if len(data) > MAX_FILE_BYTES else len(data), "the file")
+    if big:
+        raise SpecError([Diagnostic("E014", big, file, Span(1, 1))], {})
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise SpecError([_not_text(data, err.start, file)], {}) from None
+    if "\0" in text:
+        raise SpecError([_not_text(data, data.index(b"\0"), file)], {})
+    return text
+
+
+def _not_text(data: bytes, start: int, file: str) -> Diagnostic:
+    """A binary or non-UTF-8 file, blamed on its start, naming the first bad byte."""
+    line = data.count(b"\n", 0, start) + 1
+    column = len(data[data.rfind(b"\n", 0, start) + 1:start].decode("utf-8", "replace")) + 1
+    return Diagnostic("E015", f"not UTF-8 text: the byte 0x{data[start]:02x} at line {line}, "
+                      f"column {column} is not a character", file, Span(1, 1),
+                      "a spec is a UTF-8 text file; save it as UTF-8")
 
 
 def parse_text(text: str, file: str, suffix: str) -> tuple[ir.Spec | None, list[Diagnostic]]:
@@ -74,6 +107,7 @@ def resolve_include(name: str, gait_file: Path) -> Path | None:
     """A reflex named by a gait: relative to the gait file, else in a reflexes/ folder
     (beside the gait or above it, or pmfsm's stock reflexes); the suffix may be left out."""
     candidates = [name] if Path(name).suffix in SUFFIXES else [name + s for s in SUFFIXES]
+    candidates.append(name)  # found as written, a file without a spec's suffix is named
     folders = [gait_file.parent]
     folders += [parent / "reflexes" for parent in gait_file.resolve().parents]
     folders.append(assets.folder("reflex"))
@@ -121,7 +155,9 @@ def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = ()) -> Che
             continue
         seen.add(found.resolve())
         rfile = display(found)
-        rtext = read_text(found)
+        rtext = _read_include(found, name, file, result)
+        if rtext is None:
+            continue
         result.sources[rfile] = rtext
         rspec, rdiags = parse_text(rtext, rfile, found.suffix)
         result.diagnostics += rdiags
@@ -134,6 +170,22 @@ def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = ()) -> Che
             result.reflexes.append(rspec)
     result.diagnostics += validate.check_reflex_set(result.reflexes)
     return result
+
+
+def _read_include(found: Path, name: ir.Name | None, file: str, result: Checked) -> str | None:
+    """The text of a reflex the gait names; a file that is no spec is the gait's error
+    (at the name), a binary or oversized one the reflex file's. None if unreadable."""
+    try:
+        return read_text(found)
+    except Unreadable as err:
+        if name is None:  # given on the command line: a usage error
+            raise
+        result.diagnostics.append(Diagnostic(
+            "E011", f"'{name.value}' is not a reflex spec: {err.diagnostic.message}", file,
+            name.span, "include .fsm or .yaml reflex specs"))
+    except SpecError as err:
+        result.diagnostics += err.diagnostics
+    return None
 
 
 def check_text(text: str, suffix: str = ".fsm", file: str = "<spec>") -> Checked:

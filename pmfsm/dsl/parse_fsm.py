@@ -16,6 +16,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from pmfsm.dsl.diagnostics import Diagnostic, Span
+from pmfsm.dsl.limits import MAX_EXPRESSION_DEPTH, too_large
 from pmfsm.dsl.tree import Entry, Map, Node, Scalar, Seq
 
 GRAMMAR = Path(__file__).with_name("grammar.lark")
@@ -42,6 +43,9 @@ def parser() -> Lark:
 
 def parse_tree(text: str, file: str = "") -> tuple[Tree | None, list[Token], list[Diagnostic]]:
     """Parse `.fsm` text to lark's tree; also returns the comments (for `fmt`)."""
+    big = too_large(len(text.encode("utf-8", "surrogatepass")), "the file")
+    if big:
+        return None, [], [Diagnostic("E014", big, file, Span(1, 1))]
     _COMMENTS.clear()
     try:
         tree = parser().parse(text, start="start")
@@ -49,7 +53,32 @@ def parse_tree(text: str, file: str = "") -> tuple[Tree | None, list[Token], lis
         return None, [], [syntax_diagnostic(err, text, file)]
     comments = list(_COMMENTS)
     _COMMENTS.clear()
+    deep = too_deep(tree)
+    if deep is not None:
+        m = deep.meta
+        return None, [], [Diagnostic(
+            "E013", f"an expression nests more than {MAX_EXPRESSION_DEPTH} levels deep", file,
+            Span(m.line, m.column, m.line, m.end_column if m.end_line == m.line else 0),
+            "nesting counts parentheses, calls, signs and powers; name a part of it with "
+            "`const`")]
     return tree, comments, []
+
+
+NESTING = ("paren", "call", "neg", "pos", "pow")  # the expression nodes that nest
+
+
+def too_deep(tree: Tree) -> Tree | None:
+    """The first expression node nested deeper than MAX_EXPRESSION_DEPTH, or None.
+    Iterative: it must not itself run out of stack on the input it guards against."""
+    todo: list[tuple[Tree, int]] = [(tree, 0)]
+    while todo:
+        node, depth = todo.pop()
+        if node.data in NESTING:
+            depth += 1
+            if depth > MAX_EXPRESSION_DEPTH:
+                return node
+        todo.extend((child, depth) for child in node.children if isinstance(child, Tree))
+    return None
 
 
 def parse(text: str, file: str = "") -> tuple[Map | None, list[Diagnostic]]:
@@ -63,8 +92,8 @@ def parse(text: str, file: str = "") -> tuple[Map | None, list[Diagnostic]]:
 def describe_expected(names: set[str]) -> str:
     readable = set()
     for name in names:
-        if name == "_NL":
-            readable.add("end of line")
+        if name in ("_NL", "$END"):
+            readable.add("end of line" if name == "_NL" else "end of file")
             continue
         if name in ("NAME", "SIGNED", "UNSIGNED", "ESCAPED_STRING"):
             readable.add({"NAME": "a name", "SIGNED": "a number", "UNSIGNED": "a number",
@@ -122,12 +151,20 @@ def syntax_diagnostic(err: UnexpectedInput, text: str, file: str) -> Diagnostic:
         message = f"unexpected {token.value!r}"
         first = text.splitlines()[token.line - 1].split()[0] if text.splitlines() else ""
         close = difflib.get_close_matches(first, KEYWORDS, n=1, cutoff=0.7)
-        if close and first not in KEYWORDS:
+        if close and first not in KEYWORDS and first not in statement_keys():
             column = text.splitlines()[token.line - 1].index(first) + 1
             return Diagnostic("E003", f"unknown statement '{first}'", file,
                               Span(token.line, column, token.line, column + len(first)),
                               f"did you mean '{close[0]}'?")
     return Diagnostic("E001", message, file, span, hint)
+
+
+def statement_keys() -> set[str]:
+    """The `key value` statements (gait, legs, durations, ...): known, even when the rest
+    of their line is wrong."""
+    from pmfsm.dsl.schema import KEYS
+
+    return {key for kind in ("gait", "reflex") for key in KEYS[kind][0]}
 
 
 # ---- lark tree -> document tree ----------------------------------------------------------
@@ -236,7 +273,8 @@ def _convert(tree: Tree, src: _Text) -> Map:
             legs = Seq([scalar(t) for t in kids[1:]], tree_span(stmt))
             groups.entries.append(Entry(kids[0].value, tok_span(kids[0]), legs))
         elif stmt.data == "trigger":
-            when = kids[2:]
+            guards = [k for k in kids if isinstance(k, Tree)]
+            when = [k for k in kids[2:] if isinstance(k, Token)]
             trigger = [Entry("event", tok_span(kids[0]), scalar(kids[0])),
                        Entry("state", tok_span(kids[1]), scalar(kids[1]))]
             if when:

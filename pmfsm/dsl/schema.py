@@ -32,10 +32,15 @@ def _enum(values: tuple[str, ...], description: str) -> dict:
 
 
 _NAME = {"type": "string", "pattern": "^[A-Za-z_][A-Za-z0-9_]*$"}
-_NAMES = {"oneOf": [{"type": "array", "items": _NAME}, _NAME]}
+_NAMES = {"oneOf": [{"type": "array", "items": _NAME, "minItems": 1}, _NAME]}
 _EXPR = {"type": ["string", "number"],
          "description": "an expression of f (Hz), A (rad), h (m) and named constants"}
 _RANGE = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
+# what the compiler rejects, flagged by an editor as typed (the compiler stays the judge:
+# min <= max, durations summing to 1, ... are its checks)
+_POSITIVE = {"exclusiveMinimum": 0}
+_FRACTION = {"exclusiveMinimum": 0, "exclusiveMaximum": 1}
+_ROW = "^ *[ST]( +[ST])* *$"  # one S or T per leg, separated by spaces
 _POSE = _obj({
     "hip": {**_EXPR, "description": "hip target, rad"},
     "knee": {**_EXPR, "description": "knee target, rad (or give lift)"},
@@ -47,26 +52,31 @@ GAIT = _obj(
     {
         "gait": {**_NAME, "description": "the gait's name"},
         "description": {"type": "string"},
-        "legs": {"type": "array", "items": _NAME, "description": "leg names, in order"},
+        "legs": {"type": "array", "items": _NAME, "minItems": 1,
+                 "description": "leg names, in order"},
         "matrix": {
             "type": "array",
+            "minItems": 1,
             "description": "gait matrix: one row per gait state (cyclic), S support, "
             "T transfer, one cell per leg",
             "items": {"oneOf": [
-                {"type": "string", "pattern": "^[ ST]*$"},
-                {"type": "array", "items": {"enum": ["S", "T"]}},
+                {"type": "string", "pattern": _ROW},
+                {"type": "array", "items": {"enum": ["S", "T"]}, "minItems": 1},
             ]},
         },
-        "durations": _obj({s: _num(f"fraction of the cycle in {s}") for s in ir.SUB_STATES},
+        "durations": _obj({s: _num(f"fraction of the cycle in {s}", **_FRACTION)
+                           for s in ir.SUB_STATES},
                           description="duration distribution tau; sums to 1"),
         "modulation": _obj({
-            "f": {**_RANGE, "description": "frequency range, Hz"},
+            "f": {**_RANGE, "items": {"type": "number", **_POSITIVE},
+                  "description": "frequency range, Hz"},
             "A": {**_RANGE, "description": "amplitude range, rad"},
             "h": {**_RANGE, "description": "foot lift range, m"},
         }),
-        "feedback_scale": _num("rad per unit of feedback action"),
-        "tolerance": _num("target tolerance delta, rad"),
-        "timeout": _num("a state times out after this many times its ideal steps"),
+        "feedback_scale": _num("rad per unit of feedback action", minimum=0),
+        "tolerance": _num("target tolerance delta, rad", **_POSITIVE),
+        "timeout": _num("a state times out after this many times its ideal steps",
+                        **_POSITIVE),
         "constants": {"type": "object", "additionalProperties": _EXPR,
                       "propertyNames": _NAME},
         "poses": _POSES,
@@ -88,13 +98,18 @@ ACTION = _obj(
     },
     required=("do", "legs"),
 )
+# a distance is > 0 (the action gives the direction); a swing's angle may be negative
+ACTION["if"] = {"properties": {"do": {"not": {"const": "swing"}}}}
+ACTION["then"] = {"properties": {"by": _POSITIVE}}
 STEP = _obj(
     {
-        "number": {"type": "integer"},
-        "actions": {"type": "array", "items": ACTION},
+        "number": {"type": "integer", "minimum": 1},
+        "actions": {"type": "array", "items": ACTION, "minItems": 1},
         "exit": _enum(ir.STEP_EXITS, "when the step ends"),
-        "steps": {"type": "integer", "description": "control steps, for exit: steps"},
-        "timeout": {"type": "integer", "description": "control steps before giving up"},
+        "steps": {"type": "integer", "minimum": 1,
+                  "description": "control steps, for exit: steps"},
+        "timeout": {"type": "integer", "minimum": 1,
+                    "description": "control steps before giving up"},
     },
     required=("actions",),
 )
@@ -113,7 +128,7 @@ REFLEX = _obj(
         "code": {"type": "integer", "minimum": 1,
                  "description": "observed reflex state (default: include order)"},
         "trigger": TRIGGER,
-        "steps": {"type": "array", "items": STEP},
+        "steps": {"type": "array", "items": STEP, "minItems": 1},
         "resume": _enum(ir.RESUMES, "where the FSM resumes"),
     },
     required=("reflex", "trigger", "steps", "resume"),

@@ -10,7 +10,7 @@ import math
 
 from pmfsm.dsl import ir
 from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
-from pmfsm.dsl.expr import parse_expression
+from pmfsm.dsl.expr import box_points, not_finite_at, parse_expression
 
 DUTY_TOLERANCE = 0.1  # |declared support fraction - a leg's duty factor| that warns (W204)
 SYMBOLS = ("S", "T")
@@ -92,7 +92,22 @@ def leg_poses(spec: ir.GaitSpec, consts: dict[str, float], known: dict[str, tupl
             out.diagnostics.extend(diags)
             if ast is not None:
                 parsed[name] = ast
+                _check_finite(ast, f"the {state} {name}", expr.span or spec.at("modulation"))
         return parsed
+
+    points = box_points(spec.modulation) if all(
+        getattr(spec.modulation, v).min <= getattr(spec.modulation, v).max
+        for v in ir.VARIABLES) else []
+
+    def _check_finite(ast: list, what: str, span: Span | None) -> None:
+        """A pose must be a finite float32 over the whole modulation box (checked at its
+        corners and centre), or the runtime would hand NaN or inf to the physics."""
+        bad = not_finite_at(ast, points)
+        if bad is not None:
+            point, why = bad
+            where = ", ".join(f"{k} = {v:g}" for k, v in point.items())
+            out.emit("E125", f"{what} is not finite at {where}: {why}", span,
+                     "the modulation box is the ranges of f, A and h")
 
     def merge(base: dict[str, list], parsed: dict[str, list]) -> dict[str, list]:
         """`parsed` over `base`: a knee replaces a lift and vice versa."""
@@ -310,6 +325,9 @@ def _check_action(action: ir.Action, index: int, legs, known, out: Checker) -> N
         out.emit("E307", f"{action.do} amount is {action.by:g} m; it must be > 0",
                  action.at("by"), "the action gives the direction; the amount is a distance")
     names = [n.value for n in action.legs]
+    if not names:  # YAML `legs: []` (the .fsm grammar needs a name)
+        out.emit("E301", f"{action.do} in step {index} names no legs", action.at("legs"),
+                 "name self, others, swing, stance, all, a group or legs")
     words = [n for n in action.legs if n.value in ir.SELECTOR_WORDS]
     if words and len(names) > 1:
         out.emit("E010", f"the selector '{words[0].value}' stands alone", words[0].span,

@@ -9,28 +9,19 @@ tensor ops per step, however many legs and poses it has.
 """
 from __future__ import annotations
 
-import math
 from typing import Callable
 
 import torch
 
 from pmfsm.dsl.compiled import VARIABLES
+from pmfsm.dsl.operators import BINARY, FUNCTIONS, compute
 
 VAR_INDEX = {name: i for i, name in enumerate(VARIABLES)}  # column of rho [N, 3]
 
-_BINARY = {
-    "add": (torch.add, lambda a, b: a + b),
-    "sub": (torch.sub, lambda a, b: a - b),
-    "mul": (torch.mul, lambda a, b: a * b),
-    "div": (torch.div, lambda a, b: a / b),
-    "pow": (torch.pow, lambda a, b: a**b),
-}
-_UNARY_CALLS = {
-    "abs": (torch.abs, abs),
-    "sin": (torch.sin, math.sin),
-    "cos": (torch.cos, math.cos),
-    "sqrt": (torch.sqrt, math.sqrt),
-}
+# the operator table of the spec language, with each operator's torch function
+_BINARY = {name: getattr(torch, op.torch_name) for name, op in BINARY.items()}
+_UNARY_CALLS = {name: getattr(torch, fn.torch_name) for name, fn in FUNCTIONS.items()
+                if fn.torch_name is not None}
 
 Node = tuple  # internal, hashable form of an AST
 Evaluator = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # (rho [N,3], consts [K,M]) -> [N|1, M]
@@ -52,33 +43,19 @@ def _normalize(expr) -> Node:
         return ("num", -x[1]) if x[0] == "num" else ("neg", x)
     if op in _BINARY:
         a, b = _normalize(expr[1]), _normalize(expr[2])
-        if a[0] == "num" and b[0] == "num":
-            try:
-                return ("num", float(_BINARY[op][1](a[1], b[1])))
-            except (ArithmeticError, ValueError, TypeError):
-                pass  # 1/0, (-1)^0.5: left to torch (inf, nan) like any other value
+        if a[0] == "num" and b[0] == "num":  # 1/0, (-1)^0.5: inf, NaN, as torch gives them
+            return ("num", compute(BINARY[op].python, a[1], b[1])[0])
         return (op, a, b)
     if op == "call":
         name, args = expr[1], tuple(_normalize(a) for a in expr[2])
-        expected = {"min": None, "max": None, "clip": 3, **{k: 1 for k in _UNARY_CALLS}}
-        if name not in expected:
+        fn = FUNCTIONS.get(name)
+        if fn is None:
             raise ValueError(f"unknown function {name!r}")
-        if expected[name] is not None and len(args) != expected[name]:
-            raise ValueError(f"{name} takes {expected[name]} argument(s), got {len(args)}")
-        if name in ("min", "max") and not args:
-            raise ValueError(f"{name} needs at least one argument")
+        if len(args) < fn.min_args or (fn.max_args is not None and len(args) > fn.max_args):
+            raise ValueError(f"{name} takes {fn.min_args}..{fn.max_args or 'any'} "
+                             f"argument(s), got {len(args)}")
         if all(a[0] == "num" for a in args):
-            vals = [a[1] for a in args]
-            if name == "min":
-                return ("num", min(vals))
-            if name == "max":
-                return ("num", max(vals))
-            if name == "clip":
-                return ("num", min(max(vals[0], vals[1]), vals[2]))
-            try:
-                return ("num", float(_UNARY_CALLS[name][1](vals[0])))
-            except (ArithmeticError, ValueError):
-                pass  # sqrt(-1): left to torch (nan)
+            return ("num", compute(fn.python, *(a[1] for a in args))[0])
         return ("call", name, args)
     raise ValueError(f"unknown expression operator {op!r}")
 
@@ -142,7 +119,7 @@ def _build(skel: Node, counter: list[int]) -> Evaluator:
     if kind == "call":
         name, args = skel[1], [_build(a, counter) for a in skel[2]]
         if name in _UNARY_CALLS:
-            fn, (arg,) = _UNARY_CALLS[name][0], args
+            fn, (arg,) = _UNARY_CALLS[name], args
             return lambda rho, consts: fn(arg(rho, consts))
         if name == "clip":
             x, lo, hi = args
@@ -158,7 +135,7 @@ def _build(skel: Node, counter: list[int]) -> Evaluator:
             return out
 
         return minmax
-    fn = _BINARY[kind][0]
+    fn = _BINARY[kind]
     a, b = _build(skel[1], counter), _build(skel[2], counter)
     return lambda rho, consts: fn(a(rho, consts), b(rho, consts))
 

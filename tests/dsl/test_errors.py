@@ -16,6 +16,10 @@ step 1 {
 resume retry
 """
 
+# nested aliases: 9^6 values once expanded; the alias on line 6 crosses the limit
+LAUGHS = "".join(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}" if i else "x"] * 9) + "]\n"
+                 for i in range(7)) + "gait: g\n"
+
 # (code, file name, spec text, line, column); the text is the whole spec
 CASES = [
     ("E001", "s.fsm", "gait g\nlegs FL FR\nmatrix {\n    T S\n    S T\n", 5, 8),
@@ -39,6 +43,13 @@ CASES = [
     ("E009", "s.fsm", GAIT_HEAD + "pose support: hip = hip_nm + A\n", 7, 21),
     ("E010", "s.fsm", REFLEX_OK.replace("resume retry", "resume again"), 7, 8),
     ("E011", "s.fsm", "gait g\nreflex R\n", 2, 1),
+    ("E012", "s.fsm", GAIT_HEAD + "tolerance 1e309 rad\n", 7, 11),
+    ("E012", "s.yaml", "gait: g\nlegs: [FL, FR]\nmatrix: [T S, S T]\ntimeout: 1e-320\n", 4, 10),
+    ("E012", "s.fsm", GAIT_HEAD + "const big = 10^10^10\n", 7, 13),
+    ("E012", "s.fsm", GAIT_HEAD + "pose support: hip = 1e308\n", 7, 21),
+    ("E013", "s.fsm", GAIT_HEAD + "pose support: hip = " + "-" * 101 + "A\n", 7, 121),
+    ("E013", "s.yaml", "gait: g\nlegs: " + "[" * 101 + "]" * 101 + "\n", 2, 106),  # the root mapping is level 1
+    ("E014", "s.yaml", LAUGHS, 6, 10),
     ("E101", "s.fsm", "gait g\nlegs FL FR RL RR\nmatrix {\n    T S S T\n    S T T\n}\n", 5, 5),
     ("E102", "s.fsm", "gait g\nlegs FL FR RL RR\nmatrix {\n    T S S T\n    S T X S\n}\n", 5, 9),
     ("E102", "s.yaml", "gait: g\nlegs: [FL, FR]\nmatrix:\n  - T S\n  - S 1\n", 5, 7),
@@ -60,6 +71,7 @@ CASES = [
     ("E122", "s.fsm", GAIT_HEAD + "group diag: FL RX\n", 7, 16),
     ("E123", "s.fsm", GAIT_HEAD + "const k = 2*h\n", 7, 13),
     ("E124", "s.fsm", GAIT_HEAD + "pose support: hip = clip(A, 0)\n", 7, 21),
+    ("E125", "s.fsm", GAIT_HEAD + "pose support: hip = 1/(A-A)\n", 7, 21),
     ("E302", "r.fsm", REFLEX_OK.replace("during extension", "during swinging"), 2, 19),
     ("E303", "r.fsm", REFLEX_OK.replace("lift self", "lfit self"), 4, 5),
     ("E306", "r.yaml", "reflex: X\ntrigger: {event: contact, state: extension}\nsteps: []\n"
@@ -92,6 +104,7 @@ def test_each_code_points_at_its_cause(diagnose, code, name, text, line, column)
 
 def test_every_code_has_a_case_and_a_doc():
     tested = {c[0] for c in CASES} | {"E301", "E304", "E305"}  # these three: below
+    tested |= {"E015"}  # a file's bytes: tests/dsl/test_hostile.py
     assert tested == set(CODES)
     doc = (__import__("pathlib").Path(__file__).parents[2] / "docs/spec-language.md").read_text()
     for code, name in CODES.items():
