@@ -11,7 +11,7 @@ terrain:
   kind: flat
   friction: 0.8
 velocity:
-  v_max: {min: 0.5, max: 0.9}
+  v_max: {min: 0.6, max: 0.6}   # m/s: the paper's v_max
   ramp_up: {min: 1.0, max: 4.0}
   hold: {min: 12.0, max: 18.0}
   ramp_down: {min: 1.0, max: 4.0}

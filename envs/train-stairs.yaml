@@ -9,16 +9,17 @@ episode_seconds: 25
 terrain:
   kind: stairs
   friction: 0.8
+  leg_collisions: true   # thighs and calves hit stair edges too
   stairs:
-    flat_before: 3.0
-    zone_length: 8.0
+    flat_before: 0.5      # the first step is within a stride or two of the start
+    zone_length: 10.0     # covers the whole target distance (<= 13.2 m)
     max_rise: 0.05
     min_tread: 0.3
     max_tread: 1.0
     flat_after: 4.0
     width: 4.0
 velocity:
-  v_max: {min: 0.5, max: 0.9}
+  v_max: {min: 0.6, max: 0.6}   # m/s: the paper's v_max
   ramp_up: {min: 1.0, max: 4.0}
   hold: {min: 12.0, max: 18.0}
   ramp_down: {min: 1.0, max: 4.0}

@@ -1,5 +1,5 @@
 # VEL (paper section IV-A): flat ground, no pushes, random velocity profiles.
-# Metric: mean |v_R - v_T| over the episode.
+# Metric: mean |v_R - v_T| over the episode (instantaneous and stride-averaged).
 name: vel
 description: flat terrain, random velocity profiles (v_max in [0.5, 0.9] m/s)
 robot: robots/a1.xml
@@ -17,6 +17,9 @@ velocity:               # ramp 0 -> v_max, hold, ramp v_max -> 0, then stand
 reward:
   c_tau: 0.0001         # per (N m)^2 of the 12 actuator torques
   fall_penalty: 0.5
+metric:
+  kind: velocity_error  # headline: E_v on the stride-averaged velocity (m/s)
+  stride_seconds: 0.5   # one ideal trot cycle at f = 2 Hz
 fall:
   min_height: 0.12      # m, trunk above the ground under it
   max_tilt_deg: 60

@@ -2,7 +2,8 @@
 reflex: UR
 description: "upstairs: raise the collided leg, retract the others, bend the rear legs, retry"
 code: 1
-trigger: {event: contact, state: extension, when: before_targets}
+# a contact counts after 0.05 s off the ground and must last 2 control steps
+trigger: {event: contact, state: extension, when: before_targets, airborne: 0.05, dwell: 2}
 steps:
   - actions:
       - {do: lift, legs: self, by: 0.04}   # m

@@ -9,12 +9,14 @@ from pmfsm.cli.argtypes import positive_int, seed
 
 VIDEO_SUFFIXES = (".mp4", ".mkv", ".mov")  # containers for imageio-ffmpeg's libx264
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")  # matplotlib's Agg/PDF/SVG backends, no extras
-HELP = "evaluate a checkpoint on a test task: E_v (vel) or travel distance D (per, str)"
+HELP = "evaluate a checkpoint on a test task: capped distance D, falls, success, E_v"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("checkpoint", type=Path)
-    parser.add_argument("--task", required=True, choices=("vel", "per", "str"))
+    parser.add_argument("--task", required=True,
+                        help="a stock test task (vel, per, str) or a task YAML; its `metric:` "
+                             "says how episodes are scored")
     parser.add_argument("--episodes", type=positive_int, default=10)
     parser.add_argument("--seed", type=seed, default=0,
                         help="scenario seed S; scenarios are drawn with seed 10000 + S")
@@ -73,13 +75,19 @@ def run(args: argparse.Namespace) -> int:
 
     r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,
                  video=args.video, plot_feet=args.plot_feet, json_path=args.json)
+    s, n = r["summary"], r["num_episodes"]
     print(f"{r['agent']} ({r['train_task']}, {r['trained_frames']} frames) on {r['task']}, "
-          f"{r['episodes']} episodes, scenario seed {r['scenario_seed']}:")
-    print(f"  {r['metric']} = {r['mean']:.3f} ± {r['std']:.3f} {r['unit']}   "
-          f"(falls {r['falls']}/{r['episodes']})")
-    if r["metric"] == "E_v":
-        d = r["distance_per_episode"]
-        print(f"  distance {sum(d) / len(d):.2f} m on average")
+          f"{n} episodes, scenario seed {r['scenario_seed']}:")
+    print(f"  {s['metric']} = {s['value']:.3f} {s['unit']}   falls {s['falls']}/{n}   "
+          f"success {s['success_rate']:.0%}")
+    print(f"  D {s['distance_mean']:.2f} m (capped {s['distance_capped_mean']:.2f} of "
+          f"{s['target_distance_mean']:.2f} m, overshoot {s['overshoot_mean']:.2f} m)   "
+          f"E_v {s['velocity_error_mean']:.3f} m/s instantaneous, "
+          f"{s['velocity_error_stride_mean']:.3f} stride-averaged")
+    if s["reflex_firings_per_episode"]:
+        fired = ", ".join(f"{k} {v:.2f}" for k, v in s["reflex_firings_per_episode"].items())
+        print(f"  reflex firings per episode: {fired}; time in a reflex "
+              f"{s['reflex_time_fraction_mean']:.1%}")
     for key in ("video", "plot_feet"):
         if key in r:
             print(f"  {key.replace('_', ' ')}: {r[key]}")

@@ -25,9 +25,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         choices=("train-flat", "train-stairs"),
                         help="only these training tasks (repeat; default both)")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--sweep", type=Path, metavar="DIR",
+                        help="instead: print the aggregate of `pmfsm sweep --out DIR` as markdown")
+    parser.add_argument("--reference", default="pmfsm-reflex", choices=AGENTS,
+                        help="with --sweep: the agent whose probability of improvement is shown")
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.sweep is not None:
+        from pmfsm.sweep.render import load_aggregate, render_markdown
+
+        print(render_markdown(load_aggregate(args.sweep), reference=args.reference), end="")
+        return 0
     from pmfsm.train.config import load_config
 
     from pmfsm.cli.paths import check_output_dir

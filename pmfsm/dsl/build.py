@@ -14,8 +14,9 @@ from pmfsm.dsl.limits import unrepresentable
 from pmfsm.dsl.schema import KEYS
 from pmfsm.dsl.tree import Entry, Map, Node, Scalar, Seq, kind_name
 
-START_HINT = "a gait spec starts with `gait NAME`; a reflex spec with `reflex ID`"
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+TRIGGER_UNITS = {"airborne": "s", "dwell": "steps", "within": "rad"}  # trigger guards
+START_HINT = "a gait spec starts with `gait NAME`; a reflex spec with `reflex ID`"
 UNITS = {"f": "Hz", "A": "rad", "h": "m", "tolerance": "rad", "feedback_scale": "rad",
          "timeout": None}
 
@@ -296,7 +297,16 @@ class Builder:
         tfields: dict = {"event": "", "state": "", "span": _span(v("trigger")) if trig is not None else None,
                          "spans": {}}
         for key, entry in (trig or {}).items():
-            tfields[key] = self.text(entry.value, f"trigger {key}")
+            if key in TRIGGER_UNITS:  # guards: numbers
+                value = self.number(entry.value, f"trigger {key}", TRIGGER_UNITS[key])
+                if key == "dwell" and value is not None and value != int(value):
+                    self.error("E005", f"trigger dwell: expected a whole number of control "
+                               f"steps, found {value:g}", _span(entry.value))
+                    value = None
+                if value is not None:
+                    tfields[key] = int(value) if key == "dwell" else value
+            else:
+                tfields[key] = self.text(entry.value, f"trigger {key}")
             tfields["spans"][key] = _span(entry.value)
         fields["trigger"] = ir.Trigger(**tfields)
         steps = v("steps") if "steps" in top else None

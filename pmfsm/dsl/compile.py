@@ -49,13 +49,16 @@ def reflex(spec: ir.ReflexSpec, code: int, known: dict[str, tuple[str, ...]],
                      amount=float(a.by or 0.0))  # type: ignore[arg-type]
             for a in step.actions
         )
-        count = step.steps if step.exit == "steps" else (step.timeout or ir.DEFAULT_STEP_TIMEOUT)
+        # 0: no declared timeout; the runtime bounds the step by the frozen state's ideal duration
+        count = step.steps if step.exit == "steps" else (step.timeout or 0)
         steps.append(c.ReflexStep(actions=actions, exit=step.exit, steps=int(count or 0)))  # type: ignore[arg-type]
     return c.Reflex(
         id=spec.reflex,
         code=code,
         trigger=c.Trigger(event=spec.trigger.event, state=spec.trigger.state,  # type: ignore[arg-type]
-                          when=spec.trigger.when),  # type: ignore[arg-type]
+                          when=spec.trigger.when, airborne=float(spec.trigger.airborne),  # type: ignore[arg-type]
+                          dwell=int(spec.trigger.dwell),
+                          within=float(spec.trigger.within or 0.0)),
         steps=tuple(steps),
         resume=spec.resume,  # type: ignore[arg-type]
     )

@@ -26,7 +26,7 @@ Conventions
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
 SubState = Literal["extension", "retraction", "support"]
@@ -106,7 +106,9 @@ class ReflexStep:
     # "targets_reached": every leg the step moves is within the tolerance of its target;
     # "contact": the trigger leg touches down; "steps": after `steps` control steps.
     exit: Literal["targets_reached", "contact", "steps"]
-    steps: int = 0  # used by exit == "steps", and as the step's timeout otherwise
+    # exit "steps": the step's length; otherwise its timeout in control steps, where 0 means
+    # the frozen FSM state's own ideal duration (T·d_state steps)
+    steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -122,6 +124,12 @@ class Trigger:
     event: Literal["contact", "no_contact"]
     state: SubState
     when: Literal["before_targets", "at_targets", "any"]
+    # guards (spec data, docs/runtime.md): a contact counts only after the leg was off the
+    # ground for `airborne` s; the event must hold `dwell` consecutive control steps;
+    # "targets" are judged within `within` rad of the commanded target (0: the gait's δ)
+    airborne: float = 0.0
+    dwell: int = 1
+    within: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -14,14 +14,12 @@ shallow AST (left to right up to LEFT_TO_RIGHT terms, pairwise beyond).
 """
 from __future__ import annotations
 
-import math
-
 from lark import Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedInput, VisitError
 
 from pmfsm.dsl import ir
 from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
-from pmfsm.dsl.limits import MAX_EXPRESSION_DEPTH, unrepresentable
+from pmfsm.dsl.limits import FLOAT32_MAX, MAX_EXPRESSION_DEPTH, unrepresentable
 from pmfsm.dsl.operators import BINARY, BY_SYMBOL, FUNCTIONS, compute
 from pmfsm.dsl.parse_fsm import describe_expected, parser, too_deep
 
@@ -172,7 +170,7 @@ def parse_expression(
         column = column if isinstance(column, int) and column > 0 else len(text) + 1
         return None, [Diagnostic("E008", f"cannot read {what} '{text}'", file,
                                  at(getattr(err, "line", 1) or 1, column + offset), hint)]
-    deep = too_deep(tree)
+    deep = too_deep(tree, text)
     if deep is not None:
         return None, [depth_diagnostic(what, file, span_of(deep.meta))]
     try:
@@ -190,32 +188,42 @@ def depth_diagnostic(what: str, file: str, span: Span) -> Diagnostic:
 
 
 # ---- folded ASTs ---------------------------------------------------------------------------
-def evaluate_checked(ast: list, values: dict[str, float]) -> tuple[float, str | None]:
-    """The value of a folded AST for given f, A, h as float32 tensors compute it, and the
-    first reason it is not finite (None if it is)."""
+FAST = {"add", "sub", "mul"}  # never raise on floats: inf or NaN at worst
+
+
+def evaluate_over(ast: list, points: list[dict[str, float]]) -> tuple[list[float], str | None]:
+    """The values of a folded AST at each point (f, A, h), as float32 tensors compute them,
+    and the first reason a value is not finite (None if every one is). One walk of the
+    tree for all the points."""
     op = ast[0]
     if op == "num":
-        return ast[1], None
+        return [ast[1]] * len(points), None
     if op == "var":
-        return values[ast[1]], None
+        return [p[ast[1]] for p in points], None
     if op == "neg":
-        value, why = evaluate_checked(ast[1], values)
-        return -value, why
-    if op in BINARY:
-        args = [evaluate_checked(a, values) for a in ast[1:]]
+        values, why = evaluate_over(ast[1], points)
+        return [-v for v in values], why
+    args = [evaluate_over(a, points) for a in (ast[1:] if op in BINARY else ast[2])]
+    why = next((w for _, w in args if w), None)
+    columns = list(zip(*(values for values, _ in args)))
+    if op in FAST:
         fn = BINARY[op].python
-    elif op == "call":
-        args = [evaluate_checked(a, values) for a in ast[2]]
-        fn = FUNCTIONS[ast[1]].python
-    else:
-        raise ValueError(f"not an expression: {ast!r}")
-    value, why = compute(fn, *(v for v, _ in args))
-    return value, next((w for _, w in args if w), why)
+        out = [fn(a, b) for a, b in columns]
+        if why is None and not all(abs(v) <= FLOAT32_MAX for v in out):  # also NaN
+            why = "the result is too large for a float32"
+        return out, why
+    fn = BINARY[op].python if op in BINARY else FUNCTIONS[ast[1]].python
+    out = []
+    for values in columns:
+        value, reason = compute(fn, *values)
+        out.append(value)
+        why = why or reason
+    return out, why
 
 
 def evaluate(ast: list, values: dict[str, float]) -> float:
     """The value of a folded AST for given f, A, h (used by tests and checks)."""
-    return evaluate_checked(ast, values)[0]
+    return evaluate_over(ast, [values])[0][0]
 
 
 def box_points(modulation: ir.Modulation) -> list[dict[str, float]]:
@@ -230,9 +238,9 @@ def box_points(modulation: ir.Modulation) -> list[dict[str, float]]:
 
 def not_finite_at(ast: list, points: list[dict[str, float]]) -> tuple[dict, str] | None:
     """The first point where `ast` is not a finite float32, and why; None if none."""
-    for point in points:
-        value, why = evaluate_checked(ast, point)
-        if why or not math.isfinite(value):
+    values, why = evaluate_over(ast, points)
+    for point, value in zip(points, values):
+        if not abs(value) <= FLOAT32_MAX:  # inf, beyond float32, or NaN
             return point, why or "the result is not finite"
     return None
 

@@ -4,7 +4,7 @@ Both surface syntaxes (`.fsm`, YAML) build this IR (through `pmfsm.dsl.build`). 
 keeps the source span of its value, and `spans` the span of each field's value, so that
 semantic checks (`pmfsm.dsl.validate`) point at the right place. Defaults reproduce the
 paper (durations 0.34 / 0.16 / 0.50, Section III-F) and the project's settled readings
-(`../shared/DESIGN.md`).
+(docs/runtime.md).
 """
 from __future__ import annotations
 
@@ -37,7 +37,6 @@ DEFAULT_POSES = {  # expression text per sub-state (hip rad, lift m)
     "retraction": {"hip": "hip_nom - 0.5*A", "lift": "-0.02"},
     "support": {"hip": "hip_nom + 0.5*A", "lift": "0"},
 }
-DEFAULT_STEP_TIMEOUT = 20  # control steps a reflex step may last (0.5 s at 40 Hz)
 
 
 class Node(BaseModel):
@@ -147,6 +146,9 @@ class Trigger(Node):
     event: str
     state: str
     when: str = "any"
+    airborne: float = 0.0  # s off the ground before a contact counts (contact events)
+    dwell: int = 1  # control steps the event must hold before the reflex fires
+    within: float | None = None  # rad, tolerance of at/before targets; None: the gait's
 
 
 class ReflexSpec(Node):

@@ -53,7 +53,7 @@ def parse_tree(text: str, file: str = "") -> tuple[Tree | None, list[Token], lis
         return None, [], [syntax_diagnostic(err, text, file)]
     comments = list(_COMMENTS)
     _COMMENTS.clear()
-    deep = too_deep(tree)
+    deep = too_deep(tree, text)
     if deep is not None:
         m = deep.meta
         return None, [], [Diagnostic(
@@ -67,9 +67,12 @@ def parse_tree(text: str, file: str = "") -> tuple[Tree | None, list[Token], lis
 NESTING = ("paren", "call", "neg", "pos", "pow")  # the expression nodes that nest
 
 
-def too_deep(tree: Tree) -> Tree | None:
-    """The first expression node nested deeper than MAX_EXPRESSION_DEPTH, or None.
-    Iterative: it must not itself run out of stack on the input it guards against."""
+def too_deep(tree: Tree, text: str) -> Tree | None:
+    """The first expression node of `tree` (parsed from `text`) nested deeper than
+    MAX_EXPRESSION_DEPTH, or None. Iterative: it must not itself run out of stack on the
+    input it guards against."""
+    if sum(text.count(c) for c in "(+-^*") <= MAX_EXPRESSION_DEPTH:
+        return None  # each level of nesting is written with one of these: no walk needed
     todo: list[tuple[Tree, int]] = [(tree, 0)]
     while todo:
         node, depth = todo.pop()
@@ -281,6 +284,10 @@ def _convert(tree: Tree, src: _Text) -> Map:
                 words = "_".join(t.value for t in when)
                 wspan = Span(when[0].line, when[0].column, when[-1].end_line, when[-1].end_column)
                 trigger.append(Entry("when", wspan, Scalar(words, wspan, words)))
+            for guard in guards:  # `airborne 0.05 s`: a key, a number, an optional unit
+                name, rest = guard.children[0], guard.children[1:]
+                value = with_unit(scalar(rest[0]), rest[1] if len(rest) > 1 else None)
+                trigger.append(Entry(name.value, tok_span(name), value))
             head = Span(span.line, span.column, span.line, span.column + 2)
             entries.append(Entry("trigger", head, Map(trigger, span)))
         elif stmt.data == "step":

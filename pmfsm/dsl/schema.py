@@ -118,6 +118,12 @@ TRIGGER = _obj(
         "event": _enum(ir.EVENTS, "what the leg senses"),
         "state": _enum(ir.SUB_STATES, "the sub-automaton state watched"),
         "when": _enum(ir.WHENS, "relative to the state's targets"),
+        "airborne": {"type": "number", "minimum": 0,
+                     "description": "s the leg must have been off the ground before a contact counts"},
+        "dwell": {"type": "integer", "minimum": 1,
+                  "description": "control steps the event must hold before the reflex fires"},
+        "within": {"type": "number", "exclusiveMinimum": 0,
+                   "description": "rad: tolerance of at/before targets (default: the gait's)"},
     },
     required=("event", "state"),
 )

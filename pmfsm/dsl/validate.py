@@ -92,22 +92,17 @@ def leg_poses(spec: ir.GaitSpec, consts: dict[str, float], known: dict[str, tupl
             out.diagnostics.extend(diags)
             if ast is not None:
                 parsed[name] = ast
-                _check_finite(ast, f"the {state} {name}", expr.span or spec.at("modulation"))
+                key = (repr(ast), expr.span)  # a default pose is checked once, not per use
+                if ast[0] != "num" and key not in box_checked:  # a number was checked folding
+                    box_checked.add(key)
+                    _check_finite(ast, f"the {state} {name}",
+                                  expr.span or spec.at("modulation"), points, out)
         return parsed
 
     points = box_points(spec.modulation) if all(
         getattr(spec.modulation, v).min <= getattr(spec.modulation, v).max
         for v in ir.VARIABLES) else []
-
-    def _check_finite(ast: list, what: str, span: Span | None) -> None:
-        """A pose must be a finite float32 over the whole modulation box (checked at its
-        corners and centre), or the runtime would hand NaN or inf to the physics."""
-        bad = not_finite_at(ast, points)
-        if bad is not None:
-            point, why = bad
-            where = ", ".join(f"{k} = {v:g}" for k, v in point.items())
-            out.emit("E125", f"{what} is not finite at {where}: {why}", span,
-                     "the modulation box is the ranges of f, A and h")
+    box_checked: set[tuple] = set()
 
     def merge(base: dict[str, list], parsed: dict[str, list]) -> dict[str, list]:
         """`parsed` over `base`: a knee replaces a lift and vice versa."""
@@ -142,6 +137,18 @@ def leg_poses(spec: ir.GaitSpec, consts: dict[str, float], known: dict[str, tupl
         for leg in members:
             per_leg[leg][over.state] = merge(per_leg[leg][over.state], parsed)
     return per_leg
+
+
+def _check_finite(ast: list, what: str, span: Span | None, points: list[dict],
+                  out: Checker) -> None:
+    """A pose must be a finite float32 over the whole modulation box (checked at its
+    corners and centre, `points`), or the runtime would hand NaN or inf to the physics."""
+    bad = not_finite_at(ast, points)
+    if bad is not None:
+        point, why = bad
+        where = ", ".join(f"{k} = {v:g}" for k, v in point.items())
+        out.emit("E125", f"{what} is not finite at {where}: {why}", span,
+                 "the modulation box is the ranges of f, A and h")
 
 
 # ---- gait checks -------------------------------------------------------------------------
@@ -284,6 +291,15 @@ def check_reflex(spec: ir.ReflexSpec, file: str, legs: list[str] | None = None,
     choice(t.state, ir.SUB_STATES, "E302", "sub-automaton state", t.at("state"))
     choice(t.when, ir.WHENS, "E010", "trigger condition", t.at("when"))
     choice(spec.resume, ir.RESUMES, "E010", "resume point", spec.at("resume"))
+    if t.airborne < 0:
+        out.emit("E113", f"trigger airborne is {t.airborne:g} s; it must be >= 0", t.at("airborne"))
+    if t.dwell < 1:
+        out.emit("E113", f"trigger dwell is {t.dwell}; it must be >= 1 control step", t.at("dwell"))
+    if t.within is not None and t.within <= 0:
+        out.emit("E113", f"trigger within is {t.within:g} rad; it must be > 0", t.at("within"))
+    if t.airborne > 0 and t.event != "contact":
+        out.emit("E010", "trigger airborne applies to contact events only", t.at("airborne"),
+                 "a no_contact event is already airborne; use dwell to ask for persistence")
     if spec.code is not None and spec.code < 1:
         out.emit("E010", f"reflex code {spec.code} must be 1 or more", spec.at("code"),
                  "0 means 'no reflex active'")

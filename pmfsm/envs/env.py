@@ -16,7 +16,10 @@ counted in `env.blowups` and `("info", "blowups")`.
 Keys (docs/architecture.md): "observation" [N,D] float32, "action" [N,11], "reward" [N,1],
 "done"/"terminated"/"truncated" [N,1] bool, and under "info" ([N,1] float32 each):
 forward_velocity (m/s, world +x, the course direction), target_velocity (m/s), distance
-(m along +x since reset), fell (0/1), blowups (robot's count since construction).
+(m along +x since reset), fell (0/1), blowups (robot's count since construction), reflex
+(the active reflex's code, 0 for none). With reflexes, also ("info", "reflex_firings", ID)
+and ("info", "reflex_steps", ID) [N,1]: firings of reflex ID and control steps spent in it
+since the robot's reset.
 """
 from __future__ import annotations
 
@@ -30,7 +33,7 @@ from pmfsm.envs.agents import AgentSpec, build_prior
 from pmfsm.envs.scenario import Scenario
 from pmfsm.envs.task import TaskSpec
 
-INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups")
+INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups", "reflex")
 ACTION_DIM = 11
 
 
@@ -79,6 +82,10 @@ class A1Env(EnvBase):
         self._blowups = torch.zeros(n, device=dev)
         self._home = self.kinematics.nominal.reshape(1, 12).to(dev)  # rad
         self._prev_ctrl = self._home.expand(n, 12).clone()  # [N,12] last joint targets, rad
+        # [N,4,2] rad: what the last command added to the prior's hip/knee targets (feedback,
+        # clipping, a dropped step); the FSM judges "reached" against the command
+        self._feedback = torch.zeros(n, 4, 2, device=dev)
+        self._reflex_ids = getattr(getattr(self.prior, "reflexes", None), "ids", ())
         self._drops = task.randomization.drop_probability > 0
         self._pushes = task.pushes.count[1] > 0 and (task.pushes.f_xy_max > 0
                                                       or task.pushes.f_z_max > 0)
@@ -94,14 +101,23 @@ class A1Env(EnvBase):
         col = (n, 1)
         self.observation_spec = Composite(
             observation=Unbounded((n, self.agent.obs_dim), dtype=torch.float32, device=dev),
-            info=Composite({k: Unbounded(col, dtype=torch.float32, device=dev)
-                            for k in INFO_KEYS}, shape=(n,), device=dev),
+            info=Composite({**{k: Unbounded(col, dtype=torch.float32, device=dev)
+                               for k in INFO_KEYS}, **self._reflex_specs()}, shape=(n,), device=dev),
             shape=(n,), device=dev)
         self.action_spec = Bounded(-1.0, 1.0, (n, ACTION_DIM), dtype=torch.float32, device=dev)
         self.reward_spec = Unbounded(col, dtype=torch.float32, device=dev)
         self.done_spec = Composite(
             {k: Categorical(2, col, dtype=torch.bool, device=dev)
              for k in ("done", "terminated", "truncated")}, shape=(n,), device=dev)
+
+    def _reflex_specs(self) -> dict:
+        """Per-reflex telemetry specs (none for agents without reflexes)."""
+        if not self._reflex_ids:
+            return {}
+        n, dev = self.num_envs, self.device
+        per_id = lambda: Composite({r: Unbounded((n, 1), dtype=torch.float32, device=dev)  # noqa: E731
+                                    for r in self._reflex_ids}, shape=(n,), device=dev)
+        return {"reflex_firings": per_id(), "reflex_steps": per_id()}
 
     def _set_seed(self, seed: int | None) -> None:
         self._gen = torch.Generator(device=self.device)
@@ -170,6 +186,13 @@ class A1Env(EnvBase):
             out[name] = torch.where(mask[:, None], value, old[name]) if name in old else value
         return out
 
+    def _reflex_code(self) -> torch.Tensor:
+        """[N,1] float: the code of each robot's active reflex (0: none)."""
+        tables = getattr(self.prior, "reflexes", None)
+        if tables is None:
+            return torch.zeros(self.num_envs, 1, device=self.device)
+        return tables.code.index_select(0, self.prior.reflex_row).unsqueeze(-1)
+
     def _pack(self, seen: dict, terminated, truncated) -> TensorDict:
         col = lambda x: x.to(torch.float32)[:, None]  # noqa: E731
         info = TensorDict({
@@ -178,7 +201,14 @@ class A1Env(EnvBase):
             "distance": col(seen["distance"]),
             "fell": col(seen["fell"]),
             "blowups": self._blowups[:, None].clone(),
+            "reflex": self._reflex_code(),
         }, batch_size=self.batch_size, device=self.device)
+        if self._reflex_ids:
+            firings, steps = self.prior.reflex_firings, self.prior.reflex_steps_total
+            for key, table in (("reflex_firings", firings), ("reflex_steps", steps)):
+                info[key] = TensorDict({r: table[:, i:i + 1].clone()
+                                        for i, r in enumerate(self._reflex_ids)},
+                                       batch_size=self.batch_size, device=self.device)
         return TensorDict({
             "observation": seen["observation"], "reward": seen["reward"], "info": info,
             "terminated": terminated[:, None], "truncated": truncated[:, None],
@@ -197,6 +227,7 @@ class A1Env(EnvBase):
         self._steps = torch.where(mask, 0, self._steps)
         self._start_x = torch.where(mask, self._tensor(self.sim.qpos[:, 0]), self._start_x)
         self._prev_ctrl = torch.where(mask[:, None], self._home, self._prev_ctrl)
+        self._feedback = torch.where(mask[:, None, None], 0.0, self._feedback)
         self._features = self._initial_features(mask, self._features)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDict:
@@ -220,7 +251,7 @@ class A1Env(EnvBase):
         n, task, st = self.num_envs, self.task, self._state
         action = tensordict.get("action").to(self.device)
         rho, u_fb = self.action_map.split(action)  # clamps the raw action to [-1, 1]
-        out = self.prior.step(rho, st["contacts"], st["joint_pos"])
+        out = self.prior.step(rho, st["contacts"], st["joint_pos"], self._feedback)
         self.last_prior_output = out
         for name, _ in self.agent.features:
             if name != "contacts":
@@ -229,6 +260,7 @@ class A1Env(EnvBase):
         if self._drops:  # dropped control steps: those robots keep their previous targets
             ctrl = torch.where(self.scenario.dropped(self._gen)[:, None], self._prev_ctrl, ctrl)
         self._prev_ctrl = ctrl
+        self._feedback = (ctrl.view(n, 4, 3) - out.targets)[..., 1:3]
         force = None
         if self._pushes:
             force = self.scenario.force(self._steps * task.control_dt).cpu().numpy()

@@ -24,7 +24,8 @@ DEFAULT_XML = assets.folder("robot") / f"{assets.DEFAULT_ROBOT}.xml"  # envs/rob
 STEP_PREFIX = "terrain_step_"
 STEPS_BODY = "terrain_steps"
 
-CONTACT_MODES = ("fast", "all")  # fast: feet + trunk vs world; all: every geom collides
+CONTACT_MODES = ("fast", "legs", "all")  # fast: feet + trunk vs world; legs: also thighs
+# and calves vs world (shins hit stair edges); all: every geom collides with everything
 CONES = ("pyramidal", "elliptic")
 
 

@@ -50,8 +50,9 @@ class Scenario:
         start = self._uniform(push.window.min, push.window.max, (n, k), gen)
         duration = self._uniform(push.duration.min, push.duration.max, (n, k), gen)
         angle = self._uniform(0.0, 2.0 * math.pi, (n, k), gen)
-        f_xy = self._uniform(0.0, push.f_xy_max, (n, k), gen)
-        f_z = self._uniform(-push.f_z_max, push.f_z_max, (n, k), gen)
+        f_xy = self._uniform(push.f_xy_min, push.f_xy_max, (n, k), gen)
+        u = self._uniform(-1.0, 1.0, (n, k), gen)  # sign and size of F_z in one draw
+        f_z = torch.sign(u) * (push.f_z_min + (push.f_z_max - push.f_z_min) * u.abs())
         force = torch.stack((f_xy * torch.cos(angle), f_xy * torch.sin(angle), f_z), -1)
         inf = torch.full_like(start, math.inf)
         new["push_start"] = torch.where(used, start, inf)

@@ -47,6 +47,7 @@ class BatchedSim:
         contacts: str = "fast",
         cone: str = "pyramidal",
         impratio: float = 1.0,
+        leg_collisions: bool = False,
     ):
         substeps = round(control_dt / physics_dt)
         if substeps < 1 or abs(substeps * physics_dt - control_dt) > 1e-9:
@@ -58,6 +59,8 @@ class BatchedSim:
         self.control_dt, self.physics_dt = control_dt, physics_dt
         self.leg_names: tuple[str, ...] = LEG_NAMES
         self.terrain = terrain
+        # leg_collisions: thighs and calves collide with the world too (contacts "legs")
+        contacts = "legs" if leg_collisions and contacts == "fast" else contacts
         self.model = load_model(
             xml_path, num_terrain_boxes(terrain), contacts=contacts, cone=cone, impratio=impratio
         )
@@ -296,7 +299,12 @@ def num_terrain_boxes(terrain: StairsSpec | None) -> int:
 
 
 def default_nthread() -> int:
-    """Threads for the batch: the CPUs this process may use."""
+    """Threads for the batch: $PMFSM_SIM_THREADS if set (a sweep sets it to the CPUs it
+    reserved for the run), else the CPUs this process may use."""
+    from pmfsm.envs.threads import sim_threads_from_env
+
+    if sim_threads_from_env() is not None:
+        return sim_threads_from_env()
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux

@@ -51,6 +51,7 @@ class StairsSpec(Strict):
 class TerrainSpec(Strict):
     kind: Literal["flat", "stairs"] = "flat"
     friction: float = Field(0.8, gt=0)  # sliding friction of the ground
+    leg_collisions: bool = False  # thighs and calves collide with the terrain (stairs tests)
     stairs: StairsSpec | None = None
 
     @model_validator(mode="after")
@@ -92,6 +93,10 @@ class PushSpec(Strict):
     duration: Interval = Interval(min=0.1, max=0.5)  # s
     f_xy_max: float = Field(0.0, ge=0)  # N
     f_z_max: float = Field(0.0, ge=0)  # N
+    # magnitude floors (N): |F_xy| is uniform in [f_xy_min, f_xy_max] and |F_z| in
+    # [f_z_min, f_z_max] with a random sign; min = max gives pushes of one exact size
+    f_xy_min: float = Field(0.0, ge=0)
+    f_z_min: float = Field(0.0, ge=0)
 
     @model_validator(mode="after")
     def _count(self) -> "PushSpec":
@@ -100,6 +105,8 @@ class PushSpec(Strict):
             raise ValueError("count must be [min, max] with 0 <= min <= max")
         if self.window.min < 0 or self.duration.min <= 0:
             raise ValueError("push window must be >= 0 s and durations > 0 s")
+        if self.f_xy_min > self.f_xy_max or self.f_z_min > self.f_z_max:
+            raise ValueError("f_xy_min / f_z_min must not exceed f_xy_max / f_z_max")
         return self
 
 
@@ -115,6 +122,16 @@ class FallSpec(Strict):
 
     min_height: float = Field(0.12, gt=0)  # m, trunk origin above the terrain
     max_tilt_deg: float = Field(60.0, gt=0, le=180)  # angle between body z and world z
+
+
+class MetricSpec(Strict):
+    """How `pmfsm eval` scores an episode of this task (docs/training.md, "Metrics")."""
+
+    # the headline: "distance" = D capped at the target profile's integral (m, higher is
+    # better); "velocity_error" = E_v on the stride-averaged velocity (m/s, lower is better)
+    kind: Literal["distance", "velocity_error"] = "distance"
+    success_margin: float = Field(0.5, gt=0)  # m: reached_end = alive and |D - target| <= it
+    stride_seconds: float = Field(0.5, gt=0)  # s: moving-average window of the stride E_v
 
 
 class RandomizationSpec(Strict):
@@ -139,6 +156,7 @@ class TaskSpec(Strict):
     reward: RewardSpec
     fall: FallSpec = FallSpec()
     randomization: RandomizationSpec = RandomizationSpec()
+    metric: MetricSpec = MetricSpec()
     source: str = Field("", exclude=True)  # the file it came from (filled by the loader)
 
     @model_validator(mode="after")

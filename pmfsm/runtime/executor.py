@@ -5,12 +5,17 @@ s2 retraction 1, s3 support 2), the steps spent in the state, the active reflex,
 and the leg that fired it, and per leg the previous prior target p, the target e_{i-1} the
 leg had when it entered its sub-state and the target it was last driven to. Each `step`:
 
-1. "reached" per leg: hip and knee measured within δ of the target of the last step;
+1. "reached" per leg: hip and knee measured within δ of what was commanded at the last
+   step: its target plus the feedback the policy added (`feedback`, clipped as applied);
 2. reflex triggers (robots in no reflex), reflex step exits, FSM transitions (extension ->
    retraction when every swing leg reached its targets, retraction -> next row when every
    swing leg is in contact, or a timeout after timeout·T·d_state steps);
 3. the targets of the (new) state from the current ρ = (f, A, h), modified by the active
-   reflex, and one step of the exponential interpolation (pmfsm.runtime.interpolation).
+   reflex (or the offsets a finished reflex carries until touchdown), and one step of the
+   exponential interpolation (pmfsm.runtime.interpolation).
+
+Telemetry per robot since its reset: `reflex_firings` [N, R] and `reflex_steps` [N, R]
+(control steps spent in each reflex), R = reflexes in code order (`reflexes.ids`).
 
 Everything is a tensor op over the batch: no loop over robots, no `.item()`, no
 data-dependent shape. docs/runtime.md gives the readings of the paper behind each rule.
@@ -88,7 +93,8 @@ class FSMExecutor:
         self._d_sub = torch.tensor([d[sub] for sub in SUB_STATES], device=dev)  # [3]
         self._start = compiled.state_index(compiled.start)
         self.poses = PoseTable(compiled, kinematics, device=dev)
-        self.reflexes = ReflexTables.build(compiled, device=dev) if compiled.reflexes else None
+        self.reflexes = (ReflexTables.build(compiled, self.dt, device=dev)
+                         if compiled.reflexes else None)
         nominal = self.kinematics.nominal
         self._nominal_pk = nominal[:, 1:3].unsqueeze(0)  # [1, L, 2] hip, knee
         self._abduction = nominal[:, 0:1].unsqueeze(0).expand(N, L, 1)  # [N, L, 1]
@@ -117,6 +123,17 @@ class FSMExecutor:
         # [N, R·L]: reflexes that fired in this visit of the state (a retry is the same visit)
         self.fired = torch.zeros(N, R * L, dtype=torch.bool, device=dev)
         self.hold_target = torch.zeros(N, L, 2, device=dev)
+        # trigger guards: per leg, consecutive control steps in / out of contact, and the
+        # length of the airborne run that ended when the current contact began (0 after a
+        # sub-state change: a contact counts only after lift-off in this sub-state)
+        self.contact_run = torch.zeros(N, L, device=dev)
+        self.air_run = torch.zeros(N, L, device=dev)
+        self.last_air = torch.zeros(N, L, device=dev)
+        # offsets (m, rad) a finished reflex leaves on a leg until it next enters support
+        self.carry_lift = torch.zeros(N, L, device=dev)
+        self.carry_hip = torch.zeros(N, L, device=dev)
+        self.reflex_firings = torch.zeros(N, R, device=dev)  # per reflex, since reset
+        self.reflex_steps_total = torch.zeros(N, R, device=dev)  # control steps in each
 
     @torch.no_grad()
     def reset(self, mask: torch.Tensor | None = None) -> None:
@@ -136,6 +153,13 @@ class FSMExecutor:
             "reflex_key": torch.zeros_like(self.reflex_key),
             "fired": torch.zeros_like(self.fired),
             "hold_target": self._nominal_pk.expand_as(self.hold_target),
+            "contact_run": torch.zeros_like(self.contact_run),
+            "air_run": torch.zeros_like(self.air_run),
+            "last_air": torch.zeros_like(self.last_air),
+            "carry_lift": torch.zeros_like(self.carry_lift),
+            "carry_hip": torch.zeros_like(self.carry_hip),
+            "reflex_firings": torch.zeros_like(self.reflex_firings),
+            "reflex_steps_total": torch.zeros_like(self.reflex_steps_total),
         }
         for name, value in fresh.items():
             if mask is None:
@@ -147,8 +171,11 @@ class FSMExecutor:
 
     # ---- the control step ----------------------------------------------------------------
     @torch.no_grad()
-    def step(self, rho: torch.Tensor, contacts: torch.Tensor, joint_pos: torch.Tensor) -> PriorOutput:
-        """rho [N, 3] (f Hz, A rad, h m); contacts [N, L] bool; joint_pos [N, L, 3] rad."""
+    def step(self, rho: torch.Tensor, contacts: torch.Tensor, joint_pos: torch.Tensor,
+             feedback: torch.Tensor | None = None) -> PriorOutput:
+        """rho [N, 3] (f Hz, A rad, h m); contacts [N, L] bool; joint_pos [N, L, 3] rad;
+        feedback [N, L, 2] rad: what was added to the last step's hip and knee targets
+        before they were sent (None: nothing), so "reached" is judged against the command."""
         if contacts.dtype != torch.bool:
             contacts = contacts > 0.5
         if rho.dtype != self.prior.dtype:
@@ -156,7 +183,9 @@ class FSMExecutor:
         # (table lookups use index_select: several times faster than tensor[index] on CPU)
         tol, state, sub, prior = self.tolerance, self.state, self.sub, self.prior
         # ---- what the sensors say about the targets of the last step ----
-        reached = (joint_pos[..., 1:3] - self.last_target).abs_().le_(tol).all(-1)  # [N, L]
+        commanded = self.last_target if feedback is None else self.last_target + feedback
+        error = (joint_pos[..., 1:3] - commanded).abs_().amax(-1)  # [N, L] rad, worst joint
+        reached = error <= tol  # [N, L]
         airborne = self.airborne | ~contacts
         not_swing = self._not_swing.index_select(0, state)  # [N, L]
         T = ideal_cycle_steps(rho[:, 0], self.dt)  # [N]
@@ -170,7 +199,7 @@ class FSMExecutor:
             advance = reenter = exit_ok
         else:
             advance, reenter = self._reflex_update(
-                state, reached, contacts, airborne, exit_ok, state_limit
+                state, error, reached, contacts, exit_ok, state_limit
             )
         # ---- FSM transition ----
         new_state = torch.where(advance, self._next.index_select(0, state), state)
@@ -181,6 +210,11 @@ class FSMExecutor:
         self.steps = torch.where(reenter, 0.0, self.steps).add_(1.0)
         self.entry = torch.where(changed.unsqueeze(-1), prior, self.entry)
         self.airborne = airborne & ~changed
+        if self.reflexes is not None:
+            self.last_air = torch.where(changed, 0.0, self.last_air)
+            touchdown = changed & (new_sub == SUB_STATE_CODE["support"])
+            self.carry_lift = torch.where(touchdown, 0.0, self.carry_lift)
+            self.carry_hip = torch.where(touchdown, 0.0, self.carry_hip)
         self.state, self.sub = new_state, new_sub
         # ---- targets and interpolation ----
         if self.reflexes is None:
@@ -193,31 +227,49 @@ class FSMExecutor:
         self.last_target = target
         return self.observe()
 
-    def _reflex_update(self, state, reached, contacts, airborne, exit_ok, state_limit):
+    def _reflex_update(self, state, error, reached, contacts, exit_ok, state_limit):
         """Triggers, reflex step exits and resumes; updates the reflex buffers (row, leg,
-        steps, key) and returns (advance [N], reenter [N]: advance or retry)."""
+        steps, key, guards, carried offsets, telemetry) and returns (advance [N], reenter
+        [N]: advance or retry). error [N, L] rad: worst joint's distance to the command."""
         tables, N, L = self.reflexes, self.num_envs, len(self.legs)
         row = self.reflex_row
         in_reflex = row > 0
-        # -- triggers: robots in no reflex whose state does not end this step, each reflex
-        # at most once per visit of the state (so a retry loop cannot freeze the FSM) --
-        conditions = torch.stack(
-            (contacts & airborne, ~contacts, reached, ~reached, self._true), dim=1
-        )  # [N, 5, L], rows as reflexes.CONDITIONS
-        fire = conditions.index_select(1, tables.event_row) & conditions.index_select(1, tables.when_row)
-        fire = fire.view(N, -1) & tables.match.index_select(0, state) & ~self.fired  # [N, R·L]
+        # -- trigger guards: contact / airborne runs per leg (control steps) --
+        began = contacts & (self.contact_run == 0)
+        self.last_air = torch.where(began, self.air_run, self.last_air)
+        self.contact_run = torch.where(contacts, self.contact_run + 1.0, 0.0)
+        self.air_run = torch.where(contacts, 0.0, self.air_run + 1.0)
+        # -- triggers [N, R, L]: robots in no reflex whose state does not end this step,
+        # each reflex at most once per visit of the state (a retry is the same visit) --
+        dwell, min_air = tables.dwell.view(1, -1, 1), tables.min_air.view(1, -1, 1)
+        contact_ok = (self.contact_run.unsqueeze(1) >= dwell) & (self.last_air.unsqueeze(1) >= min_air)
+        no_contact_ok = self.air_run.unsqueeze(1) >= dwell
+        event = torch.where(tables.contact_event.view(1, -1, 1), contact_ok, no_contact_ok)
+        near = error.unsqueeze(1) <= tables.within.view(1, -1, 1)
+        timing = torch.where(tables.when_at.view(1, -1, 1), near,
+                             ~near | ~tables.when_before.view(1, -1, 1))
+        fire = (event & timing).reshape(N, -1) & tables.match.index_select(0, state) & ~self.fired
         fired_now = fire.any(-1) & ~(in_reflex | exit_ok)
         first = fire.to(torch.uint8).argmax(-1)  # lowest code, then lowest leg index
         # (argmax returns the first maximum; Tensor.max(dim) is far slower on CPU)
-        # -- the active step: exit, next step, resume (row 0 never exits) --
-        met = torch.stack((reached, contacts, self._false), dim=-1)  # [N, L, 3]
+        # -- the active step: exit (a retracted leg is done on touchdown), next step, resume;
+        # a step without a declared timeout lasts at most the frozen state's ideal duration --
+        retracted = tables.retract.index_select(0, self.reflex_key) & contacts
+        met = torch.stack((reached | retracted, contacts, self._false), dim=-1)  # [N, L, 3]
         done = (met | tables.exit_free.index_select(0, self.reflex_key)).view(N, -1).all(-1)
-        step_limit = torch.where(
-            tables.has_limit.index_select(0, row), tables.limit.index_select(0, row), state_limit
-        )
+        step_limit = torch.where(tables.has_limit.index_select(0, row),
+                                 tables.limit.index_select(0, row), state_limit / self.timeout)
         step_exit = done | (self.reflex_steps >= step_limit)
         reenter = step_exit & tables.end_retry.index_select(0, row)
         advance = (exit_ok & ~in_reflex) | (step_exit & tables.end_next.index_select(0, row))
+        # -- a finishing reflex leaves its lift/hip offsets on the legs until touchdown --
+        ending = (step_exit & in_reflex & (tables.next_row.index_select(0, row) == 0)).unsqueeze(-1)
+        if tables.uses_lift:
+            self.carry_lift = torch.where(
+                ending, self.carry_lift + tables.lift.index_select(0, self.reflex_key), self.carry_lift)
+        if tables.uses_hip:
+            self.carry_hip = torch.where(
+                ending, self.carry_hip + tables.hip.index_select(0, self.reflex_key), self.carry_hip)
         # -- bookkeeping --
         new_row = torch.where(
             fired_now,
@@ -228,6 +280,8 @@ class FSMExecutor:
         self.reflex_leg = torch.where(fired_now, fired_leg, self.reflex_leg)
         newly = tables.same_reflex.index_select(0, first) & fired_now.unsqueeze(-1)
         self.fired = (self.fired | newly) & ~advance.unsqueeze(-1)  # a new visit starts afresh
+        self.reflex_firings += tables.onehot.index_select(0, first) * fired_now.unsqueeze(-1)
+        self.reflex_steps_total += tables.row_onehot.index_select(0, new_row)
         new_step = new_row != row
         self.reflex_steps = torch.where(new_step, 0.0, self.reflex_steps).add_(1.0)
         self.reflex_row = new_row
@@ -246,12 +300,9 @@ class FSMExecutor:
         pose_index = sub
         if tables.uses_retract:
             pose_index = torch.where(tables.retract.index_select(0, key), self._retraction, sub)
-        target = self.poses.targets(
-            rho,
-            pose_index,
-            tables.lift.index_select(0, key) if tables.uses_lift else None,
-            tables.hip.index_select(0, key) if tables.uses_hip else None,
-        )
+        lift = self.carry_lift + tables.lift.index_select(0, key) if tables.uses_lift else None
+        hip = self.carry_hip + tables.hip.index_select(0, key) if tables.uses_hip else None
+        target = self.poses.targets(rho, pose_index, lift, hip)
         if tables.uses_hold:
             held = tables.hold.index_select(0, key).unsqueeze(-1)
             target = torch.where(held, self.hold_target, target)

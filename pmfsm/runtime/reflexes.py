@@ -16,20 +16,23 @@ Modifiers per leg (tables [K, L]):
   retract  aim at the leg's retraction (s2) pose instead of its current one,
   hold     keep the target the leg had when the holding step began.
 "lower_torso" applies to the selected legs that are in support; every other action
-applies to all the legs its selector picks. Modifiers vanish when the reflex ends.
+applies to all the legs its selector picks. When the reflex ends, its last step's lift and hip offsets are *carried*: they stay on each
+leg's targets until that leg next enters support (its touchdown), so a retried extension
+does not repeat the collision; retract and hold end with the reflex.
+
+Triggers (per reflex r and leg): the event (a contact that began after the leg was off the
+ground for `airborne` s, or no contact) must hold `dwell` consecutive control steps, and
+"at/before targets" is judged within `within` rad (0: the gait's δ) of the commanded target.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import torch
 
 from pmfsm.dsl.compiled import CompiledFSM
 
-# rows of the per-leg condition stack built each step (see FSMExecutor._reflex_update)
-CONDITIONS = ("contact_after_lift_off", "no_contact", "reached", "not_reached", "always")
-EVENT_ROW = {"contact": 0, "no_contact": 1}
-WHEN_ROW = {"at_targets": 2, "before_targets": 3, "any": 4}
 LIFT, HIP, RETRACT, HOLD = range(4)  # columns of the modifiers while they are built
 ACTION_EFFECTS = {  # kind -> (lift coef per unit amount, hip coef, retract, hold)
     "lift": (1.0, 0.0, 0.0, 0.0),
@@ -62,16 +65,23 @@ def _selected(selector, legs, self_leg, swing) -> list[bool]:
 class ReflexTables:
     count: int  # R
     max_steps: int  # S
-    # triggers
-    event_row: torch.Tensor  # [R] long: row of CONDITIONS for the event
-    when_row: torch.Tensor  # [R] long: row of CONDITIONS for the timing
+    ids: tuple[str, ...]  # reflex ids in code order
+    # triggers, per reflex [R]
+    contact_event: torch.Tensor  # bool: event "contact" (else "no_contact")
+    when_at: torch.Tensor  # bool: fires only at the targets
+    when_before: torch.Tensor  # bool: fires only before the targets
+    within: torch.Tensor  # float, rad: tolerance of at/before targets
+    min_air: torch.Tensor  # float, control steps off the ground before a contact counts (>= 1)
+    dwell: torch.Tensor  # float, control steps the event must hold
+    onehot: torch.Tensor  # [R·L, R] float: which reflex a trigger column belongs to
+    row_onehot: torch.Tensor  # [Q, R] float: which reflex a row belongs to (row 0: none)
     match: torch.Tensor  # [S_fsm, R·L] bool: in this FSM state the leg is in the trigger's sub-state
     first_row: torch.Tensor  # [R·L] long: the row of step 0 of the reflex
     fired_leg: torch.Tensor  # [R·L] long: the leg
     same_reflex: torch.Tensor  # [R·L, R·L] bool: both columns belong to the same reflex
     # per row [Q = 1 + R·S]
     limit: torch.Tensor  # float: steps field; exits after it (row 0: inf, never)
-    has_limit: torch.Tensor  # bool: False = the default timeout (timeout·T·d_state)
+    has_limit: torch.Tensor  # bool: False = the frozen state's ideal duration (T·d_state)
     next_row: torch.Tensor  # long: the row after this step (0 after the last step)
     end_retry: torch.Tensor  # bool: last step, resume = retry (re-enter the FSM state)
     end_next: torch.Tensor  # bool: last step, resume = next (go to the successor state)
@@ -92,7 +102,8 @@ class ReflexTables:
     uses_hold: bool
 
     @classmethod
-    def build(cls, compiled: CompiledFSM, device=None) -> "ReflexTables":
+    def build(cls, compiled: CompiledFSM, dt: float, device=None) -> "ReflexTables":
+        """Tables for the reflexes of `compiled`; dt (s) is the control period."""
         legs, states = list(compiled.legs), compiled.states
         reflexes = sorted(compiled.reflexes, key=lambda r: r.code)
         R, L, F = len(reflexes), len(legs), len(states)
@@ -146,8 +157,19 @@ class ReflexTables:
         return cls(
             count=R,
             max_steps=S,
-            event_row=dev([EVENT_ROW[r.trigger.event] for r in reflexes], torch.long),
-            when_row=dev([WHEN_ROW[r.trigger.when] for r in reflexes], torch.long),
+            ids=tuple(r.id for r in reflexes),
+            contact_event=dev([r.trigger.event == "contact" for r in reflexes], torch.bool),
+            when_at=dev([r.trigger.when == "at_targets" for r in reflexes], torch.bool),
+            when_before=dev([r.trigger.when == "before_targets" for r in reflexes], torch.bool),
+            within=dev([r.trigger.within or compiled.tolerance for r in reflexes], torch.float32),
+            # a contact after lift-off needs at least one airborne step (a contact flicker
+            # of one step is filtered by `airborne`, not by this floor)
+            min_air=dev([max(1.0, math.ceil(r.trigger.airborne / dt - 1e-6)) for r in reflexes],
+                        torch.float32),
+            dwell=dev([float(r.trigger.dwell) for r in reflexes], torch.float32),
+            onehot=torch.eye(R, device=device).repeat_interleave(L, dim=0),
+            row_onehot=torch.cat((torch.zeros(1, R), torch.eye(R).repeat_interleave(S, dim=0)))
+            .to(device),
             match=match.to(device),
             first_row=dev([1 + r * S for r in range(R) for _ in legs], torch.long),
             fired_leg=dev([i for _ in range(R) for i in range(L)], torch.long),

@@ -15,6 +15,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from pmfsm.envs.threads import SIM_THREADS_ENV
 from pmfsm.errors import UsageError
 from pmfsm.sweep import aggregate
 from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init
@@ -51,7 +52,9 @@ def job_for(p: Planned, spec: SweepSpec, out: Path) -> dict:
                     "--episodes", str(spec.episodes), "--json", str(eval_json(folder, test))]
              for test in p.tests}
     return {"name": r.name, "folder": str(folder), "todo": p.todo, "train_cmd": train,
-            "eval_cmds": evals, "env": {**os.environ, "PYTHONUNBUFFERED": "1"},
+            # the run's physics threads match the CPUs Ray reserved for it
+            "eval_cmds": evals, "env": {**os.environ, "PYTHONUNBUFFERED": "1",
+                                        SIM_THREADS_ENV: str(max(1, int(spec.cpus_per_run)))},
             "cwd": os.getcwd(), "python": sys.executable,
             "stop_file": str(stop_file(out).resolve())}
 
@@ -146,7 +149,7 @@ def _follow(todo: list[Planned], spec, out, planned, progress: Progress, interru
                   "stopping at once", file=sys.stderr, flush=True)
         # events in the order each task sent them, its last one 'finished'; the runs that
         # finished first (a finishing task frees its CPUs just before its last report)
-        events = ray.get(board.drain.remote())
+        events = _drain(board)
         ending = {name for name, state in events if state == "finished"}
         finished = [ref_of[name] for name in ending]
         for ref in ready:  # a task whose worker died never reports: give it two polls
@@ -166,14 +169,24 @@ def _follow(todo: list[Planned], spec, out, planned, progress: Progress, interru
     return "interrupted" if stops else outcome
 
 
+def _drain(board) -> list[tuple[str, str]]:
+    """The board's new events ([] if its actor died: the runs' results still arrive)."""
+    import ray
+
+    try:
+        return ray.get(board.drain.remote())
+    except ray.exceptions.RayError:
+        return []
+
+
 def _result(ref) -> dict:
     import ray
 
     try:
         return ray.get(ref)
-    except ray.exceptions.RayError as exc:
-        lines = str(exc).strip().splitlines()
-        return {"status": "failed", "reason": lines[-1] if lines else repr(exc)}
+    except ray.exceptions.RayError as exc:  # the task raised, or Ray killed its worker
+        first = next((line for line in str(exc).strip().splitlines() if line.strip()), repr(exc))
+        return {"status": "failed", "reason": f"{type(exc).__name__}: {first[:300]}"}
 
 
 def _report(p: Planned, result: dict, progress: Progress, outcome: str) -> str:

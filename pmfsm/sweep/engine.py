@@ -60,13 +60,15 @@ def tail(path: Path, lines: int = LOG_TAIL) -> str:
 
 
 def _child(cmd: list[str], log_path: Path, job: dict, keep_fd: int) -> int:
-    """Run one pmfsm command, its output appended to log_path; forward stop requests as
-    SIGINT. Returns its exit code."""
+    """Run one pmfsm command (through pmfsm.sweep.child: it dies with this process), its
+    output appended to log_path; forward stop requests as SIGINT. Returns its exit code."""
     log_path.parent.mkdir(parents=True, exist_ok=True)
+    python, _, _, *args = cmd  # [python, "-m", "pmfsm", ...]: the command to run by hand
+    tied = [python, "-m", "pmfsm.sweep.child", str(os.getpid()), *args]
     with log_path.open("a") as log:
         log.write(f"$ {shlex.join(cmd)}\n")
         log.flush()
-        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
+        proc = subprocess.Popen(tied, stdout=log, stderr=subprocess.STDOUT,
                                 stdin=subprocess.DEVNULL, env=job["env"], cwd=job["cwd"],
                                 pass_fds=(keep_fd,))  # the run's lock lives as long as the child
         forwarded = 0
@@ -111,7 +113,10 @@ def execute_run(job: dict, board) -> dict:
     # (the one blocking call): it must reach the board before the next task's first event
     import ray
 
-    ray.get(board.report.remote(job["name"], "finished"))
+    try:
+        ray.get(board.report.remote(job["name"], "finished"))
+    except ray.exceptions.RayError:  # the board is gone: the driver reads the result anyway
+        pass
     return result
 
 
@@ -154,6 +159,9 @@ def ray_init(address: str | None, cpus_per_run: float) -> float:
     address = address or os.environ.get("RAY_ADDRESS") or None
     quiet = {"log_to_driver": False, "configure_logging": False}
     if address is None:
+        # Ray's memory monitor kills workers when the *machine* is short of memory, whoever
+        # uses it; a run's memory is its subprocess's, left to the kernel like any process
+        os.environ.setdefault("RAY_memory_monitor_refresh_ms", "0")
         ray.init(num_cpus=os.cpu_count(), include_dashboard=False, **quiet)
     else:
         try:

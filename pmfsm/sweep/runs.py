@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,14 +29,10 @@ TRAINER_FILES = ("run.json", "progress.csv", "summary.json", "tb", "specs")
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write through a temp file in the same folder + os.replace (permissions per umask)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    """Temp file in the same folder + os.replace; permissions per the umask (pmfsm.atomic)."""
+    from pmfsm.atomic import write_text
+
+    write_text(path, text)
 
 
 def sha256(path: str) -> str:

@@ -59,6 +59,9 @@ class PPOConfig(Strict):
     critic_hidden: tuple[int, ...] = (128, 64)
     activation: Literal["tanh", "elu", "relu"] = "tanh"
     init_log_std: float = -1.0  # initial exploration std exp(-1) = 0.37 in action units
+    # the FSM priors' initial log-std (None: init_log_std). An FSM prior falls under far
+    # less action noise than the TG (docs/training.md, "Initial exploration")
+    init_log_std_fsm: float | None = None
     normalize_observations: bool = True  # running mean/std, frozen during each update
     reward_scale: float = Field(1.0, gt=0)  # rewards are multiplied by this for PPO only
     checkpoint_every: int = Field(200_000, ge=1)  # frames between periodic checkpoints
@@ -75,6 +78,12 @@ class PPOConfig(Strict):
                 f"({self.collector.processes})"
             )
         return self
+
+    def initial_log_std(self, prior: str) -> float:
+        """The initial log-std of an agent whose prior is "tg" or "fsm"."""
+        if prior == "fsm" and self.init_log_std_fsm is not None:
+            return self.init_log_std_fsm
+        return self.init_log_std
 
     @property
     def frames_per_batch(self) -> int:

@@ -1,16 +1,15 @@
-"""Evaluate a checkpoint on a test task: E_v (VEL) or D (PER, STR), a video, the FR foot plot.
+"""Evaluate a checkpoint on a test task, a video, the FR foot plot.
 
 Episodes run side by side (one robot per episode in one batched env) with the policy's
 deterministic action (tanh of the Gaussian mean). Scenarios come from the env seeded with
 SCENARIO_SEED_BASE + seed, never a training seed (training seeds are small integers).
-Each episode is scored up to and including its first done step (fall or the 25 s end):
-  E_v = mean over those steps of |v_R - v_T| (m/s);   D = distance at that step (m).
+The task file declares its metric (`metric:` in the task YAML); the scores per episode
+(capped distance, falls, success, both E_v readings, reflex telemetry) are those of
+pmfsm.train.metrics, and `--json` writes the contract of docs/training.md.
 """
 from __future__ import annotations
 
 import json
-import math
-import os
 import tempfile
 from pathlib import Path
 
@@ -19,12 +18,11 @@ import torch
 from pmfsm.errors import UserError
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
+from pmfsm.train.metrics import EpisodeScore, summarize, target_distances
 from pmfsm.train.networks import ModelBundle, build_modules
 from pmfsm.train.specs import materialize, warn_if_task_changed
 
 SCENARIO_SEED_BASE = 10_000
-METRIC = {"vel": ("E_v", "m/s"), "per": ("D", "m"), "str": ("D", "m")}
-MAX_STEPS = 100_000  # safety cap; the stock tasks truncate at 1000 steps
 VIDEO_EVERY = 2  # render every 2nd control step: 20 fps at 40 Hz (software GL is slow)
 FR = 1  # leg index of the front-right leg in FL, FR, RL, RR
 
@@ -61,27 +59,60 @@ def _renderer(env):
     return frame
 
 
-def _fr_foot(env) -> tuple[float, float, int, int] | None:
-    """(thigh, calf, hip joint column, knee joint column) for the FR leg, if available."""
-    sim = getattr(env, "sim", None)
-    kin = getattr(sim, "kinematics", None)
-    if sim is None or not hasattr(sim, "joint_pos"):
-        return None
-    thigh = float(getattr(kin, "thigh", 0.2))
-    calf = float(getattr(kin, "calf", 0.2))
-    return thigh, calf, 3 * FR + 1, 3 * FR + 2
+def run_episodes(env, policy=None, on_step=None) -> EpisodeScore:
+    """Run one episode per robot of `env` (from a reset) until each has ended once.
 
-
-def evaluate(checkpoint: str | Path, task: str, episodes: int = 10, seed: int = 0,
-             video: str | Path | None = None, plot_feet: str | Path | None = None,
-             json_path: str | Path | None = None, make_env=None) -> dict:
-    from tensordict.nn import InteractionType, set_interaction_type
+    policy: a TensorDict module writing "action" (None: action 0, the prior's nominal ρ
+    and no feedback). on_step(t, score_before_update) is called after every env step
+    (videos, foot plots). Returns the episodes' scores."""
     from torchrl.envs.utils import step_mdp
 
-    if task not in METRIC:
-        raise UserError(f"unknown test task '{task}'", hint="one of vel, per, str")
-    if make_env is None:
-        from pmfsm.envs import make_env
+    task = env.task
+    ids = getattr(env, "_reflex_ids", ())
+    score = EpisodeScore(env.num_envs, task.control_dt, task.metric.stride_seconds,
+                         task.metric.success_margin, ids)
+    td = env.reset()
+    score.set_target_distance(target_distances(env.scenario, task.max_steps, task.control_dt))
+    for t in range(task.max_steps + 1):
+        if policy is None:
+            td["action"] = torch.zeros(env.num_envs, env.action_spec.shape[-1])
+        else:
+            td = policy(td)
+        td = env.step(td)
+        if on_step is not None:
+            on_step(t, score)
+        score.update(td["next", "info"], td["next", "done"])
+        if not bool(score.alive.any()):
+            break
+        td = step_mdp(td)
+    return score
+
+
+def _recorders(env, video, plot_feet):
+    """(frames, feet, on_step): collect episode 0's video frames and FR hip/knee angles."""
+    frames, feet = [], []
+    frame = _renderer(env) if video else None
+
+    def on_step(t, score):
+        if not bool(score.alive[0]):
+            return
+        if frame is not None and t % VIDEO_EVERY == 0:
+            frames.append(frame(0))
+        if plot_feet:
+            q = env.sim.joint_pos[0]
+            feet.append((float(q[3 * FR + 1]), float(q[3 * FR + 2])))
+
+    return frames, feet, on_step
+
+
+def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed: int = 0,
+             video: str | Path | None = None, plot_feet: str | Path | None = None,
+             json_path: str | Path | None = None) -> dict:
+    """Score a checkpoint on a task (a stock name or a task YAML); see the module doc."""
+    from tensordict.nn import InteractionType, set_interaction_type
+
+    from pmfsm.envs import make_env
+
     ckpt = load_checkpoint(checkpoint)
     torch.set_num_threads(ckpt["config"].get("torch_threads", 1))
     actor = load_policy(ckpt)
@@ -93,136 +124,81 @@ def evaluate(checkpoint: str | Path, task: str, episodes: int = 10, seed: int = 
                        gait=gait, reflexes=reflexes)
     obs_dim = env.observation_spec["observation"].shape[-1]
     if obs_dim != ckpt["obs_dim"]:
-        raise UserError(f"checkpoint expects {ckpt['obs_dim']} observations, the '{task}' env "
-                        f"for agent {ckpt['agent']} gives {obs_dim}")
-
-    frames, feet = [], []
-    frame = _renderer(env) if video else None
-    foot = _fr_foot(env) if plot_feet else None
-    if plot_feet and foot is None:
-        raise UserError("this environment does not expose joint angles (env.sim.joint_pos)")
+        raise UserError(f"checkpoint expects {ckpt['obs_dim']} observations, the "
+                        f"'{env.task.name}' env for agent {ckpt['agent']} gives {obs_dim}")
+    frames, feet, on_step = _recorders(env, video, plot_feet)
     torch.manual_seed(scenario_seed)
-    score = EpisodeScore(episodes)
-    td = env.reset()
     with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
-        for t in range(MAX_STEPS):
-            td = env.step(actor(td))
-            nxt = td["next"]
-            first_alive = bool(score.alive[0])
-            score.update(nxt["info"], nxt["done"])
-            if frame is not None and first_alive and t % VIDEO_EVERY == 0:
-                frames.append(frame(0))
-            if foot is not None and first_alive:
-                q = env.sim.joint_pos[0]
-                feet.append((float(q[foot[2]]), float(q[foot[3]])))
-            if not bool(score.alive.any()):
-                break
-            td = step_mdp(td)
-    e_v, dist, fell, steps = score.e_v(), score.distance.tolist(), score.fell, score.steps
-    name, unit = METRIC[task]
-    values = e_v if name == "E_v" else dist
-    mean = sum(values) / len(values)
-    std = math.sqrt(sum((v - mean) ** 2 for v in values) / len(values))
+        score = run_episodes(env, actor, on_step)
+    per_episode = score.episodes()
+    summary = summarize(per_episode, env.task.metric.kind, score.reflex_ids)
     result = {
         "checkpoint": str(checkpoint), "agent": ckpt["agent"], "train_task": ckpt["task"],
         "trained_frames": ckpt["frames"], "budget_frames": ckpt["config"].get("frames"),
-        "train_seed": ckpt["seed"],
-        "task": task, "episodes": episodes, "seed": seed,
-        "scenario_seed": scenario_seed, "metric": name, "unit": unit,
-        "mean": mean, "std": std, "per_episode": values,
-        "E_v_per_episode": e_v, "distance_per_episode": dist,
-        "falls": int(fell.sum()), "steps_per_episode": steps.tolist(),
+        "train_seed": ckpt["seed"], "task": env.task.name, "task_file": env.task.source,
+        "num_episodes": episodes, "seed": seed, "scenario_seed": scenario_seed,
+        "episodes": per_episode, "summary": summary,
     }
+    # the headline again at the top level, as earlier readers of these files expect
+    values = [e["velocity_error_stride" if summary["metric"] == "E_v" else "distance_capped"]
+              for e in per_episode]
+    mean = sum(values) / len(values)
+    result.update(metric=summary["metric"], unit=summary["unit"], mean=mean,
+                  std=(sum((v - mean) ** 2 for v in values) / len(values)) ** 0.5,
+                  falls=summary["falls"])
     if video:
-        _write_video(Path(video), frames, fps=max(1, round(1 / (_control_dt(env) * VIDEO_EVERY))))
+        _write_video(Path(video), frames, fps=max(1, round(1 / (env.task.control_dt * VIDEO_EVERY))))
         result["video"] = str(video)
     if plot_feet:
-        _plot_feet(Path(plot_feet), feet, foot[0], foot[1], ckpt, task)
+        _plot_feet(Path(plot_feet), feet, env.kinematics, ckpt, env.task)
         result["plot_feet"] = str(plot_feet)
     if json_path:
         _atomic_write(Path(json_path), json.dumps(result, indent=2))
     return result
 
 
-class EpisodeScore:
-    """Per-episode E_v and D, each episode counted up to and including its first done step.
-
-    update() takes the step's ("next", "info") entries ([N, 1] each) and ("next", "done").
-    """
-
-    def __init__(self, episodes: int):
-        self.alive = torch.ones(episodes, dtype=torch.bool)
-        self.abs_err_sum = torch.zeros(episodes)  # sum over steps of |v_R - v_T| (m/s)
-        self.steps = torch.zeros(episodes)
-        self.distance = torch.zeros(episodes)  # m, at the last counted step
-        self.fell = torch.zeros(episodes)
-
-    def update(self, info, done) -> None:
-        alive = self.alive
-        err = (info["forward_velocity"] - info["target_velocity"]).abs().view(-1)
-        self.abs_err_sum += torch.where(alive, err, 0.0)
-        self.steps += alive.float()
-        self.distance = torch.where(alive, info["distance"].view(-1), self.distance)
-        self.fell = torch.where(alive, info["fell"].view(-1), self.fell)
-        self.alive = alive & ~done.view(-1)
-
-    def e_v(self) -> list[float]:
-        return (self.abs_err_sum / self.steps.clamp_min(1)).tolist()
-
-
-def _control_dt(env) -> float:
-    for owner in (env, getattr(env, "sim", None)):
-        dt = getattr(owner, "control_dt", None)
-        if dt:
-            return float(dt)
-    return 0.025
-
-
 def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    from pmfsm import atomic
+
+    atomic.write_text(path, text)
 
 
 def _write_video(path: Path, frames: list, fps: int) -> None:
     import imageio.v2 as imageio
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".tmp-{path.name}")  # keeps the suffix imageio picks a writer by
-    with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as w:
-        for f in frames:
-            w.append_data(f)
-    os.replace(tmp, path)
+    from pmfsm import atomic
+
+    with atomic.replacing(path) as tmp:  # keeps the suffix imageio picks a writer by
+        with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7,
+                                macro_block_size=8) as w:
+            for f in frames:
+                w.append_data(f)
 
 
-def foot_xz(hip, knee, thigh: float, calf: float):
-    """Foot position relative to the hip joint (m), x forward, z up (docs/architecture.md)."""
-    x = -thigh * math.sin(hip) - calf * math.sin(hip + knee)
-    z = -thigh * math.cos(hip) - calf * math.cos(hip + knee)
-    return x, z
-
-
-def _plot_feet(path: Path, angles, thigh, calf, ckpt, task, start_s=5.0, seconds=2.0, dt=0.025):
-    """FR foot x-z in the hip frame: a point per control step, dashed lines between."""
+def _plot_feet(path: Path, angles, kinematics, ckpt, task, start_s=5.0, seconds=2.0):
+    """FR foot x-z in the hip frame (the env's leg kinematics): a point per control step."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    dt = task.control_dt
     a, b = int(start_s / dt), int((start_s + seconds) / dt)
     window = angles[a:b] if len(angles) > a else angles[-int(seconds / dt):]
-    xz = [foot_xz(h, k, thigh, calf) for h, k in window]
+    hip = torch.tensor([h for h, _ in window])
+    knee = torch.tensor([k for _, k in window])
+    xs, zs = kinematics.foot_x(hip, knee).tolist(), kinematics.foot_z(hip, knee).tolist()
+    xz = list(zip(xs, zs))
     fig, ax = plt.subplots(figsize=(4.5, 4))
     ax.plot([p[0] for p in xz], [p[1] for p in xz], "--", color="0.6", lw=0.8)
     ax.plot([p[0] for p in xz], [p[1] for p in xz], "o", ms=3, color="C3")
     ax.set_xlabel("x (m, forward)")
     ax.set_ylabel("z (m, up)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(f"FR foot, {ckpt['agent']} on {task}, {len(xz)} steps", fontsize=9)
+    ax.set_title(f"FR foot, {ckpt['agent']} on {task.name}, {len(xz)} steps", fontsize=9)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".tmp-{path.name}")
-    fig.savefig(tmp, dpi=120, format=path.suffix.lstrip(".") or "png")
+    from pmfsm import atomic
+
+    with atomic.replacing(path) as tmp:
+        fig.savefig(tmp, dpi=120, format=path.suffix.lstrip(".") or "png")
     plt.close(fig)
-    os.replace(tmp, path)

@@ -74,13 +74,16 @@ class GaussianHead(nn.Module):
         return loc, scale
 
 
-def build_modules(cfg: PPOConfig, obs_dim: int, action_dim: int, action_spec=None):
-    """Return (normalizer, actor, critic); actor and critic share the normaliser module."""
+def build_modules(cfg: PPOConfig, obs_dim: int, action_dim: int, action_spec=None,
+                  init_log_std: float | None = None):
+    """Return (normalizer, actor, critic); actor and critic share the normaliser module.
+    init_log_std: the initial log-std (default cfg.init_log_std); loaded weights replace it."""
     act = ACTIVATIONS[cfg.activation]
     normalizer = RunningNormalizer(obs_dim, enabled=cfg.normalize_observations)
     norm_module = TensorDictModule(normalizer, in_keys=["observation"], out_keys=["observation_norm"])
     head = TensorDictModule(
-        GaussianHead(obs_dim, action_dim, cfg.actor_hidden, act, cfg.init_log_std),
+        GaussianHead(obs_dim, action_dim, cfg.actor_hidden, act,
+                     cfg.init_log_std if init_log_std is None else init_log_std),
         in_keys=["observation_norm"], out_keys=["loc", "scale"],
     )
     actor = ProbabilisticActor(

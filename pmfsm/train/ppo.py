@@ -238,7 +238,10 @@ def _train(agent, task, cfg, out, seed, resume, gait, reflexes, progress, make_e
     out.mkdir(parents=True, exist_ok=True)  # only once the env could be built
     stop.arm()  # from here a signal ends in a checkpoint
 
-    normalizer, actor, critic = build_modules(cfg, obs_dim, action_dim)
+    from pmfsm.envs.agents import agent_spec
+
+    normalizer, actor, critic = build_modules(
+        cfg, obs_dim, action_dim, init_log_std=cfg.initial_log_std(agent_spec(agent).prior))
     bundle = ModelBundle(normalizer, actor, critic)
     optimizer = torch.optim.Adam(bundle.parameters(), lr=cfg.learning_rate, eps=1e-5)
     frames, iteration = 0, 0

@@ -115,6 +115,8 @@ def test_stock_reflexes_are_the_papers():
     assert (ur.id, ur.code, ur.resume) == ("UR", 1, "retry")
     assert (ur.trigger.event, ur.trigger.state, ur.trigger.when) == \
         ("contact", "extension", "before_targets")
+    # guards: a contact after 0.05 s airborne that lasts 2 control steps
+    assert (ur.trigger.airborne, ur.trigger.dwell, ur.trigger.within) == (0.05, 2, 0.0)  # 0: δ
     assert len(ur.steps) == 2
     lift, retract = ur.steps[0].actions
     assert (lift.kind, lift.selector.kind, lift.amount) == ("lift", "self", 0.04)
@@ -126,8 +128,10 @@ def test_stock_reflexes_are_the_papers():
     assert (dr.id, dr.code, dr.resume) == ("DR", 2, "next")
     assert (dr.trigger.event, dr.trigger.state, dr.trigger.when) == \
         ("no_contact", "retraction", "at_targets")
+    # evidence of lower ground: within 0.02 rad of the retraction target, 3 steps unfelt
+    assert (dr.trigger.airborne, dr.trigger.dwell, dr.trigger.within) == (0.0, 3, 0.02)
     (step,) = dr.steps
-    assert (step.exit, step.steps) == ("contact", 20)
+    assert (step.exit, step.steps) == ("contact", 0)  # 0: the frozen state's ideal duration
     assert [(a.kind, a.selector.kind, a.amount) for a in step.actions] == \
         [("extend", "self", 0.05), ("lower_torso", "stance", 0.02)]
 

@@ -79,11 +79,16 @@ def test_eval_reads_the_checkpoint_and_writes_json(run_dir, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "E_v =" in r.stdout
     res = json.loads(out.read_text())
-    assert res["metric"] == "E_v" and res["scenario_seed"] == 10_000
-    assert len(res["per_episode"]) == 2
-    assert res["mean"] == pytest.approx(sum(res["per_episode"]) / 2)
-    assert all(v >= 0 and math.isfinite(v) for v in res["per_episode"])
-    assert all(1 <= s <= 1000 for s in res["steps_per_episode"])
+    s, episodes = res["summary"], res["episodes"]
+    assert s["metric"] == "E_v" and res["scenario_seed"] == 10_000 and len(episodes) == 2
+    # the eval --json contract (docs/training.md)
+    keys = {"distance", "distance_capped", "target_distance", "fell", "reached_end",
+            "velocity_error", "velocity_error_stride", "reflex_firings", "reflex_time_fraction"}
+    assert all(keys <= set(e) for e in episodes)
+    assert s["value"] == pytest.approx(sum(e["velocity_error_stride"] for e in episodes) / 2)
+    assert all(e["velocity_error"] >= 0 and math.isfinite(e["velocity_error"]) for e in episodes)
+    assert all(e["distance_capped"] <= e["target_distance"] + 1e-6 for e in episodes)
+    assert all(1 <= e["steps"] <= 1000 for e in episodes)
 
 
 def test_corrupt_checkpoint_is_refused_without_traceback(run_dir, tmp_path):

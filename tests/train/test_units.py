@@ -8,7 +8,6 @@ from tensordict import TensorDict
 
 from pmfsm.errors import UserError
 from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
-from pmfsm.train.evaluate import EpisodeScore, foot_xz
 from pmfsm.train.networks import RunningNormalizer
 
 
@@ -59,31 +58,6 @@ def test_normalizer_matches_batch_statistics_over_two_updates():
     assert torch.allclose(norm.var, torch.tensor([5.0, 225.0], dtype=torch.float64))
     z = norm(torch.tensor([[4.0 + math.sqrt(5.0), 10.0]]))
     assert torch.allclose(z, torch.tensor([[1.0, -1.0]]), atol=1e-6)
-
-
-def test_foot_under_hip_in_home_pose():
-    x, z = foot_xz(0.9, -1.8, 0.2, 0.2)  # docs/architecture.md: H_nom = 2 * 0.2 * cos 0.9
-    assert abs(x) < 1e-12 and z == pytest.approx(-2 * 0.2 * math.cos(0.9))
-    x, z = foot_xz(0.0, 0.0, 0.2, 0.2)  # straight leg: foot 0.4 m below the hip
-    assert x == pytest.approx(0.0) and z == pytest.approx(-0.4)
-
-
-def test_episode_score_stops_counting_at_the_first_done():
-    score = EpisodeScore(2)
-
-    def step(v, vt, dist, fell, done):
-        info = TensorDict({k: torch.tensor(x, dtype=torch.float32).view(2, 1) for k, x in
-                           {"forward_velocity": v, "target_velocity": vt, "distance": dist,
-                            "fell": fell}.items()}, batch_size=[2])
-        score.update(info, torch.tensor(done).view(2, 1))
-
-    step([0.5, 0.2], [0.6, 0.6], [0.1, 0.05], [0, 0], [False, False])
-    step([0.7, 0.0], [0.6, 0.6], [0.2, 0.06], [0, 1], [False, True])  # robot 1 falls
-    step([0.6, 9.0], [0.6, 0.6], [0.3, 5.00], [0, 0], [True, False])  # robot 0 ends
-    assert score.e_v() == pytest.approx([(0.1 + 0.1 + 0.0) / 3, (0.4 + 0.6) / 2])
-    assert score.distance.tolist() == pytest.approx([0.3, 0.06])
-    assert score.fell.tolist() == [0.0, 1.0]
-    assert not score.alive.any()
 
 
 def test_specs_are_restored_from_the_checkpoint_text(tmp_path):

@@ -1,0 +1,135 @@
+"""Per-episode scores of a test task, accumulated step by step for a batch of episodes.
+
+Each episode (one robot of a batched env) is counted up to and including its first done
+step (a fall, a blow-up or the end of the episode). Per episode:
+
+  distance           D, m along +x at the last counted step
+  target_distance    m the target-velocity profile integrates to over the whole episode
+  distance_capped    min(D, target_distance): walking past the target earns nothing
+  overshoot          max(D - target_distance, 0), m
+  fell               the episode ended in a fall
+  reached_end        alive at the end and |D - target_distance| <= the task's success margin
+  velocity_error     E_v on the instantaneous trunk velocity: mean |v_R - v_T| (m/s)
+  velocity_error_stride  E_v on velocities averaged over the task's stride window (one
+                     ideal gait cycle), which removes each stride's oscillation
+  reflex_firings     {reflex id: firings}; reflex_time_fraction: control steps in any
+                     reflex / counted steps (and per id in reflex_time_fraction_by_id)
+
+Shapes: E = episodes; every buffer is a [E] (or [E, W]) tensor, no per-episode loop.
+"""
+from __future__ import annotations
+
+import torch
+
+
+class EpisodeScore:
+    """Scores of E episodes. update() takes a step's ("next", "info") and ("next", "done")."""
+
+    def __init__(self, episodes: int, dt: float, stride_seconds: float = 0.5,
+                 success_margin: float = 0.5, reflex_ids: tuple[str, ...] = ()):
+        E = episodes
+        self.dt, self.margin, self.reflex_ids = float(dt), float(success_margin), reflex_ids
+        self.window = max(1, round(stride_seconds / dt))  # control steps per stride average
+        self.alive = torch.ones(E, dtype=torch.bool)
+        self._t = 0  # control steps seen
+        self.steps = torch.zeros(E)
+        self.abs_err_sum = torch.zeros(E)  # m/s summed over counted steps
+        self.stride_err_sum = torch.zeros(E)
+        self.stride_count = torch.zeros(E)
+        self._v_robot = torch.zeros(E, self.window)  # ring buffers of the last W velocities
+        self._v_target = torch.zeros(E, self.window)
+        self.distance = torch.zeros(E)
+        self.fell = torch.zeros(E, dtype=torch.bool)
+        self.truncated_alive = torch.zeros(E, dtype=torch.bool)  # reached the episode's end
+        self.target_distance = torch.zeros(E)
+        self.firings = torch.zeros(E, len(reflex_ids))
+        self.reflex_steps = torch.zeros(E, len(reflex_ids))
+
+    def set_target_distance(self, target_distance: torch.Tensor) -> None:
+        """[E] m: what the target profile integrates to over the full episode."""
+        self.target_distance = target_distance.detach().float().cpu().view(-1)
+
+    def update(self, info, done, terminated=None) -> None:
+        alive = self.alive
+        v_r, v_t = info["forward_velocity"].view(-1), info["target_velocity"].view(-1)
+        self.abs_err_sum += torch.where(alive, (v_r - v_t).abs(), 0.0)
+        # every episode starts at step 0, so one step counter indexes all ring buffers
+        slot, self._t = self._t % self.window, self._t + 1
+        self._v_robot[:, slot], self._v_target[:, slot] = v_r, v_t
+        full = torch.tensor(self._t >= self.window)  # a whole window of steps is in
+        stride = (self._v_robot.mean(1) - self._v_target.mean(1)).abs()
+        self.stride_err_sum += torch.where(alive & full, stride, 0.0)
+        self.stride_count += (alive & full).float()
+        self.steps += alive.float()
+        self.distance = torch.where(alive, info["distance"].view(-1), self.distance)
+        fell = info["fell"].view(-1) > 0.5
+        done = done.view(-1)
+        self.fell = torch.where(alive, fell, self.fell)
+        self.truncated_alive = torch.where(alive, done & ~fell, self.truncated_alive)
+        if self.reflex_ids:
+            for key, buf in (("reflex_firings", self.firings), ("reflex_steps", self.reflex_steps)):
+                now = torch.cat([info[key, r].view(-1, 1) for r in self.reflex_ids], dim=1)
+                buf.copy_(torch.where(alive.unsqueeze(-1), now, buf))
+        self.alive = alive & ~done
+
+    # ---- results ------------------------------------------------------------------------
+    def velocity_error(self) -> torch.Tensor:
+        return self.abs_err_sum / self.steps.clamp_min(1)
+
+    def velocity_error_stride(self) -> torch.Tensor:
+        # episodes shorter than one window fall back to the instantaneous error
+        return torch.where(self.stride_count > 0,
+                           self.stride_err_sum / self.stride_count.clamp_min(1),
+                           self.velocity_error())
+
+    def episodes(self) -> list[dict]:
+        """One dict per episode, in the `eval --json` contract (docs/training.md)."""
+        capped = torch.minimum(self.distance, self.target_distance)
+        over = (self.distance - self.target_distance).clamp_min(0.0)
+        near = (self.distance - self.target_distance).abs() <= self.margin
+        reached = self.truncated_alive & ~self.fell & near
+        in_reflex = self.reflex_steps.sum(1) / self.steps.clamp_min(1)
+        v_err, v_stride = self.velocity_error(), self.velocity_error_stride()
+        out = []
+        for i in range(len(self.steps)):
+            out.append({
+                "distance": float(self.distance[i]), "distance_capped": float(capped[i]),
+                "target_distance": float(self.target_distance[i]),
+                "overshoot": float(over[i]), "fell": bool(self.fell[i]),
+                "reached_end": bool(reached[i]), "steps": int(self.steps[i]),
+                "velocity_error": float(v_err[i]), "velocity_error_stride": float(v_stride[i]),
+                "reflex_firings": {r: int(self.firings[i, j]) for j, r in enumerate(self.reflex_ids)},
+                "reflex_time_fraction": float(in_reflex[i]),
+                "reflex_time_fraction_by_id": {
+                    r: float(self.reflex_steps[i, j] / max(float(self.steps[i]), 1.0))
+                    for j, r in enumerate(self.reflex_ids)},
+            })
+        return out
+
+
+def summarize(episodes: list[dict], kind: str, reflex_ids=()) -> dict:
+    """Means over episodes, and the headline value of the task's metric kind."""
+    n = max(len(episodes), 1)
+    mean = lambda key: sum(float(e[key]) for e in episodes) / n  # noqa: E731
+    summary = {
+        "metric": "E_v" if kind == "velocity_error" else "D",
+        "unit": "m/s" if kind == "velocity_error" else "m",
+        "distance_mean": mean("distance"), "distance_capped_mean": mean("distance_capped"),
+        "target_distance_mean": mean("target_distance"), "overshoot_mean": mean("overshoot"),
+        "falls": sum(bool(e["fell"]) for e in episodes), "fall_rate": mean("fell"),
+        "success_rate": mean("reached_end"), "velocity_error_mean": mean("velocity_error"),
+        "velocity_error_stride_mean": mean("velocity_error_stride"),
+        "reflex_firings_per_episode": {
+            r: sum(e["reflex_firings"][r] for e in episodes) / n for r in reflex_ids},
+        "reflex_time_fraction_mean": mean("reflex_time_fraction"),
+    }
+    summary["value"] = (summary["velocity_error_stride_mean"] if kind == "velocity_error"
+                        else summary["distance_capped_mean"])
+    return summary
+
+
+def target_distances(scenario, max_steps: int, dt: float) -> torch.Tensor:
+    """[N] m: the integral of each robot's target-velocity profile over the whole episode,
+    sampled as the env samples it (after each control step)."""
+    t = torch.arange(1, max_steps + 1, dtype=torch.float32, device=scenario.v_max.device) * dt
+    return (scenario.target_velocity(t.unsqueeze(1)).sum(0) * dt).cpu()  # [S, N] -> [N]

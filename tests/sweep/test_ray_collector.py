@@ -1,0 +1,70 @@
+"""`collector.backend: ray` for real: TorchRL's RayCollector with 2 remote collectors on a
+local Ray, the real env. The learner's weights and normaliser statistics reach the remote
+collectors after each update; `pmfsm train` with it collects, learns and checkpoints."""
+import copy
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from pmfsm.envs import make_env
+from pmfsm.train.config import PPOConfig
+from pmfsm.train.distributed import build_ray_collector
+from pmfsm.train.networks import build_modules
+
+REPO = Path(__file__).resolve().parents[2]
+RAY = {"backend": "ray", "ray": {"num_collectors": 2, "num_cpus_per_collector": 0.5}}
+
+
+def _make(num_envs, seed):  # module level: the remote collectors unpickle it
+    return make_env("train-flat", "pmfsm", num_envs=num_envs, seed=seed)
+
+
+def _log_prob(actor, batch):
+    with torch.no_grad():
+        return actor.get_dist(batch.clone()).log_prob(batch["action"])
+
+
+def test_remote_collectors_act_with_the_learners_latest_weights():
+    cfg = PPOConfig(num_envs=4, steps_per_env=8, collector=RAY)
+    probe = _make(1, 0)
+    obs_dim = probe.observation_spec["observation"].shape[-1]
+    normalizer, actor, _ = build_modules(cfg, obs_dim, probe.action_spec.shape[-1])
+    collector = build_ray_collector(cfg, _make, actor, total_frames=10 * 32, seed=0)
+    try:
+        batches = iter(collector)
+        first = next(batches)
+        assert first.shape == (2, 2, 8)  # [collectors, robots each, steps]: 32 frames
+        assert torch.allclose(_log_prob(actor, first), first["action_log_prob"], atol=1e-4)
+        stale = copy.deepcopy(actor)
+        with torch.no_grad():  # a learner update: weights and the normaliser's statistics
+            [p for n, p in actor.named_parameters() if n.endswith("bias")][-1].add_(0.2)
+            normalizer.update(first["observation"].reshape(-1, obs_dim))
+        collector.update_policy_weights_()
+        second = next(batches)
+        # the stored log-probabilities are those of the updated policy, not the stale one
+        assert torch.allclose(_log_prob(actor, second), second["action_log_prob"], atol=1e-4)
+        assert not torch.allclose(_log_prob(stale, second), second["action_log_prob"], atol=1e-2)
+    finally:
+        collector.shutdown()
+
+
+def test_pmfsm_train_with_two_ray_collectors_collects_and_checkpoints(tmp_path):
+    config = tmp_path / "ray.yaml"
+    config.write_text("frames: 1024\nnum_envs: 8\nsteps_per_env: 32\nepochs: 2\n"
+                      "minibatch_size: 64\ncollector:\n  backend: ray\n"
+                      "  ray: {num_collectors: 2, num_cpus_per_collector: 0.5}\n")
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "pmfsm", "train", "--agent", "pmfsm", "--task",
+                        "train-flat", "--config", str(config), "--out", str(out),
+                        "--no-progress"], capture_output=True, text=True, timeout=300, cwd=REPO)
+    assert r.returncode == 0, r.stdout + r.stderr
+    with (out / "progress.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [int(row["frames"]) for row in rows] == [256, 512, 768, 1024]  # 2 x 4 robots x 32
+    assert all(float(row["loss_critic"]) == float(row["loss_critic"]) for row in rows)  # not NaN
+    ckpt = torch.load(out / "latest.pt", weights_only=True)
+    assert ckpt["frames"] == 1024 and ckpt["config"]["collector"]["backend"] == "ray"

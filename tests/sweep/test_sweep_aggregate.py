@@ -1,0 +1,83 @@
+"""The aggregate: IQM and bootstrap interval per cell (torchrl), probability of improvement,
+both eval JSON layouts, markdown through `pmfsm table --sweep`."""
+import json
+import subprocess
+import sys
+
+import pytest
+import torch
+from torchrl.collectors import bootstrap_estimate
+
+from pmfsm.sweep import aggregate
+from pmfsm.sweep.runs import eval_json, plan
+from pmfsm.sweep.spec import grid, load_spec
+
+
+def test_headline_reads_the_summary_contract_and_the_older_layout():
+    new = {"task": "per", "episodes": [{"distance": 3.0}, {"distance": 5.0}],
+           "summary": {"metric": "D", "value": 4.0, "falls": 1, "success_rate": 0.5}, "mean": 9.0}
+    old = {"task": "vel", "metric": "E_v", "mean": 0.2, "falls": 2, "episodes": 10}
+    assert aggregate.headline(new) == {"metric": "D", "value": 4.0, "falls": 1,
+                                       "success_rate": 0.5, "episodes": 2}
+    assert aggregate.headline(old) == {"metric": "E_v", "value": 0.2, "falls": 2,
+                                       "success_rate": None, "episodes": 10}
+
+
+def test_estimate_is_torchrls_iqm_bootstrap():
+    values = [1.0, 2.0, 3.0, 4.0, 100.0]
+    got = aggregate.estimate(values)
+    assert got["iqm"] == pytest.approx(3.0)  # the 100 is trimmed
+    ref = bootstrap_estimate(torch.tensor(values, dtype=torch.float64), statistic="iqm",
+                             num_resamples=aggregate.RESAMPLES,
+                             generator=torch.Generator().manual_seed(aggregate.SEED))
+    assert got["ci_low"] == pytest.approx(float(ref["ci_low"]))
+    assert got["ci_high"] == pytest.approx(float(ref["ci_high"]))
+    assert got["ci_low"] <= got["iqm"] <= got["ci_high"]
+
+
+def test_probability_of_improvement():
+    better = aggregate.probability_of_improvement([5, 6, 7], [1, 2, 3], lower_is_better=False)
+    assert better["p"] == 1.0 and better["ci_low"] == 1.0
+    assert aggregate.probability_of_improvement([5, 6, 7], [1, 2, 3], True)["p"] == 0.0
+    # x = [1, 3] against y = [2, 2]: x wins 2 of 4 pairs -> 0.5; ties count half
+    assert aggregate.probability_of_improvement([1, 3], [2, 2], False)["p"] == 0.5
+    assert aggregate.probability_of_improvement([2], [2], False)["p"] == 0.5
+    mixed = aggregate.probability_of_improvement([1, 4, 6], [2, 3, 5], False)
+    assert mixed["p"] == pytest.approx(5 / 9)
+    assert 0 <= mixed["ci_low"] <= mixed["p"] <= mixed["ci_high"] <= 1
+
+
+def _fake_sweep(tmp_path):
+    """Eval JSONs written by hand into the folders of a 2 agents x 3 seeds sweep."""
+    spec = load_spec(None, {"agents": ["pmfsm-reflex", "pmtg"], "tasks": ["train-flat"],
+                            "seeds": "0-2", "frames": 1024, "tests": {"train-flat": ["per"]}})
+    planned = [plan(tmp_path, spec, r, ("per",)) for r in grid(spec)]
+    for p in planned[:-1]:  # the last run has not finished
+        d = 10.0 + p.run.seed if p.run.agent == "pmfsm-reflex" else 5.0 + p.run.seed
+        eval_json(p.folder, "per").parent.mkdir(parents=True)
+        eval_json(p.folder, "per").write_text(json.dumps(
+            {"task": "per", "episodes": [{"distance": d}] * 4,
+             "summary": {"metric": "D", "value": d, "falls": 1, "success_rate": 0.25}}))
+    return spec, planned
+
+
+def test_aggregate_cells_and_markdown(tmp_path):
+    spec, planned = _fake_sweep(tmp_path)
+    agg = aggregate.write(tmp_path, planned, spec)
+    cells = {c["agent"]: c for c in agg["cells"]}
+    assert cells["pmfsm-reflex"]["n"] == 3 and cells["pmfsm-reflex"]["iqm"] == pytest.approx(11.0)
+    assert cells["pmtg"]["n"] == 2 and cells["pmtg"]["values"] == [5.0, 6.0]
+    assert cells["pmtg"]["mean_falls"] == 1 and cells["pmtg"]["success_rate"] == 0.25
+    assert sum(r["finished"] for r in agg["runs"]) == 5
+    (imp,) = [r for r in agg["improvement"] if r["x"] == "pmfsm-reflex"]
+    assert imp["y"] == "pmtg" and imp["p"] == 1.0 and (imp["n_x"], imp["n_y"]) == (3, 2)
+    assert json.loads((tmp_path / "aggregate.json").read_text())["cells"] == agg["cells"]
+    md = (tmp_path / "aggregate.md").read_text()
+    assert "5 of 6 runs finished" in md
+    assert "| pmfsm-reflex | 11.00 [" in md and "(n=3, falls 1.0/4, success 25 %)" in md
+    assert "| train-flat | per | pmtg | 1.00 |" in md
+    # rendered again by `pmfsm table --sweep`
+    r = subprocess.run([sys.executable, "-m", "pmfsm", "table", "--sweep", str(tmp_path)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout == md
+    assert not list(tmp_path.glob(".*tmp*"))  # atomic writes leave no temporary file
