@@ -14,6 +14,8 @@ shallow AST (left to right up to LEFT_TO_RIGHT terms, pairwise beyond).
 """
 from __future__ import annotations
 
+import functools
+
 from lark import Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedInput, VisitError
 
@@ -160,7 +162,7 @@ def parse_expression(
     if not text:
         return None, [Diagnostic("E008", f"{what} is empty", file, base)]
     try:
-        tree = parser().parse(text, start="expr_start").children[0]
+        tree = _expression_tree(text)
     except UnexpectedInput as err:
         expected = getattr(err, "expected", None) or getattr(err, "allowed", None) or ()
         hint = f"expected {describe_expected(set(expected))}" if expected else None
@@ -179,6 +181,13 @@ def parse_expression(
         if isinstance(err.orig_exc, _Failed):
             return None, [err.orig_exc.diagnostic]
         raise
+
+
+@functools.lru_cache(maxsize=1024)
+def _expression_tree(text: str) -> Tree:
+    """lark's tree of one expression, cached by its text: the default poses recur in every
+    gait and every pass (validate, compile). Transforming never changes the tree."""
+    return parser().parse(text, start="expr_start").children[0]
 
 
 def depth_diagnostic(what: str, file: str, span: Span) -> Diagnostic:
