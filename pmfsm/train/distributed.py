@@ -3,12 +3,19 @@
 `collector.backend: ray` in the config replaces the local collector by a
 `torchrl.collectors.distributed.RayCollector`: `ray.num_collectors` remote `Collector`s, each
 simulating `num_envs / ray.num_collectors` robots in its own batched env, send their
-batches to the learner (this process), which runs PPO and pushes weights back after each
-batch. `ray` itself is optional (`pip install "ray[default]"`); without it this backend is
+batches to the learner (this process), which runs PPO and pushes the policy's weights and
+buffers (the observation normaliser's statistics too) back after each batch. `ray` comes
+with the `cluster` extra (`pip install -e '.[cluster]'`); without it this backend is
 refused with a clear message.
+
+`collector.ray.address` unset starts a private local Ray (`address="local"`, never one that
+happens to run on the machine) with at least the CPUs the collectors ask for; `auto` or
+`host:port` joins a running cluster.
 """
 from __future__ import annotations
 
+import math
+import os
 from functools import partial
 
 from pmfsm.errors import UserError
@@ -24,7 +31,11 @@ def ray_collector_kwargs(cfg: PPOConfig, make, policy, total_frames: int, seed: 
         raise UserError(f"num_envs ({cfg.num_envs}) must be a multiple of "
                         f"collector.ray.num_collectors ({rc.num_collectors})")
     per = cfg.num_envs // rc.num_collectors
-    init = {"address": rc.address} if rc.address else {}
+    init = {"address": rc.address, "log_to_driver": False} if rc.address else {
+        "address": "local", "include_dashboard": False, "log_to_driver": False,
+        # this machine's cores, or more: the collectors must all be placed, else none starts
+        "num_cpus": max(os.cpu_count() or 1, math.ceil(rc.num_collectors * rc.num_cpus_per_collector)),
+    }
     return {
         # plain callables: each remote worker builds its own env (EnvCreator would build
         # one here first to read its specs)
@@ -47,7 +58,16 @@ def build_ray_collector(cfg: PPOConfig, make, policy, total_frames: int, seed: i
         import ray  # noqa: F401
     except ModuleNotFoundError:
         raise UserError("collector.backend is 'ray' but ray is not installed",
-                        hint='pip install "ray[default]", or set collector.backend: local') from None
+                        hint="pip install -e '.[cluster]', or set collector.backend: local") from None
     from torchrl.collectors.distributed import RayCollector
 
-    return RayCollector(**ray_collector_kwargs(cfg, make, policy, total_frames, seed))
+    kwargs = ray_collector_kwargs(cfg, make, policy, total_frames, seed)
+    if not cfg.collector.ray.address:
+        # Ray's memory monitor would kill the collectors when the *machine* runs short of
+        # memory, whoever uses it (read by the raylet this process starts)
+        os.environ.setdefault("RAY_memory_monitor_refresh_ms", "0")
+    collector = RayCollector(**kwargs)
+    # set up the weight sync now: the first batch is collected with the learner's weights
+    # (RayCollector warns otherwise), and the first update is not charged for the set-up
+    collector.update_policy_weights_()
+    return collector

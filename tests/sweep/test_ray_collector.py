@@ -1,11 +1,10 @@
 """`collector.backend: ray` for real: TorchRL's RayCollector with 2 remote collectors on a
 local Ray, the real env. The learner's weights and normaliser statistics reach the remote
-collectors after each update; `pmfsm train` with it collects, learns and checkpoints."""
+collectors after each update; training with it collects, learns and checkpoints. One local
+Ray for the module (RayCollector uses a running Ray and leaves it running)."""
 import copy
 import csv
-import subprocess
-import sys
-from pathlib import Path
+from functools import partial
 
 import pytest
 import torch
@@ -15,12 +14,24 @@ from pmfsm.train.config import PPOConfig
 from pmfsm.train.distributed import build_ray_collector
 from pmfsm.train.networks import build_modules
 
-REPO = Path(__file__).resolve().parents[2]
 RAY = {"backend": "ray", "ray": {"num_collectors": 2, "num_cpus_per_collector": 0.5}}
 
 
-def _make(num_envs, seed):  # module level: the remote collectors unpickle it
-    return make_env("train-flat", "pmfsm", num_envs=num_envs, seed=seed)
+# make(num_envs, seed); a partial of pmfsm's own function, which the workers can import
+# (they cannot import this test module)
+_make = partial(make_env, "train-flat", "pmfsm")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def local_ray():
+    import os
+
+    import ray
+
+    os.environ.setdefault("RAY_memory_monitor_refresh_ms", "0")  # as distributed.py does
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
 
 
 def _log_prob(actor, batch):
@@ -52,16 +63,14 @@ def test_remote_collectors_act_with_the_learners_latest_weights():
         collector.shutdown()
 
 
-def test_pmfsm_train_with_two_ray_collectors_collects_and_checkpoints(tmp_path):
-    config = tmp_path / "ray.yaml"
-    config.write_text("frames: 1024\nnum_envs: 8\nsteps_per_env: 32\nepochs: 2\n"
-                      "minibatch_size: 64\ncollector:\n  backend: ray\n"
-                      "  ray: {num_collectors: 2, num_cpus_per_collector: 0.5}\n")
+def test_training_with_two_ray_collectors_collects_and_checkpoints(tmp_path):
+    from pmfsm.train.ppo import train
+
+    cfg = PPOConfig(frames=1024, num_envs=8, steps_per_env=32, epochs=2, minibatch_size=64,
+                    collector=RAY)
     out = tmp_path / "run"
-    r = subprocess.run([sys.executable, "-m", "pmfsm", "train", "--agent", "pmfsm", "--task",
-                        "train-flat", "--config", str(config), "--out", str(out),
-                        "--no-progress"], capture_output=True, text=True, timeout=300, cwd=REPO)
-    assert r.returncode == 0, r.stdout + r.stderr
+    summary = train("pmfsm", "train-flat", cfg, out, seed=0, progress=False)
+    assert summary["frames"] == 1024
     with (out / "progress.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert [int(row["frames"]) for row in rows] == [256, 512, 768, 1024]  # 2 x 4 robots x 32

@@ -22,7 +22,7 @@ def test_ray_config_splits_envs_over_collectors():
     assert len(kw["create_env_fn"]) == 4 and kw["num_collectors"] == 4
     assert kw["frames_per_batch"] == 64 * 32 and kw["total_frames"] == 10_000
     assert kw["sync"] is True
-    assert kw["ray_init_config"] == {"address": "auto"}
+    assert kw["ray_init_config"] == {"address": "auto", "log_to_driver": False}
     assert kw["remote_configs"] == {"num_cpus": 2, "num_gpus": 0}
 
 
