@@ -34,6 +34,7 @@ SUBCOMMANDS = {
     "train": "train",
     "eval": "eval_cmd",
     "table": "table",
+    "robustness": "robustness",
     "sweep": "sweep",
 }
 

@@ -59,12 +59,13 @@ def _renderer(env):
     return frame
 
 
-def run_episodes(env, policy=None, on_step=None) -> EpisodeScore:
+def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeScore:
     """Run one episode per robot of `env` (from a reset) until each has ended once.
 
     policy: a TensorDict module writing "action" (None: action 0, the prior's nominal ρ
     and no feedback). on_step(t, score_before_update) is called after every env step
-    (videos, foot plots). Returns the episodes' scores."""
+    (videos, foot plots); after_reset() right after the reset (e.g. to set the pushes).
+    Returns the episodes' scores."""
     from torchrl.envs.utils import step_mdp
 
     task = env.task
@@ -72,6 +73,8 @@ def run_episodes(env, policy=None, on_step=None) -> EpisodeScore:
     score = EpisodeScore(env.num_envs, task.control_dt, task.metric.stride_seconds,
                          task.metric.success_margin, ids)
     td = env.reset()
+    if after_reset is not None:
+        after_reset()
     score.set_target_distance(target_distances(env.scenario, task.max_steps, task.control_dt))
     for t in range(task.max_steps + 1):
         if policy is None:

@@ -67,18 +67,20 @@ def test_early_contact_in_extension_fires_the_upstairs_reflex_and_moves_the_targ
         F.interpolate(p3[0][1], fl[1], NOM[1], 7), abs=1e-6)
     p4 = out.targets[0, :, 1:].tolist()
     # step 2 exits when RL and RR reach theirs; the reflex ends: retry 0.extension from its
-    # entry, i.e. FL and RR re-enter s1 from where they are (gain from |e1 - p4|)
+    # entry, i.e. FL and RR re-enter s1 from where they are (gain from |e1 - p4|). The
+    # reflex's lift and bend stay on each leg until it next enters support: FL aims 0.05 m
+    # higher, RR 0.03 m (bent), RL keeps its bend while it stands
     out = ex.step(F.rho(), STAND, F.joints([None, None, rl, rr2]))
     assert out.features["reflex"].tolist() == [[0.0]]
     assert out.features["state"].tolist() == [0]
-    e1 = F.ext_target(A, H)
+    e1 = {0: F.ext_target(A, H + 0.05), 3: F.ext_target(A, H + 0.03)}
     for i in (0, 3):
         for j in range(2):
-            expected = F.interpolate(p4[i][j], e1[j], p4[i][j], 7)
+            expected = F.interpolate(p4[i][j], e1[i][j], p4[i][j], 7)
             assert out.targets[0, i, 1 + j].item() == pytest.approx(expected, abs=1e-6)
-    # RL is back to its plain support pose, still with its s3 entry at home
     assert out.targets[0, 2, 2].item() == pytest.approx(
-        F.interpolate(p4[2][1], F.KNEE0, F.KNEE0, 10), abs=1e-6)
+        F.interpolate(p4[2][1], rl[1], F.KNEE0, 10), abs=1e-6)
+    assert ex.carry_lift[0].tolist() == pytest.approx([0.05, 0.0, 0.03, 0.03])
     # the retried state counts its steps afresh: 14 more blocked steps before the timeout
     blocked = (F.rho(), FL_RR_AIR, F.joints([NOM] * 4))
     names = [ex.step(*blocked).features["state"].item() for _ in range(14)]

@@ -109,8 +109,11 @@ def test_stock_trot_targets_are_the_spec_poses():
 def test_stock_upstairs_reflex_lifts_the_collided_leg_and_retries():
     ex = make(GAITS / "trot.fsm", UR_DR)
     home = F.joints([None] * 4)
-    ex.step(F.rho(), F.contacts(False, True, True, False), home)
+    for _ in range(2):  # 0.05 s off the ground: the stock trigger's airborne guard
+        ex.step(F.rho(), F.contacts(False, True, True, False), home)
     out = ex.step(F.rho(), F.contacts(False, True, True, True), home)  # RR hits a stair edge
+    assert out.features["reflex"].tolist() == [[0.0]]  # one step of contact may be a flicker
+    out = ex.step(F.rho(), F.contacts(False, True, True, True), home)  # dwell: 2 steps
     assert out.features["reflex"].tolist() == [[1.0]]
     lift, bend = amount(ex.compiled, 1, 0, "lift"), amount(ex.compiled, 1, 1, "bend")
     rr = pose("extension", lift)  # the collided leg lifted higher
@@ -127,7 +130,8 @@ def test_stock_upstairs_reflex_lifts_the_collided_leg_and_retries():
     out = ex.step(F.rho(), F.contacts(False, True, True, True), F.joints([None, None, rl, rr2]))
     assert out.features["reflex"].tolist() == [[0.0]]  # retry 0.extension
     assert ex.state_names[out.features["state"].item()] == "0.extension"
-    assert torch.allclose(ex.last_target[0, 3], torch.tensor(stock_ext()), atol=1e-5)
+    # the retried extension keeps the lift and the bend until RR touches down
+    assert torch.allclose(ex.last_target[0, 3], torch.tensor(rr2), atol=1e-5)
 
 
 def test_stock_downstairs_reflex_extends_the_dangling_leg_then_goes_on():

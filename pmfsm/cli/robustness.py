@@ -1,0 +1,53 @@
+"""`pmfsm robustness`: fall rate against push impulse for checkpoints (pmfsm/train/robustness.py)."""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from pmfsm.cli.argtypes import positive_int, seed
+
+HELP = "push-robustness ladder: fall rate vs push impulse per agent, and the 50 % impulse"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("checkpoints", type=Path, nargs="*", metavar="CHECKPOINT",
+                        help="checkpoints; those of one agent are pooled into its curve")
+    parser.add_argument("--untrained", action="append", default=[], metavar="AGENT",
+                        help="also run AGENT's prior with action 0 (no policy)")
+    parser.add_argument("--reps", type=positive_int, default=6, help="robots per rung")
+    parser.add_argument("--seed", type=seed, default=0,
+                        help="scenario seed S; scenarios are drawn with seed 10000 + S")
+    parser.add_argument("--json", type=Path, metavar="FILE.json", help="write the results")
+    parser.add_argument("--plot", type=Path, metavar="FILE.png", help="plot the curves")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pmfsm.cli.paths import check_output_file
+    from pmfsm.errors import UsageError
+
+    if not args.checkpoints and not args.untrained:
+        raise UsageError("give checkpoints, or --untrained AGENT")
+    for path in args.checkpoints:
+        if not path.is_file():
+            raise UsageError(f"no checkpoint at {path}")
+    if args.json:
+        check_output_file(args.json, "--json", (".json",))
+    if args.plot:
+        check_output_file(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    from pmfsm.train.robustness_report import measure, plot, print_report
+
+    result = measure(args.checkpoints, args.untrained, args.reps, args.seed)
+    result["command"] = "pmfsm robustness " + " ".join(
+        [str(p) for p in args.checkpoints] + [f"--untrained {a}" for a in args.untrained]
+        + [f"--reps {args.reps}", f"--seed {args.seed}"])
+    print_report(result)
+    if args.json:
+        from pmfsm import atomic
+
+        atomic.write_text(args.json, json.dumps(result, indent=2) + "\n")
+        print(f"json: {args.json}")
+    if args.plot:
+        plot(result, args.plot)
+        print(f"plot: {args.plot}")
+    return 0
