@@ -47,6 +47,10 @@ def run(args: argparse.Namespace) -> int:
     falls = torch.zeros(n, dtype=torch.long)
     distance = torch.zeros(n)
     blew_up = torch.zeros(n, dtype=torch.bool)  # the physics diverged at least once
+    ids = env._reflex_ids
+    firings = torch.zeros(n, len(ids))  # per reflex, over each robot's first episode
+    in_reflex = torch.zeros(n, len(ids))  # control steps spent in each reflex
+    counted = torch.zeros(n)  # control steps of each robot's first episode
     td = env.reset()
     td["action"] = torch.zeros(n, 11)
     for _ in range(steps):
@@ -56,6 +60,10 @@ def run(args: argparse.Namespace) -> int:
         info = td["info"]
         blew_up |= info["blowups"][:, 0].cpu() > 0
         distance = torch.where(alive, info["distance"][:, 0].cpu(), distance)
+        counted += alive.float()
+        for j, r in enumerate(ids):
+            firings[:, j] = torch.where(alive, info["reflex_firings", r][:, 0].cpu(), firings[:, j])
+            in_reflex[:, j] = torch.where(alive, info["reflex_steps", r][:, 0].cpu(), in_reflex[:, j])
         falls += (alive & td["terminated"][:, 0].cpu()).long()
         alive &= ~td["done"][:, 0].cpu()
         if not alive.any():
@@ -73,6 +81,11 @@ def run(args: argparse.Namespace) -> int:
     total = visits.sum(0)
     for name, count in zip(names, total.tolist()):
         print(f"    {name:<20} {count:>7d}")
+    if ids:
+        print("  reflexes (all robots): firings, and the fraction of time spent in each")
+        share = in_reflex.sum(0) / counted.sum().clamp_min(1)
+        for j, r in enumerate(ids):
+            print(f"    {r:<20} {int(firings[:, j].sum()):>7d}   {float(share[j]):6.1%}")
     print(f"  physics blow-ups: {env.blowups}")
     if bool(blew_up.all()):
         raise UserError(f"the physics blew up on every robot ({n} of {n}): the gait's targets "

@@ -1,54 +1,74 @@
-"""`pmfsm table`: the paper's Table I and learning curves, measured (pmfsm/train/table.py)."""
+"""`pmfsm table`: the paper's Table I over seeds, from a sweep's checkpoints (pmfsm/train/table.py)."""
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from pathlib import Path
 
-from pmfsm.cli.argtypes import positive_int, seed
+from pmfsm.cli.argtypes import positive_int
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
-HELP = ("train (or load) the 4 agents on train-flat and train-stairs, evaluate them on "
-        "vel/per/str, write results/table1.md and results/curves.png")
+HELP = ("Table I over training seeds from the checkpoints of a sweep: IQM + CI, falls, "
+        "success, probability of improvement, robustness and learning curves")
+DEFAULT_SWEEP = Path("results/sweeps/table1")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--frames", type=positive_int, help="training budget per agent (default: the config's, 2 M)")
-    parser.add_argument("--seed", type=seed, default=0, help="training seed and scenario seed S")
-    parser.add_argument("--train", action="store_true",
-                        help="train even where results/checkpoints/<task>/<agent>.pt exists")
-    parser.add_argument("--episodes", type=positive_int, default=10)
-    parser.add_argument("--config", type=Path, help="hyper-parameters YAML (default configs/ppo.yaml)")
-    parser.add_argument("--results", type=Path, help="results folder (default results/)")
-    parser.add_argument("--agent", action="append", dest="agents", choices=AGENTS,
-                        help="only these agents (repeat; default all four)")
-    parser.add_argument("--train-task", action="append", dest="train_tasks",
-                        choices=("train-flat", "train-stairs"),
-                        help="only these training tasks (repeat; default both)")
-    parser.add_argument("--no-progress", action="store_true")
-    parser.add_argument("--sweep", type=Path, metavar="DIR",
-                        help="instead: print the aggregate of `pmfsm sweep --out DIR` as markdown")
+    parser.add_argument("--sweep", type=Path, default=DEFAULT_SWEEP, metavar="DIR",
+                        help="the runs of `pmfsm sweep --out DIR` (default %(default)s)")
+    parser.add_argument("--results", type=Path, default=Path("results"),
+                        help="where table1.md/json, curves.png, robustness.* go (default %(default)s)")
+    parser.add_argument("--reevaluate", action="store_true",
+                        help="evaluate every checkpoint again (else reuse its eval JSONs)")
+    parser.add_argument("--episodes", type=positive_int, default=10,
+                        help="episodes per evaluation with --reevaluate")
+    parser.add_argument("--robustness", action="store_true",
+                        help="run the push ladder on the train-flat checkpoints (else reuse "
+                             "RESULTS/robustness.json if present)")
+    parser.add_argument("--reps", type=positive_int, default=6, help="robots per ladder rung")
+    parser.add_argument("--aggregate", action="store_true",
+                        help="only print the sweep's own aggregate (DIR/aggregate.json) as markdown")
     parser.add_argument("--reference", default="pmfsm-reflex", choices=AGENTS,
-                        help="with --sweep: the agent whose probability of improvement is shown")
+                        help="with --aggregate: the agent whose probability of improvement is shown")
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.sweep is not None:
+    from pmfsm import atomic
+    from pmfsm.cli.paths import check_output_dir
+    from pmfsm.errors import UsageError
+
+    if not args.sweep.is_dir():
+        raise UsageError(f"no sweep folder at {args.sweep}",
+                         hint="run results/sweeps/run_table1.sh (pmfsm sweep) first")
+    if args.aggregate:
         from pmfsm.sweep.render import load_aggregate, render_markdown
 
         print(render_markdown(load_aggregate(args.sweep), reference=args.reference), end="")
         return 0
-    from pmfsm.train.config import load_config
+    check_output_dir(args.results, "--results")
+    from pmfsm.train.table import aggregate, cell_values, evaluate_runs, find_runs
+    from pmfsm.train.table import ladder_fall_rates, rates_from
+    from pmfsm.train.table_render import plot_curves, render
 
-    from pmfsm.cli.paths import check_output_dir
-
-    load_config(args.config, frames=args.frames)  # refuse a bad config before any work
-    from pmfsm.train.table import RESULTS, run_table
-
-    check_output_dir(args.results or RESULTS, "--results")
-
-    out = run_table(frames=args.frames, seed=args.seed, train=args.train, episodes=args.episodes,
-                    config=args.config, results=args.results or RESULTS,
-                    agents=tuple(args.agents or AGENTS), progress=not args.no_progress,
-                    train_tasks=tuple(args.train_tasks or ("train-flat", "train-stairs")))
-    print(f"wrote {out} and {out.parent / 'curves.png'}")
+    runs = find_runs(args.sweep)
+    if not runs:
+        raise UsageError(f"no finished runs in {args.sweep}")
+    evaluate_runs(runs, args.episodes, args.reevaluate)
+    ladder_json = args.results / "robustness.json"
+    if args.robustness:
+        rates = ladder_fall_rates(runs, args.reps, args.results)
+    else:
+        rates = rates_from(json.loads(ladder_json.read_text())) if ladder_json.is_file() else None
+    ladder = json.loads(ladder_json.read_text()) if ladder_json.is_file() else None
+    agg = aggregate(cell_values(runs), rates)
+    command = "pmfsm " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["table"] else "pmfsm table"
+    text = render(agg, args.episodes, str(args.sweep), command, ladder)
+    notes = args.results / "notes.md"
+    if notes.is_file():
+        text += "\n" + notes.read_text()
+    atomic.write_text(args.results / "table1.md", text)
+    atomic.write_text(args.results / "table1.json", json.dumps(agg, indent=2) + "\n")
+    plot_curves(runs, args.results / "curves.png")
+    print(f"{len(runs)} runs; wrote {args.results / 'table1.md'}, table1.json and curves.png")
     return 0

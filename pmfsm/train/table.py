@@ -1,25 +1,20 @@
-"""The paper's Table I and learning curves, measured: train (or load) 4 agents x 2 tasks.
+"""The paper's Table I over training seeds, from the checkpoints of a `pmfsm sweep`.
 
-For each training task (train-flat -> evaluated on vel and per; train-stairs -> str) and
-agent, the checkpoint `results/checkpoints/<task>/<agent>.pt` is used if present (unless
---train); otherwise the agent is trained in `results/runs/<task>/<agent>-s<seed>-f<frames>`
-(resumed if a run is already there) and its final checkpoint and CSV log are copied to
-`results/checkpoints/` and `results/logs/`. Every evaluation is stored in
-`results/eval/<test>/<agent>.json`; `results/table1.md` and `results/curves.png` are
-written from those files. Hand-written notes in `results/notes.md` are appended verbatim.
+Runs are the sweep's folders `SWEEP/<train task>/<agent>/s<seed>/` (latest.pt, params.json,
+progress.csv, eval/<test>.json). `pmfsm table` reads the eval JSONs (re-evaluating every
+checkpoint with `--reevaluate`), runs the push-robustness ladder on the train-flat
+checkpoints (`--robustness`), and writes `results/table1.md`, `results/table1.json`,
+`results/curves.png` and `results/robustness.{json,png}`. Per cell: the IQM over seeds of
+each run's headline value, with a 95 % bootstrap interval (`bootstrap_estimate`), mean falls
+and success; pairwise probabilities of improvement between agents.
 """
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
-from pmfsm import atomic
-from pmfsm.assets import checkout_root
-from pmfsm.train.config import AGENTS, load_config
+from pmfsm.train.config import AGENTS  # light: pydantic only
 
-ROOT = checkout_root() or Path(".")  # the checkout, or (installed) the working directory
-RESULTS = ROOT / "results"
 TESTS = {"train-flat": ("vel", "per"), "train-stairs": ("str",)}
 # Table I of the paper (E_v in m/s for VEL; D in m for PER and STR)
 PAPER = {
@@ -28,172 +23,108 @@ PAPER = {
     "pmfsm": {"vel": 0.055, "per": 8.35, "str": 1.71},
     "pmfsm-reflex": {"vel": 0.064, "per": 10.25, "str": 5.34},
 }
-LOWER_IS_BETTER = {"vel": True, "per": False, "str": False}
 LABEL = {"pmtg": "PMTG", "pmtg-contact": "PMTG-contact", "pmfsm": "PM-FSM",
          "pmfsm-reflex": "PM-FSM-reflex"}
 
 
-def _copy_atomic(src: Path, dst: Path) -> None:
-    atomic.copy_file(src, dst)
+def find_runs(sweep: Path) -> list[dict]:
+    """Every trained run of the sweep folder: agent, train task, seed, folder."""
+    runs = []
+    for params in sorted(sweep.glob("*/*/s*/params.json")):
+        folder = params.parent
+        p = json.loads(params.read_text())
+        if p.get("agent") not in AGENTS or p.get("train_task") not in TESTS:
+            continue
+        if not (folder / "latest.pt").is_file() or not (folder / "summary.json").is_file():
+            continue  # still training (summary.json is written when a run ends)
+        summary = json.loads((folder / "summary.json").read_text())
+        if summary.get("frames", 0) < p.get("frames", 0):
+            continue
+        runs.append({"agent": p["agent"], "train_task": p["train_task"], "seed": p["seed"],
+                     "frames": summary["frames"], "folder": folder})
+    return runs
 
 
-def train_or_load(task: str, agent: str, frames: int | None, seed: int, train: bool,
-                  config: Path | None, results: Path, progress: bool = True) -> dict:
-    """Make sure results/checkpoints/<task>/<agent>.pt exists; return how it was made."""
-    from pmfsm.train.checkpoint import latest_checkpoint, load_checkpoint
-    from pmfsm.train.ppo import train as ppo_train
-
-    ckpt = results / "checkpoints" / task / f"{agent}.pt"
-    if ckpt.exists() and not train:
-        c = load_checkpoint(ckpt, agent=agent, task=task)
-        return {"frames": c["frames"], "seed": c["seed"], "trained_now": False,
-                "config": c["config"]}
-    cfg = load_config(config, frames=frames)
-    out = results / "runs" / task / f"{agent}-s{seed}-f{cfg.frames}"
-    ppo_train(agent, task, cfg, out, seed=seed, resume=latest_checkpoint(out) is not None,
-              progress=progress)
-    _copy_atomic(out / "latest.pt", ckpt)
-    _copy_atomic(out / "progress.csv", results / "logs" / task / f"{agent}.csv")
-    _copy_atomic(out / "summary.json", results / "logs" / task / f"{agent}.summary.json")
-    return {"frames": cfg.frames, "seed": seed, "trained_now": True,
-            "config": cfg.model_dump(mode="json")}
-
-
-def train_command(task: str, agent: str, frames: int, seed: int, config: Path | None) -> str:
-    cmd = f"pmfsm train --agent {agent} --task {task} --frames {frames} --seed {seed}"
-    return cmd + (f" --config {_rel(Path(config))}" if config else "")
-
-
-def run_table(frames: int | None = None, seed: int = 0, train: bool = False, episodes: int = 10,
-              config: Path | None = None, results: Path = RESULTS, agents=AGENTS,
-              progress: bool = True, train_tasks=tuple(TESTS)) -> Path:
+def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print) -> None:
+    """Make sure run/eval/<test>.json exists for every test of every run."""
     from pmfsm.train.evaluate import evaluate
 
-    made = {}
-    for task, tests in TESTS.items():
-        if task not in train_tasks:
-            continue
-        for agent in agents:
-            made[task, agent] = train_or_load(task, agent, frames, seed, train, config, results,
-                                              progress)
-            ckpt = results / "checkpoints" / task / f"{agent}.pt"
-            for test in tests:
-                out = results / "eval" / test / f"{agent}.json"
-                r = evaluate(ckpt, test, episodes=episodes, seed=seed, json_path=out)
-                print(f"{LABEL[agent]:>14} {test}: {r['metric']} = {r['mean']:.3f} ± "
-                      f"{r['std']:.3f} {r['unit']}")
-    write_table(results, made, config)
-    plot_curves(results)
-    return results / "table1.md"
-
-
-def _rel(path: Path) -> str:
-    try:
-        return str(path.resolve().relative_to(ROOT.resolve()))
-    except ValueError:
-        return str(path)
-
-
-def write_table(results: Path, made: dict, config: Path | None) -> Path:
-    evals = {}
-    for test in ("vel", "per", "str"):
-        for agent in AGENTS:
-            p = results / "eval" / test / f"{agent}.json"
-            if p.exists():
-                evals[agent, test] = json.loads(p.read_text())
-    lines = [
-        "# Table I, measured (generated by `pmfsm table`; do not edit by hand)",
-        "",
-        "Ours as mean ± std over the evaluation episodes, the paper's in brackets. "
-        "VEL: E_v (m/s, lower is better); PER, STR: travel distance D (m, higher is better; "
-        "15 m expected).",
-        "",
-        "| Agent | VEL E_v (m/s) ↓ | PER D (m) ↑ | STR D (m) ↑ |",
-        "|---|---|---|---|",
-    ]
-    for agent in AGENTS:
-        cells = []
-        for test in ("vel", "per", "str"):
-            r = evals.get((agent, test))
-            ours = f"{r['mean']:.3f} ± {r['std']:.3f}" if r else "—"
-            if r and test != "vel":
-                ours = f"{r['mean']:.2f} ± {r['std']:.2f}"
-            cells.append(f"{ours} [{PAPER[agent][test]}]")
-        lines.append(f"| {LABEL[agent]} | " + " | ".join(cells) + " |")
-    lines += ["", "## Orderings (best first)", ""]
-    for test in ("vel", "per", "str"):
-        have = [a for a in AGENTS if (a, test) in evals]
-        if len(have) < len(AGENTS):
-            lines.append(f"* {test.upper()}: not yet compared ({len(have)} of 4 agents measured).")
-            continue
-        key = (lambda a, t=test: evals[a, t]["mean"])
-        paper_key = (lambda a, t=test: PAPER[a][t])
-        rev = not LOWER_IS_BETTER[test]
-        ours = sorted(have, key=key, reverse=rev)
-        paper = sorted(AGENTS, key=paper_key, reverse=rev)
-        same = "the same as" if ours == paper else "DIFFERENT from"
-        lines.append(f"* {test.upper()}: ours {' > '.join(LABEL[a] for a in ours)}; paper "
-                     f"{' > '.join(LABEL[a] for a in paper)} — {same} the paper's.")
-    lines += ["", "## How each number was made", "",
-              "| Agent | Test | Trained with | Evaluated with | Falls |", "|---|---|---|---|---|"]
-    for (agent, test), r in sorted(evals.items(), key=lambda kv: (("vel", "per", "str").index(kv[0][1]),
-                                                      AGENTS.index(kv[0][0]))):
-        ckpt = Path(r["checkpoint"])
-        task = r["train_task"]
-        info = made.get((task, agent), {})
-        seed = info.get("seed", r.get("train_seed", 0))
-        tcmd = train_command(task, agent, r.get("budget_frames") or r["trained_frames"], seed, config)
-        ecmd = (f"pmfsm eval {_rel(ckpt)} --task {test} --episodes {r['episodes']} "
-                f"--seed {r['seed']}")
-        lines.append(f"| {LABEL[agent]} | {test} | `{tcmd}` | `{ecmd}` | "
-                     f"{r['falls']}/{r['episodes']} |")
-    lines += ["", "Scenario seeds are 10000 + --seed (independent of training seeds). "
-              "Learning curves: `results/curves.png` (from `results/logs/<task>/<agent>.csv`).",
-              ""]
-    notes = results / "notes.md"
-    if notes.exists():
-        lines += [notes.read_text()]
-    out = results / "table1.md"
-    atomic.write_text(out, "\n".join(lines))
-    return out
-
-
-def plot_curves(results: Path, window: int = 8) -> Path | None:
-    """Mean reward per step against frames, 4 agents, one panel per training task.
-
-    The robots start their episodes together, so one batch (128 steps) covers one phase of
-    the 1000-step velocity profile; a running mean over `window` = 8 batches (one episode)
-    removes that phase from the curve.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
-    drawn = False
-    for ax, task in zip(axes, TESTS):
-        for i, agent in enumerate(AGENTS):
-            p = results / "logs" / task / f"{agent}.csv"
-            if not p.exists():
+    for r in runs:
+        for test in TESTS[r["train_task"]]:
+            out = r["folder"] / "eval" / f"{test}.json"
+            if out.is_file() and not reevaluate:
                 continue
-            with p.open() as f:
-                rows = list(csv.DictReader(f))
-            x = [int(r["frames"]) for r in rows]
-            y = [float(r["reward_per_step"]) for r in rows]
-            smooth = [sum(y[max(0, j - window + 1): j + 1]) / len(y[max(0, j - window + 1): j + 1])
-                      for j in range(len(y))]
-            ax.plot(x, smooth, color=f"C{i}", label=LABEL[agent])
-            drawn = True
-        ax.set_title(task)
-        ax.set_xlabel("frames")
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("mean reward per step")
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    out = results / "curves.png"
-    if drawn:
-        with atomic.replacing(out) as tmp:
-            fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
-    return out if drawn else None
+            res = evaluate(r["folder"] / "latest.pt", test, episodes=episodes, json_path=out)
+            s = res["summary"]
+            log(f"{r['agent']:>13} s{r['seed']} {test}: {s['metric']} = {s['value']:.3f} "
+                f"falls {s['falls']}/{episodes} success {s['success_rate']:.0%}")
+
+
+def cell_values(runs) -> dict:
+    """(test, agent) -> per-run summaries, in seed order."""
+    cells = {}
+    for r in sorted(runs, key=lambda r: r["seed"]):
+        for test in TESTS[r["train_task"]]:
+            path = r["folder"] / "eval" / f"{test}.json"
+            if path.is_file():
+                s = json.loads(path.read_text())["summary"]
+                cells.setdefault((test, r["agent"]), []).append({**s, "seed": r["seed"]})
+    return cells
+
+
+def aggregate(cells: dict, robustness: dict | None) -> dict:
+    """IQM + CI, falls and success per cell; probabilities of improvement."""
+    from pmfsm.sweep.aggregate import estimate, probability_of_improvement
+
+    table = {}
+    for (test, agent), items in cells.items():
+        values = [s["value"] for s in items]
+        table[f"{test}/{agent}"] = {
+            "test": test, "agent": agent, "metric": items[0]["metric"], "n": len(items),
+            "seeds": [s["seed"] for s in items], "values": values, **estimate(values),
+            "falls_per_run": [s["falls"] for s in items],
+            "success_rate": sum(s["success_rate"] for s in items) / len(items),
+            "distance_mean": sum(s["distance_mean"] for s in items) / len(items),
+            "velocity_error_mean": sum(s["velocity_error_mean"] for s in items) / len(items),
+        }
+    pairs = []
+    for test in ("vel", "per", "str"):
+        for x in AGENTS:
+            for y in AGENTS:
+                cx, cy = table.get(f"{test}/{x}"), table.get(f"{test}/{y}")
+                if x != y and cx and cy:
+                    pairs.append({"test": test, "x": x, "y": y, **probability_of_improvement(
+                        cx["values"], cy["values"], cx["metric"] == "E_v")})
+    if robustness:
+        for x in AGENTS:
+            for y in AGENTS:
+                rx, ry = robustness.get(x), robustness.get(y)
+                if x != y and rx and ry:  # lower mean fall rate over the ladder is better
+                    pairs.append({"test": "per-ladder", "x": x, "y": y,
+                                  **probability_of_improvement(rx, ry, True)})
+    return {"cells": table, "improvement": pairs}
+
+
+def ladder_fall_rates(runs, reps: int, results: Path, log=print) -> dict:
+    """agent -> per-run mean fall rate over the ladder (train-flat runs); writes
+    results/robustness.json and .png."""
+    from pmfsm import atomic
+    from pmfsm.train.robustness_report import measure, plot, print_report
+
+    flat = [r for r in runs if r["train_task"] == "train-flat"]
+    result = measure([r["folder"] / "latest.pt" for r in flat], [], reps, seed=0)
+    result["command"] = f"pmfsm table --robustness --reps {reps}"
+    print_report(result) if log else None
+    atomic.write_text(results / "robustness.json", json.dumps(result, indent=2) + "\n")
+    plot(result, results / "robustness.png")
+    return rates_from(result)
+
+
+def rates_from(result: dict) -> dict:
+    """agent -> per-run mean fall rate over every rung of the ladder."""
+    out = {}
+    for run in result["runs"]:
+        cells = [c for c in run["cells"] if c["n"]]
+        out.setdefault(run["agent"], []).append(
+            sum(c["falls"] for c in cells) / max(sum(c["n"] for c in cells), 1))
+    return out

@@ -1,5 +1,5 @@
 """The aggregate: IQM and bootstrap interval per cell (torchrl), probability of improvement,
-both eval JSON layouts, markdown through `pmfsm table --sweep`."""
+both eval JSON layouts, markdown through `pmfsm table --sweep DIR --aggregate`."""
 import json
 import subprocess
 import sys
@@ -76,8 +76,9 @@ def test_aggregate_cells_and_markdown(tmp_path):
     assert "5 of 6 runs finished" in md
     assert "| pmfsm-reflex | 11.00 [" in md and "(n=3, falls 1.0/4, success 25 %)" in md
     assert "| train-flat | per | pmtg | 1.00 |" in md
-    # rendered again by `pmfsm table --sweep`
-    r = subprocess.run([sys.executable, "-m", "pmfsm", "table", "--sweep", str(tmp_path)],
+    # rendered again by `pmfsm table --sweep DIR --aggregate`
+    r = subprocess.run([sys.executable, "-m", "pmfsm", "table", "--sweep", str(tmp_path),
+                        "--aggregate"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout == md
     assert not list(tmp_path.glob(".*tmp*"))  # atomic writes leave no temporary file

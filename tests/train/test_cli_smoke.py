@@ -140,23 +140,26 @@ def test_sigint_writes_a_checkpoint_then_exits(tmp_path):
     assert "Traceback" not in err
 
 
-def test_table_pipeline_for_one_agent(tmp_path):
+def test_table_reevaluates_a_sweeps_checkpoints(run_dir, tmp_path):
+    """A sweep folder holding one real (tiny) train-flat run: `pmfsm table --reevaluate`
+    evaluates its checkpoint on vel and per and writes the table, JSON and curves."""
+    import shutil
+
+    folder = tmp_path / "sweep" / "train-flat" / "pmfsm" / "s0"
+    shutil.copytree(run_dir, folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    (folder / "params.json").write_text(json.dumps(
+        {"agent": "pmfsm", "train_task": "train-flat", "seed": 0, "frames": summary["frames"]}))
     res = tmp_path / "results"
-    r = pmfsm("table", "--agent", "pmfsm", "--frames", "256", "--config", SMOKE, "--episodes", "1",
-              "--results", res, "--no-progress", timeout=400)
+    res.mkdir()
+    r = pmfsm("table", "--sweep", tmp_path / "sweep", "--results", res, "--reevaluate",
+              "--episodes", "1", timeout=400)
     assert r.returncode == 0, r.stderr
-    for task in ("train-flat", "train-stairs"):
-        assert torch.load(res / "checkpoints" / task / "pmfsm.pt", weights_only=True)["frames"] == 256
-        assert (res / "logs" / task / "pmfsm.csv").exists()
+    evals = {t: json.loads((folder / "eval" / f"{t}.json").read_text()) for t in ("vel", "per")}
     text = (res / "table1.md").read_text()
-    evals = {t: json.loads((res / "eval" / t / "pmfsm.json").read_text()) for t in ("vel", "per", "str")}
     row = next(line for line in text.splitlines() if line.startswith("| PM-FSM |"))
-    assert f"{evals['vel']['mean']:.3f} ± {evals['vel']['std']:.3f} [0.055]" in row
-    assert f"{evals['str']['mean']:.2f} ± {evals['str']['std']:.2f} [1.71]" in row
-    assert "`pmfsm eval" in text and (res / "curves.png").stat().st_size > 0
-    # a second run loads the checkpoints instead of training again
-    before = (res / "checkpoints" / "train-flat" / "pmfsm.pt").stat().st_mtime_ns
-    r = pmfsm("table", "--agent", "pmfsm", "--config", SMOKE, "--episodes", "1",
-              "--results", res, "--no-progress", timeout=400)
-    assert r.returncode == 0, r.stderr
-    assert (res / "checkpoints" / "train-flat" / "pmfsm.pt").stat().st_mtime_ns == before
+    assert f"{evals['vel']['summary']['value']:.3f} [" in row and "(n=1," in row
+    assert f"{evals['per']['summary']['value']:.2f} [" in row
+    agg = json.loads((res / "table1.json").read_text())
+    assert agg["cells"]["per/pmfsm"]["values"] == [evals["per"]["summary"]["value"]]
+    assert (res / "curves.png").stat().st_size > 0

@@ -1,44 +1,58 @@
-"""Table I writing from stored evaluations (hand-made results, no training)."""
+"""Table I from a sweep folder of stored evaluations (hand-made results, no training)."""
 import json
 
-from pmfsm.train.table import AGENTS, write_table
+import pytest
 
-MEANS = {  # agent -> (vel E_v, per D, str D); PM-FSM-reflex best on per/str, PM-FSM on vel
-    "pmtg": (0.30, 6.0, 1.0), "pmtg-contact": (0.20, 8.0, 2.0),
-    "pmfsm": (0.05, 9.0, 3.0), "pmfsm-reflex": (0.07, 11.0, 4.0),
+from pmfsm.train.table import aggregate, cell_values, find_runs
+from pmfsm.train.table_render import render
+
+VALUES = {  # agent -> STR D per seed: the reflex agent better on every seed
+    "pmtg": [1.0, 2.0, 1.5], "pmtg-contact": [2.0, 2.5, 1.0],
+    "pmfsm": [3.0, 2.0, 2.5], "pmfsm-reflex": [6.0, 5.0, 7.0],
 }
 
 
-def _write_evals(results, means):
-    for agent, values in means.items():
-        for test, mean in zip(("vel", "per", "str"), values):
-            p = results / "eval" / test / f"{agent}.json"
-            p.parent.mkdir(parents=True, exist_ok=True)
-            task = "train-stairs" if test == "str" else "train-flat"
-            p.write_text(json.dumps({
-                "checkpoint": str(results / "checkpoints" / task / f"{agent}.pt"),
-                "agent": agent, "train_task": task, "trained_frames": 4096, "task": test,
-                "episodes": 10, "seed": 3, "mean": mean, "std": 0.5, "falls": 2}))
+def _sweep(tmp_path, values=VALUES):
+    for agent, ds in values.items():
+        for seed, d in enumerate(ds):
+            f = tmp_path / "train-stairs" / agent / f"s{seed}"
+            (f / "eval").mkdir(parents=True)
+            (f / "params.json").write_text(json.dumps(
+                {"agent": agent, "train_task": "train-stairs", "seed": seed, "frames": 100}))
+            (f / "summary.json").write_text(json.dumps({"frames": 100}))
+            (f / "latest.pt").write_bytes(b"")
+            (f / "eval" / "str.json").write_text(json.dumps({"summary": {
+                "metric": "D", "value": d, "falls": seed, "success_rate": 0.5,
+                "distance_mean": d + 1, "velocity_error_mean": 0.1}}))
+    (tmp_path / "train-stairs" / "pmtg" / "s9").mkdir()  # a run without params: ignored
+    return find_runs(tmp_path)
 
 
-def test_table_has_the_twelve_numbers_beside_the_papers(tmp_path):
-    _write_evals(tmp_path, MEANS)
-    made = {(t, a): {"seed": 3} for a in AGENTS for t in ("train-flat", "train-stairs")}
-    text = write_table(tmp_path, made, None).read_text()
-    assert "| PM-FSM-reflex | 0.070 ± 0.500 [0.064] | 11.00 ± 0.50 [10.25] | 4.00 ± 0.50 [5.34] |" in text
-    assert "| PMTG | 0.300 ± 0.500 [0.254] | 6.00 ± 0.50 [7.38] | 1.00 ± 0.50 [0.84] |" in text
-    # VEL lower is better: the same order as the paper's; PER differs (PMTG-contact 9.2 > PM-FSM 8.35)
-    assert "VEL: ours PM-FSM > PM-FSM-reflex > PMTG-contact > PMTG; paper PM-FSM > " \
-           "PM-FSM-reflex > PMTG-contact > PMTG — the same as" in text
-    assert "PER: ours PM-FSM-reflex > PM-FSM > PMTG-contact > PMTG; paper PM-FSM-reflex > " \
-           "PMTG-contact > PM-FSM > PMTG — DIFFERENT from" in text
-    assert "`pmfsm train --agent pmfsm --task train-stairs --frames 4096 --seed 3`" in text
-    assert "--task str --episodes 10 --seed 3`" in text
-    assert text.count("| 2/10 |") == 12
+def test_cells_hold_the_iqm_interval_falls_and_success(tmp_path):
+    runs = _sweep(tmp_path)
+    assert len(runs) == 12
+    agg = aggregate(cell_values(runs), None)
+    c = agg["cells"]["str/pmfsm-reflex"]
+    assert c["n"] == 3 and c["values"] == [6.0, 5.0, 7.0] and c["seeds"] == [0, 1, 2]
+    assert c["ci_low"] <= c["iqm"] <= c["ci_high"] and c["iqm"] == pytest.approx(6.0)
+    assert c["falls_per_run"] == [0, 1, 2] and c["success_rate"] == 0.5
 
 
-def test_hand_written_notes_are_appended(tmp_path):
-    _write_evals(tmp_path, MEANS)
-    (tmp_path / "notes.md").write_text("## Notes\n\nWhy the numbers differ.\n")
-    text = write_table(tmp_path, {}, None).read_text()
-    assert text.rstrip().endswith("Why the numbers differ.")
+def test_probability_of_improvement_of_the_reflex_agent_on_str(tmp_path):
+    agg = aggregate(cell_values(_sweep(tmp_path)), {"pmfsm": [0.2, 0.3], "pmtg": [0.5, 0.6]})
+    by = {(p["test"], p["x"], p["y"]): p for p in agg["improvement"]}
+    assert by["str", "pmfsm-reflex", "pmtg"]["p"] == 1.0  # every seed beats every seed
+    assert by["str", "pmtg", "pmfsm-reflex"]["p"] == 0.0
+    # ties count half: pmfsm [3, 2, 2.5] vs pmtg-contact [2, 2.5, 1]
+    assert by["str", "pmfsm", "pmtg-contact"]["p"] == pytest.approx((3 + 1.5 + 2.5) / 9)
+    # the push ladder: a lower fall rate is better
+    assert by["per-ladder", "pmfsm", "pmtg"]["p"] == 1.0
+
+
+def test_markdown_shows_every_agent_and_the_papers_values(tmp_path):
+    agg = aggregate(cell_values(_sweep(tmp_path)), None)
+    text = render(agg, 10, "SWEEP", "pmfsm table", None)
+    row = next(line for line in text.splitlines() if line.startswith("| PM-FSM-reflex |"))
+    assert "6.00 [" in row and "(n=3, falls 1.0, success 50%) | 5.34" in row
+    assert "| str | PM-FSM-reflex | PMTG | 1.00 |" in text
+    assert "— | 0.064" in row  # no VEL runs in this sweep
