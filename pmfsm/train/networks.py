@@ -1,7 +1,8 @@
 """The actor, the critic and the observation normaliser (TorchRL modules).
 
 actor:  observation [N, D] -> normaliser -> MLP (128, 64) -> loc [N, 11]; a state-independent
-        log-std parameter [11] gives the scale; TanhNormal keeps actions in [-1, 1]
+        log-std parameter [11]
+        (AddStateIndependentNormalScale) gives the scale; TanhNormal keeps actions in [-1, 1]
         (action 0 = the prior's nominal modulation and no feedback).
 critic: observation [N, D] -> normaliser -> MLP (128, 64) -> state_value [N, 1].
 The normaliser is shared, so both see the same standardised observation.
@@ -9,7 +10,9 @@ The normaliser is shared, so both see the same standardised observation.
 from __future__ import annotations
 
 import torch
-from tensordict.nn import TensorDictModule, TensorDictSequential
+from tensordict.nn import (AddStateIndependentNormalScale, TensorDictModule,
+                           TensorDictSequential)
+from tensordict.nn.utils import add_custom_mapping
 from torch import nn
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
 
@@ -56,8 +59,17 @@ class RunningNormalizer(nn.Module):
         return z.clamp(-self.clip, self.clip)
 
 
+# exp(clamp(log_std, -5, 2)): the std stays in [0.0067, 7.4] action units
+add_custom_mapping("pmfsm_clamped_exp", lambda log_std: log_std.clamp(-5.0, 2.0).exp())
+
+
 class GaussianHead(nn.Module):
-    """MLP mean and a learned, state-independent log-std: (loc [.., A], scale [.., A])."""
+    """MLP mean and a learned, state-independent log-std: (loc [.., A], scale [.., A]).
+
+    The log-std is TensorDict's `AddStateIndependentNormalScale` parameter
+    (`scale.state_independent_scale`); checkpoints written before it was (key `log_std`)
+    load into it unchanged.
+    """
 
     def __init__(self, obs_dim: int, action_dim: int, hidden, activation, init_log_std: float):
         super().__init__()
@@ -66,12 +78,19 @@ class GaussianHead(nn.Module):
         last = self.mlp[-1]
         nn.init.orthogonal_(last.weight, gain=0.01)  # start near action 0: the nominal prior
         nn.init.zeros_(last.bias)
-        self.log_std = nn.Parameter(torch.full((action_dim,), float(init_log_std)))
+        self.scale = AddStateIndependentNormalScale(
+            action_dim, scale_mapping="pmfsm_clamped_exp", init_value=float(init_log_std))
+        self.register_load_state_dict_pre_hook(_rename_old_log_std)
 
     def forward(self, obs: torch.Tensor):
-        loc = self.mlp(obs)
-        scale = self.log_std.clamp(-5.0, 2.0).exp().expand_as(loc)
-        return loc, scale
+        return self.scale(self.mlp(obs))
+
+
+def _rename_old_log_std(module, state_dict, prefix, *args) -> None:
+    """Checkpoints written before AddStateIndependentNormalScale name the log-std `log_std`."""
+    old = prefix + "log_std"
+    if old in state_dict:
+        state_dict[prefix + "scale.state_independent_scale"] = state_dict.pop(old)
 
 
 def build_modules(cfg: PPOConfig, obs_dim: int, action_dim: int, action_spec=None,

@@ -1,0 +1,50 @@
+"""Checkpoints written before the log-std became TensorDict's AddStateIndependentNormalScale
+(state-dict key `...log_std`) still load and act exactly as they did.
+
+fixtures/pmfsm-tiny.pt: `pmfsm.train.ppo.train("pmfsm", "train-flat", cfg, out, seed=3)`
+with the smoke config, frames 128, actor/critic hidden (16,), written by the code of the
+time; fixtures/pmfsm-tiny.expected.json: its deterministic actions, scales and
+log-probabilities on a fixed observation, recorded by that same code.
+"""
+import json
+from pathlib import Path
+
+import torch
+from tensordict import TensorDict
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from pmfsm.train.checkpoint import load_checkpoint
+from pmfsm.train.config import PPOConfig
+from pmfsm.train.evaluate import load_policy
+from pmfsm.train.networks import ModelBundle, build_modules
+
+FIXTURES = Path(__file__).parent / "fixtures"
+OLD_KEY = "actor.module.0.module.1.module.log_std"
+NEW_KEY = "actor.module.0.module.1.module.scale.state_independent_scale"
+
+
+def test_old_checkpoint_gives_the_recorded_actions():
+    ckpt = load_checkpoint(FIXTURES / "pmfsm-tiny.pt")
+    assert OLD_KEY in ckpt["model"]  # really a checkpoint of the old layout
+    expected = json.loads((FIXTURES / "pmfsm-tiny.expected.json").read_text())
+    actor = load_policy(ckpt)
+    obs = torch.tensor(expected["observation"])
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = actor(TensorDict({"observation": obs}, batch_size=[obs.shape[0]]))
+    for key in ("action", "scale", "action_log_prob"):
+        torch.testing.assert_close(td[key], torch.tensor(expected[key]), rtol=0, atol=1e-7)
+
+
+def test_old_log_std_lands_in_the_scale_parameter():
+    ckpt = load_checkpoint(FIXTURES / "pmfsm-tiny.pt")
+    cfg = PPOConfig.model_validate(ckpt["config"])
+    bundle = ModelBundle(*build_modules(cfg, ckpt["obs_dim"], ckpt["action_dim"]))
+    bundle.load_state_dict(ckpt["model"])  # strict: no key left over or missing
+    assert torch.equal(bundle.state_dict()[NEW_KEY], ckpt["model"][OLD_KEY])
+    assert OLD_KEY not in bundle.state_dict()
+
+
+def test_initial_log_std_is_the_requested_one():
+    cfg = PPOConfig()
+    bundle = ModelBundle(*build_modules(cfg, 12, 11, init_log_std=-2.5))
+    assert torch.equal(bundle.state_dict()[NEW_KEY], torch.full((11,), -2.5))
