@@ -4,7 +4,7 @@ the seeds, the IQM of the runs' headline values with a 95 % percentile-bootstrap
 two agents of a training task and test the probability of improvement P(X better than Y).
 
 Written to OUT/aggregate.json and OUT/aggregate.md (rendered by pmfsm/sweep/render.py, and
-by `pmfsm table --sweep OUT`) after every finished run, atomically.
+by `pmfsm table --sweep OUT --aggregate`) after every finished run, atomically.
 """
 from __future__ import annotations
 

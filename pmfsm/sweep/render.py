@@ -1,4 +1,6 @@
-"""A sweep's aggregate (OUT/aggregate.json) as markdown: `pmfsm table --sweep OUT`."""
+"""A sweep's aggregate (OUT/aggregate.json) as markdown.
+
+Written beside it as OUT/aggregate.md; printed by `pmfsm table --sweep OUT --aggregate`."""
 from __future__ import annotations
 
 import json
@@ -60,7 +62,8 @@ def render_markdown(agg: dict, reference: str = REFERENCE) -> str:
     cells = agg["cells"]
     runs = agg["runs"]
     done = sum(r["finished"] for r in runs)
-    lines = ["# Sweep aggregate (written by `pmfsm sweep`; render: `pmfsm table --sweep OUT`)", "",
+    lines = ["# Sweep aggregate (written by `pmfsm sweep`; "
+             "render: `pmfsm table --sweep OUT --aggregate`)", "",
              f"{done} of {len(runs)} runs finished ({agg['written']}). Per cell over seeds: "
              f"IQM [{100 * agg['confidence']:.0f} % percentile-bootstrap interval, "
              f"{agg['num_resamples']} resamples, torchrl.collectors.bootstrap_estimate] of each "

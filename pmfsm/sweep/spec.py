@@ -57,7 +57,8 @@ def parse_seeds(value) -> tuple[int, ...]:
 class SweepSpec(Strict):
     """A sweep file's keys (also the command line's flags)."""
 
-    agents: tuple[Literal["pmtg", "pmtg-contact", "pmfsm", "pmfsm-reflex"], ...] = Field(min_length=1)
+    agents: tuple[Literal["pmtg", "pmtg-contact", "pmfsm", "pmfsm-reflex"], ...] = Field(
+        min_length=1)  # the names of pmfsm.train.config.AGENTS
     tasks: tuple[str, ...] = Field(min_length=1)  # stock training tasks or task YAML paths
     seeds: tuple[int, ...] = (0,)
     frames: int | None = Field(None, ge=1)  # training budget (default: the config's)

@@ -64,3 +64,13 @@ def test_yaml_spec_with_flags_replacing_its_values(tmp_path):
     spec = load_spec(f, {"seeds": "5", "episodes": None})
     assert spec.seeds == (5,) and spec.episodes == 2 and spec.tests == {"train-flat": ("vel",)}
     assert spec.overrides == {"learning_rate": (3e-4,)}
+
+
+def test_the_agents_a_sweep_accepts_are_the_trainers():
+    import typing
+
+    from pmfsm.sweep.spec import SweepSpec
+    from pmfsm.train.config import AGENTS
+
+    (literal,) = typing.get_args(SweepSpec.model_fields["agents"].annotation)[:1]
+    assert typing.get_args(literal) == AGENTS
