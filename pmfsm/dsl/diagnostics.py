@@ -18,6 +18,7 @@ import json
 from dataclasses import dataclass, field
 from typing import Iterable, Literal
 
+from pmfsm.dsl.limits import MAX_SHOWN
 from pmfsm.errors import UserError
 
 Severity = Literal["error", "warning"]
@@ -141,12 +142,13 @@ class Diagnostic:
             "hint": self.hint,
         }
 
-    def render(self, source: str | None = None) -> str:
-        """`file:line:col: severity[CODE name]: message`, the source line, a caret, a hint."""
+    def render(self, source: str | list[str] | None = None) -> str:
+        """`file:line:col: severity[CODE name]: message`, the source line, a caret, a hint.
+        `source`: the file's text, or its lines (split once for many diagnostics)."""
         head = f"{self.file or '<spec>'}:{self.line}:{self.column}: {self.severity}"
         lines = [f"{head}[{self.code} {self.name}]: {self.message}"]
         if source is not None and self.span is not None:
-            src_lines = source.splitlines()
+            src_lines = source.splitlines() if isinstance(source, str) else source
             spans = sorted({self.span, *self.also}, key=lambda s: (s.line, s.column))
             for line in sorted({s.line for s in spans}):
                 lines.extend(_excerpt(src_lines, [s for s in spans if s.line == line]))
@@ -190,10 +192,14 @@ def sort_key(diag: Diagnostic) -> tuple:
 
 
 def render_all(diagnostics: Iterable[Diagnostic], sources: dict[str, str]) -> str:
-    """Render diagnostics in file/position order, each with its source line."""
-    return "\n".join(
-        d.render(sources.get(d.file)) for d in sorted(diagnostics, key=sort_key)
-    )
+    """Render diagnostics in file/position order, each with its source line (each file's
+    text split into lines once: a file with thousands of errors renders in linear time)."""
+    lines = {file: text.splitlines() for file, text in sources.items()}
+    ordered = sorted(diagnostics, key=sort_key)
+    shown = "\n".join(d.render(lines.get(d.file)) for d in ordered[:MAX_SHOWN])
+    if len(ordered) > MAX_SHOWN:  # a generated or hostile file: the first ones tell
+        shown += f"\n... and {len(ordered) - MAX_SHOWN} more"
+    return shown
 
 
 def to_json(diagnostics: Iterable[Diagnostic]) -> str:

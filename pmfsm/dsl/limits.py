@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import math
 
-MAX_FILE_BYTES = 1 << 20  # 1 MiB: the stock specs and tasks are a few kB
-MAX_YAML_NODES = 100_000  # YAML nodes once every alias is expanded ("billion laughs")
+MAX_FILE_BYTES = 64 << 10  # 64 KiB: the stock specs and tasks are 1-3 kB; parsing time stays < 1 s
+MAX_YAML_NODES = 50_000  # YAML values once every alias is expanded ("billion laughs")
+MAX_SHOWN = 200  # diagnostics rendered as text per run; the rest are counted (all in JSON)
 MAX_YAML_DEPTH = 100  # nested YAML lists / mappings
 MAX_EXPRESSION_DEPTH = 100  # nested (...), calls, unary signs and powers in an expression
 FLOAT32_MAX = 3.4028234663852886e38  # largest finite float32

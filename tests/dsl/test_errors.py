@@ -16,7 +16,7 @@ step 1 {
 resume retry
 """
 
-# nested aliases: 9^6 values once expanded; the alias on line 6 crosses the limit
+# nested aliases: 9^6 values once expanded; an alias on line 5 crosses the limit
 LAUGHS = "".join(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}" if i else "x"] * 9) + "]\n"
                  for i in range(7)) + "gait: g\n"
 
@@ -42,6 +42,7 @@ CASES = [
      "poses: {support: {hip: '0.9 +* A'}}\n", 4, 30),
     ("E009", "s.fsm", GAIT_HEAD + "pose support: hip = hip_nm + A\n", 7, 21),
     ("E010", "s.fsm", REFLEX_OK.replace("resume retry", "resume again"), 7, 8),
+    ("E010", "s.fsm", REFLEX_OK.replace("before targets", ", within 0.02 rad"), 2, 38),  # no when
     ("E011", "s.fsm", "gait g\nreflex R\n", 2, 1),
     ("E012", "s.fsm", GAIT_HEAD + "tolerance 1e309 rad\n", 7, 11),
     ("E012", "s.yaml", "gait: g\nlegs: [FL, FR]\nmatrix: [T S, S T]\ntimeout: 1e-320\n", 4, 10),
@@ -49,7 +50,7 @@ CASES = [
     ("E012", "s.fsm", GAIT_HEAD + "pose support: hip = 1e308\n", 7, 21),
     ("E013", "s.fsm", GAIT_HEAD + "pose support: hip = " + "-" * 101 + "A\n", 7, 121),
     ("E013", "s.yaml", "gait: g\nlegs: " + "[" * 101 + "]" * 101 + "\n", 2, 106),  # the root mapping is level 1
-    ("E014", "s.yaml", LAUGHS, 6, 10),
+    ("E014", "s.yaml", LAUGHS, 5, 35),
     ("E101", "s.fsm", "gait g\nlegs FL FR RL RR\nmatrix {\n    T S S T\n    S T T\n}\n", 5, 5),
     ("E102", "s.fsm", "gait g\nlegs FL FR RL RR\nmatrix {\n    T S S T\n    S T X S\n}\n", 5, 9),
     ("E102", "s.yaml", "gait: g\nlegs: [FL, FR]\nmatrix:\n  - T S\n  - S 1\n", 5, 7),

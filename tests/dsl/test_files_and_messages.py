@@ -87,6 +87,17 @@ def test_included_binary_reflex_is_its_files_error(spec, diagnose):
     assert diag.code == "E015" and diag.file.endswith("r.fsm")
 
 
+def test_thousands_of_errors_print_the_first_ones_and_count_all(spec, capsys):
+    path = spec("gait g\nlegs FL FR\nmatrix {\n" + "    T X\n" * 3000 + "}\n")
+    assert main(["compile", "--check", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert main(["compile", "--check", "--format", "json", str(path)]) == 1
+    total = len(json.loads(capsys.readouterr().out))
+    assert total >= 3000  # one E102 per row at least
+    assert err.count(": error[") + err.count(": warning[") == 200
+    assert f"... and {total - 200} more" in err and f"{total} error(s)" in err
+
+
 # ---- messages that used to mislead ---------------------------------------------------------
 @pytest.mark.parametrize("line", [
     "durations extension 0.3", "durations extension = 0.3 retraction = 0.2", "durations $",
@@ -126,6 +137,17 @@ def test_a_bad_leg_list_has_no_knock_on_errors(diagnose, text, name, where):
     assert (errors[0].line, errors[0].column) == where
 
 
+def test_graph_shows_the_trigger_guards(spec, capsys):
+    spec("reflex X\non contact during extension before targets, airborne 0.05 s, dwell 2 steps,"
+         " within 0.03 rad\nstep 1 {\n    hold all\n    until targets_reached\n}\nresume retry\n",
+         "r.fsm")
+    gait = spec(GAIT + 'reflexes "r.fsm"\n')
+    for fmt in ("mermaid", "dot"):
+        assert main(["graph", "--format", fmt, str(gait)]) == 0
+        out = capsys.readouterr().out
+        assert "before targets, airborne 0.05 s, dwell 2 steps, within 0.03 rad" in out, out
+
+
 def test_graph_shows_a_step_count(spec, capsys):
     reflex = spec("reflex X\non contact during extension\nstep 1 {\n    hold all\n"
                   "    until steps 4\n}\nresume retry\n", "r.fsm")
@@ -159,6 +181,10 @@ GOOD_REFLEX = {"reflex": "X", "trigger": {"event": "contact", "state": "extensio
     {**GOOD_REFLEX, "steps": [{**GOOD_STEP, "exit": "steps", "steps": 0}]},
     {**GOOD_REFLEX, "steps": [{"actions": [{"do": "lift", "legs": "self", "by": -0.04}]}]},
     {**GOOD_REFLEX, "steps": [{"actions": [{"do": "bend", "legs": [], "by": 0.04}]}]},
+    *({**GOOD_REFLEX, "trigger": {"event": "contact", "state": "extension", **guard}} for guard in [
+        {"dwell": 0}, {"dwell": 1.5}, {"airborne": -0.05}, {"within": 0},
+        {"within": 0.02}, {"when": "any", "within": 0.02}]),  # within needs before/at targets
+    {**GOOD_REFLEX, "trigger": {"event": "no_contact", "state": "retraction", "airborne": 0.05}},
 ])
 def test_schema_flags_what_the_compiler_rejects(bad, tmp_path, diagnose):
     validator = jsonschema.Draft202012Validator(json_schema("any"))
