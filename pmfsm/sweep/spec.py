@@ -120,15 +120,16 @@ class Run:
 
 
 def grid(spec: SweepSpec) -> list[Run]:
-    """The cross product, in the order tasks, agents, overrides, seeds."""
+    """The cross product, seeds outermost (then tasks, agents, overrides), so that a sweep
+    stopped part-way leaves every cell with the same number of seeds, give or take one."""
     import itertools
 
     keys = sorted(spec.overrides)
     combos = [dict(zip(keys, values))
               for values in itertools.product(*(spec.overrides[k] for k in keys))]
     return [Run(agent, task, seed, combo)
-            for task in spec.tasks for agent in spec.agents for combo in combos
-            for seed in spec.seeds]
+            for seed in spec.seeds for task in spec.tasks for agent in spec.agents
+            for combo in combos]
 
 
 def split_alternatives(text: str) -> list[str]:

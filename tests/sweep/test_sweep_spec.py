@@ -74,3 +74,10 @@ def test_the_agents_a_sweep_accepts_are_the_trainers():
 
     (literal,) = typing.get_args(SweepSpec.model_fields["agents"].annotation)[:1]
     assert typing.get_args(literal) == AGENTS
+
+
+def test_grid_puts_seeds_outermost_so_a_stopped_sweep_fills_cells_evenly():
+    spec = load_spec(None, {"agents": ["pmtg", "pmfsm"], "tasks": ["train-stairs"], "seeds": "0-2"})
+    assert [r.name for r in grid(spec)][:4] == [
+        "train-stairs/pmtg/s0", "train-stairs/pmfsm/s0",
+        "train-stairs/pmtg/s1", "train-stairs/pmfsm/s1"]
