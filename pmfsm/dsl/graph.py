@@ -40,8 +40,12 @@ def reflex_edges(fsm: CompiledFSM, reflex: Reflex) -> list[tuple[str, str]]:
 
 
 def _trigger(reflex: Reflex) -> str:
-    when = "" if reflex.trigger.when == "any" else f" {reflex.trigger.when.replace('_', ' ')}"
-    return f"{reflex.trigger.event.replace('_', ' ')} in {reflex.trigger.state}{when}"
+    t = reflex.trigger
+    when = "" if t.when == "any" else f" {t.when.replace('_', ' ')}"
+    guards = [f"airborne {t.airborne:g} s"] if t.airborne else []  # only the non-default ones
+    guards += [f"dwell {t.dwell} steps"] if t.dwell != 1 else []
+    guards += [f"within {t.within:g} rad"] if t.within else []
+    return f"{t.event.replace('_', ' ')} in {t.state}{when}" + "".join(", " + g for g in guards)
 
 
 def mermaid(fsm: CompiledFSM) -> str:

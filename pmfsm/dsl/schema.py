@@ -127,6 +127,12 @@ TRIGGER = _obj(
     },
     required=("event", "state"),
 )
+TRIGGER["allOf"] = [  # airborne is for contact events; within for before/at targets
+    {"if": {"properties": {"event": {"const": "no_contact"}}, "required": ["event"]},
+     "then": {"properties": {"airborne": {"maximum": 0}}}},
+    {"if": {"anyOf": [{"not": {"required": ["when"]}}, {"properties": {"when": {"const": "any"}}}]},
+     "then": {"not": {"required": ["within"]}}},
+]
 REFLEX = _obj(
     {
         "reflex": {**_NAME, "description": "the reflex id, e.g. UR"},

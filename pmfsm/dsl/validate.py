@@ -300,6 +300,9 @@ def check_reflex(spec: ir.ReflexSpec, file: str, legs: list[str] | None = None,
     if t.airborne > 0 and t.event != "contact":
         out.emit("E010", "trigger airborne applies to contact events only", t.at("airborne"),
                  "a no_contact event is already airborne; use dwell to ask for persistence")
+    if t.within is not None and t.when == "any":
+        out.emit("E010", "trigger within applies to 'before targets' / 'at targets' only",
+                 t.at("within"), "add 'before targets' or 'at targets', or leave within out")
     if spec.code is not None and spec.code < 1:
         out.emit("E010", f"reflex code {spec.code} must be 1 or more", spec.at("code"),
                  "0 means 'no reflex active'")
