@@ -1,0 +1,128 @@
+"""The training loop: collect -> advantage + PPO update -> log -> checkpoint, batch after
+batch, until the frame budget is spent or a signal asks to stop.
+
+`TrainState` is what a checkpoint restores besides the weights: the frame and iteration
+counters and the wall-time split (seconds) into simulation (env stepping inside the
+collector), policy (actor forward passes inside the collector) and update (GAE + gradient
+steps).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import torch
+from tensordict.nn import TensorDictModuleBase
+
+from pmfsm import atomic
+from pmfsm.train.checkpoint import LATEST, save_checkpoint
+from pmfsm.train.progress import ProgressLog, batch_stats
+from pmfsm.train.run import Run
+from pmfsm.train.update import Learner, learning_rate, ppo_update
+
+TIMERS = ("sim_s", "policy_s", "update_s")
+
+
+@dataclass
+class TrainState:
+    frames: int = 0  # env steps collected, all robots together
+    iteration: int = 0  # batches collected
+    timers: dict[str, float] = field(default_factory=lambda: dict.fromkeys(TIMERS, 0.0))
+
+
+class TimedPolicy(TensorDictModuleBase):
+    """Wraps the actor so the collector's calls to it are timed (seconds in `.seconds`)."""
+
+    def __init__(self, policy):
+        super().__init__()
+        self.policy = policy
+        self.in_keys, self.out_keys = policy.in_keys, policy.out_keys
+        self.seconds = 0.0
+
+    def forward(self, td):
+        t0 = time.perf_counter()
+        out = self.policy(td)
+        self.seconds += time.perf_counter() - t0
+        return out
+
+
+def restore(learner: Learner, ckpt: dict) -> TrainState:
+    """Weights, optimiser, torch RNG and counters of a loaded checkpoint."""
+    learner.bundle.load_state_dict(ckpt["model"])
+    learner.optimizer.load_state_dict(ckpt["optimizer"])
+    torch.set_rng_state(ckpt["rng"]["torch"])
+    state = TrainState(ckpt["frames"], ckpt["iteration"])
+    state.timers.update(ckpt.get("timers", {}))
+    return state
+
+
+def checkpoint(run: Run, learner: Learner, state: TrainState, tag: str | None = None) -> None:
+    """`latest.pt`, or `ckpt-<tag>.pt` and a copy of it as `latest.pt`."""
+    payload = {
+        "agent": run.agent, "task": run.task, "config": run.cfg.model_dump(mode="json"),
+        "specs": run.specs, "frames": state.frames, "iteration": state.iteration,
+        "seed": run.seed, "obs_dim": run.obs_dim, "action_dim": run.action_dim,
+        "model": learner.bundle.state_dict(),  # the normaliser is in "model"
+        "optimizer": learner.optimizer.state_dict(),
+        "rng": {"torch": torch.get_rng_state()}, "timers": dict(state.timers),
+    }
+    saved = save_checkpoint(run.out / (f"ckpt-{tag}.pt" if tag else LATEST), payload)
+    if tag:  # serialised once, copied to latest
+        atomic.copy_file(saved, run.out / LATEST, fsync=True)
+
+
+def next_checkpoint(frames: int, every: int) -> int:
+    return (frames // every + 1) * every
+
+
+def collect(batches, timed: TimedPolicy):
+    """The next batch [N, T] (a multi-process one [P, n, T] flattened to robots), with the
+    seconds it took and the seconds of them spent in the policy; None when exhausted."""
+    t0, p0 = time.perf_counter(), timed.seconds
+    try:
+        batch = next(batches)
+    except StopIteration:
+        return None
+    return batch.reshape(-1, batch.shape[-1]), time.perf_counter() - t0, timed.seconds - p0
+
+
+def log_row(state: TrainState, stats: dict, losses: dict, lr: float, wall: float,
+            frames_run: int) -> dict:
+    return {"iteration": state.iteration, "frames": state.frames, "wall_s": round(wall, 3),
+            "fps": round(frames_run / max(wall, 1e-9), 1), **stats, **losses, "lr": lr,
+            **{k: round(v, 3) for k, v in state.timers.items()}}
+
+
+def train_loop(run: Run, learner: Learner, state: TrainState, collector, timed: TimedPolicy,
+               log: ProgressLog, stop) -> tuple[float, int]:
+    """Batches until the budget is spent or `stop.signum` is set, then `latest.pt`;
+    returns (wall seconds, frames collected) of this session."""
+    cfg = run.cfg
+    upcoming = next_checkpoint(state.frames, cfg.checkpoint_every)
+    t_start, frames_at_start = time.perf_counter(), state.frames
+    batches = iter(collector)
+    while state.frames < cfg.frames:
+        collected = collect(batches, timed)
+        if collected is None:
+            break
+        batch, t_collect, policy_s = collected
+        lr = learning_rate(cfg, state.frames)
+        state.frames += batch.numel()
+        state.iteration += 1
+        stats = batch_stats(batch, run.reward_terms)
+        t_update = time.perf_counter()
+        losses = ppo_update(learner, batch, cfg, lr)
+        collector.update_policy_weights_()
+        state.timers["sim_s"] += t_collect - policy_s
+        state.timers["policy_s"] += policy_s
+        state.timers["update_s"] += time.perf_counter() - t_update
+        wall = time.perf_counter() - t_start
+        log.write(log_row(state, stats, losses, lr, wall, state.frames - frames_at_start),
+                  batch.numel())
+        if state.frames >= upcoming:
+            checkpoint(run, learner, state, f"{state.frames:09d}")
+            upcoming = next_checkpoint(state.frames, cfg.checkpoint_every)
+        if stop.signum is not None:
+            break
+    checkpoint(run, learner, state)
+    return time.perf_counter() - t_start, state.frames - frames_at_start
