@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from pmfsm import assets
 from pmfsm.errors import UserError
@@ -105,9 +105,15 @@ class PushSpec(Strict):
             raise ValueError("count must be [min, max] with 0 <= min <= max")
         if self.window.min < 0 or self.duration.min <= 0:
             raise ValueError("push window must be >= 0 s and durations > 0 s")
-        if self.f_xy_min > self.f_xy_max or self.f_z_min > self.f_z_max:
-            raise ValueError("f_xy_min / f_z_min must not exceed f_xy_max / f_z_max")
         return self
+
+    @field_validator("f_xy_min", "f_z_min")
+    @classmethod
+    def _floor_below_max(cls, value: float, info: ValidationInfo) -> float:
+        top = info.field_name.replace("_min", "_max")  # declared above, so validated first
+        if top in info.data and value > info.data[top]:
+            raise ValueError(f"{info.field_name} {value:g} N exceeds {top} {info.data[top]:g} N")
+        return value
 
 
 class RewardSpec(Strict):
@@ -168,6 +174,17 @@ class TaskSpec(Strict):
                 f"1/{self.control_hz} s into whole substeps"
             )
         return self
+
+    @field_validator("metric")
+    @classmethod
+    def _stride_fits(cls, metric: MetricSpec, info: ValidationInfo) -> MetricSpec:
+        # a window shorter than a control step or longer than the episode would silently
+        # make the stride E_v the instantaneous one (pmfsm.train.metrics.EpisodeScore)
+        hz, seconds = info.data.get("control_hz"), info.data.get("episode_seconds")
+        if hz and seconds and not 1.0 / hz <= metric.stride_seconds <= seconds:
+            raise ValueError(f"stride_seconds {metric.stride_seconds:g} s must lie between "
+                             f"one control step ({1.0 / hz:g} s) and the episode ({seconds:g} s)")
+        return metric
 
     @model_validator(mode="after")
     def _leg_map_one_to_one(self) -> "TaskSpec":

@@ -83,3 +83,17 @@ def test_unknown_stock_name_and_missing_file(tmp_path):
         load_task("stairz")
     with pytest.raises(UserError, match="not found"):
         load_task(tmp_path / "none.yaml")
+
+
+def test_push_floor_above_its_max_points_at_the_floor():
+    text = GOOD + "pushes:\n  f_xy_max: 10\n  f_z_max: 20\n  f_xy_min: 12\n  f_z_min: 20\n"
+    problems, rendered = _problems(text)
+    assert problems == [(12, 13, "pushes.f_xy_min: f_xy_min 12 N exceeds f_xy_max 10 N")]
+    assert parse_task(text.replace("f_xy_min: 12", "f_xy_min: 10")).pushes.f_z_min == 20
+
+
+@pytest.mark.parametrize("seconds", ["0.001", "26"])  # under one 40 Hz step, over the episode
+def test_stride_window_must_fit_a_control_step_and_the_episode(seconds):
+    problems, _ = _problems(GOOD + f"metric: {{kind: velocity_error, stride_seconds: {seconds}}}\n")
+    assert problems[0][:2] == (9, 9) and "between one control step (0.025 s)" in problems[0][2]
+    assert parse_task(GOOD + "metric: {stride_seconds: 25}\n").metric.stride_seconds == 25
