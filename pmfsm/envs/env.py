@@ -19,7 +19,8 @@ forward_velocity (m/s, world +x, the course direction), target_velocity (m/s), d
 (m along +x since reset), fell (0/1), blowups (robot's count since construction), reflex
 (the active reflex's code, 0 for none). With reflexes, also ("info", "reflex_firings", ID)
 and ("info", "reflex_steps", ID) [N,1]: firings of reflex ID and control steps spent in it
-since the robot's reset.
+since the robot's reset. The reward's named terms are ("reward_terms", name) [N,1] float32,
+name in REWARD_TERMS (speed, torque, fall: signed, they sum to "reward").
 """
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from pmfsm.envs.agents import AgentSpec, build_prior
+from pmfsm.envs.rewards import REWARD_TERMS, reward_terms, total_reward
 from pmfsm.envs.scenario import Scenario
 from pmfsm.envs.task import TaskSpec
 
@@ -37,20 +39,8 @@ INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups
 ACTION_DIM = 11
 
 
-# The per-step arithmetic runs in numpy on the simulator's float64 arrays: on [N, <=12]
-# arrays a numpy op costs about 1 us against 3-5 us for a torch op, and the results become
-# tensors once, at the end (measured: 63 us against 219 us for the whole read-out, N = 64).
-def speed_reward(v_robot, v_target, v_max):
-    """The PMTG speed term: v_max * exp(-(v_R - v_T)^2 / (2 v_max^2)) (m/s, [N])."""
-    return v_max * np.exp(-((v_robot - v_target) ** 2) / (2.0 * v_max**2))
-
-
-def reward(v_robot, v_target, v_max, torque, fell, c_tau: float, fall_penalty: float):
-    """r = speed term - c_tau * ||tau||^2 - fall_penalty * [fell]; torque [N,12] N*m."""
-    return (speed_reward(v_robot, v_target, v_max) - c_tau * (torque * torque).sum(-1)
-            - fall_penalty * fell)
-
-
+# The per-step arithmetic runs in numpy on the simulator's float64 arrays (see
+# pmfsm.envs.rewards); the results become tensors once, at the end of the read-out.
 def body_z_axis(quat: np.ndarray) -> np.ndarray:
     """[N,3]: the body frame's z axis in world coordinates, from quaternions (w,x,y,z)."""
     w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
@@ -103,6 +93,8 @@ class A1Env(EnvBase):
             observation=Unbounded((n, self.agent.obs_dim), dtype=torch.float32, device=dev),
             info=Composite({**{k: Unbounded(col, dtype=torch.float32, device=dev)
                                for k in INFO_KEYS}, **self._reflex_specs()}, shape=(n,), device=dev),
+            reward_terms=Composite({k: Unbounded(col, dtype=torch.float32, device=dev)
+                                    for k in REWARD_TERMS}, shape=(n,), device=dev),
             shape=(n,), device=dev)
         self.action_spec = Bounded(-1.0, 1.0, (n, ACTION_DIM), dtype=torch.float32, device=dev)
         self.reward_spec = Unbounded(col, dtype=torch.float32, device=dev)
@@ -146,30 +138,55 @@ class A1Env(EnvBase):
         joint_pos = self._tensor(self.sim.joint_pos).reshape(self.num_envs, 4, 3)
         return {"contacts": torch.from_numpy(contacts).to(self.device), "joint_pos": joint_pos}
 
-    def _observe(self, v_target: torch.Tensor) -> dict[str, torch.Tensor]:
-        """Everything the step reports, from the simulator's current state (numpy, then
-        tensors once); also keeps the next step's prior inputs in `self._state`."""
-        task, sim, n = self.task, self.sim, self.num_envs
-        qpos, qvel = sim.qpos, sim.qvel  # live [N, nq], [N, nv] float64 views
-        contacts = sim.foot_contact  # [N, 4] bool
-        self._state = self._prior_inputs(contacts)
+    def _observe(self, v_target: torch.Tensor, contacts: np.ndarray | None = None
+                 ) -> dict[str, torch.Tensor]:
+        """What the step reports from the simulator's current state (numpy, then tensors
+        once): "observation", "reward" [N,1] and its "reward_terms", "fell" (termination),
+        and for "info" "v_fwd" and "distance". Reads only; contacts [N,4] bool (default:
+        the simulator's)."""
+        qpos, qvel = self.sim.qpos, self.sim.qvel  # live [N, nq], [N, nv] float64 views
+        contacts = self.sim.foot_contact if contacts is None else contacts
         z_axis = body_z_axis(qpos[:, 3:7])
         v_fwd = qvel[:, 0]  # m/s, world +x (the course direction)
         v_t = v_target.cpu().numpy()
+        fell = self._fallen(qpos, z_axis)
+        terms = self._reward_terms(v_fwd, v_t, fell)
+        return {"observation": self._observation(z_axis, v_fwd, v_t, contacts),
+                "reward": self._tensor(total_reward(terms))[:, None],
+                "reward_terms": {k: self._tensor(v)[:, None] for k, v in terms.items()},
+                "fell": torch.from_numpy(fell).to(self.device), "v_fwd": self._tensor(v_fwd),
+                "distance": self._tensor(qpos[:, 0]) - self._start_x}
+
+    def _fallen(self, qpos: np.ndarray, z_axis: np.ndarray) -> np.ndarray:
+        """[N] bool: trunk below the task's height over the ground, or tilted too far."""
+        fall = self.task.fall
         height = qpos[:, 2] - self._ground_height(qpos[:, 0])
-        fell = (height < task.fall.min_height) | (z_axis[:, 2] < task.max_tilt_cos)
-        r = reward(v_fwd, v_t, self.scenario.v_max.cpu().numpy(), sim.joint_torque, fell,
-                   task.reward.c_tau, task.reward.fall_penalty)
-        obs = np.empty((n, self.agent.obs_dim), dtype=np.float32)
-        obs[:, 0:3], obs[:, 3], obs[:, 4:7], obs[:, 7] = z_axis, v_fwd, qvel[:, 3:6], v_t
+        return (height < fall.min_height) | (z_axis[:, 2] < self.task.max_tilt_cos)
+
+    def _reward_terms(self, v_fwd, v_t, fell) -> dict[str, np.ndarray]:
+        rw = self.task.reward
+        return reward_terms(v_fwd, v_t, self.scenario.v_max.cpu().numpy(), self.sim.joint_torque,
+                            fell, rw.c_tau, rw.fall_penalty)
+
+    def _observation(self, z_axis, v_fwd, v_t, contacts) -> torch.Tensor:
+        """[N, D] float32: body z axis, forward and angular velocity, target velocity, then
+        the agent's features (contacts and/or the prior's)."""
+        obs = np.empty((self.num_envs, self.agent.obs_dim), dtype=np.float32)
+        obs[:, 0:3], obs[:, 3], obs[:, 4:7], obs[:, 7] = z_axis, v_fwd, self.sim.qvel[:, 3:6], v_t
         col = 8
         for name, width in self.agent.features:
             value = contacts if name == "contacts" else self._features[name].cpu().numpy()
             obs[:, col:col + width] = value
             col += width
-        return {"observation": self._tensor(obs), "reward": self._tensor(r)[:, None],
-                "fell": torch.from_numpy(fell).to(self.device), "v_fwd": self._tensor(v_fwd),
-                "distance": self._tensor(qpos[:, 0]) - self._start_x}
+        return self._tensor(obs)
+
+    def _read_out(self, v_target: torch.Tensor) -> dict[str, torch.Tensor]:
+        """`_observe` plus v_target, and the next step's prior inputs kept in `self._state`."""
+        contacts = self.sim.foot_contact  # [N, 4] bool
+        self._state = self._prior_inputs(contacts)
+        seen = self._observe(v_target, contacts)
+        seen["v_target"] = v_target
+        return seen
 
     def _initial_features(self, mask: torch.Tensor, old: dict) -> dict[str, torch.Tensor]:
         """The prior's observed features right after a reset (where mask), else `old`."""
@@ -209,8 +226,10 @@ class A1Env(EnvBase):
                 info[key] = TensorDict({r: table[:, i:i + 1].clone()
                                         for i, r in enumerate(self._reflex_ids)},
                                        batch_size=self.batch_size, device=self.device)
+        terms = TensorDict(seen["reward_terms"], batch_size=self.batch_size, device=self.device)
         return TensorDict({
             "observation": seen["observation"], "reward": seen["reward"], "info": info,
+            "reward_terms": terms,
             "terminated": terminated[:, None], "truncated": truncated[:, None],
             "done": (terminated | truncated)[:, None],
         }, batch_size=self.batch_size, device=self.device)
@@ -238,8 +257,7 @@ class A1Env(EnvBase):
         mask = mask.reshape(n).to(self.device)
         self._reset_robots(mask)
         v_target = self.scenario.target_velocity(self._steps * self.task.control_dt)
-        seen = self._observe(v_target)
-        seen["v_target"] = v_target
+        seen = self._read_out(v_target)
         seen["fell"] = seen["fell"] & ~mask
         out = self._pack(seen, torch.zeros(n, dtype=torch.bool, device=self.device),
                          torch.zeros(n, dtype=torch.bool, device=self.device))
@@ -270,9 +288,7 @@ class A1Env(EnvBase):
         if unstable.any():  # rare: reset only those robots so every output stays finite
             self._blowups += blown.to(torch.float32)
             self._reset_robots(blown)
-        v_target = self.scenario.target_velocity(self._steps * task.control_dt)
-        seen = self._observe(v_target)
-        seen["v_target"] = v_target
+        seen = self._read_out(self.scenario.target_velocity(self._steps * task.control_dt))
         terminated = seen["fell"] & ~blown
         truncated = (self._steps >= task.max_steps) | blown
         return self._pack(seen, terminated, truncated)

@@ -46,6 +46,8 @@ def test_smoke_run_writes_finite_losses_and_a_checkpoint(run_dir):
     for r in log:
         for key in ("loss_objective", "loss_critic", "reward_per_step"):
             assert math.isfinite(float(r[key])), (key, r[key])
+        terms = [float(r[f"reward/{name}"]) for name in ("speed", "torque", "fall")]
+        assert sum(terms) == pytest.approx(float(r["reward_per_step"]), abs=1e-5)
     ckpt = torch.load(run_dir / "latest.pt", weights_only=True)
     assert ckpt["frames"] == 512 and ckpt["agent"] == "pmfsm" and ckpt["task"] == "train-flat"
     # the spec files travel with the checkpoint as text
