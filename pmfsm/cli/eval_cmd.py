@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
                  video=args.video, plot_feet=args.plot_feet, json_path=args.json)
     s, n = r["summary"], r["num_episodes"]
     print(f"{r['agent']} ({r['train_task']}, {r['trained_frames']} frames) on {r['task']}, "
-          f"{n} episodes, scenario seed {r['scenario_seed']}:")
+          f"{n} episode{'s' if n != 1 else ''}, scenario seed {r['scenario_seed']}:")
     print(f"  {s['metric']} = {s['value']:.3f} {s['unit']}   falls {s['falls']}/{n}   "
           f"success {s['success_rate']:.0%}")
     print(f"  D {s['distance_mean']:.2f} m (capped {s['distance_capped_mean']:.2f} of "

@@ -3,9 +3,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from pmfsm.cli.argtypes import positive_int, seed
+from pmfsm.train.config import AGENTS  # light: pydantic only
 
 HELP = "push-robustness ladder: fall rate vs push impulse per agent, and the 50 % impulse"
 
@@ -14,6 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("checkpoints", type=Path, nargs="*", metavar="CHECKPOINT",
                         help="checkpoints; those of one agent are pooled into its curve")
     parser.add_argument("--untrained", action="append", default=[], metavar="AGENT",
+                        choices=AGENTS,
                         help="also run AGENT's prior with action 0 (no policy)")
     parser.add_argument("--reps", type=positive_int, default=6, help="robots per rung")
     parser.add_argument("--seed", type=seed, default=0,
@@ -31,6 +34,12 @@ def run(args: argparse.Namespace) -> int:
     for path in args.checkpoints:
         if not path.is_file():
             raise UsageError(f"no checkpoint at {path}")
+    unique: dict[Path, Path] = {}  # resolved -> the first spelling given
+    for path in args.checkpoints:
+        unique.setdefault(path.resolve(), path)
+    if len(unique) < len(args.checkpoints):  # pooled twice, one run would count double
+        print("note: a checkpoint given twice is used once", file=sys.stderr)
+        args.checkpoints = list(unique.values())
     if args.json:
         check_output_file(args.json, "--json", (".json",))
     if args.plot:

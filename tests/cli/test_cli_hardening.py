@@ -43,9 +43,10 @@ BAD_FLAGS = [
     ["demo", "--seed", "99999999999999999999999"],
     ["bench", "--nthread", "0"], ["bench", "--nthread", "-1"], ["bench", "--steps", "0"],
     ["bench", "--num-envs", "16", "0"],
-    ["table", "--episodes", "0"], ["table", "--frames", "-5"], ["table", "--seed", "1.5"],
+    ["table", "--episodes", "0"], ["table", "--reps", "0"], ["table", "--reference", "nosuch"],
     ["eval", "CKPT", "--task", "vel", "--episodes", "0"],
     ["eval", "CKPT", "--task", "vel", "--seed", str(2**70)],
+    ["robustness", "CKPT", "--untrained", "nosuch"], ["robustness", "CKPT", "--reps", "0"],
 ]
 
 
@@ -80,6 +81,20 @@ def test_eval_outputs_are_checked_before_the_evaluation(flag, name, message, any
     err = capsys.readouterr().err
     assert code == 2 and message in err and flag in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_robustness_pools_a_checkpoint_given_twice_once(any_file, tmp_path, monkeypatch, capsys):
+    from pmfsm.train import robustness_report
+
+    seen = []
+    monkeypatch.setattr(robustness_report, "measure", lambda ckpts, *a: seen.extend(ckpts) or {})
+    monkeypatch.setattr(robustness_report, "print_report", lambda result: None)
+    other = tmp_path / "other.pt"
+    other.write_bytes(b"x")
+    monkeypatch.chdir(tmp_path)
+    assert run_main(["robustness", any_file, "other.pt", "./some.pt", other]) == 0
+    assert seen == [any_file, Path("other.pt")]
+    assert "given twice is used once" in capsys.readouterr().err
 
 
 def test_train_out_and_table_results_must_be_folders(tmp_path, capsys):
