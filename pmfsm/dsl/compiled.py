@@ -2,7 +2,8 @@
 
 This module is the contract between `pmfsm.dsl` (which builds it) and `pmfsm.runtime`
 (which runs it). It imports neither torch nor lark; it round-trips through JSON
-(`to_dict` / `from_dict`, `to_json` / `from_json`).
+(`to_dict` / `from_dict`, `to_json` / `from_json`); `from_dict` validates the data once
+(pmfsm.dsl.decode), so the runtime trusts what it is given.
 
 Conventions
 -----------
@@ -178,68 +179,11 @@ class CompiledFSM:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "CompiledFSM":
-        if data.get("version", FORMAT_VERSION) != FORMAT_VERSION:
-            raise ValueError(
-                f"compiled FSM format version {data.get('version')} is not {FORMAT_VERSION}"
-            )
-        states = tuple(
-            State(
-                name=s["name"],
-                row=int(s["row"]),
-                phases=dict(s["phases"]),
-                exit=s["exit"],
-                next=s["next"],
-                swing_legs=tuple(s["swing_legs"]),
-            )
-            for s in data["states"]
-        )
-        poses = {
-            leg: {sub: Pose(**pose) for sub, pose in by_sub.items()}
-            for leg, by_sub in data["poses"].items()
-        }
-        reflexes = tuple(
-            Reflex(
-                id=r["id"],
-                code=int(r["code"]),
-                trigger=Trigger(**r["trigger"]),
-                steps=tuple(
-                    ReflexStep(
-                        actions=tuple(
-                            Action(
-                                kind=a["kind"],
-                                selector=Selector(
-                                    kind=a["selector"]["kind"],
-                                    legs=tuple(a["selector"].get("legs", ())),
-                                ),
-                                amount=float(a.get("amount", 0.0)),
-                            )
-                            for a in step["actions"]
-                        ),
-                        exit=step["exit"],
-                        steps=int(step.get("steps", 0)),
-                    )
-                    for step in r["steps"]
-                ),
-                resume=r["resume"],
-            )
-            for r in data.get("reflexes", ())
-        )
-        return cls(
-            gait=data["gait"],
-            legs=tuple(data["legs"]),
-            start=data["start"],
-            states=states,
-            durations=dict(data["durations"]),
-            modulation={k: Range(**v) for k, v in data["modulation"].items()},
-            feedback_scale=float(data["feedback_scale"]),
-            poses=poses,
-            tolerance=float(data["tolerance"]),
-            timeout=float(data["timeout"]),
-            groups={k: tuple(v) for k, v in data.get("groups", {}).items()},
-            reflexes=reflexes,
-            source=data.get("source", ""),
-            version=int(data.get("version", FORMAT_VERSION)),
-        )
+        """Decode and validate (pmfsm.dsl.decode): a `CompiledFSMError` (a UserError)
+        names every bad field or inconsistency."""
+        from pmfsm.dsl.decode import decode
+
+        return decode(data)
 
     @classmethod
     def from_json(cls, text: str) -> "CompiledFSM":

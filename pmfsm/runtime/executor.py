@@ -25,6 +25,7 @@ from __future__ import annotations
 import torch
 
 from pmfsm.dsl.compiled import SUB_STATE_CODE, SUB_STATES, CompiledFSM
+from pmfsm.dsl.decode import check_consistent
 from pmfsm.errors import UserError
 from pmfsm.runtime.interpolation import gain, ideal_cycle_steps, inverse_steps
 from pmfsm.runtime.kinematics import LegKinematics
@@ -45,21 +46,7 @@ def _check(compiled: CompiledFSM, kinematics: LegKinematics, num_envs: int, dt: 
         )
     if num_envs < 1 or dt <= 0:
         raise ValueError(f"need num_envs >= 1 and dt > 0, got {num_envs}, {dt}")
-    if compiled.tolerance <= 0 or compiled.timeout <= 0:
-        raise UserError(f"{where}: tolerance and timeout must be positive")
-    if not compiled.states:
-        raise UserError(f"{where}: the gait has no states")
-    names = [s.name for s in compiled.states]
-    for name in [compiled.start] + [s.next for s in compiled.states]:
-        if name not in names:
-            raise UserError(f"{where}: state {name!r} is referenced but not defined")
-    for state in compiled.states:
-        missing = set(compiled.legs) - set(state.phases)
-        if missing:
-            raise UserError(f"{where}: state {state.name} gives no phase for {sorted(missing)}")
-    for sub in SUB_STATES:
-        if compiled.durations.get(sub, 0) <= 0:
-            raise UserError(f"{where}: the duration of {sub} must be positive")
+    check_consistent(compiled)  # the one check of a CompiledFSM's consistency (pmfsm.dsl.decode)
 
 
 class FSMExecutor:

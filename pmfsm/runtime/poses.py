@@ -18,7 +18,6 @@ from __future__ import annotations
 import torch
 
 from pmfsm.dsl.compiled import SUB_STATES, CompiledFSM
-from pmfsm.errors import UserError
 from pmfsm.runtime.expr import ExprBank
 from pmfsm.runtime.kinematics import HIP, KNEE, LegKinematics
 
@@ -31,17 +30,10 @@ class PoseTable:
         l1, l2 = self.kin.thigh, self.kin.calf
         hips, seconds, is_lift = [], [], []
         for leg, leg_depth in zip(legs, depth):
-            by_sub = compiled.poses.get(leg, {})
+            by_sub = compiled.poses[leg]  # complete: pmfsm.dsl.decode.check_consistent
             row = []
             for sub in SUB_STATES:
-                pose = by_sub.get(sub)
-                where = compiled.source or compiled.gait
-                if pose is None:
-                    raise UserError(f"{where}: leg {leg} has no {sub} pose")
-                if (pose.knee is None) == (pose.lift is None):
-                    raise UserError(
-                        f"{where}: the {sub} pose of leg {leg} must set exactly one of knee and lift"
-                    )
+                pose = by_sub[sub]
                 hips.append(pose.hip)
                 if pose.lift is not None:  # -z/l2 = (H_nom - lift)/l2
                     seconds.append(["div", ["sub", ["num", leg_depth], pose.lift], ["num", l2]])

@@ -117,8 +117,6 @@ class ReflexTables:
         exit_free[0, ..., 2] = False  # no reflex: nothing to exit
         hold_start = torch.zeros(Q, F, L, L, dtype=torch.bool)
         for r, reflex in enumerate(reflexes):
-            if not reflex.steps:
-                raise ValueError(f"reflex {reflex.id!r} has no steps")
             for s, step in enumerate(reflex.steps):
                 q = 1 + r * S + s
                 last = s == len(reflex.steps) - 1

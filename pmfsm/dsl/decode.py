@@ -1,0 +1,105 @@
+"""The DSL -> runtime boundary: a compiled FSM's JSON data decoded into a `CompiledFSM`,
+validated once, so the runtime can trust what it runs.
+
+Two layers: the types (pydantic's `TypeAdapter` over the dataclasses of
+pmfsm.dsl.compiled: every `Literal` field, missing fields, wrong types), then the
+consistency of the FSM (`consistency_problems`: states referenced and defined, a phase and
+a pose per leg, positive durations, tolerance and timeout, reflexes with steps). The adapter
+is built on first use (it costs ~100 ms), so `pmfsm compile --check` never pays for it.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any
+
+from pmfsm.errors import UserError
+
+if TYPE_CHECKING:
+    from pmfsm.dsl.compiled import CompiledFSM
+
+MAX_LISTED = 5  # problems listed in one message
+
+
+class CompiledFSMError(UserError):
+    """A compiled FSM (JSON data) that is not one pmfsm can run."""
+
+
+@lru_cache(maxsize=1)
+def _adapter():
+    from pydantic import TypeAdapter
+
+    from pmfsm.dsl.compiled import CompiledFSM
+
+    return TypeAdapter(CompiledFSM)
+
+
+def _where(loc) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def decode(data: Any, source: str = "") -> "CompiledFSM":
+    """`CompiledFSM` from JSON data; CompiledFSMError naming each bad field."""
+    from pydantic import ValidationError
+
+    from pmfsm.dsl.compiled import FORMAT_VERSION
+
+    name = source or (data.get("source") or data.get("gait") if isinstance(data, dict) else "")
+    name = name if isinstance(name, str) and name else "compiled FSM"
+    if not isinstance(data, dict):
+        raise CompiledFSMError(f"{name}: a compiled FSM is a JSON object, not {type(data).__name__}")
+    if data.get("version", FORMAT_VERSION) != FORMAT_VERSION:
+        raise CompiledFSMError(f"{name}: compiled FSM format version {data.get('version')!r:.20} "
+                               f"is not {FORMAT_VERSION}", hint="recompile it with `pmfsm compile`")
+    try:
+        fsm = _adapter().validate_python(data)
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        lines = [f"  {_where(e['loc'])}: {e['msg']}" for e in errors[:MAX_LISTED]]
+        more = f"\n  ... and {len(errors) - MAX_LISTED} more" if len(errors) > MAX_LISTED else ""
+        raise CompiledFSMError(f"{name}: not a valid compiled FSM ({len(errors)} problem(s)):\n"
+                               + "\n".join(lines) + more,
+                               hint="recompile it with `pmfsm compile`") from None
+    check_consistent(fsm)
+    return fsm
+
+
+def consistency_problems(fsm: "CompiledFSM") -> list[str]:
+    """What makes a well-typed CompiledFSM unrunnable (empty if nothing)."""
+    from pmfsm.dsl.compiled import SUB_STATES
+
+    problems = []
+    if fsm.tolerance <= 0 or fsm.timeout <= 0:
+        problems.append("tolerance and timeout must be positive")
+    if not fsm.states:
+        problems.append("the gait has no states")
+    names = [s.name for s in fsm.states]
+    for name in [fsm.start] + [s.next for s in fsm.states]:
+        if name not in names:
+            problems.append(f"state {name!r} is referenced but not defined")
+    for state in fsm.states:
+        missing = set(fsm.legs) - set(state.phases)
+        if missing:
+            problems.append(f"state {state.name} gives no phase for {sorted(missing)}")
+    for sub in SUB_STATES:
+        if fsm.durations.get(sub, 0) <= 0:
+            problems.append(f"the duration of {sub} must be positive")
+    for leg in fsm.legs:
+        for sub in SUB_STATES:
+            pose = fsm.poses.get(leg, {}).get(sub)
+            if pose is None:
+                problems.append(f"leg {leg} has no {sub} pose")
+            elif (pose.knee is None) == (pose.lift is None):
+                problems.append(f"the {sub} pose of leg {leg} must set exactly one of knee and lift")
+    problems += [f"reflex {r.id!r} has no steps" for r in fsm.reflexes if not r.steps]
+    return problems
+
+
+def check_consistent(fsm: "CompiledFSM") -> None:
+    problems = consistency_problems(fsm)
+    if problems:
+        where = fsm.source or fsm.gait
+        raise CompiledFSMError(f"{where}: {problems[0]}" + "".join(
+            f"\n{where}: {p}" for p in problems[1:MAX_LISTED]))
