@@ -77,15 +77,6 @@ def test_fsm_and_yaml_twins_compile_to_identical_tables(fsm_name, yaml_name):
     assert da == db
 
 
-def test_trot_with_reflexes_is_the_stock_trot_plus_ur_and_dr():
-    # gaits/trot_reflexes.fsm repeats trot.fsm's numbers; this keeps the two from drifting.
-    a = compile_file(REPO / "gaits/trot_reflexes.fsm").to_dict()
-    b = compile_file(REPO / "gaits/trot.fsm", reflexes=[REPO / "reflexes/upstairs.fsm",
-                                                        REPO / "reflexes/downstairs.fsm"]).to_dict()
-    a.pop("source"), b.pop("source")
-    assert a == b
-
-
 def test_twins_have_the_same_ir():
     a, _ = load_spec(REPO / "gaits/trot.fsm")
     b, _ = load_spec(REPO / "gaits/trot.yaml")
@@ -195,7 +186,8 @@ def test_group_selector_resolves_to_legs_in_leg_order(spec):
 
 
 def test_json_round_trip_has_the_contract_keys(tmp_path):
-    fsm = compile_file(REPO / "gaits/trot_reflexes.fsm")
+    fsm = compile_file(REPO / "gaits/trot.fsm", reflexes=[REPO / "reflexes/upstairs.fsm",
+                                                          REPO / "reflexes/downstairs.fsm"])
     data = json.loads(fsm.to_json())
     assert {"legs", "start", "states", "reflexes"} <= set(data)
     assert set(data["states"][0]) >= {"name", "phases", "exit", "next"}

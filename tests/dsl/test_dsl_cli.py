@@ -98,7 +98,8 @@ def test_console_script_end_to_end(spec):
 
 
 def test_graph_mermaid_and_dot(capsys):
-    assert main(["graph", str(REPO / "gaits/trot_reflexes.fsm")]) == 0
+    assert main(["graph", str(REPO / "gaits/trot.fsm"), "--reflex", "upstairs",
+                 "--reflex", "downstairs"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("stateDiagram-v2")
     assert "s_0_extension --> s_0_retraction: targets_reached" in out

@@ -135,7 +135,7 @@ def test_stock_upstairs_reflex_lifts_the_collided_leg_and_retries():
 
 
 def test_stock_downstairs_reflex_extends_the_dangling_leg_then_goes_on():
-    ex = make(GAITS / "trot_reflexes.fsm")
+    ex = make(GAITS / "trot.fsm", UR_DR)
     poses = ex.compiled.poses["FL"]
     extend, lower = amount(ex.compiled, 2, 0, "extend"), amount(ex.compiled, 2, 0, "lower_torso")
     ext = stock_ext(poses)
