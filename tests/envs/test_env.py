@@ -58,7 +58,7 @@ def test_same_seed_same_rollout():
     assert torch.equal(a, b)
     assert torch.equal(env_a.scenario.push_force, env_b.scenario.push_force)
     c, env_c = _run(seed=6)
-    assert not torch.equal(env_a.scenario.v_max, env_c.scenario.v_max)
+    assert not torch.equal(env_a.scenario.t_hold, env_c.scenario.t_hold)
     assert not torch.equal(a, c)
 
 

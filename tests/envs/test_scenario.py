@@ -80,11 +80,11 @@ def test_partial_sample_and_determinism():
     a.sample(torch.ones(8, dtype=torch.bool), ga)
     b.sample(torch.ones(8, dtype=torch.bool), gb)
     assert torch.equal(a.push_force, b.push_force) and torch.equal(a.v_max, b.v_max)
-    before = a.v_max.clone()
+    before = a.t_hold.clone()  # (v_max is fixed at 0.6 m/s in per; the hold time is drawn)
     mask = torch.tensor([True, False] * 4)
     a.sample(mask, ga)
-    assert torch.equal(a.v_max[~mask], before[~mask])
-    assert not torch.equal(a.v_max[mask], before[mask])
+    assert torch.equal(a.t_hold[~mask], before[~mask])
+    assert not torch.equal(a.t_hold[mask], before[mask])
 
 
 def test_dropped_steps_rate():
