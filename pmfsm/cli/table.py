@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     check_output_dir(args.results, "--results")
     from pmfsm.train.table import aggregate, cell_values, evaluate_runs, find_runs
-    from pmfsm.train.table import ladder_fall_rates, rates_from
+    from pmfsm.train.table import DAMAGED_LADDER, ladder_fall_rates, rates_from, read_json
     from pmfsm.train.table_render import plot_curves, render
 
     runs = find_runs(args.sweep)
@@ -59,8 +59,9 @@ def run(args: argparse.Namespace) -> int:
     if args.robustness:
         rates = ladder_fall_rates(runs, args.reps, args.results)
     else:
-        rates = rates_from(json.loads(ladder_json.read_text())) if ladder_json.is_file() else None
-    ladder = json.loads(ladder_json.read_text()) if ladder_json.is_file() else None
+        stored = ladder_json.is_file()
+        rates = rates_from(read_json(ladder_json, DAMAGED_LADDER)) if stored else None
+    ladder = read_json(ladder_json, DAMAGED_LADDER) if ladder_json.is_file() else None
     agg = aggregate(cell_values(runs), rates)
     command = "pmfsm " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["table"] else "pmfsm table"
     text = render(agg, args.episodes, str(args.sweep), command, ladder)

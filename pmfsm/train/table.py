@@ -27,17 +27,50 @@ LABEL = {"pmtg": "PMTG", "pmtg-contact": "PMTG-contact", "pmfsm": "PM-FSM",
          "pmfsm-reflex": "PM-FSM-reflex"}
 
 
+# the keys of an eval JSON's summary that the table reads
+SUMMARY_KEYS = ("metric", "value", "falls", "success_rate", "distance_mean", "velocity_error_mean")
+# hints for a damaged file
+DAMAGED_RUN = "the run folder is damaged: move it aside, or rerun the sweep to redo that run"
+DAMAGED_EVAL = "delete it (or run pmfsm table --reevaluate) to evaluate that checkpoint again"
+DAMAGED_LADDER = "delete it, or run pmfsm table --robustness to measure the ladder again"
+
+
+def read_json(path: Path, hint: str) -> dict:
+    """A JSON object from `path`; a UserError naming the file if it is not one."""
+    from pmfsm.errors import UserError
+
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise UserError(f"{path}: not a readable JSON file ({exc})", hint=hint) from None
+    if not isinstance(data, dict):
+        raise UserError(f"{path}: not a JSON object", hint=hint)
+    return data
+
+
+def eval_summary(path: Path) -> dict:
+    """The `summary` of an eval JSON, with the keys the table reads (else a UserError)."""
+    from pmfsm.errors import UserError
+
+    summary = read_json(path, DAMAGED_EVAL).get("summary")
+    missing = [k for k in SUMMARY_KEYS if not isinstance(summary, dict) or k not in summary]
+    if missing:
+        raise UserError(f"{path}: an eval JSON without summary.{', summary.'.join(missing)}",
+                        hint=DAMAGED_EVAL)
+    return summary
+
+
 def find_runs(sweep: Path) -> list[dict]:
     """Every trained run of the sweep folder: agent, train task, seed, folder."""
     runs = []
     for params in sorted(sweep.glob("*/*/s*/params.json")):
         folder = params.parent
-        p = json.loads(params.read_text())
+        p = read_json(params, DAMAGED_RUN)
         if p.get("agent") not in AGENTS or p.get("train_task") not in TESTS:
             continue
         if not (folder / "latest.pt").is_file() or not (folder / "summary.json").is_file():
             continue  # still training (summary.json is written when a run ends)
-        summary = json.loads((folder / "summary.json").read_text())
+        summary = read_json(folder / "summary.json", DAMAGED_RUN)
         if summary.get("frames", 0) < p.get("frames", 0):
             continue
         runs.append({"agent": p["agent"], "train_task": p["train_task"], "seed": p["seed"],
@@ -67,7 +100,7 @@ def cell_values(runs) -> dict:
         for test in TESTS[r["train_task"]]:
             path = r["folder"] / "eval" / f"{test}.json"
             if path.is_file():
-                s = json.loads(path.read_text())["summary"]
+                s = eval_summary(path)
                 cells.setdefault((test, r["agent"]), []).append({**s, "seed": r["seed"]})
     return cells
 

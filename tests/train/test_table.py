@@ -56,3 +56,27 @@ def test_markdown_shows_every_agent_and_the_papers_values(tmp_path):
     assert "6.00 [" in row and "(n=3, falls 1.0, success 50%) | 5.34" in row
     assert "| str | PM-FSM-reflex | PMTG | 1.00 |" in text
     assert "— | 0.064" in row  # no VEL runs in this sweep
+
+
+@pytest.mark.parametrize("damage", ['{"summary": {"value": 1', '{"summary": {"value": 1}}', "[]"])
+def test_a_damaged_eval_json_is_an_error_naming_the_file(tmp_path, damage):
+    from pmfsm.errors import UserError
+
+    runs = _sweep(tmp_path)
+    bad = tmp_path / "train-stairs" / "pmfsm" / "s1" / "eval" / "str.json"
+    bad.write_text(damage)
+    with pytest.raises(UserError) as info:
+        cell_values(runs)
+    assert str(bad) in str(info.value) and "--reevaluate" in info.value.hint
+
+
+def test_a_half_written_run_is_skipped_and_a_damaged_one_named(tmp_path):
+    from pmfsm.errors import UserError
+
+    assert len(_sweep(tmp_path)) == 12
+    (tmp_path / "train-stairs" / "pmfsm" / "s0" / "summary.json").unlink()  # still training
+    assert len(find_runs(tmp_path)) == 11
+    params = tmp_path / "train-stairs" / "pmfsm" / "s1" / "params.json"
+    params.write_text('{"agent": "pmfsm", ')
+    with pytest.raises(UserError, match="params.json: not a readable JSON file"):
+        find_runs(tmp_path)
