@@ -42,6 +42,9 @@ def run(args: argparse.Namespace) -> int:
     spec = load_spec(args.file, flags)
     if spec.out is None:
         raise UsageError("no output folder", hint="give --out DIR (or `out:` in the sweep file)")
+    from pmfsm.cli.paths import check_output_dir
+
+    check_output_dir(spec.out, "--out")  # a file there: a usage error before any run starts
     from pmfsm.train.specs import check_task_name
 
     for task in spec.tasks:

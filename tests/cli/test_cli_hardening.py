@@ -104,6 +104,9 @@ def test_train_out_and_table_results_must_be_folders(tmp_path, capsys):
     assert "--out" in capsys.readouterr().err
     assert run_main(["table", "--results", afile]) == 2
     assert "--results" in capsys.readouterr().err and afile.read_text() == "x"
+    assert run_main(["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--seeds", "0",
+                     "--out", afile]) == 2
+    assert "--out" in capsys.readouterr().err and afile.read_text() == "x"
 
 
 def test_output_path_checker_for_other_commands(tmp_path):
