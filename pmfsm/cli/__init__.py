@@ -52,7 +52,8 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         if only is not None and name != only:
             continue
         module = importlib.import_module(f"pmfsm.cli.{module_name}")
-        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        # help= is %-formatted by argparse (a "50 % impulse" broke `pmfsm --help`), description not
+        p = sub.add_parser(name, help=module.HELP.replace("%", "%%"), description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)
     return parser

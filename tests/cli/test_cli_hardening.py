@@ -240,3 +240,10 @@ def test_the_stop_flag_checkpoints_only_once_armed():
     assert stop.signum == signal.SIGINT
     with pytest.raises(Interrupted):  # a second signal: stop now
         stop(signal.SIGINT, None)
+
+
+def test_top_level_help_lists_every_subcommand(capsys):
+    assert run_main(["--help"]) == 0  # argparse %-formats each help line ("50 % impulse")
+    out = capsys.readouterr().out
+    assert all(f"\n    {name}" in out for name in cli.SUBCOMMANDS), out
+    assert "50 % impulse" in out and "95 % CI" in out
