@@ -114,6 +114,7 @@ def write_atomic(path: Path, text: str) -> None:
 def describe(fsm) -> str:
     """The compiled table, readably."""
     from pmfsm.dsl.expr import to_text
+    from pmfsm.dsl.graph import trigger_text
 
     width = max(len(s.name) for s in fsm.states) + 2
     cols = [max(len(leg), len("retraction")) + 2 for leg in fsm.legs]
@@ -146,14 +147,14 @@ def describe(fsm) -> str:
     if fsm.reflexes:
         lines.append("reflexes")
     for r in fsm.reflexes:
-        t = r.trigger
-        lines.append(f"  {r.id} (code {r.code}): on {t.event} during {t.state} {t.when}; "
-                     f"resume {r.resume}")
+        lines.append(f"  {r.id} (code {r.code}): on {trigger_text(r)}; resume {r.resume}")
         for i, step in enumerate(r.steps, start=1):
             acts = ", ".join(
                 f"{a.kind} {a.selector.kind if a.selector.kind != 'legs' else ' '.join(a.selector.legs)}"
                 + (f" by {a.amount:g}" if a.amount else "") for a in step.actions)
+            timeout = (f"timeout {step.steps} steps" if step.steps  # 0: the default
+                       else "timeout: the frozen state's ideal duration")
             limit = f"after {step.steps} steps" if step.exit == "steps" else \
-                f"until {step.exit} (timeout {step.steps} steps)"
+                f"until {step.exit} ({timeout})"
             lines.append(f"    step {i}: {acts}; {limit}")
     return "\n".join(lines)

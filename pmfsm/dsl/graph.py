@@ -39,7 +39,8 @@ def reflex_edges(fsm: CompiledFSM, reflex: Reflex) -> list[tuple[str, str]]:
     return edges
 
 
-def _trigger(reflex: Reflex) -> str:
+def trigger_text(reflex: Reflex) -> str:
+    """`contact in extension before targets, airborne 0.05 s, dwell 2 steps`."""
     t = reflex.trigger
     when = "" if t.when == "any" else f" {t.when.replace('_', ' ')}"
     guards = [f"airborne {t.airborne:g} s"] if t.airborne else []  # only the non-default ones
@@ -61,7 +62,7 @@ def mermaid(fsm: CompiledFSM) -> str:
         steps = "<br/>".join(_steps(reflex))
         lines.append(f'    state "reflex {reflex.id} (code {reflex.code})<br/>{steps}" as {node}')
         for source, target in reflex_edges(fsm, reflex):
-            lines.append(f"    {ident(source)} --> {node}: {_trigger(reflex)}")
+            lines.append(f"    {ident(source)} --> {node}: {trigger_text(reflex)}")
             lines.append(f"    {node} --> {ident(target)}: {reflex.resume}")
     return "\n".join(lines) + "\n"
 
@@ -79,7 +80,8 @@ def dot(fsm: CompiledFSM) -> str:
         label = (chr(92) + "n").join([f"reflex {reflex.id} (code {reflex.code})", *_steps(reflex)])
         lines.append(f"    {q(node)} [shape=octagon, label={q(label)}];")
         for source, target in reflex_edges(fsm, reflex):
-            lines.append(f"    {q(source)} -> {q(node)} [style=dashed, label={q(_trigger(reflex))}];")
+            trigger = q(trigger_text(reflex))
+            lines.append(f"    {q(source)} -> {q(node)} [style=dashed, label={trigger}];")
             lines.append(f"    {q(node)} -> {q(target)} [style=dashed, label={q(reflex.resume)}];")
     lines.append("}")
     return "\n".join(lines) + "\n"

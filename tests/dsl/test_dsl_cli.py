@@ -60,6 +60,17 @@ def test_output_writes_json_and_nothing_on_error(spec, tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []
 
 
+def test_table_shows_reflex_guards_and_the_default_step_timeout(spec, capsys):
+    reflex = spec("reflex X\non contact during extension before targets, dwell 2 steps\n"
+                  "step {\n    hold all\n    until targets_reached\n}\nstep {\n    hold all\n"
+                  "    until contact timeout 7\n}\nresume retry\n", "r.fsm")
+    assert main(["compile", TROT, "--reflex", str(reflex)]) == 0
+    out = capsys.readouterr().out
+    assert "on contact in extension before targets, dwell 2 steps; resume retry" in out
+    assert "until targets_reached (timeout: the frozen state's ideal duration)" in out
+    assert "until contact (timeout 7 steps)" in out and "timeout 0" not in out
+
+
 def test_table_printed_without_output(capsys):
     assert main(["compile", TROT]) == 0
     out = capsys.readouterr().out
