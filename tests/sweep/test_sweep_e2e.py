@@ -15,7 +15,7 @@ import torch
 
 REPO = Path(__file__).resolve().parents[2]
 FRAMES = 2048  # 16 batches of 4 robots x 32 steps (configs/smoke.yaml)
-RUNS = ["train-flat/pmfsm/s0", "train-flat/pmfsm/s1", "train-flat/pmtg/s0", "train-flat/pmtg/s1"]
+RUNS = ["train-flat/pmfsm/s0", "train-flat/pmtg/s0", "train-flat/pmfsm/s1", "train-flat/pmtg/s1"]  # seeds outermost
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +69,7 @@ def test_ctrl_c_checkpoints_the_running_training_and_exits_130(interrupted, swee
     assert f"[       done] {RUNS[0]}" in text
     assert "stopping: running trainings checkpoint" in text
     assert f"[interrupted] {RUNS[1]}" in text, text
-    assert "[   training] train-flat/pmtg" not in text
+    assert all(f"[   training] {name}" not in text for name in RUNS[2:])
     ckpt = torch.load(out / RUNS[1] / "latest.pt", weights_only=True)  # whole, loadable
     assert ckpt["frames"] == frames
     agg = json.loads((out / "aggregate.json").read_text())
