@@ -90,5 +90,8 @@ def render_markdown(agg: dict, reference: str = REFERENCE) -> str:
         lines += ["No run has finished yet.", ""]
     ref = reference if any(c["agent"] == reference for c in cells) else (
         cells[0]["agent"] if cells else reference)
-    lines += _improvement_lines(agg, ref)
+    improvement = _improvement_lines(agg, ref)
+    if improvement and ref != reference:  # say so, rather than switch silently
+        improvement[3:3] = [f"({reference} has no finished run; shown for {ref}.)", ""]
+    lines += improvement
     return "\n".join(lines) + "\n"

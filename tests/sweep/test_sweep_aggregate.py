@@ -9,6 +9,7 @@ import torch
 from torchrl.collectors import bootstrap_estimate
 
 from pmfsm.sweep import aggregate
+from pmfsm.sweep.render import render_markdown
 from pmfsm.sweep.runs import eval_json, plan
 from pmfsm.sweep.spec import grid, load_spec
 
@@ -81,4 +82,7 @@ def test_aggregate_cells_and_markdown(tmp_path):
                         "--aggregate"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout == md
+    assert "no finished run" not in md
+    md = render_markdown(agg, reference="pmfsm")  # not in this sweep: the first agent's, said so
+    assert "(pmfsm has no finished run; shown for pmfsm-reflex.)" in md
     assert not list(tmp_path.glob(".*tmp*"))  # atomic writes leave no temporary file
