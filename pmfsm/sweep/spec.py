@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator
 
+from pmfsm.cli.argtypes import SEED_MAX
 from pmfsm.dsl.diagnostics import did_you_mean
 from pmfsm.errors import UsageError
 from pmfsm.train.config import AGENTS, PPOConfig
@@ -35,20 +36,27 @@ def config_keys(model=PPOConfig, prefix: str = "") -> list[str]:
     return keys
 
 
+MAX_SEEDS = 10_000  # per sweep: a typo such as '0-99999999' would plan 10^8 runs
+
+
 def parse_seeds(value) -> tuple[int, ...]:
     """'0,1,5' or '0-4' (inclusive) or a mix '0-2,7', or a list of ints -> sorted unique ints."""
     parts = value if isinstance(value, (list, tuple)) else str(value).split(",")
     seeds: list[int] = []
     for part in parts:
-        if isinstance(part, int):
-            seeds.append(part)
-            continue
         text = str(part).strip()
         lo, sep, hi = text.partition("-")
         try:
-            seeds += list(range(int(lo), int(hi) + 1)) if sep and lo else [int(text)]
+            if isinstance(part, bool) or not isinstance(part, (int, str)):
+                raise ValueError
+            first, last = (int(lo), int(hi)) if sep and lo else (int(text), int(text))
         except ValueError:
             raise ValueError(f"bad seed {text!r}: give integers '0,1,2' or a range '0-4'") from None
+        if not 0 <= first <= last <= SEED_MAX:
+            raise ValueError(f"bad seed {text!r}: seeds are 0 to 2**62, a range goes up ('0-4')")
+        if last - first >= MAX_SEEDS - len(seeds):
+            raise ValueError(f"more than {MAX_SEEDS} seeds (each is a training run)")
+        seeds += range(first, last + 1)
     if not seeds:
         raise ValueError("no seeds")
     return tuple(sorted(set(seeds)))

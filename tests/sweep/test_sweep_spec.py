@@ -15,6 +15,19 @@ def test_seeds_as_lists_ranges_and_mixes():
         parse_seeds("0,x")
 
 
+
+@pytest.mark.parametrize("seeds", ["-1", "3-1", "0--2", [-1], [True], [1.5], str(2**63)])
+def test_negative_descending_or_non_integer_seeds_are_refused(seeds):
+    with pytest.raises(ValueError, match="bad seed"):
+        parse_seeds(seeds)
+
+
+def test_a_huge_seed_range_is_refused_before_it_is_planned():
+    assert len(parse_seeds("0-9999")) == 10_000
+    with pytest.raises(ValueError, match="more than 10000 seeds"):
+        parse_seeds("0-99999999999")
+
+
 def test_set_flags_are_typed_alternatives():
     got = parse_set_flags(["learning_rate=3e-4,1e-4", "actor_hidden=[64,64],[128,64]",
                            "anneal_lr=false", "reflex.file=a.fsm+b.fsm"])
