@@ -195,7 +195,12 @@ def load_spec(path: str | Path | None, flags: dict[str, Any]) -> SweepSpec:
     try:
         return SweepSpec.model_validate(flags)
     except ValidationError as exc:
+        errors = exc.errors()
+        # a bad item also empties the tuple: its "too short" would only repeat the error
+        named = {e["loc"][:1] for e in errors if e["type"] != "too_short"}
+        errors = [e for e in errors if e["type"] != "too_short" or e["loc"][:1] not in named]
         raise UsageError("; ".join(
             f"--{'-'.join(map(str, e['loc'][:1])).replace('_', '-')}: "
-            f"{e['msg'].removeprefix('Value error, ')}" for e in exc.errors()),
+            f"{e['msg'].removeprefix('Value error, ')}"
+            + (f", not {e['input']!r}" if e["type"] == "literal_error" else "") for e in errors),
             hint="pmfsm sweep --help") from None

@@ -53,8 +53,9 @@ def test_grid_is_the_cross_product_with_folder_names():
 
 
 def test_flag_errors_name_the_flag():
-    with pytest.raises(UsageError, match="--agents"):
+    with pytest.raises(UsageError, match="--agents") as info:
         load_spec(None, {"agents": ["walker"], "tasks": ["train-flat"]})
+    assert str(info.value).endswith("or 'pmfsm-reflex', not 'walker'")  # once, naming it
     with pytest.raises(UsageError, match="unknown config key 'learnin_rate'.*learning_rate"):
         load_spec(None, {"agents": ["pmfsm"], "tasks": ["train-flat"],
                          "set": {"learnin_rate": [1e-4]}})
