@@ -77,18 +77,22 @@ def run(args: argparse.Namespace) -> int:
         print(f"  robot {i}: distance {distance[i]:.2f} m, falls {int(falls[i])}")
     if n > 1:
         print(f"  mean distance {distance.mean():.2f} m, falls {int(falls.sum())}/{n}")
-    print("  FSM states visited (control steps, all robots):")
-    total = visits.sum(0)
-    for name, count in zip(names, total.tolist()):
-        print(f"    {name:<20} {count:>7d}")
-    if ids:
-        print("  reflexes (all robots): firings, and the fraction of time spent in each")
-        share = in_reflex.sum(0) / counted.sum().clamp_min(1)
-        for j, r in enumerate(ids):
-            print(f"    {r:<20} {int(firings[:, j].sum()):>7d}   {float(share[j]):6.1%}")
+    _print_states_and_reflexes(names, visits, ids, firings, in_reflex, counted)
     print(f"  physics blow-ups: {env.blowups}")
     if bool(blew_up.all()):
         raise UserError(f"the physics blew up on every robot ({n} of {n}): the gait's targets "
                         "or modulation drive MuJoCo out of range",
                         hint="check the poses and modulation ranges of the gait spec")
     return 0
+
+
+def _print_states_and_reflexes(names, visits, ids, firings, in_reflex, counted) -> None:
+    """Control steps per FSM state; per reflex its firings and share of the time [N, R]."""
+    print("  FSM states visited (control steps, all robots):")
+    for name, count in zip(names, visits.sum(0).tolist()):
+        print(f"    {name:<20} {count:>7d}")
+    if ids:
+        print("  reflexes (all robots): firings, and the fraction of time spent in each")
+        share = in_reflex.sum(0) / counted.sum().clamp_min(1)
+        for j, r in enumerate(ids):
+            print(f"    {r:<20} {int(firings[:, j].sum()):>7d}   {float(share[j]):6.1%}")

@@ -221,24 +221,7 @@ class FSMExecutor:
         tables, N, L = self.reflexes, self.num_envs, len(self.legs)
         row = self.reflex_row
         in_reflex = row > 0
-        # -- trigger guards: contact / airborne runs per leg (control steps) --
-        began = contacts & (self.contact_run == 0)
-        self.last_air = torch.where(began, self.air_run, self.last_air)
-        self.contact_run = torch.where(contacts, self.contact_run + 1.0, 0.0)
-        self.air_run = torch.where(contacts, 0.0, self.air_run + 1.0)
-        # -- triggers [N, R, L]: robots in no reflex whose state does not end this step,
-        # each reflex at most once per visit of the state (a retry is the same visit) --
-        dwell, min_air = tables.dwell.view(1, -1, 1), tables.min_air.view(1, -1, 1)
-        contact_ok = (self.contact_run.unsqueeze(1) >= dwell) & (self.last_air.unsqueeze(1) >= min_air)
-        no_contact_ok = self.air_run.unsqueeze(1) >= dwell
-        event = torch.where(tables.contact_event.view(1, -1, 1), contact_ok, no_contact_ok)
-        near = error.unsqueeze(1) <= tables.within.view(1, -1, 1)
-        timing = torch.where(tables.when_at.view(1, -1, 1), near,
-                             ~near | ~tables.when_before.view(1, -1, 1))
-        fire = (event & timing).reshape(N, -1) & tables.match.index_select(0, state) & ~self.fired
-        fired_now = fire.any(-1) & ~(in_reflex | exit_ok)
-        first = fire.to(torch.uint8).argmax(-1)  # lowest code, then lowest leg index
-        # (argmax returns the first maximum; Tensor.max(dim) is far slower on CPU)
+        fired_now, first = self._triggers(state, error, contacts, in_reflex | exit_ok)
         # -- the active step: exit (a retracted leg is done on touchdown), next step, resume;
         # a step without a declared timeout lasts at most the frozen state's ideal duration --
         retracted = tables.retract.index_select(0, self.reflex_key) & contacts
@@ -280,6 +263,31 @@ class FSMExecutor:
             start_hold = starts & tables.hold_start.index_select(0, self.reflex_key)
             self.hold_target = torch.where(start_hold.unsqueeze(-1), self.prior, self.hold_target)
         return advance, advance | reenter
+
+    def _triggers(self, state, error, contacts, blocked):
+        """Update the per-leg contact/airborne runs and return (fired_now [N], first [N]:
+        the trigger column, reflex·L + leg, that fires). blocked [N]: robots already in a
+        reflex or leaving their state this step, which fire nothing."""
+        tables = self.reflexes
+        N = self.num_envs
+        # -- trigger guards: contact / airborne runs per leg (control steps) --
+        began = contacts & (self.contact_run == 0)
+        self.last_air = torch.where(began, self.air_run, self.last_air)
+        self.contact_run = torch.where(contacts, self.contact_run + 1.0, 0.0)
+        self.air_run = torch.where(contacts, 0.0, self.air_run + 1.0)
+        # -- triggers [N, R, L]: each reflex at most once per visit of the state (a retry is
+        # the same visit) --
+        dwell, min_air = tables.dwell.view(1, -1, 1), tables.min_air.view(1, -1, 1)
+        contact_ok = (self.contact_run.unsqueeze(1) >= dwell) & (self.last_air.unsqueeze(1) >= min_air)
+        no_contact_ok = self.air_run.unsqueeze(1) >= dwell
+        event = torch.where(tables.contact_event.view(1, -1, 1), contact_ok, no_contact_ok)
+        near = error.unsqueeze(1) <= tables.within.view(1, -1, 1)
+        timing = torch.where(tables.when_at.view(1, -1, 1), near,
+                             ~near | ~tables.when_before.view(1, -1, 1))
+        fire = (event & timing).reshape(N, -1) & tables.match.index_select(0, state) & ~self.fired
+        # lowest code, then lowest leg index (argmax returns the first maximum;
+        # Tensor.max(dim) is far slower on CPU)
+        return fire.any(-1) & ~blocked, fire.to(torch.uint8).argmax(-1)
 
     def _reflex_targets(self, rho, sub):
         """Targets [N, L, 2] with the active reflex's modifiers (looked up by its key)."""

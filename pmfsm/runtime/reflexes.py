@@ -61,6 +61,34 @@ def _selected(selector, legs, self_leg, swing) -> list[bool]:
     return out
 
 
+def _step_modifiers(step, s, key, legs, self_leg, swing, modifiers, moved, exit_free, hold_start):
+    """Fill the tables at key = (row q, state j, self leg me) for reflex step number s:
+    the cumulative modifiers (this step's actions on top of the earlier steps'), which legs
+    it moves, what its exit does not need and which legs it starts holding."""
+    q, j, me = key
+    L = len(legs)
+    cumulative = modifiers[q - 1, j, me].clone() if s > 0 else torch.zeros(L, 4)
+    for action in step.actions:
+        picked = _selected(action.selector, legs, self_leg, swing)
+        lift, hip, ret, hold = ACTION_EFFECTS[action.kind]
+        for i, leg in enumerate(legs):
+            if not picked[i] or (action.kind == "lower_torso" and leg in swing):
+                continue
+            moved[q, j, me, i] = True
+            cumulative[i, LIFT] += lift * action.amount
+            cumulative[i, HIP] += hip * action.amount
+            cumulative[i, RETRACT] = max(cumulative[i, RETRACT], ret)
+            cumulative[i, HOLD] = max(cumulative[i, HOLD], hold)
+            hold_start[q, j, me, i] |= bool(hold)
+    modifiers[q, j, me] = cumulative
+    if step.exit == "targets_reached":
+        exit_free[q, j, me, :, 0] = ~moved[q, j, me]
+    elif step.exit == "contact":
+        exit_free[q, j, me, me, 1] = False
+    else:  # "steps": only the step count ends it
+        exit_free[q, j, me, :, 2] = False
+
+
 @dataclass
 class ReflexTables:
     count: int  # R
@@ -125,28 +153,9 @@ class ReflexTables:
                 end_next[q] = last and reflex.resume == "next"
                 code[q] = float(reflex.code)
                 for j, state in enumerate(states):
-                    swing = set(state.swing_legs)
                     for me, self_leg in enumerate(legs):
-                        cumulative = modifiers[q - 1, j, me].clone() if s > 0 else torch.zeros(L, 4)
-                        for action in step.actions:
-                            picked = _selected(action.selector, legs, self_leg, swing)
-                            lift, hip, ret, hold = ACTION_EFFECTS[action.kind]
-                            for i, leg in enumerate(legs):
-                                if not picked[i] or (action.kind == "lower_torso" and leg in swing):
-                                    continue
-                                moved[q, j, me, i] = True
-                                cumulative[i, LIFT] += lift * action.amount
-                                cumulative[i, HIP] += hip * action.amount
-                                cumulative[i, RETRACT] = max(cumulative[i, RETRACT], ret)
-                                cumulative[i, HOLD] = max(cumulative[i, HOLD], hold)
-                                hold_start[q, j, me, i] |= bool(hold)
-                        modifiers[q, j, me] = cumulative
-                        if step.exit == "targets_reached":
-                            exit_free[q, j, me, :, 0] = ~moved[q, j, me]
-                        elif step.exit == "contact":
-                            exit_free[q, j, me, me, 1] = False
-                        else:  # "steps": only the step count ends it
-                            exit_free[q, j, me, :, 2] = False
+                        _step_modifiers(step, s, (q, j, me), legs, self_leg, set(state.swing_legs),
+                                        modifiers, moved, exit_free, hold_start)
         match = torch.tensor([
             [states[j].phases[leg] == reflex.trigger.state for reflex in reflexes for leg in legs]
             for j in range(F)
