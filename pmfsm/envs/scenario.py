@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import torch
+from tensordict import TensorDict
 
 from pmfsm.envs.task import TaskSpec
 
@@ -58,10 +59,10 @@ class Scenario:
         new["push_start"] = torch.where(used, start, inf)
         new["push_end"] = torch.where(used, start + duration, inf)
         new["push_force"] = force * used[..., None]
-        for name, value in new.items():
-            old = getattr(self, name)
-            m = mask.reshape(-1, *([1] * (old.dim() - 1)))
-            setattr(self, name, torch.where(m, value, old))
+        current = TensorDict({k: getattr(self, k) for k in new}, batch_size=[n], device=self.device)
+        drawn = TensorDict(new, batch_size=[n], device=self.device).where(mask.reshape(n), current)
+        for name, value in drawn.items():
+            setattr(self, name, value)
 
     # ---- evaluation at time t -------------------------------------------------------
     def target_velocity(self, t: torch.Tensor) -> torch.Tensor:

@@ -23,6 +23,7 @@ data-dependent shape. docs/runtime.md gives the readings of the paper behind eac
 from __future__ import annotations
 
 import torch
+from tensordict import TensorDict
 
 from pmfsm.dsl.compiled import SUB_STATE_CODE, SUB_STATES, CompiledFSM
 from pmfsm.dsl.decode import check_consistent
@@ -90,6 +91,7 @@ class FSMExecutor:
         self._false = torch.zeros(N, L, dtype=torch.bool, device=dev)
         self._no_reflex = torch.zeros(N, 1, device=dev)
         self._allocate()
+        self._fresh = self._fresh_state()
         self.reset()
 
     # ---- per-robot state ---------------------------------------------------------------
@@ -126,35 +128,34 @@ class FSMExecutor:
     def reset(self, mask: torch.Tensor | None = None) -> None:
         """Reset the masked robots (all if None) to the start state at the nominal pose.
         The first step after a reset counts no target as reached (last target = inf)."""
-        fresh = {
-            "state": torch.full_like(self.state, self._start),
-            "sub": self._phase[self._start].expand_as(self.sub),
-            "steps": torch.zeros_like(self.steps),
-            "prior": self._nominal_pk.expand_as(self.prior),
-            "entry": self._nominal_pk.expand_as(self.entry),
-            "last_target": torch.full_like(self.last_target, float("inf")),
-            "airborne": torch.zeros_like(self.airborne),
-            "reflex_row": torch.zeros_like(self.reflex_row),
-            "reflex_leg": torch.zeros_like(self.reflex_leg),
-            "reflex_steps": torch.zeros_like(self.reflex_steps),
-            "reflex_key": torch.zeros_like(self.reflex_key),
-            "fired": torch.zeros_like(self.fired),
-            "hold_target": self._nominal_pk.expand_as(self.hold_target),
-            "contact_run": torch.zeros_like(self.contact_run),
-            "air_run": torch.zeros_like(self.air_run),
-            "last_air": torch.zeros_like(self.last_air),
-            "carry_lift": torch.zeros_like(self.carry_lift),
-            "carry_hip": torch.zeros_like(self.carry_hip),
-            "reflex_firings": torch.zeros_like(self.reflex_firings),
-            "reflex_steps_total": torch.zeros_like(self.reflex_steps_total),
-        }
-        for name, value in fresh.items():
-            if mask is None:
+        # The fresh state is a TensorDict built once; the masked select stays one torch.where
+        # per buffer: one TensorDict.where over the same buffers measured 2.5x slower (78 vs
+        # 193 us at N = 64, benchmarks/bench_executor_reset.py), and a reset runs whenever a
+        # robot's episode ends
+        if mask is None:
+            for name, value in self._fresh.items():
                 setattr(self, name, value.clone())
-            else:
-                current = getattr(self, name)
-                m = mask.to(self.device).view(-1, *([1] * (current.ndim - 1)))
-                setattr(self, name, torch.where(m, value, current))
+            return
+        mask = mask.to(self.device)
+        for name, value in self._fresh.items():
+            current = getattr(self, name)
+            setattr(self, name, torch.where(mask.view(-1, *([1] * (current.ndim - 1))), value, current))
+
+    def _fresh_state(self) -> TensorDict:
+        """Every per-robot buffer as it is right after a reset, [N, ...], built once."""
+        zeros = {k: torch.zeros_like(getattr(self, k)) for k in (
+            "steps", "airborne", "reflex_row", "reflex_leg", "reflex_steps", "reflex_key",
+            "fired", "contact_run", "air_run", "last_air", "carry_lift", "carry_hip",
+            "reflex_firings", "reflex_steps_total")}
+        return TensorDict({
+            **zeros,
+            "state": torch.full_like(self.state, self._start),
+            "sub": self._phase[self._start].expand_as(self.sub).clone(),
+            "prior": self._nominal_pk.expand_as(self.prior).clone(),
+            "entry": self._nominal_pk.expand_as(self.entry).clone(),
+            "last_target": torch.full_like(self.last_target, float("inf")),
+            "hold_target": self._nominal_pk.expand_as(self.hold_target).clone(),
+        }, batch_size=[self.num_envs], device=self.device)
 
     # ---- the control step ----------------------------------------------------------------
     @torch.no_grad()
