@@ -111,7 +111,9 @@ def plot_curves(runs, out: Path, window: int = 8) -> Path | None:
         ax.set_xlabel("frames")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("mean reward per step")
-    axes[0].legend(fontsize=8)
+    for ax in axes:
+        if ax.lines:
+            ax.legend(fontsize=8)
     fig.tight_layout()
     with atomic.replacing(out) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
