@@ -9,7 +9,6 @@ at once; a third leaves without waiting.
 from __future__ import annotations
 
 import os
-import signal
 import sys
 import time
 from contextlib import contextmanager
@@ -17,6 +16,7 @@ from pathlib import Path
 
 from pmfsm.envs.threads import SIM_THREADS_ENV
 from pmfsm.errors import UsageError
+from pmfsm.signals import handling
 from pmfsm.sweep import aggregate
 from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init
 from pmfsm.sweep.progress import Progress
@@ -77,12 +77,8 @@ class Interrupts:
 
     @contextmanager
     def installed(self):
-        old = {s: signal.signal(s, self) for s in (signal.SIGINT, signal.SIGTERM)}
-        try:
+        with handling(self):
             yield self
-        finally:
-            for s, handler in old.items():
-                signal.signal(s, handler)
 
 
 def run_sweep(spec: SweepSpec, out: Path) -> int:

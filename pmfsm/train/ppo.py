@@ -20,6 +20,7 @@ from pathlib import Path
 import torch
 
 from pmfsm.errors import Interrupted
+from pmfsm.signals import handling
 from pmfsm.train.checkpoint import LATEST
 from pmfsm.train.config import PPOConfig
 from pmfsm.train.loop import TimedPolicy, TrainState, restore, train_loop
@@ -55,12 +56,8 @@ class StopFlag:
 
     @contextmanager
     def installed(self):
-        old = {s: signal.signal(s, self) for s in (signal.SIGINT, signal.SIGTERM)}
-        try:
+        with handling(self):
             yield self
-        finally:
-            for s, handler in old.items():
-                signal.signal(s, handler)
 
 
 def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int | None = None,
