@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     falls = torch.zeros(n, dtype=torch.long)
     distance = torch.zeros(n)
     blew_up = torch.zeros(n, dtype=torch.bool)  # the physics diverged at least once
-    ids = env._reflex_ids
+    ids = env.reflex_ids
     firings = torch.zeros(n, len(ids))  # per reflex, over each robot's first episode
     in_reflex = torch.zeros(n, len(ids))  # control steps spent in each reflex
     counted = torch.zeros(n)  # control steps of each robot's first episode

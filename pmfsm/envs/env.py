@@ -75,7 +75,8 @@ class A1Env(EnvBase):
         # [N,4,2] rad: what the last command added to the prior's hip/knee targets (feedback,
         # clipping, a dropped step); the FSM judges "reached" against the command
         self._feedback = torch.zeros(n, 4, 2, device=dev)
-        self._reflex_ids = getattr(getattr(self.prior, "reflexes", None), "ids", ())
+        # the reflexes' ids in code order (the telemetry's keys); () without reflexes
+        self.reflex_ids = getattr(getattr(self.prior, "reflexes", None), "ids", ())
         self._drops = task.randomization.drop_probability > 0
         self._pushes = task.pushes.count[1] > 0 and (task.pushes.f_xy_max > 0
                                                       or task.pushes.f_z_max > 0)
@@ -104,11 +105,11 @@ class A1Env(EnvBase):
 
     def _reflex_specs(self) -> dict:
         """Per-reflex telemetry specs (none for agents without reflexes)."""
-        if not self._reflex_ids:
+        if not self.reflex_ids:
             return {}
         n, dev = self.num_envs, self.device
         per_id = lambda: Composite({r: Unbounded((n, 1), dtype=torch.float32, device=dev)  # noqa: E731
-                                    for r in self._reflex_ids}, shape=(n,), device=dev)
+                                    for r in self.reflex_ids}, shape=(n,), device=dev)
         return {"reflex_firings": per_id(), "reflex_steps": per_id()}
 
     def _set_seed(self, seed: int | None) -> None:
@@ -220,11 +221,11 @@ class A1Env(EnvBase):
             "blowups": self._blowups[:, None].clone(),
             "reflex": self._reflex_code(),
         }, batch_size=self.batch_size, device=self.device)
-        if self._reflex_ids:
+        if self.reflex_ids:
             firings, steps = self.prior.reflex_firings, self.prior.reflex_steps_total
             for key, table in (("reflex_firings", firings), ("reflex_steps", steps)):
                 info[key] = TensorDict({r: table[:, i:i + 1].clone()
-                                        for i, r in enumerate(self._reflex_ids)},
+                                        for i, r in enumerate(self.reflex_ids)},
                                        batch_size=self.batch_size, device=self.device)
         terms = TensorDict(seen["reward_terms"], batch_size=self.batch_size, device=self.device)
         return TensorDict({

@@ -303,8 +303,9 @@ def default_nthread() -> int:
     reserved for the run), else the CPUs this process may use."""
     from pmfsm.envs.threads import sim_threads_from_env
 
-    if sim_threads_from_env() is not None:
-        return sim_threads_from_env()
+    threads = sim_threads_from_env()
+    if threads is not None:
+        return threads
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux

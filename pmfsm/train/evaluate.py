@@ -18,7 +18,7 @@ import torch
 from pmfsm.errors import UserError
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
-from pmfsm.train.metrics import EpisodeScore, summarize, target_distances
+from pmfsm.train.metrics import HEADLINE, EpisodeScore, summarize, target_distances
 from pmfsm.train.networks import ModelBundle, build_modules
 from pmfsm.train.specs import materialize, warn_if_task_changed
 
@@ -69,7 +69,7 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeSco
     from torchrl.envs.utils import step_mdp
 
     task = env.task
-    ids = getattr(env, "_reflex_ids", ())
+    ids = env.reflex_ids
     score = EpisodeScore(env.num_envs, task.control_dt, task.metric.stride_seconds,
                          task.metric.success_margin, ids)
     td = env.reset()
@@ -143,9 +143,8 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         "episodes": per_episode, "summary": summary,
     }
     # the headline again at the top level, as earlier readers of these files expect
-    values = [e["velocity_error_stride" if summary["metric"] == "E_v" else "distance_capped"]
-              for e in per_episode]
-    mean = sum(values) / len(values)
+    values = [e[HEADLINE[env.task.metric.kind]] for e in per_episode]
+    mean = summary["value"]
     result.update(metric=summary["metric"], unit=summary["unit"], mean=mean,
                   std=(sum((v - mean) ** 2 for v in values) / len(values)) ** 0.5,
                   falls=summary["falls"])

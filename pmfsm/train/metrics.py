@@ -107,6 +107,10 @@ class EpisodeScore:
         return out
 
 
+# the per-episode value each metric kind's headline is the mean of
+HEADLINE = {"distance": "distance_capped", "velocity_error": "velocity_error_stride"}
+
+
 def summarize(episodes: list[dict], kind: str, reflex_ids=()) -> dict:
     """Means over episodes, and the headline value of the task's metric kind."""
     n = max(len(episodes), 1)
@@ -123,8 +127,7 @@ def summarize(episodes: list[dict], kind: str, reflex_ids=()) -> dict:
             r: sum(e["reflex_firings"][r] for e in episodes) / n for r in reflex_ids},
         "reflex_time_fraction_mean": mean("reflex_time_fraction"),
     }
-    summary["value"] = (summary["velocity_error_stride_mean"] if kind == "velocity_error"
-                        else summary["distance_capped_mean"])
+    summary["value"] = mean(HEADLINE[kind])
     return summary
 
 

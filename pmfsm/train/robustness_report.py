@@ -33,7 +33,7 @@ def measure(checkpoints, untrained, reps: int, seed: int) -> dict:
     for kind, item in jobs:
         if kind == "ckpt":
             agent, rungs, before, after = _checkpoint_run(Path(item), reps, seed)
-            name = f"{agent}"
+            name = agent
         else:
             agent, name = item, f"{item} (untrained)"
             rungs, before, after = run_ladder(None, item, reps, seed)

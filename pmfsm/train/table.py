@@ -138,7 +138,7 @@ def aggregate(cells: dict, robustness: dict | None) -> dict:
     return {"cells": table, "improvement": pairs}
 
 
-def ladder_fall_rates(runs, reps: int, results: Path, log=print) -> dict:
+def ladder_fall_rates(runs, reps: int, results: Path) -> dict:
     """agent -> per-run mean fall rate over the ladder (train-flat runs); writes
     results/robustness.json and .png."""
     from pmfsm import atomic
@@ -147,7 +147,7 @@ def ladder_fall_rates(runs, reps: int, results: Path, log=print) -> dict:
     flat = [r for r in runs if r["train_task"] == "train-flat"]
     result = measure([r["folder"] / "latest.pt" for r in flat], [], reps, seed=0)
     result["command"] = f"pmfsm table --robustness --reps {reps}"
-    print_report(result) if log else None
+    print_report(result)
     atomic.write_text(results / "robustness.json", json.dumps(result, indent=2) + "\n")
     plot(result, results / "robustness.png")
     return rates_from(result)
