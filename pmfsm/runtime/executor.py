@@ -151,7 +151,10 @@ class FSMExecutor:
         }, batch_size=[self.num_envs], device=self.device)
 
     # ---- the control step ----------------------------------------------------------------
-    @torch.no_grad()
+    # inference mode, not no_grad: no version counters or view tracking on the ~150 ops
+    # (prior step in the env 610 -> 525 us at N = 64, results/bench/env.txt). Safe because
+    # what leaves the step reaches the policy's graph only through the env's numpy copies.
+    @torch.inference_mode()
     def step(self, rho: torch.Tensor, contacts: torch.Tensor, joint_pos: torch.Tensor,
              feedback: torch.Tensor | None = None) -> PriorOutput:
         """rho [N, 3] (f Hz, A rad, h m); contacts [N, L] bool; joint_pos [N, L, 3] rad;

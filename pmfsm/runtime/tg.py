@@ -101,7 +101,7 @@ class TrajectoryGenerator:
         targets = torch.stack((self._abduction, hip, knee), dim=-1)
         return torch.clamp(targets, self._lower, self._upper)
 
-    @torch.no_grad()
+    @torch.inference_mode()  # as FSMExecutor.step: its outputs leave through copies
     def step(self, rho: torch.Tensor, contacts: torch.Tensor | None = None,
              joint_pos: torch.Tensor | None = None, feedback: torch.Tensor | None = None
              ) -> PriorOutput:

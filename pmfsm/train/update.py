@@ -18,6 +18,10 @@ from pmfsm.train.networks import ModelBundle, RunningNormalizer, build_modules
 
 LOSS_FIELDS = ("loss_objective", "loss_critic", "loss_entropy", "kl_approx", "clip_fraction",
                "explained_variance")  # means over the update's gradient steps
+# what the loss never reads once GAE has run (the next step's copy, telemetry, the
+# collector's ids): left out before the minibatches are indexed, since every gradient step
+# copies each remaining leaf (0.7 -> 0.1 ms per 2048-frame minibatch, results/bench/train.txt)
+NOT_READ_BY_LOSS = ("next", "info", "reward_terms", "collector")
 
 
 @dataclass
@@ -88,6 +92,7 @@ def ppo_update(learner: Learner, batch, cfg: PPOConfig, lr: float) -> dict[str, 
     for group in learner.optimizer.param_groups:
         group["lr"] = lr
     compute_advantage(learner, batch, cfg)
-    losses = gradient_steps(learner, batch.reshape(-1), cfg)
+    flat = batch.reshape(-1).exclude(*NOT_READ_BY_LOSS)
+    losses = gradient_steps(learner, flat, cfg)
     learner.normalizer.update(batch["observation"])
     return losses
