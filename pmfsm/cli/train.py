@@ -31,6 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--backend", choices=BACKENDS, default="mujoco",
                         help="physics: mujoco (CPU MuJoCo, the default) or warp (MuJoCo Warp "
                         "on the CPU device; needs the .[warp] extra, docs/scaling.md)")
+    parser.add_argument("--device", default="cpu",
+                        help="torch device of the envs' tensors, the policy and the update "
+                        "(default cpu; e.g. cuda:0 with --backend warp, so a step never leaves "
+                        "the GPU). One collector process only")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -52,15 +56,19 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or Path("runs") / task_name / f"{args.agent}-s{args.seed or 0}"
     check_output_dir(out, "--out")
 
+    device = _device(args.device, cfg)
     make_env = None  # the trainer's default, pmfsm.make_env on CPU MuJoCo
-    if args.backend != "mujoco":
+    if args.backend != "mujoco" or device != "cpu":
         from functools import partial
 
         from pmfsm.envs import make_env as make_any_env
-        from pmfsm.envs.backends.warp_sim import import_warp
 
-        import_warp()  # not installed: a UserError before anything is written
-        make_env = partial(make_any_env, backend=args.backend)  # picklable for workers
+        if args.backend != "mujoco":
+            from pmfsm.envs.backends.warp_sim import import_warp
+
+            import_warp()  # not installed: a UserError before anything is written
+        # picklable for workers; the learner follows the env's device (pmfsm.train.run.probe)
+        make_env = partial(make_any_env, backend=args.backend, device=device)
 
     from pmfsm.train.ppo import train  # heavy: torch, torchrl
 
@@ -80,3 +88,32 @@ def run(args: argparse.Namespace) -> int:
     if "interrupted" in summary:
         return 128 + signal.Signals[summary["interrupted"]].value
     return 0
+
+
+def _device(name: str, cfg) -> str:
+    """--device checked before anything is built: a torch device this machine has, and a
+    single local collector process (workers and Ray actors would each need the device)."""
+    import torch
+
+    from pmfsm.errors import UsageError
+
+    try:
+        device = torch.device(name)
+    except (RuntimeError, ValueError):
+        raise UsageError(f"--device {name!r} is not a torch device",
+                         hint="e.g. cpu, cuda, cuda:0") from None
+    if device.type == "cpu":
+        return "cpu"
+    if device.type != "cuda":
+        raise UsageError(f"--device {name}: only cpu and cuda devices are supported")
+    if not torch.cuda.is_available():
+        raise UsageError(f"--device {name}: this machine has no CUDA device "
+                         "(torch.cuda.is_available() is False)", hint="train with --device cpu")
+    if device.index is not None and device.index >= torch.cuda.device_count():
+        raise UsageError(f"--device {name}: this machine has {torch.cuda.device_count()} "
+                         "CUDA device(s)", hint="cuda:0 is the first")
+    if cfg.collector.backend != "local" or cfg.collector.processes != 1:
+        raise UsageError(f"--device {name} needs one local collector process (the config "
+                         f"has backend {cfg.collector.backend}, processes "
+                         f"{cfg.collector.processes})", hint="set collector.processes: 1")
+    return str(device)

@@ -92,7 +92,7 @@ def _train(run: Run, progress: bool, stop: StopFlag) -> dict:
     from pmfsm.envs.agents import agent_spec
 
     learner = build_learner(cfg, run.obs_dim, run.action_dim,
-                            cfg.initial_log_std(agent_spec(run.agent).prior))
+                            cfg.initial_log_std(agent_spec(run.agent).prior), device=run.device)
     if run.resume_from is not None:
         state = restore(learner, run.resume_from)
     else:

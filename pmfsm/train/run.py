@@ -62,6 +62,7 @@ class Run:
     obs_dim: int = 0  # from `probe`
     action_dim: int = 0
     reward_terms: tuple[str, ...] = field(default=())  # the env's named reward terms
+    device: str = "cpu"  # the env's torch device (`probe`): the learner is put there too
 
 
 def prepare_out(out: Path, resume: bool) -> Path | None:
@@ -117,6 +118,7 @@ def probe(run: Run) -> None:
     env = run.make.bare(1, run.seed)
     run.obs_dim = env.observation_spec["observation"].shape[-1]
     run.action_dim = env.action_spec.shape[-1]
+    run.device = str(env.device)
     spec = env.observation_spec
     run.reward_terms = tuple(spec[REWARD_TERMS_KEY].keys()) if REWARD_TERMS_KEY in spec.keys() else ()
 

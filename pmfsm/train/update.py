@@ -36,10 +36,12 @@ class Learner:
 
 
 def build_learner(cfg: PPOConfig, obs_dim: int, action_dim: int,
-                  init_log_std: float) -> Learner:
+                  init_log_std: float, device: torch.device | str = "cpu") -> Learner:
+    """Networks, optimiser, loss and GAE, all on `device` (the env's: collection and
+    update then exchange the batch without copies)."""
     normalizer, actor, critic = build_modules(cfg, obs_dim, action_dim,
                                               init_log_std=init_log_std)
-    bundle = ModelBundle(normalizer, actor, critic)
+    bundle = ModelBundle(normalizer, actor, critic).to(device)
     optimizer = torch.optim.Adam(bundle.parameters(), lr=cfg.learning_rate, eps=1e-5)
     loss = ClipPPOLoss(
         actor, critic, clip_epsilon=cfg.clip_epsilon, entropy_bonus=cfg.entropy_coeff > 0,
