@@ -54,11 +54,29 @@ class Node(BaseModel):
         validators of the IR costs ~40 ms of CPU a process, ~15 % of `pmfsm compile --check`.
         Defaults apply as in the constructor; tests/dsl/test_ir_of.py checks that every
         node the front end builds from the stock and test specs validates the same."""
+        # default factories are called here: pydantic's model_construct inspects each
+        # factory's signature (inspect.signature) on every call, ~5 ms a process
+        for name, factory in _factories(cls):
+            if name not in fields:
+                fields[name] = factory()
         return cls.model_construct(**fields)
 
     def at(self, name: str) -> Span | None:
         """Where field `name` was written (or the node itself, if it was defaulted)."""
         return self.spans.get(name, self.span)
+
+
+_FACTORIES: dict[type, tuple] = {}
+
+
+def _factories(cls: type[Node]) -> tuple:
+    """(field name, zero-argument default factory) of a node class, looked up once."""
+    found = _FACTORIES.get(cls)
+    if found is None:
+        found = _FACTORIES[cls] = tuple((name, info.default_factory)
+                                        for name, info in cls.model_fields.items()
+                                        if info.default_factory is not None)
+    return found
 
 
 class Name(Node):
