@@ -12,6 +12,7 @@ the same process as the training, it is the figure a busy machine distorts least
 
     python benchmarks/bench_train.py [--frames 32768] [--agent pmfsm] [--task train-flat]
                                      [--envs 64] [--steps 128] [--seed 0]
+                                     [--minibatch-size 2048] [--epochs 5]
 
 `--frames 2000000` is the paper's budget (a full run: minutes).
 """
@@ -53,16 +54,17 @@ class PhysicsTimer:
         return env
 
 
-def train_once(args, physics: PhysicsTimer) -> dict:
-    """The run's summary (summary.json), trained in a temporary folder."""
+def train_once(args, physics: PhysicsTimer) -> tuple[dict, object]:
+    """(the run's summary (summary.json), its PPOConfig), trained in a temporary folder."""
     from pmfsm.train.config import load_config
     from pmfsm.train.ppo import train
 
     cfg = load_config("ppo", frames=args.frames, num_envs=args.envs,
-                      steps_per_env=args.steps, checkpoint_every=10 ** 9)
+                      steps_per_env=args.steps, checkpoint_every=10 ** 9,
+                      minibatch_size=args.minibatch_size, epochs=args.epochs)
     with tempfile.TemporaryDirectory(prefix="pmfsm-bench-train-") as out:
         return train(args.agent, args.task, cfg, Path(out) / "run", seed=args.seed,
-                     progress=False, make_env=physics)
+                     progress=False, make_env=physics), cfg
 
 
 def physics_floor(args, frames: int, threads: int | None) -> float:
@@ -84,18 +86,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--envs", type=int, default=64)
     parser.add_argument("--steps", type=int, default=128, help="control steps per robot per batch")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--minibatch-size", type=int, default=None,
+                        help="PPO frames per gradient step (default: the stock config's)")
+    parser.add_argument("--epochs", type=int, default=None,
+                        help="PPO passes per batch (default: the stock config's)")
     args = parser.parse_args(argv)
     if min(args.frames, args.envs, args.steps) < 1:
         parser.error("--frames, --envs and --steps must be positive")
 
     physics = PhysicsTimer()
-    summary = train_once(args, physics)
+    summary, cfg = train_once(args, physics)
     frames, wall = summary["frames_this_session"], summary["wall_s_this_session"]
     split = summary["time_split_s"]
     floor = physics_floor(args, frames, physics.threads)
     other = wall - sum(split.values())
     print(f"bench_train: {args.agent} on {args.task}, {args.envs} robots x {args.steps} steps "
-          f"per batch, {frames} frames, seed {args.seed}, physics threads {physics.threads}")
+          f"per batch, {frames} frames, seed {args.seed}, physics threads {physics.threads}"
+          + f", PPO {cfg.epochs} epochs x minibatch {cfg.minibatch_size}")
     print(f"  training      {wall:8.2f} s  {frames / wall:8.0f} frames/s")
     print(f"    simulation  {split['sim_s']:8.2f} s  (inside BatchedSim.step {physics.seconds:.2f} s)")
     print(f"    policy      {split['policy_s']:8.2f} s")
