@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 
 import torch
-from tensordict import TensorDict
 
 from pmfsm.envs.task import TaskSpec
 
@@ -59,10 +58,13 @@ class Scenario:
         new["push_start"] = torch.where(used, start, inf)
         new["push_end"] = torch.where(used, start + duration, inf)
         new["push_force"] = force * used[..., None]
-        current = TensorDict({k: getattr(self, k) for k in new}, batch_size=[n], device=self.device)
-        drawn = TensorDict(new, batch_size=[n], device=self.device).where(mask.reshape(n), current)
-        for name, value in drawn.items():
-            setattr(self, name, value)
+        # one torch.where per field: a TensorDict.where over the same fields measured
+        # 2.5x slower (benchmarks/bench_executor_reset.py), and this runs at every fall
+        mask = mask.reshape(n)
+        for name, value in new.items():
+            current = getattr(self, name)
+            setattr(self, name, torch.where(mask.view(-1, *([1] * (current.ndim - 1))),
+                                            value, current))
 
     # ---- evaluation at time t -------------------------------------------------------
     def target_velocity(self, t: torch.Tensor) -> torch.Tensor:
