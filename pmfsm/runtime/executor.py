@@ -152,8 +152,10 @@ class FSMExecutor:
 
     # ---- the control step ----------------------------------------------------------------
     # inference mode, not no_grad: no version counters or view tracking on the ~150 ops
-    # (prior step in the env 610 -> 525 us at N = 64, results/bench/env.txt). Safe because
-    # what leaves the step reaches the policy's graph only through the env's numpy copies.
+    # (the prior step inside the env, per-call timers at N = 64: 610 -> 525 us; env
+    # steps/s before/after in results/bench/env.txt). Safe because the state is changed in
+    # place only here, and what leaves the step reaches the policy's graph only through
+    # numpy copies (A1Env) or out-of-place torch ops (DeviceEnv), which give normal tensors.
     @torch.inference_mode()
     def step(self, rho: torch.Tensor, contacts: torch.Tensor, joint_pos: torch.Tensor,
              feedback: torch.Tensor | None = None) -> PriorOutput:
