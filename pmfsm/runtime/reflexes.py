@@ -94,26 +94,30 @@ class ReflexTables:
     count: int  # R
     max_steps: int  # S
     ids: tuple[str, ...]  # reflex ids in code order
-    # triggers, per reflex [R]
-    contact_event: torch.Tensor  # bool: event "contact" (else "no_contact")
-    when_at: torch.Tensor  # bool: fires only at the targets
-    when_before: torch.Tensor  # bool: fires only before the targets
-    within: torch.Tensor  # float, rad: tolerance of at/before targets
-    min_air: torch.Tensor  # float, control steps off the ground before a contact counts (>= 1)
-    dwell: torch.Tensor  # float, control steps the event must hold
-    onehot: torch.Tensor  # [R·L, R] float: which reflex a trigger column belongs to
-    row_onehot: torch.Tensor  # [Q, R] float: which reflex a row belongs to (row 0: none)
+    # triggers: 3 conditions per reflex [3R], each "quantity >= threshold" on one of the
+    # per-leg quantities [N, 4, L] the executor stacks (contact run, airborne run, airborne
+    # run before the contact, -error), then flipped (before targets: not near) or free
+    # (always met)
+    cond_rows: torch.Tensor  # [3R] long: the quantity of each condition
+    cond_threshold: torch.Tensor  # [3R, 1] float: dwell, min_air (>= 1), -within (rad)
+    cond_flip: torch.Tensor  # [3R, 1] bool
+    cond_free: torch.Tensor  # [3R, 1] bool
+    # per trigger column [R·L] (reflex·L + leg)
     match: torch.Tensor  # [S_fsm, R·L] bool: in this FSM state the leg is in the trigger's sub-state
     first_row: torch.Tensor  # [R·L] long: the row of step 0 of the reflex
     fired_leg: torch.Tensor  # [R·L] long: the leg
-    same_reflex: torch.Tensor  # [R·L, R·L] bool: both columns belong to the same reflex
+    # ... and one more column (index R·L) for "nothing fired"
+    onehot_or_none: torch.Tensor  # [R·L + 1, R] float: which reflex fired; last row 0
+    keeps_unfired: torch.Tensor  # [R·L + 1, R·L] bool: not the same reflex; last row True
     # per row [Q = 1 + R·S]
+    row_onehot: torch.Tensor  # [Q, R] float: which reflex a row belongs to (row 0: none)
     limit: torch.Tensor  # float: steps field; exits after it (row 0: inf, never)
-    has_limit: torch.Tensor  # bool: False = the frozen state's ideal duration (T·d_state)
     next_row: torch.Tensor  # long: the row after this step (0 after the last step)
-    end_retry: torch.Tensor  # bool: last step, resume = retry (re-enter the FSM state)
-    end_next: torch.Tensor  # bool: last step, resume = next (go to the successor state)
     code: torch.Tensor  # float: observed reflex code (0 for row 0)
+    # [Q, 6] bool: in a reflex (row > 0), idle (row 0), has a limit (else the frozen
+    # state's ideal duration T·d_state), last step with resume = retry (re-enter the FSM
+    # state), last step with resume = next (go to the successor), the last step of a reflex
+    row_flags: torch.Tensor
     # per key [K = Q·S_fsm·L], cumulative over the reflex's steps so far
     lift: torch.Tensor  # [K, L] float, m
     hip: torch.Tensor  # [K, L] float, rad
@@ -128,20 +132,6 @@ class ReflexTables:
     uses_hip: bool
     uses_retract: bool
     uses_hold: bool
-    # the step's fused forms of the tables above (pmfsm.runtime.executor):
-    # triggers as 3 conditions per reflex, each "quantity >= threshold" on one of the
-    # per-leg quantities [N, 4, L] (contact run, airborne run, airborne time before the
-    # contact, -error), then flipped (before targets: not near) or free (always met)
-    cond_rows: torch.Tensor  # [3R] long: the quantity of each condition
-    cond_threshold: torch.Tensor  # [3R, 1] float: dwell, min_air, -within
-    cond_flip: torch.Tensor  # [3R, 1] bool
-    cond_free: torch.Tensor  # [3R, 1] bool
-    # per row [Q, 6] bool: in a reflex (row > 0), idle (row 0), has_limit, end_retry,
-    # end_next, and "the last step of a reflex"
-    row_flags: torch.Tensor
-    # per trigger column, and one more (index R·L) for "nothing fired"
-    onehot_or_none: torch.Tensor  # [R·L + 1, R] float: onehot, last row 0
-    keeps_unfired: torch.Tensor  # [R·L + 1, R·L] bool: ~same_reflex, last row True
 
     @classmethod
     def build(cls, compiled: CompiledFSM, dt: float, device=None) -> "ReflexTables":
@@ -179,29 +169,13 @@ class ReflexTables:
             count=R,
             max_steps=S,
             ids=tuple(r.id for r in reflexes),
-            contact_event=dev([r.trigger.event == "contact" for r in reflexes], torch.bool),
-            when_at=dev([r.trigger.when == "at_targets" for r in reflexes], torch.bool),
-            when_before=dev([r.trigger.when == "before_targets" for r in reflexes], torch.bool),
-            within=dev([r.trigger.within or compiled.tolerance for r in reflexes], torch.float32),
-            # a contact after lift-off needs at least one airborne step (a contact flicker
-            # of one step is filtered by `airborne`, not by this floor)
-            min_air=dev([max(1.0, math.ceil(r.trigger.airborne / dt - 1e-6)) for r in reflexes],
-                        torch.float32),
-            dwell=dev([float(r.trigger.dwell) for r in reflexes], torch.float32),
-            onehot=torch.eye(R, device=device).repeat_interleave(L, dim=0),
             row_onehot=torch.cat((torch.zeros(1, R), torch.eye(R).repeat_interleave(S, dim=0)))
             .to(device),
             match=match.to(device),
             first_row=dev([1 + r * S for r in range(R) for _ in legs], torch.long),
             fired_leg=dev([i for _ in range(R) for i in range(L)], torch.long),
-            same_reflex=dev(
-                [[a // L == b // L for b in range(R * L)] for a in range(R * L)], torch.bool
-            ),
             limit=dev(limit, torch.float32),
-            has_limit=dev([x > 0 for x in limit], torch.bool),
             next_row=dev(next_row, torch.long),
-            end_retry=dev(end_retry, torch.bool),
-            end_next=dev(end_next, torch.bool),
             code=dev(code, torch.float32),
             lift=modifiers[..., LIFT].reshape(Q * F * L, L).to(device),
             hip=modifiers[..., HIP].reshape(Q * F * L, L).to(device),
@@ -213,42 +187,49 @@ class ReflexTables:
             uses_hip=bool(modifiers[..., HIP].any()),
             uses_retract=bool(modifiers[..., RETRACT].any()),
             uses_hold=bool(modifiers[..., HOLD].any()),
-            **_fused(reflexes, compiled.tolerance, dt, limit, next_row, end_retry, end_next,
-                     L, device),
+            **_trigger_tables(reflexes, compiled.tolerance, dt, device),
+            **_column_and_row_tables(R, L, limit, next_row, end_retry, end_next, device),
         )
 
 
-def _fused(reflexes, tolerance, dt, limit, next_row, end_retry, end_next, L, device) -> dict:
-    """The fused tables (see the fields from `cond_rows` on), from the same numbers as the
-    plain ones, so that the executor's fused step computes exactly what they say."""
-    R, RL = len(reflexes), len(reflexes) * L
+def _trigger_tables(reflexes, tolerance: float, dt: float, device) -> dict:
+    """cond_rows, cond_threshold, cond_flip, cond_free (see ReflexTables)."""
     rows, threshold, flip, free = [], [], [], []
     for r in reflexes:
         t = r.trigger
         contact = t.event == "contact"
-        within = torch.tensor(t.within or tolerance, dtype=torch.float32)  # as `within`
+        within = torch.tensor(t.within or tolerance, dtype=torch.float32)
+        # a contact after lift-off needs at least one airborne step (a contact flicker of
+        # one step is filtered by `airborne`, not by this floor)
+        min_air = max(1.0, math.ceil(t.airborne / dt - 1e-6))
         rows += [0 if contact else 1, 2, 3]
         threshold += [torch.tensor(float(t.dwell), dtype=torch.float32),
-                      torch.tensor(max(1.0, math.ceil(t.airborne / dt - 1e-6)),
-                                   dtype=torch.float32), -within]
+                      torch.tensor(min_air, dtype=torch.float32), -within]
         flip += [False, False, t.when == "before_targets"]
         free += [False, not contact, t.when == "any"]
-    last = [q > 0 and nxt == 0 for q, nxt in enumerate(next_row)]
-    same = torch.tensor([[a // L == b // L for b in range(RL)] for a in range(RL)],
-                        dtype=torch.bool).view(RL, RL)
     column = lambda x, dtype: torch.tensor(x, dtype=dtype).view(-1, 1).to(device)  # noqa: E731
     return dict(
         cond_rows=torch.tensor(rows, dtype=torch.long, device=device),
-        cond_threshold=torch.stack(threshold).view(-1, 1).to(device) if R else
+        cond_threshold=torch.stack(threshold).view(-1, 1).to(device) if reflexes else
         torch.zeros(0, 1, device=device),
         cond_flip=column(flip, torch.bool),
         cond_free=column(free, torch.bool),
+    )
+
+
+def _column_and_row_tables(R: int, L: int, limit, next_row, end_retry, end_next,
+                           device) -> dict:
+    """onehot_or_none, keeps_unfired (per trigger column + "none") and row_flags."""
+    RL = R * L
+    same = torch.tensor([[a // L == b // L for b in range(RL)] for a in range(RL)],
+                        dtype=torch.bool).view(RL, RL)
+    last = [q > 0 and nxt == 0 for q, nxt in enumerate(next_row)]
+    return dict(
+        onehot_or_none=torch.cat((torch.eye(R).repeat_interleave(L, dim=0), torch.zeros(1, R)))
+        .to(device),
+        keeps_unfired=torch.cat((~same, torch.ones(1, RL, dtype=torch.bool))).to(device),
         row_flags=torch.tensor([[q > 0 for q in range(len(limit))],
                                 [q == 0 for q in range(len(limit))],
                                 [x > 0 for x in limit], end_retry, end_next, last],
                                dtype=torch.bool).T.contiguous().to(device),
-        onehot_or_none=torch.cat((torch.eye(R).repeat_interleave(L, dim=0), torch.zeros(1, R)))
-        .to(device),
-        keeps_unfired=torch.cat((~same, torch.ones(1, RL, dtype=torch.bool))).to(device),
     )
-
