@@ -8,6 +8,7 @@ paper (durations 0.34 / 0.16 / 0.50, Section III-F) and the project's settled re
 """
 from __future__ import annotations
 
+import functools
 from typing import get_args
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -66,17 +67,11 @@ class Node(BaseModel):
         return self.spans.get(name, self.span)
 
 
-_FACTORIES: dict[type, tuple] = {}
-
-
+@functools.cache
 def _factories(cls: type[Node]) -> tuple:
     """(field name, zero-argument default factory) of a node class, looked up once."""
-    found = _FACTORIES.get(cls)
-    if found is None:
-        found = _FACTORIES[cls] = tuple((name, info.default_factory)
-                                        for name, info in cls.model_fields.items()
-                                        if info.default_factory is not None)
-    return found
+    return tuple((name, info.default_factory) for name, info in cls.model_fields.items()
+                 if info.default_factory is not None)
 
 
 class Name(Node):
