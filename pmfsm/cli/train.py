@@ -30,7 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--backend", choices=BACKENDS, default="mujoco",
                         help="physics: mujoco (CPU MuJoCo, the default) or warp (MuJoCo Warp "
-                        "on the CPU device; needs the .[warp] extra, docs/scaling.md)")
+                        "on --device; needs the .[warp] extra, docs/scaling.md)")
     parser.add_argument("--device", default="cpu",
                         help="torch device of the envs' tensors, the policy and the update "
                         "(default cpu; e.g. cuda:0 with --backend warp, so a step never leaves "

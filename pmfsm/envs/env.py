@@ -155,14 +155,19 @@ class A1Env(EnvBase):
         contacts = self.sim.foot_contact if contacts is None else contacts
         z_axis = body_z_axis(qpos[:, 3:7])
         v_fwd = qvel[:, 0]  # m/s, world +x (the course direction)
-        v_t = v_target.cpu().numpy()
+        v_t = self._to_physics(v_target)
         fell = self._fallen(qpos, z_axis)
         terms = self._reward_terms(v_fwd, v_t, fell)
         return {"observation": self._observation(z_axis, v_fwd, v_t, contacts),
                 "reward": self._tensor(total_reward(terms))[:, None],
                 "reward_terms": {k: self._tensor(v)[:, None] for k, v in terms.items()},
-                "fell": torch.from_numpy(fell).to(self.device), "v_fwd": self._tensor(v_fwd),
+                "fell": torch.as_tensor(fell).to(self.device), "v_fwd": self._tensor(v_fwd),
                 "distance": self._tensor(qpos[:, 0]) - self._start_x}
+
+    def _to_physics(self, values: torch.Tensor):
+        """An env tensor in the read-out's array type: numpy here (DeviceEnv: torch on the
+        physics device, in its dtype)."""
+        return values.cpu().numpy()
 
     def _fallen(self, qpos: np.ndarray, z_axis: np.ndarray) -> np.ndarray:
         """[N] bool: trunk below the task's height over the ground, or tilted too far."""
@@ -172,8 +177,8 @@ class A1Env(EnvBase):
 
     def _reward_terms(self, v_fwd, v_t, fell) -> dict[str, np.ndarray]:
         rw = self.task.reward
-        return reward_terms(v_fwd, v_t, self.scenario.v_max.cpu().numpy(), self.sim.joint_torque,
-                            fell, rw.c_tau, rw.fall_penalty)
+        return reward_terms(v_fwd, v_t, self._to_physics(self.scenario.v_max),
+                            self.sim.joint_torque, fell, rw.c_tau, rw.fall_penalty)
 
     def _observation(self, z_axis, v_fwd, v_t, contacts) -> torch.Tensor:
         """[N, D] float32: body z axis, forward and angular velocity, target velocity, then

@@ -15,8 +15,7 @@ from __future__ import annotations
 import torch
 
 from pmfsm.envs.agents import AgentSpec
-from pmfsm.envs.env import A1Env, _course_spec, body_z_axis
-from pmfsm.envs.rewards import reward_terms, total_reward
+from pmfsm.envs.env import A1Env, _course_spec
 from pmfsm.envs.task import TaskSpec
 
 
@@ -43,7 +42,7 @@ class DeviceEnv(A1Env):
                        physics_dt=task.physics_dt, terrain=_course_spec(task),
                        leg_collisions=task.terrain.leg_collisions, device=self.device)
 
-    # ---- torch read-out (A1Env's numpy one, term for term) ----------------------------
+    # ---- torch read-out: A1Env's `_observe` and `_reward_terms` on these hooks -----------
     def _tensor(self, array) -> torch.Tensor:
         return torch.as_tensor(array).to(self.device, torch.float32)
 
@@ -56,26 +55,8 @@ class DeviceEnv(A1Env):
         joint_pos = self._tensor(self.sim.joint_pos).reshape(self.num_envs, 4, 3)
         return {"contacts": contacts.to(self.device), "joint_pos": joint_pos}
 
-    def _observe(self, v_target: torch.Tensor, contacts: torch.Tensor | None = None
-                 ) -> dict[str, torch.Tensor]:
-        qpos, qvel = self.sim.qpos, self.sim.qvel  # live [N, nq], [N, nv] on the device
-        contacts = self.sim.foot_contact if contacts is None else contacts
-        z_axis = body_z_axis(qpos[:, 3:7])
-        v_fwd = qvel[:, 0]  # m/s, world +x (the course direction)
-        v_t = v_target.to(qpos.dtype)
-        fell = self._fallen(qpos, z_axis)
-        terms = self._reward_terms(v_fwd, v_t, fell)
-        return {"observation": self._observation(z_axis, v_fwd, v_t, contacts),
-                "reward": self._tensor(total_reward(terms))[:, None],
-                "reward_terms": {k: self._tensor(v)[:, None] for k, v in terms.items()},
-                "fell": fell.to(self.device), "v_fwd": self._tensor(v_fwd),
-                "distance": self._tensor(qpos[:, 0]) - self._start_x}
-
-    def _reward_terms(self, v_fwd, v_t, fell) -> dict[str, torch.Tensor]:
-        rw = self.task.reward
-        v_max = self.scenario.v_max.to(v_fwd.dtype)
-        return reward_terms(v_fwd, v_t, v_max, self.sim.joint_torque, fell, rw.c_tau,
-                            rw.fall_penalty)
+    def _to_physics(self, values: torch.Tensor) -> torch.Tensor:
+        return values.to(self.device, self.sim.qpos.dtype)
 
     def _observation(self, z_axis, v_fwd, v_t, contacts) -> torch.Tensor:
         """[N, D] float32: body z axis, forward and angular velocity, target velocity, then
