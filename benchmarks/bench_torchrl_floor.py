@@ -72,7 +72,6 @@ def floor_env(template, packed: bool):
         def _set_seed(self, seed):
             return seed
 
-    torch.manual_seed(0)
     return FloorEnv()
 
 

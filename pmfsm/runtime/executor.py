@@ -152,8 +152,8 @@ class FSMExecutor:
 
     # ---- the control step ----------------------------------------------------------------
     # inference mode, not no_grad: no version counters or view tracking on the ~150 ops
-    # (the prior step inside the env, per-call timers at N = 64: 610 -> 525 us; env
-    # steps/s before/after in results/bench/env.txt). Safe because the state is changed in
+    # (the prior step inside the env 5-21 % faster at N = 64, results/bench/env_breakdown.txt;
+    # env steps/s before/after in results/bench/env.txt). Safe because the state is changed in
     # place only here, and what leaves the step reaches the policy's graph only through
     # numpy copies (A1Env) or out-of-place torch ops (DeviceEnv), which give normal tensors.
     @torch.inference_mode()
