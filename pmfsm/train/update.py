@@ -18,10 +18,6 @@ from pmfsm.train.networks import ModelBundle, RunningNormalizer, build_modules
 
 LOSS_FIELDS = ("loss_objective", "loss_critic", "loss_entropy", "kl_approx", "clip_fraction",
                "explained_variance")  # means over the update's gradient steps
-# what the loss never reads once GAE has run (the next step's copy, telemetry, the
-# collector's ids): left out before the minibatches are indexed, since every gradient step
-# copies each remaining leaf (0.7 -> 0.1 ms per 2048-frame minibatch, results/bench/train.txt)
-NOT_READ_BY_LOSS = ("next", "info", "reward_terms", "collector")
 
 
 @dataclass
@@ -59,6 +55,17 @@ def learning_rate(cfg: PPOConfig, frames_before: int) -> float:
     return cfg.learning_rate * (1 - frames_before / cfg.frames)
 
 
+def loss_keys(learner: Learner) -> tuple:
+    """The batch keys the loss reads once GAE has run: its networks' inputs, then its
+    advantage, value target, value, log-probability and action keys. Only these are kept
+    before the minibatches are indexed, since each gradient step copies every leaf it is
+    given (the next step's copy, telemetry and the collector's ids are never read:
+    `python benchmarks/bench_update.py`, results/bench/update.txt)."""
+    k = learner.loss.tensor_keys
+    return tuple(dict.fromkeys([*learner.actor.in_keys, *learner.critic.in_keys, k.advantage,
+                                k.value_target, k.value, k.sample_log_prob, k.action]))
+
+
 def compute_advantage(learner: Learner, batch, cfg: PPOConfig) -> None:
     """Scale the batch's rewards by `reward_scale` and add GAE's advantage and value
     target to it, in place ([N, T])."""
@@ -94,7 +101,7 @@ def ppo_update(learner: Learner, batch, cfg: PPOConfig, lr: float) -> dict[str, 
     for group in learner.optimizer.param_groups:
         group["lr"] = lr
     compute_advantage(learner, batch, cfg)
-    flat = batch.reshape(-1).exclude(*NOT_READ_BY_LOSS)
+    flat = batch.reshape(-1).select(*loss_keys(learner))
     losses = gradient_steps(learner, flat, cfg)
     learner.normalizer.update(batch["observation"])
     return losses

@@ -1,12 +1,12 @@
-"""The PPO update leaves out the keys its loss never reads (for speed) without changing a
+"""The PPO update keeps only the keys its loss reads (for speed) without changing a
 single number: the same seed gives the same losses and weights as the whole batch."""
 import torch
 from torchrl.collectors import Collector
 
 from pmfsm.envs import make_env
 from pmfsm.train.config import load_config
-from pmfsm.train.update import (NOT_READ_BY_LOSS, build_learner, compute_advantage,
-                                gradient_steps, ppo_update)
+from pmfsm.train.update import (build_learner, compute_advantage, gradient_steps, loss_keys,
+                                ppo_update)
 
 
 def _batch_and_learners(cfg):
@@ -37,5 +37,7 @@ def test_update_without_unread_keys_matches_the_whole_batch():
     for (name, a), (_, b) in zip(lean.bundle.state_dict().items(),
                                  whole.bundle.state_dict().items()):
         assert torch.equal(a, b), name
-    # a key the loss does read is not among the ones left out
-    assert not {"observation", "action", "action_log_prob", "advantage"} & set(NOT_READ_BY_LOSS)
+    # what the loss reads is kept, what it never reads is left out
+    kept = set(loss_keys(lean))
+    assert {"observation", "action", "action_log_prob", "advantage", "value_target"} <= kept
+    assert not {"next", "info", "reward_terms", "collector"} & kept
