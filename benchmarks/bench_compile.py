@@ -12,7 +12,11 @@ are compiled from source on every run while site-packages has its .pyc files; th
 are then timed a second time with bytecode caches (PYTHONPYCACHEPREFIX, a temporary
 folder), as an installed pmfsm runs.
 
-    python benchmarks/bench_compile.py [--runs 20]
+    python benchmarks/bench_compile.py [--runs 20] [--increments]
+
+`--increments` also times, inside one fresh process each run, what each stage adds above
+"lark + yaml + BaseModel + one model class": argparse, the IR import, the parser modules,
+lark's cached tables, the CLI import and the check of trot itself (medians, ms).
 """
 from __future__ import annotations
 
@@ -33,6 +37,43 @@ BASEMODEL = "import lark, yaml; from pydantic import BaseModel"
 # one model class as the IR's are declared (validator deferred): pydantic's field machinery
 ONE_MODEL = ("import lark, yaml; from pydantic import BaseModel, ConfigDict\n"
              "class M(BaseModel):\n    model_config = ConfigDict(defer_build=True)\n    x: int = 0")
+
+
+# in one process: perf_counter after each stage, printed as JSON (ms per stage)
+INCREMENTS = """
+import time; t = [time.perf_counter()]
+import lark, yaml
+from pydantic import BaseModel, ConfigDict
+class M(BaseModel):
+    model_config = ConfigDict(defer_build=True)
+    x: int = 0
+t.append(time.perf_counter())
+import argparse; t.append(time.perf_counter())
+import pmfsm.dsl.ir; t.append(time.perf_counter())
+from pmfsm.dsl import parse_fsm, loader, validate; t.append(time.perf_counter())
+parse_fsm.parser(); t.append(time.perf_counter())
+from pmfsm.cli import main; t.append(time.perf_counter())
+import contextlib, io, json
+with contextlib.redirect_stdout(io.StringIO()):
+    code = main(["compile", "gaits/trot.fsm", "--check"])
+t.append(time.perf_counter())
+print(json.dumps([1e3 * (b - a) for a, b in zip(t, t[1:])]))
+"""
+STAGES = ("floor: lark, yaml, BaseModel, one model", "argparse", "import pmfsm.dsl.ir",
+          "parse_fsm, loader, validate imports", "lark parser (cached tables)",
+          "pmfsm.cli import", "compile --check of trot")
+
+
+def increments(runs: int, env: dict[str, str]) -> None:
+    import json
+
+    samples = [json.loads(subprocess.run([sys.executable, "-c", INCREMENTS], cwd=REPO,
+                                         check=True, capture_output=True, env=env,
+                                         text=True).stdout) for _ in range(runs)]
+    print(f"in-process increments: median over {runs} runs, ms")
+    for i, stage in enumerate(STAGES):
+        print(f"  {statistics.median(s[i] for s in samples):7.1f}  {stage}")
+    print(f"  {statistics.median(sum(s[1:]) for s in samples):7.1f}  above the floor, in all")
 
 
 def commands() -> dict[str, list[str]]:
@@ -83,6 +124,8 @@ def measure(runs: int, env: dict[str, str], title: str) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=20)
+    parser.add_argument("--increments", action="store_true",
+                        help="also time each stage above the pydantic floor, in process")
     args = parser.parse_args()
     env = dict(os.environ)
     measure(args.runs, env, "as this shell runs them"
@@ -93,6 +136,9 @@ def main() -> None:
             env["PYTHONPYCACHEPREFIX"] = cache
             print()
             measure(args.runs, env, "with bytecode caches (PYTHONPYCACHEPREFIX)")
+    if args.increments:
+        print()
+        increments(args.runs, env)
 
 
 if __name__ == "__main__":
