@@ -18,9 +18,9 @@ normalize_advantage: true
 actor_hidden: [128, 64]  # the paper's MLPs
 critic_hidden: [128, 64]
 activation: tanh
-init_log_std: -1.0       # exploration std exp(-1) ~ 0.37 (actions in [-1, 1])
-init_log_std_fsm: -2.3   # FSM agents start at std 0.10: at 0.37 the untrained FSM falls in
-                         # 32/32 flat episodes (median ~2 s), the TG in 0/32 (docs/training.md)
+init_log_std: -1.0       # exploration std exp(-1) ~ 0.37 (actions in [-1, 1]), for EVERY
+                         # agent: the fair protocol (docs/training.md, "One rule for all
+                         # agents"); init_log_std_fsm is left unset so FSM agents get it too
 normalize_observations: true
 reward_scale: 0.1        # PPO sees r x 0.1: values ~5 instead of ~50, easier for the critic
 checkpoint_every: 200000 # frames

@@ -98,7 +98,7 @@ def _train(run: Run, progress: bool, stop: StopFlag) -> dict:
     else:
         state = TrainState()
         write_run_file(run)
-    log_fields = ProgressLog.fields_for(run.reward_terms)
+    log_fields = ProgressLog.fields_for(run.reward_terms, run.action_dim)
     truncate_csv(run.out / CSV_NAME, state.frames, log_fields)
     if state.frames >= cfg.frames:
         print(f"{run.out}: already trained for {state.frames} frames (budget {cfg.frames})")
@@ -110,7 +110,7 @@ def _train(run: Run, progress: bool, stop: StopFlag) -> dict:
     remaining = -(-(cfg.frames - state.frames) // cfg.frames_per_batch) * cfg.frames_per_batch
     collector = build_collector(cfg, run.make, timed, remaining, run.seed + state.iteration)
     log = ProgressLog(run.out, cfg, f"{run.agent}/{run.task}", state.frames, run.reward_terms,
-                      progress)
+                      progress, run.action_dim)
     try:
         wall, frames_run = train_loop(run, learner, state, collector, timed, log, stop)
     finally:

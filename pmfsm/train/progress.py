@@ -3,7 +3,8 @@ bar, and `summary.json` at the end.
 
 `progress.csv` has the fixed columns `CSV_FIELDS` (the sweep, `pmfsm table` and the tests
 read them), then one `reward/<name>` column per reward term of the env (the batch's mean
-per step of that term, before `reward_scale`; the terms sum to `reward_per_step`). The
+per step of that term, before `reward_scale`; the terms sum to `reward_per_step`), then
+three columns per action dimension (`action_columns`: did the policy use its actions?). The
 episode statistics come from TorchRL's `RewardSum` and `StepCounter` transforms
 (`EPISODE_TRANSFORMS`), read where an episode ended in the batch.
 """
@@ -12,6 +13,8 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
+
+import torch
 
 from torchrl.envs.transforms import Compose, RewardSum, StepCounter
 from torchrl.record.loggers import TensorboardLogger
@@ -38,6 +41,35 @@ def reward_columns(terms) -> tuple[str, ...]:
     return tuple(f"reward/{name}" for name in terms)
 
 
+def action_names(action_dim: int) -> tuple[str, ...]:
+    """The action dimensions' names: the prior's (f, A, h), then the 2k feedback terms in
+    the robot's joint order (leg by leg: hip pitch, knee), fb0 ... fb<2k-1>."""
+    return ("f", "A", "h") + tuple(f"fb{i}" for i in range(action_dim - 3))
+
+
+ACTION_STATS = ("mean", "abs", "std")  # per dimension, raw action units in [-1, 1]
+
+
+def action_columns(action_dim: int) -> tuple[str, ...]:
+    """`action/<dim>/mean` and `/abs`: the mean and mean |.| of the policy's deterministic
+    action tanh(loc) over the batch (0 = the prior's nominal rho and no feedback);
+    `action/<dim>/std`: the mean exploration std (the TanhNormal's scale)."""
+    if action_dim <= 0:
+        return ()
+    return tuple(f"action/{name}/{stat}" for name in action_names(action_dim)
+                 for stat in ACTION_STATS)
+
+
+def action_stats(batch) -> dict:
+    """The batch's action usage (`action_columns`); {} when it holds no policy outputs."""
+    if "loc" not in batch.keys() or "scale" not in batch.keys():
+        return {}
+    mean_action = batch["loc"].tanh().reshape(-1, batch["loc"].shape[-1])  # [N*T, A]
+    scale = batch["scale"].reshape(-1, batch["scale"].shape[-1])
+    values = torch.stack([mean_action.mean(0), mean_action.abs().mean(0), scale.mean(0)], -1)
+    return dict(zip(action_columns(mean_action.shape[-1]), values.reshape(-1).tolist()))
+
+
 def batch_stats(batch, terms) -> dict:
     """The batch's [N, T] episode statistics and reward means (before `reward_scale`)."""
     nxt = batch["next"]
@@ -54,6 +86,7 @@ def batch_stats(batch, terms) -> dict:
     }
     for name, column in zip(terms, reward_columns(terms)):
         stats[column] = float(nxt[REWARD_TERMS_KEY, name].mean())
+    stats.update(action_stats(batch))
     return stats
 
 
@@ -88,10 +121,10 @@ class ProgressLog:
     """The CSV, TensorBoard and tqdm outputs of one training session."""
 
     def __init__(self, out: Path, cfg: PPOConfig, desc: str, frames: int, terms=(),
-                 progress: bool = True):
+                 progress: bool = True, action_dim: int = 0):
         from tqdm import tqdm
 
-        self.fields = self.fields_for(terms)
+        self.fields = self.fields_for(terms, action_dim)
         self.tb = _ResumedTensorboardLogger(out / "tb", purge_step=frames + 1)  # step = frames
         self.csv_file = (out / CSV_NAME).open("a", newline="")
         self.csv = csv.DictWriter(self.csv_file, fieldnames=self.fields)
@@ -102,9 +135,9 @@ class ProgressLog:
         self.rows: list[dict] = []
 
     @staticmethod
-    def fields_for(terms) -> tuple[str, ...]:
-        """The CSV columns: the fixed ones, then one per reward term."""
-        return CSV_FIELDS + reward_columns(terms)
+    def fields_for(terms, action_dim: int = 0) -> tuple[str, ...]:
+        """The CSV columns: the fixed ones, one per reward term, three per action dim."""
+        return CSV_FIELDS + reward_columns(terms) + action_columns(action_dim)
 
     def write(self, row: dict, batch_frames: int) -> None:
         self.csv.writerow(row)

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Callable
 
 from pmfsm.errors import UserError
+from pmfsm.provenance import provenance
 from pmfsm.train.checkpoint import (LATEST, check_resume_conflicts, latest_checkpoint,
                                     load_checkpoint)
 from pmfsm.train.config import PPOConfig
@@ -126,7 +127,8 @@ def probe(run: Run) -> None:
 def write_run_file(run: Run) -> None:
     (run.out / RUN_FILE).write_text(json.dumps(
         {"agent": run.agent, "task": run.task, "seed": run.seed,
-         "config": run.cfg.model_dump(mode="json"), "command": " ".join(sys.argv)}, indent=2))
+         "config": run.cfg.model_dump(mode="json"), "command": " ".join(sys.argv),
+         "provenance": provenance()}, indent=2))
 
 
 def build_collector(cfg: PPOConfig, make, policy, total_frames: int, seed: int):
