@@ -24,6 +24,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--strict", action="store_true", help="treat warnings as errors")
     parser.add_argument("--reflex", action="append", default=[], metavar="REFLEX",
                         help="add a reflex spec to every gait (repeatable)")
+    parser.add_argument("--bounds", action="store_true",
+                        help="print the model checker's worst-case bounds (control steps)")
+    parser.add_argument("--control-hz", type=float, default=None, metavar="HZ",
+                        help="control rate the bounds and guards are counted at (default "
+                        "40, the tasks')")
+    parser.add_argument("--max-configs", type=int, default=None, metavar="N",
+                        help="stop the model checker after N configurations (default 100000)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -35,6 +42,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("-o/--output takes exactly one SPEC",
                          hint=f"got {len(args.specs)}; compile them one at a time")
     results, diagnostics, sources, unreadable = check_all(args.specs, args.reflex)
+    bounds = model_check(results, args)
     for spec, checked in results:
         if not args.check and checked.ok and isinstance(checked.spec, ir.ReflexSpec):
             file = loader.display(Path(spec))
@@ -52,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{errors} error(s), {warnings} warning(s)"
               + (" (warnings are errors with --strict)" if args.strict and warnings else ""),
               file=sys.stderr)
+    if args.bounds and args.format == "text":
+        print("\n".join(bounds))
     if failed or args.check:
         return 2 if unreadable else 1 if failed else 0
     from pmfsm.dsl.compile import compile_gait
@@ -89,6 +99,31 @@ def check_all(specs: list[str], reflexes: list[str]):
             results.append((spec, checked))
             sources.update(checked.sources)
     return results, diagnostics, sources, unreadable
+
+
+def model_check(results, args) -> list[str]:
+    """Run the model checker (pmfsm.dsl.properties) on every gait that passed validation;
+    its diagnostics join the gait's. Returns the bounds' text, one block per gait."""
+    from pmfsm.dsl import ir, modelcheck, properties
+    from pmfsm.dsl.compile import compile_gait
+    from pmfsm.errors import UsageError
+
+    hz = args.control_hz if args.control_hz is not None else modelcheck.DEFAULT_CONTROL_HZ
+    limit = args.max_configs if args.max_configs is not None else modelcheck.MAX_CONFIGS
+    if hz <= 0 or limit < 1:
+        raise UsageError("--control-hz and --max-configs must be > 0")
+    out = []
+    for _, checked in results:
+        if not checked.ok or not isinstance(checked.spec, ir.GaitSpec):
+            continue
+        fsm = compile_gait(checked.spec, checked.reflexes)
+        found, bounds = properties.check(fsm, checked.spec, checked.reflexes, hz, limit)
+        checked.diagnostics += found
+        if bounds is not None:
+            with_ = " with " + ", ".join(r.id for r in bounds.model.reflexes) \
+                if fsm.reflexes else ""
+            out.append(bounds.text(f"{fsm.gait} ({checked.spec.source}){with_}"))
+    return out
 
 
 def write_atomic(path: Path, text: str) -> None:

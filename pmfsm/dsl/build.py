@@ -214,7 +214,20 @@ class Builder:
             ]
         if "reflexes" in top:
             fields["reflexes"] = self.paths(v("reflexes"), "reflexes")
+        if "require" in top:
+            fields["requires"] = self.requires(v("require"))
         return ir.GaitSpec.of(**fields)
+
+    def requires(self, node: Node) -> list[ir.Invariant]:
+        """`require support >= N` (.fsm) / `require: {support: N}` (YAML)."""
+        out = []
+        for key, entry in (self.keys(node, "require", "require") or {}).items():
+            count = self.integer(entry.value, f"require {key}")
+            if count is not None and count < 0:
+                self.error("E113", f"require {key} >= {count}: it must be >= 0", _span(entry.value))
+            elif count is not None:
+                out.append(ir.Invariant.of(name=key, at_least=count, span=entry.key_span))
+        return out
 
     def matrix(self, node: Node) -> list[ir.Row]:
         if not isinstance(node, Seq):

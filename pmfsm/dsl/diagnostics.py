@@ -72,6 +72,13 @@ CODES: dict[str, str] = {
     "W202": "row-without-swing",
     "W203": "row-without-support",
     "W204": "duty-factor",
+    # the model checker (pmfsm.dsl.modelcheck, pmfsm.dsl.properties): over every path
+    "E401": "transfer-twice",
+    "E402": "trap",
+    "E403": "invariant",
+    "E404": "search-bound",
+    "W401": "reflex-never-fires",
+    "W402": "unreachable",
 }
 
 
@@ -97,6 +104,22 @@ class Span:
 
 
 @dataclass(frozen=True)
+class TraceStep:
+    """One step of a counterexample: the configuration it leaves and the event that
+    leaves it, with the spec places (file, span) that produced the transition."""
+
+    state: str  # "0.extension", or "0.extension, UR step 1 (FL)" in a reflex
+    phases: str  # per leg: "FL ext FR sup ..." ('^' marks a leg off the ground by a reflex)
+    event: str  # what happens, and in how many control steps
+    at: tuple[tuple[str, Span], ...] = ()
+
+    def to_dict(self) -> dict:
+        return {"state": self.state, "phases": self.phases, "event": self.event,
+                "at": [{"file": f, "line": s.line, "column": s.column,
+                        "end_column": s.end_column} for f, s in self.at]}
+
+
+@dataclass(frozen=True)
 class Diagnostic:
     code: str
     message: str
@@ -105,6 +128,7 @@ class Diagnostic:
     hint: str | None = None
     severity: Severity = field(default="error")
     also: tuple[Span, ...] = ()  # further places the message refers to (shown with carets)
+    trace: tuple[TraceStep, ...] = ()  # a counterexample, shortest first (E4xx)
 
     def __post_init__(self) -> None:
         if self.code not in CODES:
@@ -128,7 +152,7 @@ class Diagnostic:
         return self.span.end_column if self.span else 2
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "file": self.file,
             "line": self.line,
             "column": self.column,
@@ -139,10 +163,16 @@ class Diagnostic:
             "message": self.message,
             "hint": self.hint,
         }
+        if self.trace:
+            out["trace"] = [step.to_dict() for step in self.trace]
+        return out
 
-    def render(self, source: str | list[str] | None = None) -> str:
-        """`file:line:col: severity[CODE name]: message`, the source line, a caret, a hint.
-        `source`: the file's text, or its lines (split once for many diagnostics)."""
+    def render(self, source: str | list[str] | None = None,
+               sources: dict[str, list[str]] | None = None) -> str:
+        """`file:line:col: severity[CODE name]: message`, the source line, a caret, a hint,
+        and a counterexample trace if there is one. `source`: the file's text, or its
+        lines (split once for many diagnostics); `sources`: file -> lines, for a trace's
+        places in other files."""
         head = f"{self.file or '<spec>'}:{self.line}:{self.column}: {self.severity}"
         lines = [f"{head}[{self.code} {self.name}]: {self.message}"]
         if source is not None and self.span is not None:
@@ -152,6 +182,15 @@ class Diagnostic:
                 lines.extend(_excerpt(src_lines, [s for s in spans if s.line == line]))
         if self.hint:
             lines.append(f"  hint: {self.hint}")
+        if self.trace:
+            lines.append(f"  counterexample, {len(self.trace) - 1} transition(s) from the start:")
+            for i, step in enumerate(self.trace):
+                lines.append(f"  {i:>3}  {step.state:<28} {step.phases:<24} {step.event}")
+                for file, span in step.at:
+                    src = (sources or {}).get(file)
+                    lines.append(f"         {file}:{span.line}:{span.column}")
+                    if src is not None:
+                        lines.extend("       " + x for x in _excerpt(src, [span]))
         return "\n".join(lines)
 
 
@@ -196,7 +235,7 @@ def render_all(diagnostics: Iterable[Diagnostic], sources: dict[str, str]) -> st
     text split into lines once: a file with thousands of errors renders in linear time)."""
     lines = {file: text.splitlines() for file, text in sources.items()}
     ordered = sorted(diagnostics, key=sort_key)
-    shown = "\n".join(d.render(lines.get(d.file)) for d in ordered[:MAX_SHOWN])
+    shown = "\n".join(d.render(lines.get(d.file), lines) for d in ordered[:MAX_SHOWN])
     if len(ordered) > MAX_SHOWN:  # a generated or hostile file: the first ones tell
         shown += f"\n... and {len(ordered) - MAX_SHOWN} more"
     return shown

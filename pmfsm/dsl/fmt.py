@@ -87,6 +87,8 @@ def _lines(stmt: Tree) -> list[Line]:
         fields = ", ".join(f"{f.children[0].value} = {expression(f.children[1])}"
                            for f in kids if isinstance(f, Tree))
         return [Line(line, 0, f"pose {kids[0].value}{target}: {fields}")]
+    if data == "require":
+        return [Line(line, 0, f"require {kids[0].value} >= {_atom(kids[1])}")]
     if data == "group":
         return [Line(line, 0, f"group {kids[0].value}: {' '.join(k.value for k in kids[1:])}")]
     if data == "trigger":

@@ -171,6 +171,10 @@ class ToDocument(Transformer):
         return Placed("groups", span, Entry(kids[0].value, tok_span(kids[0]), legs))
 
     @v_args(meta=True)
+    def require(self, meta, kids: list) -> Placed:  # `require support >= 2`
+        return Placed("require", meta_span(meta), Entry(kids[0].value, tok_span(kids[0]), kids[1]))
+
+    @v_args(meta=True)
     def trigger(self, meta, kids: list) -> Placed:
         event, state = kids[0], kids[1]
         when = [k for k in kids[2:] if isinstance(k, Token)]

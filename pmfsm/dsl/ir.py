@@ -133,6 +133,13 @@ class Constant(Node):
     expr: Expression
 
 
+class Invariant(Node):
+    """`require support >= 2`: checked over every reachable configuration (modelcheck)."""
+
+    name: str  # what is counted: "support" (legs on the ground)
+    at_least: int
+
+
 class GaitSpec(Node):
     gait: str
     description: str = ""
@@ -148,6 +155,7 @@ class GaitSpec(Node):
     overrides: list[PoseOverride] = Field(default_factory=list)
     groups: list[Group] = Field(default_factory=list)
     reflexes: list[Name] = Field(default_factory=list)  # paths of included reflex specs
+    requires: list[Invariant] = Field(default_factory=list)
     source: str = ""
 
 

@@ -86,6 +86,11 @@ GAIT = _obj(
         "groups": {"type": "object", "additionalProperties": {"type": "array", "items": _NAME}},
         "reflexes": {"type": "array", "items": {"type": "string"},
                      "description": "reflex spec paths (relative to this file or reflexes/)"},
+        "require": _obj({"support": {
+            "type": "integer", "minimum": 0,
+            "description": "at least this many legs in support in every reachable "
+            "configuration, reflexes included (proved by pmfsm compile --check)"}},
+            description="invariants the model checker proves"),
     },
     required=("gait", "legs", "matrix"),
 )
@@ -153,6 +158,7 @@ KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         "gait": GAIT, "reflex": REFLEX, "trigger": TRIGGER, "step": STEP, "action": ACTION,
         "durations": GAIT["properties"]["durations"],
         "modulation": GAIT["properties"]["modulation"], "pose": _POSE,
+        "require": GAIT["properties"]["require"],
         "poses": _POSES,
     }.items()
 }

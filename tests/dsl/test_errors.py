@@ -106,6 +106,8 @@ def test_each_code_points_at_its_cause(diagnose, code, name, text, line, column)
 def test_every_code_has_a_case_and_a_doc():
     tested = {c[0] for c in CASES} | {"E301", "E304", "E305"}  # these three: below
     tested |= {"E015"}  # a file's bytes: tests/dsl/test_hostile.py
+    # the model checker's, each with its violating spec: tests/dsl/test_modelcheck.py
+    tested |= {"E401", "E402", "E403", "E404", "W401", "W402"}
     assert tested == set(CODES)
     doc = (__import__("pathlib").Path(__file__).parents[2] / "docs/spec-language.md").read_text()
     for code, name in CODES.items():

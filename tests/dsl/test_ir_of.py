@@ -121,8 +121,8 @@ def test_of_skips_validation_but_the_constructor_still_validates():
 
 def test_compile_check_builds_no_validator_and_not_the_compiled_table():
     """What keeps `pmfsm compile --check` quick (benchmarks/bench_compile.py): no pydantic
-    validator built (their build also loads pydantic's plugin machinery) and
-    pmfsm.dsl.compiled's dataclasses not created."""
+    validator built (their build also loads pydantic's plugin machinery). (The check now
+    compiles the table: the model checker explores the CompiledFSM the runtime runs.)"""
     import subprocess
     import sys
 
@@ -130,7 +130,7 @@ def test_compile_check_builds_no_validator_and_not_the_compiled_table():
             "rc = main(['compile', '--check', 'gaits/trot.fsm', '--reflex', 'upstairs']); "
             "built = [c.__name__ for c in vars(ir).values() if isinstance(c, type) and "
             "issubclass(c, ir.Node) and c.__pydantic_complete__]; "
-            "print(rc, built, [m for m in ('pmfsm.dsl.compiled', 'pydantic.plugin._loader') "
+            "print(rc, built, [m for m in ('pydantic.plugin._loader', 'torch') "
             "if m in sys.modules])")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
     assert run.stdout.strip() == "0 [] []", run.stderr
