@@ -214,6 +214,34 @@ class Model:
         return out
 
 
+    # ---- witnesses: control-step inputs that realise an edge (for replaying traces) ----
+    def witness(self, c: Config, edge: Edge) -> list[tuple[tuple[bool, ...], tuple[bool, ...]]]:
+        """Per control step of `edge` at its shortest, (contact, near) per leg: near = the
+        joints at the commanded target (reached, at targets), else far from it."""
+        L, swing = len(self.legs), self.swing[c.state]
+        support = tuple(not swing >> i & 1 for i in range(L))
+        quiet = (support, support)  # swing legs airborne and far: no exit, no trigger
+        if edge.kind == "exit":
+            done = (tuple(True for _ in range(L)), tuple(True for _ in range(L)))
+            if self.states[c.state].exit == "targets_reached":
+                done = (support, tuple(True for _ in range(L)))
+            return [quiet] * (edge.low - 1) + [done]
+        if edge.kind == "step":
+            return [(support, tuple(True for _ in range(L)))] * edge.low
+        r, leg = edge.target.reflex, edge.leg
+        t = self.reflexes[r].trigger
+        out = []
+        for m in range(1, edge.low + 1):
+            contact, near = list(quiet[0]), list(quiet[1])
+            if t.event == "contact":
+                contact[leg] = m > self.min_air(r)
+            else:
+                contact[leg] = False
+            near[leg] = t.when == "at_targets" and (t.event == "contact" or m == edge.low)
+            out.append((tuple(contact), tuple(near)))
+        return out
+
+
 # ---- the search ---------------------------------------------------------------------------
 class TooLarge(Exception):
     """The configurations exceeded the bound; `count` were explored."""
