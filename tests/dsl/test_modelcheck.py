@@ -173,3 +173,17 @@ def test_the_check_imports_no_torch():
             "'gaits/trot.fsm', '--reflex', 'upstairs']); assert 'torch' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], cwd=REPO, check=True,
                    env={**os.environ, "PYTHONPATH": str(REPO)})
+
+
+def test_graph_highlight_draws_the_trace(capsys):
+    assert main(["graph", f"{CHECKER}/trot_lifted.fsm", "--highlight", "E401"]) == 0
+    out = capsys.readouterr().out
+    # links: 0 [*], 1-4 the states' (0.ext->0.ret, 0.ret->1.ext, ...), 5-8 the reflex's
+    assert out.rstrip().endswith("linkStyle 1,2,7 stroke:red,stroke-width:3px")
+    assert main(["graph", f"{CHECKER}/trot_lifted.fsm", "--highlight", "E403", "--format",
+                 "dot"]) == 0
+    red = [l for l in capsys.readouterr().out.splitlines() if "color=red" in l]
+    assert red == ['    "0.extension" -> "reflex LS" [style=dashed, label="contact in extension '
+                   'before targets", color=red, penwidth=3];']
+    assert main(["graph", "gaits/trot.fsm", "--highlight", "E401"]) == 2
+    assert "reports no E401" in capsys.readouterr().err
