@@ -12,11 +12,15 @@ are compiled from source on every run while site-packages has its .pyc files; th
 are then timed a second time with bytecode caches (PYTHONPYCACHEPREFIX, a temporary
 folder), as an installed pmfsm runs.
 
-    python benchmarks/bench_compile.py [--runs 20] [--increments]
+    python benchmarks/bench_compile.py [--runs 20] [--increments] [--checker]
 
 `--increments` also times, inside one fresh process each run, what each stage adds above
 "lark + yaml + BaseModel + one model class": argparse, the IR import, the parser modules,
 lark's cached tables, the CLI import and the check of trot itself (medians, ms).
+
+`--checker` times, in one process, what the model checker (pmfsm.dsl.properties: compile
+the table, explore, properties, bounds) adds to `compile --check` for every stock gait with
+the stock reflexes (upstairs, downstairs), and the whole check of each as a fresh process.
 """
 from __future__ import annotations
 
@@ -76,6 +80,47 @@ def increments(runs: int, env: dict[str, str]) -> None:
     print(f"  {statistics.median(sum(s[1:]) for s in samples):7.1f}  above the floor, in all")
 
 
+CHECKER = """
+import json, statistics, sys, time
+from pmfsm.dsl import loader, properties
+from pmfsm.dsl.compile import compile_gait
+out = {}
+for gait in sys.argv[1:]:
+    checked = loader.check(gait, ("upstairs", "downstairs"))
+    times = []
+    for _ in range(RUNS):
+        t = time.perf_counter()
+        found, bounds = properties.check(compile_gait(checked.spec, checked.reflexes),
+                                         checked.spec, checked.reflexes)
+        times.append(1e3 * (time.perf_counter() - t))
+    out[gait] = (statistics.median(times), bounds.configurations, [d.code for d in found])
+print(json.dumps(out))
+"""
+
+
+def checker(runs: int, env: dict[str, str]) -> None:
+    import json
+
+    gaits = sorted(str(p.relative_to(REPO)) for p in (REPO / "gaits").glob("*.*")
+                   if p.suffix in (".fsm", ".yaml"))
+    found = json.loads(subprocess.run(
+        [sys.executable, "-c", CHECKER.replace("RUNS", str(runs)), *gaits], cwd=REPO,
+        check=True, capture_output=True, env=env, text=True).stdout)
+    print(f"model checker, in process (compile + explore + properties + bounds), median over "
+          f"{runs} runs, with --reflex upstairs --reflex downstairs:")
+    for gait, (ms, configs, codes) in found.items():
+        print(f"  {ms:6.2f} ms  {configs:4d} configurations  {gait}  {' '.join(codes) or 'passes'}")
+    print(f"whole check as a fresh process (pmfsm compile GAIT --check --reflex upstairs "
+          f"--reflex downstairs), median over {runs} runs:")
+    for gait in gaits:
+        cmd = [sys.executable, "-m", "pmfsm", "compile", gait, "--check", "--reflex",
+               "upstairs", "--reflex", "downstairs"]
+        timed(cmd, env)
+        samples = [timed(cmd, env) for _ in range(runs)]
+        print(f"  {statistics.median(s[0] for s in samples) * 1e3:6.1f} ms wall "
+              f"{statistics.median(s[1] for s in samples) * 1e3:6.1f} ms cpu  {gait}")
+
+
 def commands() -> dict[str, list[str]]:
     py = sys.executable
     out = {
@@ -126,8 +171,13 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--increments", action="store_true",
                         help="also time each stage above the pydantic floor, in process")
+    parser.add_argument("--checker", action="store_true",
+                        help="only time the model checker on every stock gait")
     args = parser.parse_args()
     env = dict(os.environ)
+    if args.checker:
+        checker(args.runs, env)
+        return
     measure(args.runs, env, "as this shell runs them"
             + (" (PYTHONDONTWRITEBYTECODE set)" if env.get("PYTHONDONTWRITEBYTECODE") else ""))
     if env.get("PYTHONDONTWRITEBYTECODE"):

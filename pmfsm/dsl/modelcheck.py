@@ -84,6 +84,7 @@ class Model:
         self.swing = [self._mask(l for l in self.legs if s.phases[l] != SUPPORT)
                       for s in self.states]
         self.start = index[fsm.start]
+        self._selected: dict[tuple, int] = {}  # selected()'s answers: a few dozen keys
 
     # ---- helpers -------------------------------------------------------------------------
     def _mask(self, legs) -> int:
@@ -102,6 +103,9 @@ class Model:
     def selected(self, r: int, upto: int, me: int, state: int, kinds: tuple[str, ...]) -> int:
         """Legs that the actions of `kinds` in steps 0..upto of reflex r pick (reflexes.py's
         _selected: `lower_torso` only acts on support legs)."""
+        key = (r, upto, me, state, kinds)
+        if key in self._selected:
+            return self._selected[key]
         swing, out = self.swing[state], 0
         for step in self.reflexes[r].steps[:upto + 1]:
             for action in step.actions:
@@ -113,6 +117,7 @@ class Model:
                         "stance": not in_swing and not mine, "all": True,
                         "legs": leg in action.selector.legs}[kind]:
                         out |= 1 << i
+        self._selected[key] = out
         return out
 
     def off_ground(self, c: Config) -> int:
