@@ -46,7 +46,7 @@ def breakdown(task: str, agent: str, num_envs: int, steps: int, mode: str) -> di
     context = {"no_grad": torch.no_grad, "inference": torch.inference_mode,
                "grad": torch.enable_grad}[mode]
     td = env.reset()
-    td["action"] = torch.zeros(num_envs, 11)
+    td["action"] = torch.zeros(num_envs, env.action_spec.shape[-1])  # 2k + 3
     with context():
         for _ in range(50):  # warm-up
             _, td = env.step_and_maybe_reset(td)

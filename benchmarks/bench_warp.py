@@ -85,7 +85,7 @@ def warp_env(n: int, stairs: bool, steps: int, device: torch.device) -> dict:
 
     t0 = time.perf_counter()
     env = make_env("str" if stairs else "vel", "pmfsm", num_envs=n, backend="warp", device=device)
-    td = env.reset().set("action", torch.zeros(n, 11, device=device))
+    td = env.reset().set("action", torch.zeros(n, env.action_spec.shape[-1], device=device))
     for _ in range(WARMUP):
         _, td = env.step_and_maybe_reset(td)
     synchronize(device)

@@ -2,7 +2,7 @@
 # F_xy <= 10 N, F_z <= 20 N. Metric: distance travelled (15 m expected).
 name: per
 description: flat terrain, random pushes (F_xy <= 10 N, F_z <= 20 N)
-robot: robots/a1.xml
+robot: a1   # envs/robots/a1.yaml (`--robot` overrides it): fall test, stairs width
 control_hz: 40
 physics_dt: 0.005
 episode_seconds: 25
@@ -23,6 +23,3 @@ pushes:
 reward:
   c_tau: 0.0001
   fall_penalty: 0.5
-fall:
-  min_height: 0.12
-  max_tilt_deg: 60

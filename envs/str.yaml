@@ -4,7 +4,7 @@
 # profile's integral (about 10.5 m on average at v_max 0.6 m/s), with falls and success.
 name: str
 description: random stairs course (rise <= 5 cm, tread <= 1 m), no pushes
-robot: robots/a1.xml
+robot: a1   # envs/robots/a1.yaml (`--robot` overrides it): fall test, stairs width
 control_hz: 40
 physics_dt: 0.005
 episode_seconds: 25
@@ -19,7 +19,6 @@ terrain:
     min_tread: 0.3
     max_tread: 1.0
     flat_after: 4.0
-    width: 4.0
 velocity:
   v_max: {min: 0.6, max: 0.6}   # m/s: the paper's v_max
   ramp_up: {min: 1.0, max: 4.0}
@@ -28,6 +27,3 @@ velocity:
 reward:
   c_tau: 0.0001
   fall_penalty: 0.5
-fall:
-  min_height: 0.12
-  max_tilt_deg: 60

@@ -3,7 +3,7 @@
 # (dropped control steps, centre-of-mass offset).
 name: train-flat
 description: flat training terrain with pushes (F_xy <= 10 N, F_z <= 30 N) and randomization
-robot: robots/a1.xml
+robot: a1   # envs/robots/a1.yaml (`--robot` overrides it): fall test, stairs width
 control_hz: 40
 physics_dt: 0.005
 episode_seconds: 25
@@ -24,9 +24,6 @@ pushes:
 reward:
   c_tau: 0.0001
   fall_penalty: 0.5
-fall:
-  min_height: 0.12
-  max_tilt_deg: 60
 randomization:
   drop_probability: 0.05   # per control step: the previous joint targets are held
   com_offset_max: 0.02     # m per axis, trunk centre of mass

@@ -2,7 +2,7 @@
 # Metric: mean |v_R - v_T| over the episode (instantaneous and stride-averaged).
 name: vel
 description: flat terrain, random velocity profiles (v_max in [0.5, 0.9] m/s)
-robot: robots/a1.xml
+robot: a1   # envs/robots/a1.yaml (`--robot` overrides it): fall test, stairs width
 control_hz: 40          # 20 is the real-robot setting
 physics_dt: 0.005       # s; 5 substeps per control step at 40 Hz
 episode_seconds: 25     # 1000 control steps at 40 Hz, then truncated
@@ -20,6 +20,3 @@ reward:
 metric:
   kind: velocity_error  # headline: E_v on the stride-averaged velocity (m/s)
   stride_seconds: 0.5   # one ideal trot cycle at f = 2 Hz
-fall:
-  min_height: 0.12      # m, trunk above the ground under it
-  max_tilt_deg: 60

@@ -28,7 +28,7 @@ KINDS: dict[str, tuple[str, tuple[str, ...]]] = {
     "tg": ("gaits/tg", (".yaml", ".yml")),
     "reflex": ("reflexes", (".fsm", ".yaml", ".yml")),
     "task": ("envs", (".yaml", ".yml")),
-    "robot": ("envs/robots", (".xml",)),
+    "robot": ("envs/robots", (".yaml", ".yml")),  # robot files, their MJCF beside them
     "config": ("configs", (".yaml", ".yml")),
 }
 DESCRIPTIONS = {"gait": "gait spec", "tg": "trajectory generator spec", "reflex": "reflex spec",
@@ -38,7 +38,7 @@ STOCK_TASKS = ("vel", "per", "str", "train-flat", "train-stairs")  # envs/<name>
 DEFAULT_GAIT = "trot"  # gaits/trot.fsm: the FSM agents' gait
 DEFAULT_TG = "trot"  # gaits/tg/trot.yaml: the PMTG agents' trajectory generator
 DEFAULT_REFLEXES = ("upstairs", "downstairs")  # reflexes/*.fsm: pmfsm-reflex's reflexes
-DEFAULT_ROBOT = "a1"  # envs/robots/a1.xml
+DEFAULT_ROBOT = "a1"  # envs/robots/a1.yaml (its model: a1.xml)
 DEFAULT_CONFIG = "ppo"  # configs/ppo.yaml
 
 

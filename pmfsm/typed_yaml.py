@@ -244,3 +244,24 @@ def load_model(model: type[Model], path: str | Path, what: str, hint: str | None
     except OSError as exc:
         raise UserError(f"cannot read {what} file {path}: {exc.strerror}") from None
     return parse_model(model, text, str(path), what, hint, set_fields, error)
+
+
+def key_span(text: str, loc: Loc, value: bool = False) -> tuple[int, int, int]:
+    """(line, column, end column), 1-based, of the key at path `loc` in YAML `text` (its
+    value with `value=True`; the deepest part of it the document has), for a caret under
+    what the program judged after loading (e.g. a robot file's `legs`, a missing MJCF
+    name). (1, 1, 2) when nothing matches."""
+    try:
+        loader = parse_yaml.BoundedLoader(text)
+        try:
+            node = loader.get_single_node()
+        finally:
+            loader.dispose()
+    except yaml.YAMLError:
+        node = None
+    positions: dict = {}
+    if node is not None:
+        _positions(node, (), positions, [])
+    line, col = _where(tuple(loc), positions, unknown_key=not value)
+    name = str(loc[-1]) if loc and positions.get(tuple(loc) + ("__key__",)) == (line, col) else "x"
+    return line, col, col + max(1, len(name))

@@ -80,7 +80,7 @@ def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
     env.sim.step = timed_step
     gen = torch.Generator().manual_seed(0)
     chosen = actions
-    actions = torch.rand(steps, num_envs, 11, generator=gen) * 2 - 1
+    actions = torch.rand(steps, num_envs, env.action_spec.shape[-1], generator=gen) * 2 - 1
     if chosen == "zero":
         actions.zero_()
     td = env.reset()

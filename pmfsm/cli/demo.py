@@ -24,6 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--reflexes", nargs="*", default=None, metavar="SPEC",
                         help="run pmfsm-reflex with these reflex specs "
                              "(no value: the stock upstairs + downstairs)")
+    parser.add_argument("--robot", default=None, metavar="NAME|PATH",
+                        help="a robot file (stock: a1, go1, hexapod) in place of the task's")
     parser.add_argument("--num-envs", type=positive_int, default=1, help="robots side by side")
     parser.add_argument("--seed", type=seed, default=0)
 
@@ -38,7 +40,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--seconds {args.seconds:g}: at most {MAX_STEPS // 40} s")
     agent = "pmfsm" if args.reflexes is None else "pmfsm-reflex"
     env = make_env(TERRAINS.get(args.task, args.task), agent, num_envs=args.num_envs,
-                   seed=args.seed, gait=args.gait, reflexes=args.reflexes or None)
+                   seed=args.seed, gait=args.gait, reflexes=args.reflexes or None,
+                   robot=args.robot)
     n, task = env.num_envs, env.task
     steps = int(round(args.seconds * task.control_hz))
     names = [state.name for state in env.prior.compiled.states]
@@ -52,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
     in_reflex = torch.zeros(n, len(ids))  # control steps spent in each reflex
     counted = torch.zeros(n)  # control steps of each robot's first episode
     td = env.reset()
-    td["action"] = torch.zeros(n, 11)
+    action = torch.zeros(n, env.action_spec.shape[-1])  # 2k + 3 zeros: nominal rho, no feedback
+    td["action"] = action
+    speed = torch.zeros(n)  # m/s: mean forward speed over each robot's first episode
     for _ in range(steps):
         td = env.step(td)["next"]
         state = env.last_prior_output.features["state"].long().cpu()
@@ -68,15 +73,19 @@ def run(args: argparse.Namespace) -> int:
         alive &= ~td["done"][:, 0].cpu()
         if not alive.any():
             break
-        td["action"] = torch.zeros(n, 11)
+        td["action"] = action
     env.close()
+    speed = distance / (counted * task.control_dt).clamp_min(1e-9)
 
-    print(f"pmfsm demo: task {task.name} ({task.terrain.kind}), gait "
-          f"{env.prior.compiled.gait}, {n} robot(s), {args.seconds:g} s at {task.control_hz} Hz")
+    print(f"pmfsm demo: task {task.name} ({task.terrain.kind}), robot {env.robot.name} "
+          f"({env.num_legs} legs), gait {env.prior.compiled.gait}, {n} robot(s), "
+          f"{args.seconds:g} s at {task.control_hz} Hz")
     for i in range(n):
-        print(f"  robot {i}: distance {distance[i]:.2f} m, falls {int(falls[i])}")
+        print(f"  robot {i}: distance {distance[i]:.2f} m, forward speed {speed[i]:.3f} m/s, "
+              f"falls {int(falls[i])}")
     if n > 1:
-        print(f"  mean distance {distance.mean():.2f} m, falls {int(falls.sum())}/{n}")
+        print(f"  mean distance {distance.mean():.2f} m, mean forward speed "
+              f"{speed.mean():.3f} m/s, falls {int(falls.sum())}/{n}")
     _print_states_and_reflexes(names, visits, ids, firings, in_reflex, counted)
     print(f"  physics blow-ups: {env.blowups}")
     if bool(blew_up.all()):

@@ -67,6 +67,8 @@ CODES: dict[str, str] = {
     "E307": "action-amount",
     "E308": "step-count",
     "E309": "step-order",
+    # binding a spec to a robot (pmfsm.envs.binding)
+    "E501": "leg-binding",
     # warnings
     "W201": "leg-never-swings",
     "W202": "row-without-swing",

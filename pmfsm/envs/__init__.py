@@ -1,4 +1,5 @@
-"""The A1 on MuJoCo as TorchRL environments, with tasks declared in `envs/*.yaml`.
+"""Legged robots on MuJoCo as TorchRL environments, with tasks declared in `envs/*.yaml`
+and robots in `envs/robots/*.yaml`.
 
 `make_env(task, agent, ...)` is the public factory; the simulation stack (torch, torchrl,
 mujoco) is imported when it is called, so `import pmfsm.envs` stays light.
@@ -15,7 +16,7 @@ from pmfsm.envs.task import STOCK_TASKS, load_task  # noqa: E402  (no torch)
 
 def make_env(task: str | Path, agent: str, num_envs: int = 16, seed: int = 0,
              gait: str | Path | None = None, reflexes=None, device="cpu",
-             nthread: int | None = None, backend: str = "mujoco"):
+             nthread: int | None = None, backend: str = "mujoco", robot=None):
     """An `A1Env` (TorchRL EnvBase, batch size [num_envs]).
 
     task: a stock name (vel, per, str, train-flat, train-stairs) or a task YAML path.
@@ -25,7 +26,8 @@ def make_env(task: str | Path, agent: str, num_envs: int = 16, seed: int = 0,
     reflexes/upstairs.fsm and reflexes/downstairs.fsm). nthread: physics threads
     (default: the simulator's choice, every core). backend: "mujoco" (CPU MuJoCo, the
     default) or "warp" (MuJoCo Warp on `device`, e.g. "cuda:0" or "cpu"; the env's
-    tensors live there too: pmfsm/envs/backends).
+    tensors live there too: pmfsm/envs/backends). robot: a robot file's stock name (a1,
+    go1, hexapod) or path, in place of the task's `robot:` (docs/robots.md).
     """
     from pmfsm.envs.agents import agent_spec
     from pmfsm.envs.backends import check_backend
@@ -36,7 +38,7 @@ def make_env(task: str | Path, agent: str, num_envs: int = 16, seed: int = 0,
 
         raise UserError(f"num_envs must be at least 1, got {num_envs}")
     kwargs = dict(num_envs=num_envs, seed=seed, gait=gait, reflexes=reflexes, device=device,
-                  nthread=nthread)
+                  nthread=nthread, robot=robot)
     if backend == "warp":
         from pmfsm.envs.backends.device_env import DeviceEnv
 

@@ -1,19 +1,24 @@
-"""`A1Env`: N Unitree A1 robots on MuJoCo as one TorchRL `EnvBase` (batch size [N]).
+"""`A1Env`: N legged robots (the task's robot file, the Unitree A1 by default) on MuJoCo
+as one TorchRL `EnvBase` (batch size [N]).
 
-One control step (40 Hz, or 20 Hz if the task says so) is, for all N robots at once:
+One control step (40 Hz, or 20 Hz if the task says so) is, for all N robots at once, for a
+robot of k legs (the A1: k = 4, an 11-number action, 12 joints):
 
-    action [N,11] in [-1,1] --ActionMap.split--> rho [N,3] (f, A, h), u_fb [N,4,3]
-    prior.step(rho, contacts, joint_pos)  -> targets [N,4,3]   (one call: FSM or TG)
+    action [N,2k+3] in [-1,1] --ActionMap.split--> rho [N,3] (f, A, h), u_fb [N,k,3]
+    prior.step(rho, contacts, joint_pos)  -> targets [N,k,3]   (one call: FSM or TG)
     ActionMap.compose(targets, u_fb)      -> joint targets, clipped to the joint limits
     dropped control steps hold the previous targets; pushes from the episode's schedule
-    BatchedSim.step(ctrl [N,12], force [N,3]) -> substeps of MuJoCo on both cores
+    BatchedSim.step(ctrl [N,3k], force [N,3]) -> substeps of MuJoCo on both cores
     observation, reward, fall and truncation as batched tensors
 
 No per-robot Python loop and no `.item()` in the step or the reset. A robot whose physics
 blows up (NaN, runaway velocity, MuJoCo warning) is reset alone, reported as truncated and
 counted in `env.blowups` and `("info", "blowups")`.
 
-Keys (docs/architecture.md): "observation" [N,D] float32, "action" [N,11], "reward" [N,1],
+The robot is `env.robot` (pmfsm.envs.robot_spec.RobotSpec: `leg_names`, `joint_names` in
+the action's and the joint tensors' order, the file's `text`).
+
+Keys (docs/architecture.md): "observation" [N,D] float32, "action" [N,2k+3], "reward" [N,1],
 "done"/"terminated"/"truncated" [N,1] bool, and under "info" ([N,1] float32 each):
 forward_velocity (m/s, world +x, the course direction), target_velocity (m/s), distance
 (m along +x since reset), fell (0/1), blowups (robot's count since construction), reflex
@@ -24,6 +29,8 @@ name in REWARD_TERMS (speed, torque, fall: signed, they sum to "reward").
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -31,12 +38,12 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from pmfsm.envs.agents import AgentSpec, build_prior
+from pmfsm.envs.robot import as_robot
 from pmfsm.envs.rewards import REWARD_TERMS, reward_terms, total_reward
 from pmfsm.envs.scenario import Scenario
 from pmfsm.envs.task import TaskSpec
 
 INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups", "reflex")
-ACTION_DIM = 11
 
 
 # The per-step arithmetic runs in numpy on the simulator's float64 arrays (see
@@ -53,25 +60,34 @@ class A1Env(EnvBase):
     batch_locked = True
 
     def __init__(self, task: TaskSpec, agent: AgentSpec, num_envs: int = 16, seed: int = 0,
-                 gait=None, reflexes=None, device="cpu", nthread: int | None = None):
+                 gait=None, reflexes=None, device="cpu", nthread: int | None = None,
+                 robot=None):
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.task, self.agent, self.num_envs = task, agent, num_envs
+        # robot: a RobotSpec, a robot file's stock name or path (`--robot`), else the task's
+        self.robot = as_robot(task.robot_path() if robot is None else robot)
+        fall = task.fall.over(self.robot.fall)
+        self.fall = fall  # the fall test in force: the robot's, with the task's figures
+        self._max_tilt_cos = math.cos(math.radians(fall.max_tilt_deg))
         self.sim = self._make_sim(nthread)
+        k = self.num_legs = self.sim.index.num_legs
+        self.obs_dim = agent.obs_dim(k)
+        self._feature_widths = agent.feature_widths(k)
         _set_friction(self.sim, task.terrain.friction)
         self.kinematics = self.sim.kinematics.to(self.device)
         self.prior, self.action_map = build_prior(agent, num_envs, task.control_dt,
                                                   self.kinematics, self.device, gait, reflexes,
-                                                  self.sim.leg_names, task.leg_map)
+                                                  self.robot, task.leg_map)
         self.scenario = Scenario(task, num_envs, self.device)
         n, dev = num_envs, self.device
         self._steps = torch.zeros(n, dtype=torch.long, device=dev)
         self._start_x = torch.zeros(n, device=dev)
         self._blowups = torch.zeros(n, device=dev)
-        self._home = self.kinematics.nominal.reshape(1, 12).to(dev)  # rad
-        self._prev_ctrl = self._home.expand(n, 12).clone()  # [N,12] last joint targets, rad
-        # [N,4,2] rad: what the last command added to the prior's hip/knee targets (feedback,
+        self._home = self.kinematics.nominal.reshape(1, 3 * k).to(dev)  # rad
+        self._prev_ctrl = self._home.expand(n, 3 * k).clone()  # [N,3k] last joint targets, rad
+        # [N,k,2] rad: what the last command added to the prior's hip/knee targets (feedback,
         # clipping, a dropped step); the FSM judges "reached" against the command
-        self._feedback = torch.zeros(n, 4, 2, device=dev)
+        self._feedback = torch.zeros(n, k, 2, device=dev)
         # the reflexes' ids in code order (the telemetry's keys); () without reflexes
         self.reflex_ids = getattr(getattr(self.prior, "reflexes", None), "ids", ())
         self._drops = task.randomization.drop_probability > 0
@@ -88,7 +104,7 @@ class A1Env(EnvBase):
         from pmfsm.envs.sim import BatchedSim
 
         task = self.task
-        return BatchedSim(str(task.robot_path()), self.num_envs, control_dt=task.control_dt,
+        return BatchedSim(self.robot, self.num_envs, control_dt=task.control_dt,
                           physics_dt=task.physics_dt, nthread=nthread,
                           terrain=_course_spec(task), leg_collisions=task.terrain.leg_collisions)
 
@@ -97,13 +113,14 @@ class A1Env(EnvBase):
         n, dev = self.num_envs, self.device
         col = (n, 1)
         self.observation_spec = Composite(
-            observation=Unbounded((n, self.agent.obs_dim), dtype=torch.float32, device=dev),
+            observation=Unbounded((n, self.obs_dim), dtype=torch.float32, device=dev),
             info=Composite({**{k: Unbounded(col, dtype=torch.float32, device=dev)
                                for k in INFO_KEYS}, **self._reflex_specs()}, shape=(n,), device=dev),
             reward_terms=Composite({k: Unbounded(col, dtype=torch.float32, device=dev)
                                     for k in REWARD_TERMS}, shape=(n,), device=dev),
             shape=(n,), device=dev)
-        self.action_spec = Bounded(-1.0, 1.0, (n, ACTION_DIM), dtype=torch.float32, device=dev)
+        self.action_spec = Bounded(-1.0, 1.0, (n, self.action_map.action_dim),  # 2k + 3
+                                   dtype=torch.float32, device=dev)
         self.reward_spec = Unbounded(col, dtype=torch.float32, device=dev)
         self.done_spec = Composite(
             {k: Categorical(2, col, dtype=torch.bool, device=dev)
@@ -141,15 +158,15 @@ class A1Env(EnvBase):
         return int(self._blowups.sum())
 
     def _prior_inputs(self, contacts: np.ndarray) -> dict[str, torch.Tensor]:
-        """What the prior reads each step: contacts [N,4] bool, joint angles [N,4,3] rad."""
-        joint_pos = self._tensor(self.sim.joint_pos).reshape(self.num_envs, 4, 3)
+        """What the prior reads each step: contacts [N,k] bool, joint angles [N,k,3] rad."""
+        joint_pos = self._tensor(self.sim.joint_pos).reshape(self.num_envs, self.num_legs, 3)
         return {"contacts": torch.from_numpy(contacts).to(self.device), "joint_pos": joint_pos}
 
     def _observe(self, v_target: torch.Tensor, contacts: np.ndarray | None = None
                  ) -> dict[str, torch.Tensor]:
         """What the step reports from the simulator's current state (numpy, then tensors
         once): "observation", "reward" [N,1] and its "reward_terms", "fell" (termination),
-        and for "info" "v_fwd" and "distance". Reads only; contacts [N,4] bool (default:
+        and for "info" "v_fwd" and "distance". Reads only; contacts [N,k] bool (default:
         the simulator's)."""
         qpos, qvel = self.sim.qpos, self.sim.qvel  # live [N, nq], [N, nv] float64 views
         contacts = self.sim.foot_contact if contacts is None else contacts
@@ -170,10 +187,9 @@ class A1Env(EnvBase):
         return values.cpu().numpy()
 
     def _fallen(self, qpos: np.ndarray, z_axis: np.ndarray) -> np.ndarray:
-        """[N] bool: trunk below the task's height over the ground, or tilted too far."""
-        fall = self.task.fall
+        """[N] bool: trunk below the fall test's height over the ground, or tilted too far."""
         height = qpos[:, 2] - self._ground_height(qpos[:, 0])
-        return (height < fall.min_height) | (z_axis[:, 2] < self.task.max_tilt_cos)
+        return (height < self.fall.min_height) | (z_axis[:, 2] < self._max_tilt_cos)
 
     def _reward_terms(self, v_fwd, v_t, fell) -> dict[str, np.ndarray]:
         rw = self.task.reward
@@ -183,10 +199,10 @@ class A1Env(EnvBase):
     def _observation(self, z_axis, v_fwd, v_t, contacts) -> torch.Tensor:
         """[N, D] float32: body z axis, forward and angular velocity, target velocity, then
         the agent's features (contacts and/or the prior's)."""
-        obs = np.empty((self.num_envs, self.agent.obs_dim), dtype=np.float32)
+        obs = np.empty((self.num_envs, self.obs_dim), dtype=np.float32)
         obs[:, 0:3], obs[:, 3], obs[:, 4:7], obs[:, 7] = z_axis, v_fwd, self.sim.qvel[:, 3:6], v_t
         col = 8
-        for name, width in self.agent.features:
+        for name, width in self._feature_widths:
             value = contacts if name == "contacts" else self._features[name].cpu().numpy()
             obs[:, col:col + width] = value
             col += width
@@ -194,7 +210,7 @@ class A1Env(EnvBase):
 
     def _read_out(self, v_target: torch.Tensor) -> dict[str, torch.Tensor]:
         """`_observe` plus v_target, and the next step's prior inputs kept in `self._state`."""
-        contacts = self.sim.foot_contact  # [N, 4] bool
+        contacts = self.sim.foot_contact  # [N, k] bool
         self._state = self._prior_inputs(contacts)
         seen = self._observe(v_target, contacts)
         seen["v_target"] = v_target
@@ -205,7 +221,7 @@ class A1Env(EnvBase):
         n, dev = self.num_envs, self.device
         fresh = self.prior.initial_features()
         out = {}
-        for name, width in self.agent.features:
+        for name, width in self._feature_widths:
             if name == "contacts":
                 continue
             value = fresh.get(name)
@@ -286,11 +302,12 @@ class A1Env(EnvBase):
         for name, _ in self.agent.features:
             if name != "contacts":
                 self._features[name] = out.features[name].reshape(n, -1).to(torch.float32)
-        ctrl = self.action_map.compose(out.targets, u_fb).reshape(n, 12)
+        k = self.num_legs
+        ctrl = self.action_map.compose(out.targets, u_fb).reshape(n, 3 * k)
         if self._drops:  # dropped control steps: those robots keep their previous targets
             ctrl = torch.where(self.scenario.dropped(self._gen)[:, None], self._prev_ctrl, ctrl)
         self._prev_ctrl = ctrl
-        self._feedback = (ctrl.view(n, 4, 3) - out.targets)[..., 1:3]
+        self._feedback = (ctrl.view(n, k, 3) - out.targets)[..., 1:3]
         force = self.scenario.force(self._steps * task.control_dt) if self._pushes else None
         blown, any_blown = self._physics_step(ctrl, force)
         self._steps = self._steps + 1
@@ -304,7 +321,7 @@ class A1Env(EnvBase):
 
     def _physics_step(self, ctrl: torch.Tensor, force: torch.Tensor | None):
         """One control step of the physics: ([N] bool "unstable" on the env's device,
-        whether any robot is). ctrl [N,12] rad, force [N,3] N or None."""
+        whether any robot is). ctrl [N,3k] rad, force [N,3] N or None."""
         unstable = self.sim.step(ctrl.detach().cpu().numpy(),
                                  None if force is None else force.cpu().numpy())
         return torch.from_numpy(unstable).to(self.device), bool(unstable.any())

@@ -2,7 +2,7 @@
 
     r = speed + torque + fall
     speed  = v_max * exp(-(v_R - v_T)^2 / (2 v_max^2))   (the PMTG speed term, m/s)
-    torque = -c_tau * ||tau||^2                          (tau [N,12] N*m)
+    torque = -c_tau * ||tau||^2                          (tau [N,3k] N*m)
     fall   = -fall_penalty * [fell]
 
 Each term is reported per step as ("reward_terms", name) and logged by training as
@@ -16,7 +16,7 @@ import torch
 REWARD_TERMS = ("speed", "torque", "fall")  # the order they are added in
 
 
-# The per-step arithmetic runs in numpy on the simulator's float64 arrays: on [N, <=12]
+# The per-step arithmetic runs in numpy on the simulator's float64 arrays: on [N, <=3k]
 # arrays a numpy op costs about 1 us against 3-5 us for a torch op, and the results become
 # tensors once, at the end (measured: 63 us against 219 us for the whole read-out, N = 64).
 # The same functions take torch tensors: the warp backend's env (DeviceEnv) reads its
@@ -30,7 +30,7 @@ def speed_reward(v_robot, v_target, v_max):
 def reward_terms(v_robot, v_target, v_max, torque, fell, c_tau: float,
                  fall_penalty: float) -> dict[str, np.ndarray]:
     """The reward's named terms [N], signed as they are added (`REWARD_TERMS` order): speed,
-    torque = -c_tau * ||tau||^2 (torque [N,12] N*m), fall = -fall_penalty * [fell]."""
+    torque = -c_tau * ||tau||^2 (torque [N,3k] N*m), fall = -fall_penalty * [fell]."""
     return {"speed": speed_reward(v_robot, v_target, v_max),
             "torque": -c_tau * (torque * torque).sum(-1),
             "fall": -fall_penalty * fell}

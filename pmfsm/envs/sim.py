@@ -1,4 +1,4 @@
-"""Batched MuJoCo simulation of N A1 robots: the physics layer under the TorchRL env.
+"""Batched MuJoCo simulation of N legged robots: the physics layer under the TorchRL env.
 
 One `mujoco.batch.Batch` holds every robot as a row of integration state and steps them on
 its own thread pool (GIL released, results bit-identical at any thread count). Per-robot
@@ -25,11 +25,12 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from pmfsm.envs.robot import DEFAULT_XML, LEG_NAMES, RobotIndex, leg_kinematics, load_model
+from pmfsm import assets
+from pmfsm.envs.robot import RobotIndex, as_robot, leg_kinematics, load_model, stairs_width
+from pmfsm.envs.robot_spec import RobotSpec
 from pmfsm.envs.task import StairsSpec
 from pmfsm.envs.terrain import Courses, box_geometry, num_boxes, sample_courses
 
-CONTACT_FORCE_THRESHOLD = 1.0  # N: a foot touches when its touch sensor reads more
 MAX_QVEL = 100.0  # m/s or rad/s: any generalised velocity above this is a runaway
 
 
@@ -38,7 +39,7 @@ class BatchedSim:
 
     def __init__(
         self,
-        xml_path: str | Path = DEFAULT_XML,
+        robot: RobotSpec | str | Path = assets.DEFAULT_ROBOT,
         num_envs: int = 16,
         control_dt: float = 0.025,
         physics_dt: float = 0.005,
@@ -57,18 +58,21 @@ class BatchedSim:
         self.num_envs = int(num_envs)
         self.substeps = substeps
         self.control_dt, self.physics_dt = control_dt, physics_dt
-        self.leg_names: tuple[str, ...] = LEG_NAMES
+        self.robot = as_robot(robot)  # the robot file (names, lengths, defaults)
+        self.leg_names: tuple[str, ...] = self.robot.leg_names
         self.terrain = terrain
         # leg_collisions: thighs and calves collide with the world too (contacts "legs")
         contacts = "legs" if leg_collisions and contacts == "fast" else contacts
         self.model = load_model(
-            xml_path, num_terrain_boxes(terrain), contacts=contacts, cone=cone, impratio=impratio
+            self.robot, num_terrain_boxes(terrain), contacts=contacts, cone=cone, impratio=impratio
         )
         self.model.opt.timestep = physics_dt
-        self.index = RobotIndex.from_model(self.model)
+        self.index = RobotIndex.from_model(self.model, self.robot)
         self.nthread = default_nthread() if nthread is None else int(nthread)
         self._batch = mjbatch.Batch(self.model, self.num_envs, nthread=self.nthread)
-        self._home_key = self.model.keyframe("home").id
+        self._home_key = self.index.home_key
+        # joint targets go to the actuators by id; written whole when they are in order
+        self._scatter_ctrl = not self.index.actuators_in_order
         b = self._batch
         # live (N, ...) views of state rows (writable) and of outputs (refreshed each call)
         self._qpos, self._qvel, self._ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
@@ -132,7 +136,7 @@ class BatchedSim:
         """Write the boxes of `courses` into robots `ids`' models, with bounding volumes
         that stay valid: each box's own (centred, half-sizes, radius) and, for every node
         of the boxes' tree, the union of the boxes under it (world frame)."""
-        centre, size = box_geometry(courses, self.terrain.width if self.terrain else 1.0)
+        centre, size = box_geometry(courses, stairs_width(self.terrain, self.index))
         geoms, rows = self.index.step_geom_ids, ids[:, None]
         self._geom_pos[rows, geoms] = centre
         self._geom_size[rows, geoms] = size
@@ -151,12 +155,16 @@ class BatchedSim:
     def step(self, ctrl: np.ndarray, force: np.ndarray | None = None) -> np.ndarray:
         """Advance every robot one control step (`substeps` physics steps).
 
-        ctrl: [N, 12] joint position targets (rad), clamped by MuJoCo to the joint ranges.
+        ctrl: [N, 3k] joint position targets (rad) in the robot's joint order, clamped by
+        MuJoCo to the joint ranges.
         force: [N, 3] world-frame force (N) on the trunk's centre of mass, held over the step.
         Returns [N] bool "unstable": NaN/inf state, runaway velocity, a MuJoCo warning or
         error this step. Those robots are left as MuJoCo left them (the env resets them).
         """
-        self._ctrl[:] = ctrl
+        if self._scatter_ctrl:
+            self._ctrl[:, self.index.actuator_ids] = ctrl
+        else:
+            self._ctrl[:] = ctrl
         trunk_force = self._xfrc[:, self.index.trunk_body_id, :3]
         trunk_force[:] = 0.0 if force is None else force
         warnings_before = self._warning_count.sum(axis=1)
@@ -191,27 +199,27 @@ class BatchedSim:
         return self._qvel[:, 3:6].copy()
 
     @property
-    def joint_pos(self) -> np.ndarray:  # [N, 12] rad
+    def joint_pos(self) -> np.ndarray:  # [N, 3k] rad, robot joint order
         return self._qpos[:, self.index.qpos_adr]
 
     @property
-    def joint_vel(self) -> np.ndarray:  # [N, 12] rad/s
+    def joint_vel(self) -> np.ndarray:  # [N, 3k] rad/s
         return self._qvel[:, self.index.dof_adr]
 
     @property
-    def joint_torque(self) -> np.ndarray:  # [N, 12] N·m, servo output of the last substep
+    def joint_torque(self) -> np.ndarray:  # [N, 3k] N·m, servo output of the last substep
         return self._actuator_force[:, self.index.actuator_ids]
 
     @property
-    def foot_contact(self) -> np.ndarray:  # [N, 4] bool
-        return self._sensordata[:, self.index.touch_adr] > CONTACT_FORCE_THRESHOLD
+    def foot_contact(self) -> np.ndarray:  # [N, k] bool, robot leg order
+        return self._sensordata[:, self.index.touch_adr] > self.index.contact_force
 
     @property
-    def foot_force(self) -> np.ndarray:  # [N, 4] N, normal force on each foot
+    def foot_force(self) -> np.ndarray:  # [N, k] N, normal force on each foot
         return self._sensordata[:, self.index.touch_adr]
 
     @property
-    def foot_pos(self) -> np.ndarray:  # [N, 4, 3] m, world, foot sphere centres
+    def foot_pos(self) -> np.ndarray:  # [N, k, 3] m, world, foot sphere centres
         return self._geom_xpos[:, self.index.foot_geom_ids]
 
     @property
@@ -240,7 +248,7 @@ class BatchedSim:
         return self._qvel
 
     @property
-    def ctrl(self) -> np.ndarray:  # [N, 12] live view
+    def ctrl(self) -> np.ndarray:  # [N, nu] live view, the model's actuator order
         return self._ctrl
 
     def per_robot_model_field(self, name: str) -> np.ndarray:

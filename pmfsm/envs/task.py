@@ -11,7 +11,6 @@ Units: s, Hz, m, m/s, N.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Literal
 
@@ -20,6 +19,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 from pmfsm import assets
 from pmfsm.errors import UserError
 from pmfsm.assets import STOCK_TASKS  # noqa: F401  (re-exported: pmfsm.envs.STOCK_TASKS)
+from pmfsm.envs.robot_spec import FallSpec, robot_file
 from pmfsm.typed_yaml import Interval, Strict, TypedYAMLError, parse_model
 
 
@@ -34,7 +34,9 @@ class StairsSpec(Strict):
     min_tread: float = Field(0.3, gt=0)  # step length along x
     max_tread: float = Field(1.0, gt=0)
     flat_after: float = Field(4.0, gt=0)  # at least this much flat after the zone
-    width: float = Field(4.0, gt=0)  # across y: every step spans the full terrain width
+    # across y: every step spans the full terrain width; left out, the robot's size sets
+    # it (robot_spec.STAIRS_WIDTH_PER_LEG_LENGTH leg lengths: 4 m for the A1)
+    width: float | None = Field(None, gt=0)
 
     @model_validator(mode="after")
     def _treads(self) -> "StairsSpec":
@@ -123,11 +125,17 @@ class RewardSpec(Strict):
     fall_penalty: float = Field(0.5, ge=0)
 
 
-class FallSpec(Strict):
-    """The robot has fallen when the trunk is too low above the ground under it, or tilted."""
+class FallOverride(Strict):
+    """The fall test's figures for this task; each one left out is the robot file's
+    (`fall:` there; pmfsm.envs.robot_spec.FallSpec)."""
 
-    min_height: float = Field(0.12, gt=0)  # m, trunk origin above the terrain
-    max_tilt_deg: float = Field(60.0, gt=0, le=180)  # angle between body z and world z
+    min_height: float | None = Field(None, gt=0)  # m, trunk origin above the terrain
+    max_tilt_deg: float | None = Field(None, gt=0, le=180)  # angle between body z and world z
+
+    def over(self, defaults: FallSpec) -> FallSpec:
+        """The robot's fall test with this task's figures in place of its own."""
+        given = {k: v for k, v in self.model_dump().items() if v is not None}
+        return defaults.model_copy(update=given)
 
 
 class MetricSpec(Strict):
@@ -148,9 +156,10 @@ class RandomizationSpec(Strict):
 class TaskSpec(Strict):
     name: str
     description: str = ""
-    # the robot model: a stock name (`a1`) or a path relative to the task file; a relative
-    # path not beside the task falls back to the stock folder (robot_path)
-    robot: str = "robots/a1.xml"
+    # the robot file: a stock name (`a1`) or a path relative to the task file; a relative
+    # path not beside the task falls back to the stock folder (robot_path). An MJCF path
+    # (`robots/a1.xml`) stands for the robot file beside it. `--robot` overrides it.
+    robot: str = assets.DEFAULT_ROBOT
     # gait/TG leg -> robot leg, for specs whose legs are not named after the robot's
     leg_map: dict[str, str] | None = None
     control_hz: Literal[20, 40] = 40
@@ -160,7 +169,7 @@ class TaskSpec(Strict):
     velocity: VelocitySpec
     pushes: PushSpec = PushSpec()
     reward: RewardSpec
-    fall: FallSpec = FallSpec()
+    fall: FallOverride = FallOverride()  # left out: the robot's
     randomization: RandomizationSpec = RandomizationSpec()
     metric: MetricSpec = MetricSpec()
     source: str = Field("", exclude=True)  # the file it came from (filled by the loader)
@@ -201,17 +210,14 @@ class TaskSpec(Strict):
     def max_steps(self) -> int:  # control steps per episode (25 s at 40 Hz -> 1000)
         return int(round(self.episode_seconds * self.control_hz))
 
-    @property
-    def max_tilt_cos(self) -> float:
-        return math.cos(math.radians(self.fall.max_tilt_deg))
-
     def robot_path(self) -> Path:
-        """The robot model file: a stock name (`a1`), else the path relative to the task
-        file, else (a relative path copied along without its robot) the same path under
-        the stock tasks' folder. UserError naming every path tried when none is a file."""
+        """The robot file: a stock name (`a1`), else the path relative to the task file,
+        else (a relative path copied along without its robot) the same path under the
+        stock tasks' folder; an MJCF path means the robot file beside it (same stem).
+        UserError naming every path tried when none is a file."""
         if assets.is_bare_name(self.robot):
             return assets.find(self.robot, "robot").resolve()
-        robot = Path(self.robot)
+        robot = robot_file(self.robot)
         source = Path(self.source) if self.source else None
         tried = [robot] if robot.is_absolute() else [
             base / robot for base in ((source.parent,) if source is not None else ())

@@ -2,7 +2,7 @@
 
 * `FSMExecutor` runs a `pmfsm.dsl.compiled.CompiledFSM` (gait + reflexes) for N robots;
 * `TrajectoryGenerator` is the PMTG baseline's TG, from a spec in `gaits/tg/*.yaml`;
-* `ActionMap` turns the policy's 11 raw outputs into ρ = (f, A, h) and joint feedback;
+* `ActionMap` turns the policy's 2L + 3 raw outputs (11 for four legs) into ρ = (f, A, h) and joint feedback;
 * `LegKinematics` carries the robot's leg lengths, nominal pose and joint limits.
 
 Both priors share one call shape: `reset(mask)`, `step(rho, contacts, joint_pos) ->

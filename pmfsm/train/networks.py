@@ -1,7 +1,7 @@
 """The actor, the critic and the observation normaliser (TorchRL modules).
 
-actor:  observation [N, D] -> normaliser -> MLP (128, 64) -> loc [N, 11]; a state-independent
-        log-std parameter [11]
+actor:  observation [N, D] -> normaliser -> MLP (128, 64) -> loc [N, 2k+3]; a state-independent
+        log-std parameter [2k+3] (k legs: 11 for the quadrupeds)
         (AddStateIndependentNormalScale) gives the scale; TanhNormal keeps actions in [-1, 1]
         (action 0 = the prior's nominal modulation and no feedback).
 critic: observation [N, D] -> normaliser -> MLP (128, 64) -> state_value [N, 1].

@@ -108,6 +108,7 @@ def test_every_code_has_a_case_and_a_doc():
     tested |= {"E015"}  # a file's bytes: tests/dsl/test_hostile.py
     # the model checker's, each with its violating spec: tests/dsl/test_modelcheck.py
     tested |= {"E401", "E402", "E403", "E404", "W401", "W402"}
+    tested |= {"E501"}  # a gait bound to a robot: tests/envs/test_robots.py
     assert tested == set(CODES)
     doc = (__import__("pathlib").Path(__file__).parents[2] / "docs/spec-language.md").read_text()
     for code, name in CODES.items():

@@ -2,6 +2,7 @@
 files find their robot when copied elsewhere; a bad robot file is one clear error."""
 from __future__ import annotations
 
+import re
 import shutil
 from pathlib import Path
 
@@ -62,7 +63,7 @@ def test_legs_the_robot_does_not_have_are_refused(tmp_path):
 def _task_copy(tmp_path: Path, extra: str = "", robot: str | None = None, stock="vel") -> Path:
     text = (REPO / "envs" / f"{stock}.yaml").read_text()
     if robot is not None:
-        text = text.replace("robot: robots/a1.xml", f"robot: {robot}")
+        text = re.sub(r"(?m)^robot: .*$", f"robot: {robot}", text)
     path = tmp_path / "elsewhere" / f"{stock}.yaml"
     path.parent.mkdir(exist_ok=True)
     path.write_text(text + extra)
@@ -87,28 +88,33 @@ def test_the_tg_agents_bind_by_name_too(tmp_path):
                        _trajectory(REPO / "gaits" / "tg" / "trot.yaml", agent="pmtg"))
 
 
+A1_FILE = (REPO / "envs" / "robots" / "a1.yaml").resolve()
+
+
 @pytest.mark.parametrize("stock", ["train-flat", "str"])
 def test_a_task_copied_elsewhere_finds_the_stock_robot(tmp_path, stock):
     copy = _task_copy(tmp_path, stock=stock)
-    assert load_task(copy).robot_path() == (REPO / "envs" / "robots" / "a1.xml").resolve()
+    assert load_task(copy).robot_path() == A1_FILE
     make_env(str(copy), "pmfsm", num_envs=1).close()
-    by_name = _task_copy(tmp_path, robot="a1", stock=stock)
-    assert load_task(by_name).robot_path() == (REPO / "envs" / "robots" / "a1.xml").resolve()
+    # the MJCF path tasks named before robot files stands for the robot file beside it
+    old_style = _task_copy(tmp_path, robot="robots/a1.xml", stock=stock)
+    assert load_task(old_style).robot_path() == A1_FILE
 
 
 def test_a_robot_beside_the_task_wins(tmp_path):
-    copy = _task_copy(tmp_path)
+    copy = _task_copy(tmp_path, robot="robots/a1.yaml")
     (copy.parent / "robots").mkdir()
-    shutil.copy(REPO / "envs" / "robots" / "a1.xml", copy.parent / "robots" / "a1.xml")
-    assert load_task(copy).robot_path() == (copy.parent / "robots" / "a1.xml").resolve()
+    for name in ("a1.yaml", "a1.xml"):
+        shutil.copy(REPO / "envs" / "robots" / name, copy.parent / "robots" / name)
+    assert load_task(copy).robot_path() == (copy.parent / "robots" / "a1.yaml").resolve()
 
 
 def test_a_missing_robot_names_every_path_tried(tmp_path):
-    copy = _task_copy(tmp_path, robot="robots/b2.xml")
+    copy = _task_copy(tmp_path, robot="robots/b2.yaml")
     with pytest.raises(UserError) as err:
         load_task(copy).robot_path()
-    assert str(copy.parent / "robots" / "b2.xml") in err.value.message
-    assert str(REPO / "envs" / "robots" / "b2.xml") in err.value.message
+    assert str(copy.parent / "robots" / "b2.yaml") in err.value.message
+    assert str(REPO / "envs" / "robots" / "b2.yaml") in err.value.message
     with pytest.raises(UserError, match="unknown robot model 'b2'"):
         load_task(_task_copy(tmp_path, robot="b2")).robot_path()
 
@@ -119,16 +125,27 @@ def test_a_missing_robot_names_every_path_tried(tmp_path):
     ("not xml at all", "not a valid MuJoCo XML model"),
     ("<mujoco><worldbody><geom name='floor' type='plane' size='1 1 1'/><body name='box'>"
      "<freejoint/><geom size='.1'/></body></worldbody></mujoco>",
-     "not the A1 model pmfsm expects: it lacks FL_hip_joint"),
+     "has no joint 'FL_hip_joint'"),
 ])
-def test_a_bad_robot_file_is_one_clear_error(tmp_path, content, message):
+def test_a_bad_robot_model_is_a_located_error(tmp_path, content, message):
+    """The robot file names an MJCF that is no model, or not this robot: the error points
+    at the robot file's line that names the missing part."""
     robot = tmp_path / "elsewhere" / "robot.xml"
     robot.parent.mkdir(exist_ok=True)
     if content is None:
         robot.mkdir()
     else:
         robot.write_text(content)
-    task = _task_copy(tmp_path, robot=str(robot))
+    robot_yaml = robot.with_suffix(".yaml")
+    robot_yaml.write_text(A1_FILE.read_text().replace("mjcf: a1.xml", "mjcf: robot.xml"))
+    task = _task_copy(tmp_path, robot=str(robot_yaml))
     with pytest.raises(UserError, match=message) as err:
         make_env(str(task), "pmfsm", num_envs=1)
-    assert str(robot) in err.value.message
+    shown = err.value.render()
+    assert f"{robot_yaml}:" in shown and "^" in shown
+    if "joint" in message:  # every missing part at its line: the trunk, FL's joints, ...
+        lines = shown.splitlines()
+        at = next(i for i, line in enumerate(lines) if "| " in line and "FL_hip_joint" in line)
+        assert "^" in lines[at + 1] and "has no body 'trunk'" in shown
+    else:  # the mjcf line
+        assert str(robot) in shown and "mjcf: robot.xml" in shown.splitlines()[1]

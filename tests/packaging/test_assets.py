@@ -21,7 +21,7 @@ def test_stock_tasks_are_the_task_files():
 @pytest.mark.parametrize("kind, name, file", [
     ("gait", "trot", "gaits/trot.fsm"), ("tg", "trot", "gaits/tg/trot.yaml"),
     ("reflex", "upstairs", "reflexes/upstairs.fsm"), ("task", "train-flat", "envs/train-flat.yaml"),
-    ("robot", "a1", "envs/robots/a1.xml"), ("config", "smoke", "configs/smoke.yaml"),
+    ("robot", "a1", "envs/robots/a1.yaml"), ("config", "smoke", "configs/smoke.yaml"),
 ])
 def test_bare_names_are_stock_files(kind, name, file):
     assert assets.find(name, kind) == assets.data_root() / file

@@ -21,7 +21,7 @@ pytestmark = pytest.mark.packaging
 
 # the stock files every install must carry (pmfsm.assets reads them)
 SHIPPED = ("gaits/trot.fsm", "gaits/tg/trot.yaml", "reflexes/upstairs.fsm",
-           "reflexes/downstairs.fsm", "envs/vel.yaml", "envs/str.yaml", "envs/robots/a1.xml",
+           "reflexes/downstairs.fsm", "envs/vel.yaml", "envs/str.yaml", "envs/robots/a1.xml", "envs/robots/a1.yaml",
            "configs/ppo.yaml", "configs/smoke.yaml")
 
 

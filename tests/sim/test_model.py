@@ -6,7 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from pmfsm.envs.robot import LEG_NAMES, load_model
+from pmfsm.envs.robot import load_model
+from pmfsm.envs.robot_spec import load_robot
+
+LEG_NAMES = load_robot("a1").leg_names  # FL FR RL RR, from envs/robots/a1.yaml
 from pmfsm.envs.sim import BatchedSim
 
 

@@ -66,7 +66,8 @@ def test_steps_go_both_up_and_down():
 
 
 def test_height_at_and_box_geometry_agree():
-    spec = StairsSpec(flat_before=1.0, zone_length=2.0, min_tread=0.5, max_tread=0.5, flat_after=1.0)
+    spec = StairsSpec(flat_before=1.0, zone_length=2.0, min_tread=0.5, max_tread=0.5, flat_after=1.0,
+                      width=4.0)
     c = sample_courses(spec, 1, np.random.default_rng(3))  # 4 steps of 0.5 m, then a 1 m flat
     h = c.height[0]
     x = np.array([[0.5, 1.25, 1.75, 2.25, 2.75, 3.5, 4.5]])

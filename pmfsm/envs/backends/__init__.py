@@ -1,4 +1,4 @@
-"""Physics backends behind the A1 env: one small interface, two engines.
+"""Physics backends behind the legged-robot env: one small interface, two engines.
 
 `mujoco` (the default) is `pmfsm.envs.sim.BatchedSim`: CPU MuJoCo, float64, numpy. The
 default `A1Env` reads it through numpy views (fastest on a CPU, docs/sim.md).
@@ -40,7 +40,7 @@ class Physics(Protocol):
         robots where mask [N] bool; the others keep their state and read-outs."""
 
     def step(self, ctrl, force=None):
-        """ctrl [N,12] joint targets (rad), force [N,3] world-frame push on the trunk's
+        """ctrl [N,3k] joint targets (rad, the robot's joint order), force [N,3] world-frame push on the trunk's
         CoM (N) or None; one control step. Returns [N] bool "unstable" (non-finite or
         runaway state, an engine warning or overflow): the env resets those robots."""
 
@@ -52,10 +52,10 @@ class Physics(Protocol):
 
     qpos: object  # [N, nq] (m, quaternion w x y z, rad)
     qvel: object  # [N, nv] (m/s world, rad/s body, rad/s)
-    joint_pos: object  # [N, 12] rad, project joint order
-    joint_torque: object  # [N, 12] N·m, servo output of the last substep
-    foot_contact: object  # [N, 4] bool
-    foot_force: object  # [N, 4] N
+    joint_pos: object  # [N, 3k] rad, the robot's joint order
+    joint_torque: object  # [N, 3k] N·m, servo output of the last substep
+    foot_contact: object  # [N, k] bool
+    foot_force: object  # [N, k] N
 
 
 def check_backend(name: str) -> str:

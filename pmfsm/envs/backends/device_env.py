@@ -1,4 +1,4 @@
-"""`DeviceEnv`: the A1 env with its whole step in torch on the physics device.
+"""`DeviceEnv`: the legged-robot env with its whole step in torch on the physics device.
 
 `A1Env` reads CPU MuJoCo through numpy (fastest there: pmfsm/envs/rewards.py). This
 subclass reads a `Physics` (pmfsm/envs/backends) through torch instead, so that with the
@@ -25,10 +25,10 @@ class DeviceEnv(A1Env):
 
     def __init__(self, task: TaskSpec, agent: AgentSpec, num_envs: int = 16, seed: int = 0,
                  gait=None, reflexes=None, device="cpu", nthread: int | None = None,
-                 backend: str = "warp"):
+                 backend: str = "warp", robot=None):
         self.backend = backend
         super().__init__(task, agent, num_envs=num_envs, seed=seed, gait=gait,
-                         reflexes=reflexes, device=device, nthread=nthread)
+                         reflexes=reflexes, device=device, nthread=nthread, robot=robot)
 
     def _make_sim(self, nthread: int | None):
         task = self.task
@@ -38,7 +38,7 @@ class DeviceEnv(A1Env):
             return MujocoPhysics(super()._make_sim(nthread))
         from pmfsm.envs.backends.warp_sim import WarpSim
 
-        return WarpSim(str(task.robot_path()), self.num_envs, control_dt=task.control_dt,
+        return WarpSim(self.robot, self.num_envs, control_dt=task.control_dt,
                        physics_dt=task.physics_dt, terrain=_course_spec(task),
                        leg_collisions=task.terrain.leg_collisions, device=self.device)
 
@@ -52,7 +52,7 @@ class DeviceEnv(A1Env):
         return self.sim.ground_height(x)
 
     def _prior_inputs(self, contacts: torch.Tensor) -> dict[str, torch.Tensor]:
-        joint_pos = self._tensor(self.sim.joint_pos).reshape(self.num_envs, 4, 3)
+        joint_pos = self._tensor(self.sim.joint_pos).reshape(self.num_envs, self.num_legs, 3)
         return {"contacts": contacts.to(self.device), "joint_pos": joint_pos}
 
     def _to_physics(self, values: torch.Tensor) -> torch.Tensor:

@@ -8,7 +8,6 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from pmfsm.envs.sim import CONTACT_FORCE_THRESHOLD
 
 
 class TorchReadout:
@@ -19,23 +18,24 @@ class TorchReadout:
 
         self._qpos_adr, self._dof_adr = as_index(index.qpos_adr), as_index(index.dof_adr)
         self._touch_adr, self._actuator_ids = as_index(index.touch_adr), as_index(index.actuator_ids)
+        self._contact_force = float(index.contact_force)  # N
 
     @property
-    def joint_pos(self) -> torch.Tensor:  # [N, 12] rad, project joint order
+    def joint_pos(self) -> torch.Tensor:  # [N, 3k] rad, robot joint order
         return self.qpos.index_select(1, self._qpos_adr)
 
     @property
-    def joint_vel(self) -> torch.Tensor:  # [N, 12] rad/s
+    def joint_vel(self) -> torch.Tensor:  # [N, 3k] rad/s
         return self.qvel.index_select(1, self._dof_adr)
 
     @property
-    def joint_torque(self) -> torch.Tensor:  # [N, 12] N·m, servo output of the last substep
+    def joint_torque(self) -> torch.Tensor:  # [N, 3k] N·m, servo output of the last substep
         return self._actuator_force.index_select(1, self._actuator_ids)
 
     @property
-    def foot_force(self) -> torch.Tensor:  # [N, 4] N, normal force on each foot
+    def foot_force(self) -> torch.Tensor:  # [N, k] N, normal force on each foot
         return self._sensordata.index_select(1, self._touch_adr)
 
     @property
-    def foot_contact(self) -> torch.Tensor:  # [N, 4] bool
-        return self.foot_force > CONTACT_FORCE_THRESHOLD
+    def foot_contact(self) -> torch.Tensor:  # [N, k] bool
+        return self.foot_force > self._contact_force

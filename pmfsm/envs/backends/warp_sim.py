@@ -1,4 +1,4 @@
-"""`WarpSim`: N A1 robots on MuJoCo Warp (`mujoco_warp`), the `warp` physics backend.
+"""`WarpSim`: N legged robots on MuJoCo Warp (`mujoco_warp`), the `warp` physics backend.
 
 The same compiled model as `BatchedSim` (`pmfsm.envs.robot.load_model`: the A1 and the
 stairs boxes) is put on a Warp device once (`mjw.put_model`, `mjw.make_data(nworld=N)`).
@@ -29,7 +29,8 @@ import torch
 
 from pmfsm.envs.backends.course_tensors import CourseTensors
 from pmfsm.envs.backends.readout import TorchReadout
-from pmfsm.envs.robot import DEFAULT_XML, LEG_NAMES, RobotIndex, leg_kinematics, load_model
+from pmfsm import assets
+from pmfsm.envs.robot import RobotIndex, as_robot, leg_kinematics, load_model, stairs_width
 from pmfsm.envs.sim import MAX_QVEL, num_terrain_boxes
 from pmfsm.envs.task import StairsSpec
 from pmfsm.envs.terrain import Courses, box_geometry, sample_courses
@@ -63,7 +64,7 @@ def import_warp():
 class WarpSim(TorchReadout):
     """N robots on one Warp device; read-outs are live [N, ...] float32 torch tensors."""
 
-    def __init__(self, xml_path: str | Path = DEFAULT_XML, num_envs: int = 16,
+    def __init__(self, robot=assets.DEFAULT_ROBOT, num_envs: int = 16,
                  control_dt: float = 0.025, physics_dt: float = 0.005,
                  terrain: StairsSpec | None = None, leg_collisions: bool = False,
                  device: str | torch.device = "cpu"):
@@ -74,11 +75,12 @@ class WarpSim(TorchReadout):
         self._wp, self._mjw = import_warp()
         self.num_envs, self.substeps = int(num_envs), substeps
         self.control_dt, self.physics_dt = control_dt, physics_dt
-        self.leg_names, self.terrain = LEG_NAMES, terrain
-        self.model = load_model(xml_path, num_terrain_boxes(terrain),
+        self.robot = as_robot(robot)  # a RobotSpec, or a robot file's stock name / path
+        self.leg_names, self.terrain = self.robot.leg_names, terrain
+        self.model = load_model(self.robot, num_terrain_boxes(terrain),
                                 contacts="legs" if leg_collisions else "fast")
         self.model.opt.timestep = physics_dt
-        self.index = RobotIndex.from_model(self.model)
+        self.index = RobotIndex.from_model(self.model, self.robot)
         self.device = torch.device(device)
         self._wp_device = self._wp.device_from_torch(self.device)
         self._has_boxes = len(self.index.step_geom_ids) > 0
@@ -111,7 +113,8 @@ class WarpSim(TorchReadout):
         self._foot_geoms, self._step_geoms = as_index(idx.foot_geom_ids), as_index(idx.step_geom_ids)
         self._trunk_ipos0 = torch.as_tensor(self.model.body_ipos[idx.trunk_body_id],
                                             dtype=torch.float32, device=dev)
-        self._home_key = self.model.keyframe("home").id
+        self._home_key = idx.home_key
+        self._actuators = None if idx.actuators_in_order else as_index(idx.actuator_ids)
 
     @contextlib.contextmanager
     def _on_warp_stream(self):
@@ -174,7 +177,7 @@ class WarpSim(TorchReadout):
     def _write_boxes(self, ids: torch.Tensor, courses: Courses) -> None:
         """The courses' boxes into robots `ids`' rows of the batched geom fields, with
         their bounds (centred box, half-sizes, bounding radius: the broad phase's)."""
-        centre, size = box_geometry(courses, self.terrain.width if self.terrain else 1.0)
+        centre, size = box_geometry(courses, stairs_width(self.terrain, self.index))
         as_t = lambda a: torch.as_tensor(a, dtype=torch.float32, device=self.device)  # noqa: E731
         centre, size = as_t(centre), as_t(size)
         rows, geoms, f = ids[:, None], self._step_geoms[None, :], self._fields
@@ -190,8 +193,12 @@ class WarpSim(TorchReadout):
 
     def step(self, ctrl: torch.Tensor, force: torch.Tensor | None = None) -> torch.Tensor:
         """One control step (`substeps` physics steps); returns [N] bool "unstable"
-        (non-finite or runaway state, a buffer overflow). ctrl [N,12] rad, force [N,3] N."""
-        self._ctrl.copy_(ctrl.detach())
+        (non-finite or runaway state, a buffer overflow). ctrl [N,3k] rad in the robot's joint
+        order, force [N,3] N."""
+        if self._actuators is None:
+            self._ctrl.copy_(ctrl.detach())
+        else:
+            self._ctrl.index_copy_(1, self._actuators, ctrl.detach().to(self._ctrl.dtype))
         trunk_force = self._xfrc[:, self.index.trunk_body_id, :3]
         if force is None:
             trunk_force.zero_()
@@ -235,7 +242,7 @@ class WarpSim(TorchReadout):
         return self._fields[name]
 
     @property
-    def foot_pos(self) -> torch.Tensor:  # [N, 4, 3] m, world
+    def foot_pos(self) -> torch.Tensor:  # [N, k, 3] m, world
         return self._geom_xpos.index_select(1, self._foot_geoms)
 
     @property
