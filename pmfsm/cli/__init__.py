@@ -33,6 +33,7 @@ SUBCOMMANDS = {
     "bench": "bench",
     "train": "train",
     "eval": "eval_cmd",
+    "prior": "prior_cmd",
     "table": "table",
     "robustness": "robustness",
     "sweep": "sweep",

@@ -16,9 +16,10 @@ from pathlib import Path
 import torch
 
 from pmfsm.errors import UserError
+from pmfsm.provenance import provenance
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
-from pmfsm.train.metrics import HEADLINE, EpisodeScore, summarize, target_distances
+from pmfsm.train.metrics import HEADLINE, ActionUsage, EpisodeScore, summarize, target_distances
 from pmfsm.train.networks import ModelBundle, build_modules
 from pmfsm.train.specs import materialize, warn_if_task_changed
 
@@ -65,13 +66,15 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeSco
     policy: a TensorDict module writing "action" (None: action 0, the prior's nominal ρ
     and no feedback). on_step(t, score_before_update) is called after every env step
     (videos, foot plots); after_reset() right after the reset (e.g. to set the pushes).
-    Returns the episodes' scores."""
+    Returns the episodes' scores, with the actions' usage in `score.action_usage`."""
     from torchrl.envs.utils import step_mdp
 
     task = env.task
     ids = env.reflex_ids
     score = EpisodeScore(env.num_envs, task.control_dt, task.metric.stride_seconds,
                          task.metric.success_margin, ids)
+    score.action_usage = usage = ActionUsage(env.action_spec.shape[-1],
+                                             getattr(env, "action_map", None))
     td = env.reset()
     if after_reset is not None:
         after_reset()
@@ -81,6 +84,7 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeSco
             td["action"] = torch.zeros(env.num_envs, env.action_spec.shape[-1])
         else:
             td = policy(td)
+        usage.update(td["action"], score.alive)
         td = env.step(td)
         if on_step is not None:
             on_step(t, score)
@@ -141,6 +145,7 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         "train_seed": ckpt["seed"], "task": env.task.name, "task_file": env.task.source,
         "num_episodes": episodes, "seed": seed, "scenario_seed": scenario_seed,
         "episodes": per_episode, "summary": summary,
+        "action_usage": score.action_usage.summary(), "provenance": provenance(),
     }
     # the headline again at the top level, as earlier readers of these files expect
     values = [e[HEADLINE[env.task.metric.kind]] for e in per_episode]

@@ -9,6 +9,7 @@ step (a fall, a blow-up or the end of the episode). Per episode:
   overshoot          max(D - target_distance, 0), m
   fell               the episode ended in a fall
   reached_end        alive at the end and |D - target_distance| <= the task's success margin
+  stalled            neither: alive at the end but short of the target (a stall, not a fall)
   velocity_error     E_v on the instantaneous trunk velocity: mean |v_R - v_T| (m/s)
   velocity_error_stride  E_v on velocities averaged over the task's stride window (one
                      ideal gait cycle), which removes each stride's oscillation
@@ -96,7 +97,8 @@ class EpisodeScore:
                 "distance": float(self.distance[i]), "distance_capped": float(capped[i]),
                 "target_distance": float(self.target_distance[i]),
                 "overshoot": float(over[i]), "fell": bool(self.fell[i]),
-                "reached_end": bool(reached[i]), "steps": int(self.steps[i]),
+                "reached_end": bool(reached[i]), "stalled": bool(~self.fell[i] & ~reached[i]),
+                "steps": int(self.steps[i]),
                 "velocity_error": float(v_err[i]), "velocity_error_stride": float(v_stride[i]),
                 "reflex_firings": {r: int(self.firings[i, j]) for j, r in enumerate(self.reflex_ids)},
                 "reflex_time_fraction": float(in_reflex[i]),
@@ -121,7 +123,10 @@ def summarize(episodes: list[dict], kind: str, reflex_ids=()) -> dict:
         "distance_mean": mean("distance"), "distance_capped_mean": mean("distance_capped"),
         "target_distance_mean": mean("target_distance"), "overshoot_mean": mean("overshoot"),
         "falls": sum(bool(e["fell"]) for e in episodes), "fall_rate": mean("fell"),
-        "success_rate": mean("reached_end"), "velocity_error_mean": mean("velocity_error"),
+        "success_rate": mean("reached_end"),
+        # older eval JSONs lack "stalled": neither a fall nor a success
+        "stalls": sum(not e["fell"] and not e["reached_end"] for e in episodes),
+        "velocity_error_mean": mean("velocity_error"),
         "velocity_error_stride_mean": mean("velocity_error_stride"),
         "reflex_firings_per_episode": {
             r: sum(e["reflex_firings"][r] for e in episodes) / n for r in reflex_ids},
@@ -136,3 +141,44 @@ def target_distances(scenario, max_steps: int, dt: float) -> torch.Tensor:
     sampled as the env samples it (after each control step)."""
     t = torch.arange(1, max_steps + 1, dtype=torch.float32, device=scenario.v_max.device) * dt
     return (scenario.target_velocity(t.unsqueeze(1)).sum(0) * dt).cpu()  # [S, N] -> [N]
+
+
+class ActionUsage:
+    """Did the policy use its actions? Per action dimension over the counted steps of every
+    episode: mean, mean |.| and std of the raw action (in [-1, 1] after the env's clip; 0 =
+    the prior's nominal rho, no feedback), and the mean rho the prior actually applied in
+    physical units (f Hz, A rad, h m; ActionMap.split)."""
+
+    def __init__(self, action_dim: int, action_map=None):
+        self.names = ("f", "A", "h") + tuple(f"fb{i}" for i in range(action_dim - 3))
+        self.action_map = action_map
+        self.count = 0.0
+        self.sum, self.abs, self.sq = (torch.zeros(action_dim, dtype=torch.float64) for _ in range(3))
+        self.rho = torch.zeros(3, dtype=torch.float64)
+
+    def update(self, action: torch.Tensor, alive: torch.Tensor) -> None:
+        """action [E, A] as given to the env; alive [E] bool: episodes still counted."""
+        a = action.detach().to("cpu", torch.float64).clamp(-1.0, 1.0)
+        w = alive.to(torch.float64).unsqueeze(-1)  # [E, 1]
+        self.count += float(w.sum())
+        self.sum += (a * w).sum(0)
+        self.abs += (a.abs() * w).sum(0)
+        self.sq += (a * a * w).sum(0)
+        if self.action_map is not None:
+            rho, _ = self.action_map.split(action.detach())
+            self.rho += (rho.to("cpu", torch.float64) * w).sum(0)
+
+    def summary(self) -> dict:
+        n = max(self.count, 1.0)
+        mean = self.sum / n
+        std = (self.sq / n - mean * mean).clamp_min(0.0).sqrt()
+        out = {"steps": int(self.count),
+               "per_dim": {name: {"mean": round(float(m), 5), "abs": round(float(a), 5),
+                                  "std": round(float(sd), 5)}
+                           for name, m, a, sd in zip(self.names, mean, self.abs / n, std)},
+               "rho_abs_mean": round(float((self.abs / n)[:3].mean()), 5),
+               "feedback_abs_mean": round(float((self.abs / n)[3:].mean()), 5)}
+        if self.action_map is not None:
+            out["rho_applied"] = dict(zip(("f_hz", "A_rad", "h_m"),
+                                          (round(float(v), 5) for v in self.rho / n)))
+        return out

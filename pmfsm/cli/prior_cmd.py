@@ -1,0 +1,91 @@
+"""`pmfsm prior`: score an agent's prior open-loop (constant rho, no feedback, no
+policy), one point or a grid over the rho box, and report the best point."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pmfsm.cli.argtypes import positive_int, seed
+from pmfsm.train.config import AGENTS  # light: pydantic only
+
+HELP = "score an agent's prior open-loop (constant rho, no policy): a grid search over rho"
+
+
+def _rho(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(-1.0 <= v <= 1.0 for v in values):
+        raise argparse.ArgumentTypeError(
+            f"expected three raw values in [-1, 1] as f,A,h (e.g. 0,0.5,-1), got {text!r}")
+    return values
+
+
+def _seeds(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(seed(p) for p in text.split(","))
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"--seeds: {exc}") from None
+    if not values or len(values) > 16:
+        raise argparse.ArgumentTypeError("give 1 to 16 comma-separated scenario seeds")
+    return values
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--agent", required=True, choices=AGENTS,
+                        help="whose prior: the PMTG agents run the TG, the PM-FSM agents the FSM")
+    parser.add_argument("--task", required=True, help="a test task (vel, per, str) or a task YAML")
+    parser.add_argument("--gait", help="gait spec (FSM agents) or TG spec (PMTG agents); "
+                        "default the stock one")
+    parser.add_argument("--reflex", action="append", dest="reflexes", metavar="FILE",
+                        help="reflex spec (pmfsm-reflex; repeat; default: the stock ones)")
+    parser.add_argument("--levels", type=positive_int, default=3,
+                        help="grid levels per variable: levels^3 points in [-1, 1]^3 (default 3)")
+    parser.add_argument("--rho", type=_rho, help="score one point f,A,h (raw, in [-1, 1]) "
+                        "instead of a grid")
+    parser.add_argument("--episodes", type=positive_int, default=16,
+                        help="episodes per scenario seed and point (default 16)")
+    parser.add_argument("--seeds", type=_seeds, default=(0,),
+                        help="scenario seeds S (scenarios drawn with 10000 + S), e.g. 0,1")
+    parser.add_argument("--json", type=Path, metavar="FILE", help="write every point as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import sys
+
+    import torch
+
+    from pmfsm import atomic
+    from pmfsm.cli.paths import check_output_file
+    from pmfsm.errors import UsageError
+    from pmfsm.provenance import provenance
+    from pmfsm.train import openloop
+
+    if args.reflexes and args.agent != "pmfsm-reflex":
+        raise UsageError(f"--reflex needs --agent pmfsm-reflex (agent {args.agent} runs none)")
+    if args.rho is None and not 2 <= args.levels <= openloop.MAX_LEVELS:
+        raise UsageError(f"--levels must be 2..{openloop.MAX_LEVELS} (levels^3 points)")
+    if args.json is not None:
+        check_output_file(args.json, "--json")
+    torch.set_num_threads(1)
+    if args.rho is not None:
+        from pmfsm.envs import make_env
+
+        s = openloop.score_point(make_env, args.task, args.agent, args.rho, args.episodes,
+                                 args.seeds, args.gait, args.reflexes)
+        result = {"task": args.task, "agent": args.agent, "points": [s], "best": s, "nominal": None}
+        print(f"rho {openloop._fmt(args.rho)}  {openloop._line(s)}")
+    else:
+        result = openloop.search(args.task, args.agent, args.levels, args.episodes, args.seeds,
+                                 args.gait, args.reflexes, log=print)
+        b, n = result["best"], result["nominal"]
+        print(f"best    rho {openloop._fmt(b['rho_raw'])}  {openloop._line(b)}")
+        print(f"nominal rho {openloop._fmt(n['rho_raw'])}  {openloop._line(n)}")
+    result["command"] = "pmfsm prior " + " ".join(sys.argv[2:])
+    result["provenance"] = provenance()
+    if args.json is not None:
+        atomic.write_text(args.json, json.dumps(result, indent=2) + "\n")
+    return 0
