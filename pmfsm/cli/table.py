@@ -14,6 +14,17 @@ HELP = ("Table I over training seeds from the checkpoints of a sweep: IQM + CI, 
 DEFAULT_SWEEP = Path("results/sweeps/table1")
 
 
+def _seed_list(text: str) -> tuple[int, ...]:
+    import argparse
+
+    from pmfsm.cli.argtypes import seed
+
+    values = tuple(seed(p) for p in text.split(","))
+    if not values or len(values) > 16 or len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError("give 1 to 16 distinct comma-separated seeds")
+    return values
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sweep", type=Path, default=DEFAULT_SWEEP, metavar="DIR",
                         help="the runs of `pmfsm sweep --out DIR` (default %(default)s)")
@@ -27,6 +38,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run the push ladder on the train-flat checkpoints (else reuse "
                              "RESULTS/robustness.json if present)")
     parser.add_argument("--reps", type=positive_int, default=6, help="robots per ladder rung")
+    parser.add_argument("--scenario-seeds", type=_seed_list, default=(0,), metavar="S,S",
+                        help="scenario seeds every checkpoint is scored on, pooled per run "
+                        "(default 0; the fair protocol uses 0,1: docs/training.md)")
+    parser.add_argument("--priors", type=Path, metavar="DIR",
+                        help="open-loop prior JSONs (`pmfsm prior --json DIR/<agent>-<test>.json`) "
+                        "shown beside the trained agents")
     parser.add_argument("--aggregate", action="store_true",
                         help="only print the sweep's own aggregate (DIR/aggregate.json) as markdown")
     parser.add_argument("--reference", default="pmfsm-reflex", choices=AGENTS,
@@ -54,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     runs = find_runs(args.sweep)
     if not runs:
         raise UsageError(f"no finished runs in {args.sweep}")
-    evaluate_runs(runs, args.episodes, args.reevaluate)
+    evaluate_runs(runs, args.episodes, args.reevaluate, scenario_seeds=args.scenario_seeds)
     ladder_json = args.results / "robustness.json"
     if args.robustness:
         rates = ladder_fall_rates(runs, args.reps, args.results)
@@ -62,9 +79,13 @@ def run(args: argparse.Namespace) -> int:
         stored = ladder_json.is_file()
         rates = rates_from(read_json(ladder_json, DAMAGED_LADDER)) if stored else None
     ladder = read_json(ladder_json, DAMAGED_LADDER) if ladder_json.is_file() else None
-    agg = aggregate(cell_values(runs), rates)
+    agg = aggregate(cell_values(runs, args.scenario_seeds), rates)
+    from pmfsm.train.table_render import load_priors
+
+    priors = load_priors(args.priors) if args.priors else None
     command = "pmfsm " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["table"] else "pmfsm table"
-    text = render(agg, args.episodes, str(args.sweep), command, ladder)
+    text = render(agg, args.episodes, str(args.sweep), command, ladder, priors,
+                  args.scenario_seeds)
     notes = args.results / "notes.md"
     if notes.is_file():
         text += "\n" + notes.read_text()

@@ -59,7 +59,8 @@ def score_point(make_env, task, agent, rho_raw, episodes, seeds, gait=None, refl
         per_episode += score.episodes()
         applied = score.action_usage.summary().get("rho_applied")
     summary = summarize(per_episode, kind, ids)
-    summary.update(rho_raw=list(rho_raw), rho_applied=applied, kind=kind)
+    summary.update(rho_raw=list(rho_raw), rho_applied=applied, kind=kind,
+                   episodes=len(per_episode))
     return summary
 
 
@@ -93,7 +94,5 @@ def _fmt(rho) -> str:
 def _line(s: dict) -> str:
     applied = s.get("rho_applied") or {}
     phys = " ".join(f"{k.split('_')[0]}={v:.3g}" for k, v in applied.items())
-    n = max(1, round(s["falls"] / s["fall_rate"])) if s["fall_rate"] else None
-    total = n if n else "?"
-    return (f"{s['metric']} {s['value']:6.3f} {s['unit']:3s}  falls {s['falls']}/{total}  "
+    return (f"{s['metric']} {s['value']:6.3f} {s['unit']:3s}  falls {s['falls']}/{s['episodes']}  "
             f"stalls {s['stalls']}  success {s['success_rate']:.2f}  [{phys}]")

@@ -78,29 +78,67 @@ def find_runs(sweep: Path) -> list[dict]:
     return runs
 
 
-def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print) -> None:
-    """Make sure run/eval/<test>.json exists for every test of every run."""
+def eval_path(folder: Path, test: str, scenario_seed: int = 0) -> Path:
+    """run/eval/<test>.json for scenario seed 0 (what the sweep writes), else
+    run/eval/<test>.seed<S>.json."""
+    name = f"{test}.json" if scenario_seed == 0 else f"{test}.seed{scenario_seed}.json"
+    return folder / "eval" / name
+
+
+def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_seeds=(0,)) -> None:
+    """Make sure run/eval/<test>[.seed<S>].json exists for every test of every run and
+    every scenario seed S."""
     from pmfsm.train.evaluate import evaluate
 
     for r in runs:
         for test in TESTS[r["train_task"]]:
-            out = r["folder"] / "eval" / f"{test}.json"
-            if out.is_file() and not reevaluate:
-                continue
-            res = evaluate(r["folder"] / "latest.pt", test, episodes=episodes, json_path=out)
-            s = res["summary"]
-            log(f"{r['agent']:>13} s{r['seed']} {test}: {s['metric']} = {s['value']:.3f} "
-                f"falls {s['falls']}/{episodes} success {s['success_rate']:.0%}")
+            for seed in scenario_seeds:
+                out = eval_path(r["folder"], test, seed)
+                if out.is_file() and not reevaluate:
+                    continue
+                res = evaluate(r["folder"] / "latest.pt", test, episodes=episodes, seed=seed,
+                               json_path=out)
+                s = res["summary"]
+                log(f"{r['agent']:>13} s{r['seed']} {test} scenario seed {seed}: {s['metric']} = "
+                    f"{s['value']:.3f} falls {s['falls']}/{episodes} success {s['success_rate']:.0%}")
 
 
-def cell_values(runs) -> dict:
-    """(test, agent) -> per-run summaries, in seed order."""
+def _episodes(path: Path) -> int:
+    eps = read_json(path, DAMAGED_EVAL).get("episodes")
+    return len(eps) if isinstance(eps, list) else int(eps or 0)
+
+
+def pooled_summary(paths: list[Path]) -> dict:
+    """One run's summary over the eval JSONs of several scenario seeds: episode-weighted
+    means; falls, stalls and episodes summed. Stalls (alive at the end, short of the
+    target) are counted from older JSONs that lack them as episodes - falls - successes."""
+    parts = [(eval_summary(p), _episodes(p)) for p in paths]
+    known = all(n for _, n in parts)  # hand-made or very old files may not list episodes
+    weights = [n if known else 1 for _, n in parts]
+    total = sum(weights)
+    wmean = lambda key: sum(s[key] * w for (s, _), w in zip(parts, weights)) / total  # noqa: E731
+    if all("stalls" in s for s, _ in parts):
+        stalls = sum(s["stalls"] for s, _ in parts)
+    else:
+        stalls = (sum(round(n * (1 - s["success_rate"])) - s["falls"] for s, n in parts)
+                  if known else None)
+    return {"metric": parts[0][0]["metric"], "value": wmean("value"),
+            "falls": sum(s["falls"] for s, _ in parts), "stalls": stalls,
+            "success_rate": wmean("success_rate"), "distance_mean": wmean("distance_mean"),
+            "velocity_error_mean": wmean("velocity_error_mean"),
+            "episodes": total if known else None,
+            "scenario_files": len(parts)}
+
+
+def cell_values(runs, scenario_seeds=(0,)) -> dict:
+    """(test, agent) -> per-run summaries pooled over the scenario seeds, in seed order."""
     cells = {}
     for r in sorted(runs, key=lambda r: r["seed"]):
         for test in TESTS[r["train_task"]]:
-            path = r["folder"] / "eval" / f"{test}.json"
-            if path.is_file():
-                s = eval_summary(path)
+            paths = [eval_path(r["folder"], test, s) for s in scenario_seeds]
+            paths = [p for p in paths if p.is_file()]
+            if paths:
+                s = pooled_summary(paths)
                 cells.setdefault((test, r["agent"]), []).append({**s, "seed": r["seed"]})
     return cells
 
@@ -116,6 +154,8 @@ def aggregate(cells: dict, robustness: dict | None) -> dict:
             "test": test, "agent": agent, "metric": items[0]["metric"], "n": len(items),
             "seeds": [s["seed"] for s in items], "values": values, **estimate(values),
             "falls_per_run": [s["falls"] for s in items],
+            "stalls_per_run": [s.get("stalls") for s in items],
+            "episodes_per_run": [s.get("episodes") for s in items],
             "success_rate": sum(s["success_rate"] for s in items) / len(items),
             "distance_mean": sum(s["distance_mean"] for s in items) / len(items),
             "velocity_error_mean": sum(s["velocity_error_mean"] for s in items) / len(items),

@@ -54,7 +54,9 @@ def test_markdown_shows_every_agent_and_the_papers_values(tmp_path):
     text = render(agg, 10, "SWEEP", "pmfsm table", None)
     row = next(line for line in text.splitlines() if line.startswith("| PM-FSM-reflex |"))
     assert "6.00 [" in row and "(n=3, falls 1.0, success 50%) | 5.34" in row
-    assert "| str | PM-FSM-reflex | PMTG | 1.00 |" in text
+    # every seed better, but 3 vs 3 runs cannot give an exact permutation p below 1/20
+    claim = next(line for line in text.splitlines() if line.startswith("| str | PM-FSM-reflex > PMTG |"))
+    assert "| 1.00 |" in claim and "| 0.050 |" in claim and claim.endswith("| no ordering |")
     assert "— | 0.064" in row  # no VEL runs in this sweep
 
 
@@ -80,3 +82,34 @@ def test_a_half_written_run_is_skipped_and_a_damaged_one_named(tmp_path):
     params.write_text('{"agent": "pmfsm", ')
     with pytest.raises(UserError, match="params.json: not a readable JSON file"):
         find_runs(tmp_path)
+
+
+def test_exact_permutation_p_of_an_ordering():
+    from pmfsm.sweep.aggregate import permutation_test
+
+    # 5 vs 5 fully separated: 1 of the C(10, 5) = 252 relabellings is as extreme
+    assert permutation_test([6, 7, 8, 9, 10], [1, 2, 3, 4, 5], False) == {
+        "perm_p": pytest.approx(1 / 252), "perm_exact": True}
+    assert permutation_test([1, 2, 3, 4, 5], [6, 7, 8, 9, 10], True)["perm_p"] == pytest.approx(1 / 252)
+    # the wrong direction is never significant; identical groups are p > 0.5
+    assert permutation_test([1, 2, 3, 4, 5], [6, 7, 8, 9, 10], False)["perm_p"] == 1.0
+    assert permutation_test([1, 2, 3], [1, 2, 3], False)["perm_p"] > 0.5
+
+
+def test_runs_pool_their_scenario_seeds(tmp_path):
+    """Two scenario seeds of one run: episode-weighted value, falls and stalls summed."""
+    import json as _json
+
+    from pmfsm.train.table import pooled_summary
+
+    paths = []
+    for seed, (value, falls, stalls) in enumerate([(4.0, 2, 5), (6.0, 4, 3)]):
+        path = tmp_path / f"str{seed}.json"
+        path.write_text(_json.dumps({"episodes": [{}] * 20, "summary": {
+            "metric": "D", "value": value, "falls": falls, "stalls": stalls,
+            "success_rate": (20 - falls - stalls) / 20, "distance_mean": value,
+            "velocity_error_mean": 0.1}}))
+        paths.append(path)
+    s = pooled_summary(paths)
+    assert s["value"] == pytest.approx(5.0) and s["episodes"] == 40
+    assert (s["falls"], s["stalls"]) == (6, 8) and s["success_rate"] == pytest.approx(26 / 40)
