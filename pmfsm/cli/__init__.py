@@ -34,6 +34,7 @@ SUBCOMMANDS = {
     "train": "train",
     "eval": "eval_cmd",
     "prior": "prior_cmd",
+    "export": "export_cmd",
     "table": "table",
     "robustness": "robustness",
     "sweep": "sweep",

@@ -1,4 +1,6 @@
-"""`pmfsm eval`: score a checkpoint on VEL (E_v) or PER / STR (D) (pmfsm/train/evaluate.py)."""
+"""`pmfsm eval`: score a checkpoint on VEL (E_v) or PER / STR (D) (pmfsm/train/evaluate.py),
+or an exported bundle with `--bundle DIR` (its own controller drives the robots:
+pmfsm/train/bundle_eval.py)."""
 from __future__ import annotations
 
 import argparse
@@ -13,7 +15,11 @@ HELP = "evaluate a checkpoint on a test task: capped distance D, falls, success,
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("checkpoint", type=Path)
+    parser.add_argument("checkpoint", type=Path, nargs="?",
+                        help="the checkpoint to score (or --bundle)")
+    parser.add_argument("--bundle", type=Path, metavar="DIR",
+                        help="score a `pmfsm export` bundle instead: its numpy/ONNX controller "
+                             "drives the robots, at the task's control rate")
     parser.add_argument("--task", required=True,
                         help="a stock test task (vel, per, str) or a task YAML; its `metric:` "
                              "says how episodes are scored")
@@ -59,24 +65,48 @@ def _check_outputs(args: argparse.Namespace) -> None:
             raise UsageError(f"{flag} needs the Python package {module}, not installed")
 
 
+def _bundle_result(args: argparse.Namespace) -> dict:
+    from pmfsm.errors import UsageError
+
+    if args.checkpoint is not None:
+        raise UsageError("pass a checkpoint or --bundle DIR, not both")
+    if args.video is not None or args.plot_feet is not None:
+        raise UsageError("--video and --plot-feet score a checkpoint; drop them with --bundle")
+    _check_outputs(args)
+    from pmfsm.deploy import load_bundle
+
+    load_bundle(args.bundle)  # a bad bundle refused before mujoco starts
+    from pmfsm.train.bundle_eval import evaluate_bundle
+
+    return evaluate_bundle(args.bundle, args.task, episodes=args.episodes, seed=args.seed,
+                           json_path=args.json)
+
+
 def run(args: argparse.Namespace) -> int:
     from pmfsm.errors import UsageError
 
-    if not args.checkpoint.exists():
-        raise UsageError(f"no checkpoint at {args.checkpoint}")
-    _check_outputs(args)
-    from pmfsm.train.checkpoint import load_checkpoint
+    if args.bundle is not None:
+        r = _bundle_result(args)
+    else:
+        if args.checkpoint is None:
+            raise UsageError("pass a checkpoint to score, or --bundle DIR")
+        if not args.checkpoint.exists():
+            raise UsageError(f"no checkpoint at {args.checkpoint}")
+        _check_outputs(args)
+        from pmfsm.train.checkpoint import load_checkpoint
 
-    load_checkpoint(args.checkpoint)  # a bad checkpoint refused before mujoco/GL start
-    if args.video is not None:
-        os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
-        _check_gl_backend()
-    from pmfsm.train.evaluate import evaluate
+        load_checkpoint(args.checkpoint)  # a bad checkpoint refused before mujoco/GL start
+        if args.video is not None:
+            os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
+            _check_gl_backend()
+        from pmfsm.train.evaluate import evaluate
 
-    r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,
-                 video=args.video, plot_feet=args.plot_feet, json_path=args.json)
+        r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,
+                     video=args.video, plot_feet=args.plot_feet, json_path=args.json)
     s, n = r["summary"], r["num_episodes"]
-    print(f"{r['agent']} ({r['train_task']}, {r['trained_frames']} frames) on {r['task']}, "
+    what = f"bundle {r['bundle']} at {r['control_hz']} Hz" if "bundle" in r else \
+        f"{r['trained_frames']} frames"
+    print(f"{r['agent']} ({r['train_task']}, {what}) on {r['task']}, "
           f"{n} episode{'s' if n != 1 else ''}, scenario seed {r['scenario_seed']}:")
     print(f"  {s['metric']} = {s['value']:.3f} {s['unit']}   falls {s['falls']}/{n}   "
           f"success {s['success_rate']:.0%}")

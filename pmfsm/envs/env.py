@@ -11,6 +11,8 @@ robot of k legs (the A1: k = 4, an 11-number action, 12 joints):
     BatchedSim.step(ctrl [N,3k], force [N,3]) -> substeps of MuJoCo on both cores
     observation, reward, fall and truncation as batched tensors
 
+An input "joint_targets" [N,3k] (rad), when the step's tensordict has one, replaces the
+composed targets: an exported bundle's controller drives the robots (`pmfsm eval --bundle`).
 No per-robot Python loop and no `.item()` in the step or the reset. A robot whose physics
 blows up (NaN, runaway velocity, MuJoCo warning) is reset alone, reported as truncated and
 counted in `env.blowups` and `("info", "blowups")`.
@@ -303,7 +305,11 @@ class A1Env(EnvBase):
             if name != "contacts":
                 self._features[name] = out.features[name].reshape(n, -1).to(torch.float32)
         k = self.num_legs
-        ctrl = self.action_map.compose(out.targets, u_fb).reshape(n, 3 * k)
+        given = tensordict.get("joint_targets", None)  # [N,3k] rad from an outside controller
+        if given is None:
+            ctrl = self.action_map.compose(out.targets, u_fb).reshape(n, 3 * k)
+        else:  # a bundle's own prior (pmfsm eval --bundle); ours runs beside it for telemetry
+            ctrl = given.to(self.device, torch.float32).reshape(n, 3 * k)
         if self._drops:  # dropped control steps: those robots keep their previous targets
             ctrl = torch.where(self.scenario.dropped(self._gen)[:, None], self._prev_ctrl, ctrl)
         self._prev_ctrl = ctrl

@@ -1,0 +1,39 @@
+"""`pmfsm export`: a checkpoint -> a deployable bundle folder (pmfsm/train/export.py)."""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+from pathlib import Path
+
+HELP = "export a checkpoint as a deployable bundle: ONNX + TorchScript policy, FSM/TG table, manifest"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("checkpoint", type=Path)
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR",
+                        help="the bundle folder to create (must not exist, or be empty)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pmfsm.cli.paths import check_output_dir
+    from pmfsm.errors import UsageError
+
+    if not args.checkpoint.exists():
+        raise UsageError(f"no checkpoint at {args.checkpoint}")
+    check_output_dir(args.out, "--out")
+    if args.out.is_dir() and any(args.out.iterdir()):
+        raise UsageError(f"--out {args.out}: exists and is not empty",
+                         hint="pass a new folder; an existing bundle is never overwritten")
+    for module in ("onnx", "onnxruntime"):
+        if importlib.util.find_spec(module) is None:
+            raise UsageError(f"pmfsm export needs the Python package {module}, not installed",
+                             hint="pip install 'pmfsm[deploy]'")
+    from pmfsm.train.export import export
+
+    data = export(args.checkpoint, args.out)
+    src = data["source"]
+    print(f"{data['agent']} ({src['task']}, {src['frames']} frames) -> {args.out}")
+    print(f"  policy.onnx, policy.pt, {data['prior']['file']}, manifest.json; "
+          f"{data['control']['hz']} Hz, {len(data['robot']['joints'])} joints; "
+          f"checkpoint sha256 {src['sha256'][:12]}")
+    return 0

@@ -1,0 +1,177 @@
+"""Pose expressions of the exported table -> one numpy evaluator for one robot.
+
+The twin of `pmfsm.runtime.expr.ExprBank` (same constant folding in float64, same affine
+fast path, float32 arithmetic), written for numpy so the robot side needs no torch.
+Expressions are the compiler's nested-list ASTs (pmfsm/dsl/compiled.py):
+["num", x], ["var", "f"|"A"|"h"], ["neg", x], [op, x, y] with op in add sub mul div pow,
+["call", name, [args]] with name in min max abs clip sin cos sqrt.
+"""
+from __future__ import annotations
+
+import math
+import operator
+from typing import Callable
+
+import numpy as np
+
+VARIABLES = ("f", "A", "h")  # columns of rho (Hz, rad, m)
+VAR_INDEX = {name: i for i, name in enumerate(VARIABLES)}
+FLOAT32_MAX = 3.4028234663852886e38
+
+_PY_BINARY = {"add": operator.add, "sub": operator.sub, "mul": operator.mul,
+              "div": operator.truediv, "pow": operator.pow}
+_NP_BINARY = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide,
+              "pow": np.power}
+_PY_CALLS = {"min": min, "max": max, "abs": abs, "sin": math.sin, "cos": math.cos,
+             "sqrt": math.sqrt, "clip": lambda x, lo, hi: min(max(x, lo), hi)}
+_ARITY = {"min": (1, None), "max": (1, None), "abs": (1, 1), "sin": (1, 1), "cos": (1, 1),
+          "sqrt": (1, 1), "clip": (3, 3)}
+_NP_UNARY = {"abs": np.abs, "sin": np.sin, "cos": np.cos, "sqrt": np.sqrt}
+
+
+class ExprError(ValueError):
+    pass
+
+
+def _fold(fn: Callable, *args: float) -> float:
+    """fn(*args) in float64 with a float32 tensor's inf/NaN where Python raises (as the
+    compiler's `pmfsm.dsl.operators.compute`)."""
+    try:
+        result = fn(*args)
+    except ZeroDivisionError:
+        return math.copysign(math.inf, args[0]) if args and args[0] else math.nan
+    except OverflowError:
+        return math.inf
+    except (ValueError, TypeError):
+        return math.nan
+    if isinstance(result, complex):
+        return math.nan
+    result = float(result)
+    if abs(result) > FLOAT32_MAX and not math.isnan(result):
+        return math.copysign(math.inf, result)
+    return result
+
+
+def normalize(expr) -> tuple:
+    """Nested lists -> nested tuples, checked; constant subtrees folded to ("num", value)."""
+    if not isinstance(expr, (list, tuple)) or not expr:
+        raise ExprError(f"bad expression node {expr!r:.60}")
+    op = expr[0]
+    if op == "num":
+        return ("num", float(expr[1]))
+    if op == "var":
+        if expr[1] not in VAR_INDEX:
+            raise ExprError(f"unknown variable {expr[1]!r:.20} (expected f, A or h)")
+        return ("var", expr[1])
+    if op == "neg":
+        x = normalize(expr[1])
+        return ("num", -x[1]) if x[0] == "num" else ("neg", x)
+    if op in _PY_BINARY:
+        a, b = normalize(expr[1]), normalize(expr[2])
+        if a[0] == "num" and b[0] == "num":
+            return ("num", _fold(_PY_BINARY[op], a[1], b[1]))
+        return (op, a, b)
+    if op == "call":
+        name, args = expr[1], tuple(normalize(a) for a in expr[2])
+        if name not in _ARITY:
+            raise ExprError(f"unknown function {name!r:.20}")
+        lo, hi = _ARITY[name]
+        if len(args) < lo or (hi is not None and len(args) > hi):
+            raise ExprError(f"{name} takes {lo}..{hi or 'any'} argument(s), got {len(args)}")
+        if all(a[0] == "num" for a in args):
+            return ("num", _fold(_PY_CALLS[name], *(a[1] for a in args)))
+        return ("call", name, args)
+    raise ExprError(f"unknown expression operator {op!r:.20}")
+
+
+def affine(node: tuple) -> list[float] | None:
+    """[c0, c_f, c_A, c_h] if node == c0 + c_f·f + c_A·A + c_h·h, else None."""
+    kind = node[0]
+    if kind == "num":
+        return [node[1], 0.0, 0.0, 0.0]
+    if kind == "var":
+        out = [0.0] * 4
+        out[1 + VAR_INDEX[node[1]]] = 1.0
+        return out
+    if kind == "neg":
+        inner = affine(node[1])
+        return None if inner is None else [-c for c in inner]
+    if kind in ("add", "sub", "mul", "div"):
+        a, b = affine(node[1]), affine(node[2])
+        if a is None or b is None:
+            return None
+        if kind == "add":
+            return [x + y for x, y in zip(a, b)]
+        if kind == "sub":
+            return [x - y for x, y in zip(a, b)]
+        a_const, b_const = not any(a[1:]), not any(b[1:])
+        if kind == "mul" and (a_const or b_const):
+            scale, other = (a[0], b) if a_const else (b[0], a)
+            return [scale * c for c in other]
+        if kind == "div" and b_const and b[0] != 0.0:
+            return [c / b[0] for c in a]
+    return None
+
+
+def _build(node: tuple) -> Callable[[np.ndarray], np.float32]:
+    """A closure evaluating a (non-affine) node at rho [3] float32, in float32."""
+    kind = node[0]
+    if kind == "num":
+        value = np.float32(node[1])
+        return lambda rho: value
+    if kind == "var":
+        col = VAR_INDEX[node[1]]
+        return lambda rho: rho[col]
+    if kind == "neg":
+        inner = _build(node[1])
+        return lambda rho: np.negative(inner(rho))
+    if kind == "call":
+        name, args = node[1], [_build(a) for a in node[2]]
+        if name in _NP_UNARY:
+            fn, (arg,) = _NP_UNARY[name], args
+            return lambda rho: fn(arg(rho))
+        if name == "clip":
+            x, lo, hi = args
+            return lambda rho: np.minimum(np.maximum(x(rho), lo(rho)), hi(rho))
+        reduce = np.minimum if name == "min" else np.maximum
+
+        def minmax(rho):
+            out = args[0](rho)
+            for arg in args[1:]:
+                out = reduce(out, arg(rho))
+            return out
+
+        return minmax
+    fn, a, b = _NP_BINARY[kind], _build(node[1]), _build(node[2])
+    return lambda rho: fn(a(rho), b(rho))
+
+
+class ExprBank:
+    """M expressions of (f, A, h): `bank(rho [3] float32) -> [M] float32`. Affine ones
+    (the usual poses, 0.9 - 0.5·A) as one product rho @ W + c, the others one by one."""
+
+    def __init__(self, exprs: list):
+        self.size = len(exprs)
+        rows, self._affine_index, self._others = [], [], []
+        for i, expr in enumerate(exprs):
+            node = normalize(expr)
+            coefficients = affine(node)
+            if coefficients is None:
+                self._others.append((i, _build(node)))
+            else:
+                self._affine_index.append(i)
+                rows.append(coefficients)
+        w = np.array(rows, dtype=np.float32).reshape(-1, 4).T  # [4, M_a]
+        self._bias, self._weight = w[0].copy(), np.ascontiguousarray(w[1:])
+        self._all_affine = not self._others and self._affine_index == list(range(self.size))
+
+    def __call__(self, rho: np.ndarray) -> np.ndarray:
+        values = rho @ self._weight + self._bias
+        if self._all_affine:
+            return values
+        out = np.empty(self.size, dtype=np.float32)
+        out[self._affine_index] = values
+        with np.errstate(all="ignore"):  # inf / NaN as torch gives them
+            for i, fn in self._others:
+                out[i] = fn(rho)
+        return out

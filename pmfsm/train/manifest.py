@@ -1,0 +1,124 @@
+"""The bundle's manifest.json: what `pmfsm export` writes and `pmfsm.deploy` reads.
+
+Everything robot-specific comes from the env the run was trained in (its robot model: leg
+and joint names in actuator order, leg lengths, home pose, joint limits, the position
+servos' gains), never from constants here. docs/deploy.md describes every field.
+"""
+from __future__ import annotations
+
+import platform
+
+import numpy as np
+
+from pmfsm.train.export import BUNDLE_FORMAT, BUNDLE_VERSION, ONNX_OPSET
+
+# the 8 observations every agent shares (pmfsm.envs.agents.COMMON_OBS), in order
+COMMON_LAYOUT = (
+    ("body_z_axis", 3, "1", "the body frame's z axis in world coordinates (unit vector; "
+     "from the orientation quaternion: third column of the body-to-world rotation)"),
+    ("forward_velocity", 1, "m/s", "trunk velocity along world +x (the walking direction)"),
+    ("angular_velocity", 3, "rad/s", "trunk angular velocity in the body frame (gyro)"),
+    ("target_velocity", 1, "m/s", "the commanded forward velocity"),
+)
+FEATURE_LAYOUT = {
+    "leg_states": ("1", "each leg's sub-automaton state in leg order: 0 extension, "
+                   "1 retraction, 2 support (the controller's own FSM)"),
+    "reflex": ("1", "the active reflex's code, 0 for none (the controller's own FSM)"),
+    "phase": ("1", "(cos, sin) of the trajectory generator's phase (the controller's own TG)"),
+    "contacts": ("1", "foot contacts in leg order, 0 or 1 (sensors)"),
+}
+
+
+def _observation_layout(agent) -> list[dict]:
+    layout, start = [], 0
+    rows = [(n, w, u, d) for n, w, u, d in COMMON_LAYOUT]
+    rows += [(name, width, *FEATURE_LAYOUT[name]) for name, width in agent.features]
+    for name, width, unit, doc in rows:
+        layout.append({"name": name, "start": start, "size": width, "unit": unit, "doc": doc})
+        start += width
+    return layout
+
+
+def _action_layout(action_map, legs) -> list[dict]:
+    low, span = action_map.low.tolist(), action_map.span.tolist()
+    units = {"f": "Hz", "A": "rad", "h": "m"}
+    rows = [{"name": name, "index": i, "raw": [-1.0, 1.0], "maps_to": [low[i], low[i] + span[i]],
+             "unit": units[name], "doc": "raw -1 -> min, +1 -> max, linear"}
+            for i, name in enumerate(("f", "A", "h"))]
+    for k, (leg, joint) in enumerate((leg, j) for leg in legs for j in ("hip", "knee")):
+        rows.append({"name": f"{leg}_{joint}_feedback", "index": 3 + k, "raw": [-1.0, 1.0],
+                     "scale": action_map.feedback_scale, "unit": "rad",
+                     "doc": "added to the prior's target: raw x feedback_scale"})
+    return rows
+
+
+def _robot(env) -> dict:
+    """Legs, joints (actuator order), geometry, limits and servo gains of the env's robot."""
+    sim, kin = env.sim, env.kinematics
+    model, index = sim.model, sim.index
+    joints = [model.joint(int(model.actuator_trnid[a, 0])).name for a in index.actuator_ids]
+    per_leg = lambda t: np.asarray(t, dtype=float).reshape(len(sim.leg_names), 3).tolist()  # noqa: E731
+    return {
+        "name": env.task.robot_path().stem,
+        "legs": list(sim.leg_names),
+        "joints_per_leg": ["abduction", "hip", "knee"],
+        "joints": joints,
+        "thigh_length": float(kin.thigh), "calf_length": float(kin.calf),  # m
+        "nominal": per_leg(kin.nominal), "lower": per_leg(kin.lower),
+        "upper": per_leg(kin.upper),  # rad, [L][3]
+        # m per leg: the foot's depth below the hip at the home pose (a pose's lift is above it)
+        "nominal_depth": kin.nominal_depth().tolist(),
+        "pd": {
+            "kind": "position servo: torque = kp (target - q) - kd dq, clipped to force_limit",
+            "kp": model.actuator_gainprm[index.actuator_ids, 0].tolist(),  # N·m/rad
+            "kd": model.dof_damping[index.dof_adr].tolist(),  # N·m·s/rad (joint damping)
+            "force_limit": model.actuator_forcerange[index.actuator_ids].tolist(),  # N·m
+        },
+    }
+
+
+def _versions() -> dict:
+    import onnx
+    import torch
+
+    import pmfsm
+
+    return {"pmfsm": pmfsm.__version__, "torch": torch.__version__, "onnx": onnx.__version__,
+            "onnx_opset": ONNX_OPSET, "python": platform.python_version()}
+
+
+def _specs(specs: dict) -> dict:
+    """The stored spec texts under their names (the training machine's paths left out)."""
+    entry = lambda e: None if e is None else {"name": e.get("name"), "text": e.get("text")}  # noqa: E731
+    return {"task": entry(specs.get("task")), "gait": entry(specs.get("gait")),
+            "reflexes": [entry(e) for e in specs.get("reflexes") or []]}
+
+
+def manifest(ckpt: dict, env, checkpoint_sha: str, checkpoint_name: str, prior_file: str,
+             files: dict[str, str]) -> dict:
+    task, agent = env.task, env.agent
+    legs = list(env.prior.legs)
+    return {
+        "format": BUNDLE_FORMAT,
+        "version": BUNDLE_VERSION,
+        "agent": agent.name,
+        "prior": {"kind": agent.prior, "file": prior_file},
+        "policy": {"onnx": "policy.onnx", "torchscript": "policy.pt", "input": "observation",
+                   "output": "action", "obs_dim": int(ckpt["obs_dim"]),
+                   "action_dim": int(ckpt["action_dim"]),
+                   "deterministic": "tanh of the Gaussian mean (what pmfsm eval runs)"},
+        "robot": _robot(env),
+        "control": {"hz": int(task.control_hz), "dt": float(task.control_dt),
+                    "physics_dt": float(task.physics_dt)},
+        "observation": _observation_layout(agent),
+        "action": _action_layout(env.action_map, legs),
+        "feedback_scale": float(env.action_map.feedback_scale),
+        "joint_targets": {"order": "robot.joints", "unit": "rad",
+                          "doc": "prior + feedback, clipped to robot.lower/upper"},
+        "specs": _specs(ckpt["specs"]),  # the texts the run used (task, gait, reflexes)
+        "source": {"checkpoint": checkpoint_name, "sha256": checkpoint_sha,
+                   "task": ckpt["task"], "frames": int(ckpt["frames"]),
+                   "seed": int(ckpt["seed"])},
+        "versions": _versions(),
+        "files": files,  # name -> sha256
+    }

@@ -1,0 +1,90 @@
+"""The bundle's numpy/ONNX controller agrees with training: the MuJoCo env runs with the
+checkpoint's torch policy and torch prior, and in lockstep each robot's Controller gets
+the same sensor readings; the observations, actions and joint targets must agree to
+float32 tolerance at every step, on flat ground with pushes and on stairs with reflexes
+firing, for PM-FSM-reflex and PMTG."""
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+TARGET_ATOL = 1e-5  # rad; measured worst case 7e-7 (float32 rounding of the same ops)
+ACTION_ATOL = 1e-5  # raw action units: ONNX Runtime against torch
+
+
+def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int) -> dict:
+    """Run `steps` control steps; return the worst differences and the reflex firings."""
+    from tensordict.nn import InteractionType, set_interaction_type
+    from torchrl.envs.utils import step_mdp
+
+    from pmfsm.deploy import Controller
+    from pmfsm.envs import make_env
+    from pmfsm.train.bundle_eval import robot_sensors
+    from pmfsm.train.checkpoint import load_checkpoint
+    from pmfsm.train.evaluate import SCENARIO_SEED_BASE, load_policy
+    from pmfsm.train.specs import materialize
+
+    ckpt = load_checkpoint(ckpt_path)
+    agent = ckpt["agent"]
+    actor = load_policy(ckpt)
+    with tempfile.TemporaryDirectory() as tmp:
+        gait, reflexes = materialize(ckpt["specs"], Path(tmp))
+        env = make_env(task, agent, num_envs=robots, seed=SCENARIO_SEED_BASE, gait=gait,
+                       reflexes=reflexes)
+    controllers = [Controller.from_bundle(bundle) for _ in range(robots)]
+    worst = {"targets": 0.0, "observation": 0.0, "action": 0.0}
+    alive = np.ones(robots, bool)
+    td = env.reset()
+    with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
+        for t in range(steps):
+            mine = np.stack([c.step(robot_sensors(env, td, i)) for i, c in enumerate(controllers)])
+            td = actor(td)
+            diffs = {
+                "observation": np.stack([c.last_observation for c in controllers])
+                - td["observation"].numpy(),
+                "action": np.stack([c.last_action for c in controllers]) - td["action"].numpy(),
+            }
+            td = env.step(td)
+            diffs["targets"] = mine - env._prev_ctrl.numpy()  # what the env sent the servos
+            for key, d in diffs.items():
+                worst[key] = max(worst[key], float(np.abs(d[alive]).max(initial=0.0)))
+            assert worst["targets"] <= TARGET_ATOL, f"step {t}: {worst}"
+            alive &= ~td["next", "done"].numpy()[:, 0]
+            if not alive.any():
+                break
+            td = step_mdp(td)
+    firings = getattr(env.prior, "reflex_firings", None)
+    worst["firings"] = float(firings.sum()) if firings is not None else 0.0
+    worst["steps"] = t + 1
+    env.close()
+    return worst
+
+
+@pytest.mark.parametrize("agent, task, robots, steps", [
+    ("pmfsm-reflex", "str", 3, 320),  # the first stairs: the upstairs reflex fires
+    ("pmfsm-reflex", "per", 2, 120),
+    ("pmtg", "str", 2, 150),
+    ("pmtg", "per", 2, 120),
+])
+def test_bundle_agrees_with_the_torch_runtime(bundles, checkpoints, agent, task, robots, steps):
+    worst = lockstep(checkpoints[agent], bundles[agent], task, robots, steps)
+    assert worst["steps"] == steps  # nobody fell before the end: every step compared
+    assert worst["observation"] <= 1e-5 and worst["action"] <= ACTION_ATOL, worst
+    assert worst["targets"] <= TARGET_ATOL, worst
+    if agent == "pmfsm-reflex" and task == "str":
+        assert worst["firings"] >= 1, "no reflex fired: the reflex path went untested"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("agent", ["pmfsm-reflex", "pmtg"])
+@pytest.mark.parametrize("task", ["str", "per"])
+def test_bundle_agrees_over_whole_episodes(bundles, checkpoints, agent, task):
+    """Six full 25 s episodes each (minutes); both reflexes fire on str."""
+    worst = lockstep(checkpoints[agent], bundles[agent], task, 6, 1000)
+    assert worst["targets"] <= TARGET_ATOL, worst
+    if agent == "pmfsm-reflex" and task == "str":
+        assert worst["firings"] >= 2, worst
