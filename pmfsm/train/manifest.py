@@ -29,10 +29,11 @@ FEATURE_LAYOUT = {
 }
 
 
-def _observation_layout(agent) -> list[dict]:
+def _observation_layout(agent, num_legs: int) -> list[dict]:
     layout, start = [], 0
     rows = [(n, w, u, d) for n, w, u, d in COMMON_LAYOUT]
-    rows += [(name, width, *FEATURE_LAYOUT[name]) for name, width in agent.features]
+    rows += [(name, width, *FEATURE_LAYOUT[name])
+             for name, width in agent.feature_widths(num_legs)]
     for name, width, unit, doc in rows:
         layout.append({"name": name, "start": start, "size": width, "unit": unit, "doc": doc})
         start += width
@@ -53,16 +54,17 @@ def _action_layout(action_map, legs) -> list[dict]:
 
 
 def _robot(env) -> dict:
-    """Legs, joints (actuator order), geometry, limits and servo gains of the env's robot."""
-    sim, kin = env.sim, env.kinematics
+    """Legs, joints (the env's joint order), geometry, limits and servo gains of the env's
+    robot (its robot file, pmfsm.envs.robot_spec, and the MJCF it names)."""
+    sim, kin, robot = env.sim, env.kinematics, env.robot
     model, index = sim.model, sim.index
-    joints = [model.joint(int(model.actuator_trnid[a, 0])).name for a in index.actuator_ids]
-    per_leg = lambda t: np.asarray(t, dtype=float).reshape(len(sim.leg_names), 3).tolist()  # noqa: E731
+    k = robot.num_legs
+    per_leg = lambda t: np.asarray(t, dtype=float).reshape(k, 3).tolist()  # noqa: E731
     return {
-        "name": env.task.robot_path().stem,
-        "legs": list(sim.leg_names),
+        "name": robot.name,
+        "legs": list(robot.leg_names),
         "joints_per_leg": ["abduction", "hip", "knee"],
-        "joints": joints,
+        "joints": list(robot.joint_names),  # MJCF joint names, the order of joint_pos/targets
         "thigh_length": float(kin.thigh), "calf_length": float(kin.calf),  # m
         "nominal": per_leg(kin.nominal), "lower": per_leg(kin.lower),
         "upper": per_leg(kin.upper),  # rad, [L][3]
@@ -87,13 +89,6 @@ def _versions() -> dict:
             "onnx_opset": ONNX_OPSET, "python": platform.python_version()}
 
 
-def _specs(specs: dict) -> dict:
-    """The stored spec texts under their names (the training machine's paths left out)."""
-    entry = lambda e: None if e is None else {"name": e.get("name"), "text": e.get("text")}  # noqa: E731
-    return {"task": entry(specs.get("task")), "gait": entry(specs.get("gait")),
-            "reflexes": [entry(e) for e in specs.get("reflexes") or []]}
-
-
 def manifest(ckpt: dict, env, checkpoint_sha: str, checkpoint_name: str, prior_file: str,
              files: dict[str, str]) -> dict:
     task, agent = env.task, env.agent
@@ -110,12 +105,14 @@ def manifest(ckpt: dict, env, checkpoint_sha: str, checkpoint_name: str, prior_f
         "robot": _robot(env),
         "control": {"hz": int(task.control_hz), "dt": float(task.control_dt),
                     "physics_dt": float(task.physics_dt)},
-        "observation": _observation_layout(agent),
+        "observation": _observation_layout(agent, env.robot.num_legs),
         "action": _action_layout(env.action_map, legs),
         "feedback_scale": float(env.action_map.feedback_scale),
         "joint_targets": {"order": "robot.joints", "unit": "rad",
                           "doc": "prior + feedback, clipped to robot.lower/upper"},
-        "specs": _specs(ckpt["specs"]),  # the texts the run used (task, gait, reflexes)
+        # the spec texts the run used, as the checkpoint stores them (task, gait, reflexes):
+        # `pmfsm eval --bundle` builds its env from them
+        "specs": ckpt["specs"],
         "source": {"checkpoint": checkpoint_name, "sha256": checkpoint_sha,
                    "task": ckpt["task"], "frames": int(ckpt["frames"]),
                    "seed": int(ckpt["seed"])},
