@@ -82,6 +82,7 @@ def evaluate_bundle(bundle: str | Path, task, episodes: int = 10, seed: int = 0,
                     json_path: str | Path | None = None) -> dict:
     """Score a bundle on a task; the controller runs at the task's control rate."""
     from pmfsm.deploy import load_bundle
+    from pmfsm.provenance import provenance
     from pmfsm.train.evaluate import SCENARIO_SEED_BASE, run_episodes
     from pmfsm.train.metrics import HEADLINE, summarize
 
@@ -107,6 +108,7 @@ def evaluate_bundle(bundle: str | Path, task, episodes: int = 10, seed: int = 0,
         "metric": summary["metric"], "unit": summary["unit"], "mean": mean,
         "std": (sum((v - mean) ** 2 for v in values) / len(values)) ** 0.5,
         "falls": summary["falls"],
+        "action_usage": score.action_usage.summary(), "provenance": provenance(),
     }
     if json_path:
         from pmfsm import atomic
