@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
 
 from pmfsm.cli.argtypes import positive_int, seed
@@ -114,6 +115,10 @@ def run(args: argparse.Namespace) -> int:
           f"{s['target_distance_mean']:.2f} m, overshoot {s['overshoot_mean']:.2f} m)   "
           f"E_v {s['velocity_error_mean']:.3f} m/s instantaneous, "
           f"{s['velocity_error_stride_mean']:.3f} stride-averaged")
+    if s.get("nonfinite"):
+        print(f"  warning: {s['nonfinite']} episode(s) ended on a non-finite action, "
+              "observation or reward (a broken policy, e.g. NaN weights); counted as falls",
+              file=sys.stderr)
     if s["reflex_firings_per_episode"]:
         fired = ", ".join(f"{k} {v:.2f}" for k, v in s["reflex_firings_per_episode"].items())
         print(f"  reflex firings per episode: {fired}; time in a reflex "

@@ -32,8 +32,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import os
+
     from pmfsm.errors import UsageError
     from pmfsm.sweep.spec import load_spec, parse_set_flags
+    from pmfsm.train.distributed import check_reachable, require_ray
+
+    require_ray("`pmfsm sweep`")  # before the sweep folder is touched
 
     flags = {"agents": args.agents, "tasks": args.tasks, "seeds": args.seeds,
              "frames": args.frames, "config": args.config, "episodes": args.episodes,
@@ -49,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
 
     for task in spec.tasks:
         check_task_name(task)
+    check_reachable(spec.address or os.environ.get("RAY_ADDRESS"))  # seconds, not Ray's minutes
     from pmfsm.sweep.driver import run_sweep
 
     return run_sweep(spec, Path(spec.out))

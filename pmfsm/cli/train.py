@@ -74,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
 
     summary = train(args.agent, args.task, cfg, out, seed=args.seed, resume=args.resume,
                     gait=args.gait, reflexes=args.reflexes, progress=not args.no_progress,
-                    make_env=make_env, resume_frames=args.frames, resume_envs=args.envs)
+                    make_env=make_env, resume_frames=args.frames, resume_envs=args.envs,
+                    resume_config=cfg if args.config is not None else None)
     split = summary["time_split_pct"]
     fps = summary["fps_this_session"]
     print(f"{args.agent} on {args.task}: {summary['frames']} frames"

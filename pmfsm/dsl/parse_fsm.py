@@ -7,6 +7,9 @@ line); an expression nested too deep, one E013.
 """
 from __future__ import annotations
 
+import os
+import stat
+import sys
 from pathlib import Path
 
 from lark import Lark, Token, Tree
@@ -24,6 +27,49 @@ _COMMENTS: list[Token] = []  # filled by the lexer during one parse (see `parse_
 _PARSER: Lark | None = None
 
 
+def _private(path: Path) -> bool:
+    """`path` is a real folder (no symlink) owned by this user that nobody else can write."""
+    try:
+        info = os.lstat(path)
+    except OSError:
+        return False
+    return (stat.S_ISDIR(info.st_mode) and info.st_uid == os.getuid()
+            and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH))
+
+
+def cache_file() -> str | bool:
+    """Where lark keeps the LALR tables it pickles, or False for no cache.
+
+    Lark unpickles that file, so it must live where only this user can write: not lark's
+    default (a predictable name in the shared temp folder, issue 22), but a 0700 folder,
+    $XDG_CACHE_HOME/pmfsm or ~/.cache/pmfsm, checked to be this user's and writable by
+    nobody else (else no cache: about 150 ms more per `compile --check`,
+    results/bench/compile.txt). No cache where the system has no user ids (Windows)."""
+    if not hasattr(os, "getuid") or os.environ.get("PMFSM_NO_CACHE"):
+        return False
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    folder = Path(base) / "pmfsm"
+    try:
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+    except OSError:
+        return False
+    if not (_private(folder) and _private(folder.parent)):
+        return False
+    import lark
+
+    name = folder / f"lark-{lark.__version__}-py{sys.version_info[0]}{sys.version_info[1]}.cache"
+    try:
+        info = os.lstat(name)
+    except FileNotFoundError:
+        return str(name)  # lark writes it; lark checks the grammar's hash when it reads it
+    except OSError:
+        return False
+    if not stat.S_ISREG(info.st_mode) or info.st_uid != os.getuid() or (
+            info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)):
+        return False
+    return str(name)
+
+
 def parser() -> Lark:
     global _PARSER
     if _PARSER is None:
@@ -34,7 +80,7 @@ def parser() -> Lark:
             propagate_positions=True,
             maybe_placeholders=False,
             lexer_callbacks={"COMMENT": _COMMENTS.append},
-            cache=True,  # the LALR tables, in the temp dir: keeps `compile --check` fast
+            cache=cache_file(),  # the LALR tables: keeps `compile --check` fast
         )
     return _PARSER
 

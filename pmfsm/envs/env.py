@@ -24,7 +24,8 @@ Keys (docs/architecture.md): "observation" [N,D] float32, "action" [N,2k+3], "re
 "done"/"terminated"/"truncated" [N,1] bool, and under "info" ([N,1] float32 each):
 forward_velocity (m/s, world +x, the course direction), target_velocity (m/s), distance
 (m along +x since reset), fell (0/1), blowups (robot's count since construction), reflex
-(the active reflex's code, 0 for none). With reflexes, also ("info", "reflex_firings", ID)
+(the active reflex's code, 0 for none), nonfinite (1 on the step a non-finite action,
+observation or reward ended the episode: a broken policy, counted as a fall). With reflexes, also ("info", "reflex_firings", ID)
 and ("info", "reflex_steps", ID) [N,1]: firings of reflex ID and control steps spent in it
 since the robot's reset. The reward's named terms are ("reward_terms", name) [N,1] float32,
 name in REWARD_TERMS (speed, torque, fall: signed, they sum to "reward").
@@ -45,7 +46,8 @@ from pmfsm.envs.rewards import REWARD_TERMS, reward_terms, total_reward
 from pmfsm.envs.scenario import Scenario
 from pmfsm.envs.task import TaskSpec
 
-INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups", "reflex")
+INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups", "reflex",
+             "nonfinite")
 
 
 # The per-step arithmetic runs in numpy on the simulator's float64 arrays (see
@@ -249,6 +251,7 @@ class A1Env(EnvBase):
             "fell": col(seen["fell"]),
             "blowups": self._blowups[:, None].clone(),
             "reflex": self._reflex_code(),
+            "nonfinite": col(seen.get("nonfinite", torch.zeros_like(seen["fell"]))),
         }, batch_size=self.batch_size, device=self.device)
         if self.reflex_ids:
             firings, steps = self.prior.reflex_firings, self.prior.reflex_steps_total
@@ -298,6 +301,10 @@ class A1Env(EnvBase):
     def _step(self, tensordict: TensorDictBase) -> TensorDict:
         n, task, st = self.num_envs, self.task, self._state
         action = tensordict.get("action").to(self.device)
+        # a non-finite action (a broken policy, e.g. NaN weights) ends that robot's episode
+        # as a failure; the physics gets 0 in its place, so no NaN reaches MuJoCo
+        nonfinite = ~torch.isfinite(action).all(-1)  # [N]
+        action = torch.where(nonfinite[:, None], 0.0, action)
         rho, u_fb = self.action_map.split(action)  # clamps the raw action to [-1, 1]
         out = self.prior.step(rho, st["contacts"], st["joint_pos"], self._feedback)
         self.last_prior_output = out
@@ -321,9 +328,22 @@ class A1Env(EnvBase):
             self._blowups += blown.to(torch.float32)
             self._reset_robots(blown)
         seen = self._read_out(self.scenario.target_velocity(self._steps * task.control_dt))
-        terminated = seen["fell"] & ~blown
-        truncated = (self._steps >= task.max_steps) | blown
+        nonfinite = self._finite_or_failed(seen, nonfinite)
+        terminated = (seen["fell"] & ~blown) | nonfinite
+        truncated = ((self._steps >= task.max_steps) | blown) & ~nonfinite
         return self._pack(seen, terminated, truncated)
+
+    @staticmethod
+    def _finite_or_failed(seen: dict, nonfinite: torch.Tensor) -> torch.Tensor:
+        """[N] bool: robots whose action, observation or reward is not finite; those
+        read 0 instead, and count as fallen (`seen` is changed in place)."""
+        obs, reward = seen["observation"], seen["reward"]
+        nonfinite = nonfinite | ~torch.isfinite(obs).all(-1) | ~torch.isfinite(reward).all(-1)
+        seen["observation"] = torch.where(nonfinite[:, None], 0.0, obs)
+        seen["reward"] = torch.where(nonfinite[:, None], 0.0, reward)
+        seen["fell"] = seen["fell"] | nonfinite
+        seen["nonfinite"] = nonfinite
+        return nonfinite
 
     def _physics_step(self, ctrl: torch.Tensor, force: torch.Tensor | None):
         """One control step of the physics: ([N] bool "unstable" on the env's device,

@@ -179,9 +179,12 @@ def _same_text(path: str, entry) -> bool:
         return False
 
 
-def check_resume_conflicts(state: dict, out: Path, seed, gait, reflexes, frames) -> None:
+def check_resume_conflicts(state: dict, out: Path, seed, gait, reflexes, frames,
+                           config=None) -> None:
     """--resume continues the stored run: refuse flags that ask for a different one
-    (--agent/--task are checked by load_checkpoint, --envs by the caller)."""
+    (--agent/--task are checked by load_checkpoint, --envs by the caller). config: the
+    PPOConfig of a --config given with --resume (None: none given); its frames and
+    num_envs are the --frames / --envs flags' business."""
     def refuse(what: str, hint: str) -> None:
         raise UserError(f"--resume: {what}", hint=hint)
 
@@ -201,6 +204,22 @@ def check_resume_conflicts(state: dict, out: Path, seed, gait, reflexes, frames)
     if frames is not None and frames < state["frames"]:
         refuse(f"--frames {frames} is below the {state['frames']} frames the run in {out} has "
                "already trained", "--frames on --resume sets a larger budget")
+    budget = (state.get("config") or {}).get("frames")
+    if frames is not None and isinstance(budget, int) and frames < budget:
+        refuse(f"--frames {frames} is below the run's budget of {budget} frames (stored in "
+               f"the checkpoint in {out})", "--frames on --resume sets a larger budget; "
+               "to stop earlier, interrupt the run (Ctrl-C checkpoints)")
+    if config is not None:
+        skip = {"frames", "num_envs"}
+        mine = config.model_dump(mode="json", exclude=skip)
+        from pmfsm.train.config import PPOConfig
+
+        theirs = PPOConfig.model_validate(state["config"]).model_dump(mode="json", exclude=skip)
+        differ = sorted(k for k in mine if mine[k] != theirs.get(k))
+        if differ:
+            refuse(f"--config gives other hyper-parameters than the run in {out} was trained "
+                   f"with ({', '.join(differ[:6])}{', ...' if len(differ) > 6 else ''}; the "
+                   "checkpoint's are used on --resume)", keep)
 
 
 def latest_checkpoint(run_dir: str | Path) -> Path | None:

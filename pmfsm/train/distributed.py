@@ -16,10 +16,44 @@ from __future__ import annotations
 
 import math
 import os
+import socket
 from functools import partial
 
 from pmfsm.errors import UserError
 from pmfsm.train.config import PPOConfig
+
+
+CONNECT_TIMEOUT_S = 5.0  # a cluster that does not answer in this time is unreachable
+
+
+def require_ray(what: str) -> None:
+    """ray importable (the `cluster` extra), else a UserError before anything is written."""
+    import importlib.util
+
+    if importlib.util.find_spec("ray") is None:
+        raise UserError(f"{what} needs ray, which is not installed",
+                        hint="pip install -e '.[cluster]' (the `cluster` extra)")
+
+
+def check_reachable(address: str | None) -> None:
+    """A Ray address someone answers at, tried with a plain TCP connection first: Ray's
+    own client waits minutes on a dead host, printing only its warnings (issue 22).
+    None, "auto" and "local" name no host and are left to Ray."""
+    if not address or address in ("auto", "local"):
+        return
+    hostport = address.removeprefix("ray://").rstrip("/")
+    host, _, port = hostport.rpartition(":")
+    host = host.strip("[]")  # [::1]:6379
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise UserError(f"the Ray address {address!r} is not host:port",
+                        hint="e.g. 10.0.0.5:6379 or ray://10.0.0.5:10001, or auto")
+    try:
+        socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        reason = "no answer" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise UserError(f"cannot reach the Ray cluster at {address}: {reason} (tried for "
+                        f"{CONNECT_TIMEOUT_S:g} s)",
+                        hint="start it with `ray start --head`, or check the address") from None
 
 
 def ray_collector_kwargs(cfg: PPOConfig, make, policy, total_frames: int, seed: int) -> dict:
@@ -59,6 +93,7 @@ def build_ray_collector(cfg: PPOConfig, make, policy, total_frames: int, seed: i
     except ModuleNotFoundError:
         raise UserError("collector.backend is 'ray' but ray is not installed",
                         hint="pip install -e '.[cluster]', or set collector.backend: local") from None
+    check_reachable(cfg.collector.ray.address)
     from torchrl.collectors.distributed import RayCollector
 
     kwargs = ray_collector_kwargs(cfg, make, policy, total_frames, seed)

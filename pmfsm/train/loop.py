@@ -76,6 +76,26 @@ def _check_optimizer_state(optimizer: torch.optim.Optimizer, saved: dict) -> Non
                      "a fresh run in another folder")
 
 
+def check_finite(learner: Learner, losses: dict, state: TrainState, run: Run) -> None:
+    """Stop training, before anything is saved, when an update left a non-finite loss or
+    weight (a learning rate far too high, say): the last checkpoint stays the last good
+    one. Weights: everything a checkpoint stores (the normaliser's statistics too)."""
+    import math
+
+    bad = [k for k, v in losses.items() if not math.isfinite(v)]
+    saved = [t for t in learner.bundle.state_dict().values() if t.is_floating_point()]
+    if not bad and bool(torch.stack([torch.isfinite(t).all() for t in saved]).all()):
+        return
+    what = f"the loss {', '.join(bad)} is not finite" if bad else "a weight is not finite"
+    last = run.out / LATEST
+    kept = (f"the last good checkpoint, {last}, is kept" if last.exists()
+            else "no checkpoint was written")
+    raise UserError(f"training diverged at batch {state.iteration} ({state.frames} frames): "
+                    f"{what}; stopped without saving ({kept})",
+                    hint=f"lower learning_rate (now {run.cfg.learning_rate:g}) or "
+                         "max_grad_norm in the config, and start again or --resume")
+
+
 def checkpoint(run: Run, learner: Learner, state: TrainState, tag: str | None = None) -> None:
     """`latest.pt`, or `ckpt-<tag>.pt` and a copy of it as `latest.pt`."""
     payload = {
@@ -132,6 +152,7 @@ def train_loop(run: Run, learner: Learner, state: TrainState, collector, timed: 
         stats = batch_stats(batch, run.reward_terms)
         t_update = time.perf_counter()
         losses = ppo_update(learner, batch, cfg, lr)
+        check_finite(learner, losses, state, run)  # before any checkpoint could save it
         collector.update_policy_weights_()
         state.timers["sim_s"] += t_collect - policy_s
         state.timers["policy_s"] += policy_s

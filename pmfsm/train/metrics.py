@@ -8,6 +8,8 @@ step (a fall, a blow-up or the end of the episode). Per episode:
   distance_capped    min(D, target_distance): walking past the target earns nothing
   overshoot          max(D - target_distance, 0), m
   fell               the episode ended in a fall
+  nonfinite          it ended on a non-finite action, observation or reward (a broken
+                     policy; also counted as a fall)
   reached_end        alive at the end and |D - target_distance| <= the task's success margin
   stalled            neither: alive at the end but short of the target (a stall, not a fall)
   velocity_error     E_v on the instantaneous trunk velocity: mean |v_R - v_T| (m/s)
@@ -41,6 +43,7 @@ class EpisodeScore:
         self._v_target = torch.zeros(E, self.window)
         self.distance = torch.zeros(E)
         self.fell = torch.zeros(E, dtype=torch.bool)
+        self.nonfinite = torch.zeros(E, dtype=torch.bool)
         self.truncated_alive = torch.zeros(E, dtype=torch.bool)  # reached the episode's end
         self.target_distance = torch.zeros(E)
         self.firings = torch.zeros(E, len(reflex_ids))
@@ -66,6 +69,8 @@ class EpisodeScore:
         fell = info["fell"].view(-1) > 0.5
         done = done.view(-1)
         self.fell = torch.where(alive, fell, self.fell)
+        if "nonfinite" in info.keys():
+            self.nonfinite |= alive & (info["nonfinite"].view(-1) > 0.5)
         self.truncated_alive = torch.where(alive, done & ~fell, self.truncated_alive)
         if self.reflex_ids:
             for key, buf in (("reflex_firings", self.firings), ("reflex_steps", self.reflex_steps)):
@@ -97,6 +102,7 @@ class EpisodeScore:
                 "distance": float(self.distance[i]), "distance_capped": float(capped[i]),
                 "target_distance": float(self.target_distance[i]),
                 "overshoot": float(over[i]), "fell": bool(self.fell[i]),
+                "nonfinite": bool(self.nonfinite[i]),
                 "reached_end": bool(reached[i]), "stalled": bool(~self.fell[i] & ~reached[i]),
                 "steps": int(self.steps[i]),
                 "velocity_error": float(v_err[i]), "velocity_error_stride": float(v_stride[i]),
@@ -123,6 +129,7 @@ def summarize(episodes: list[dict], kind: str, reflex_ids=()) -> dict:
         "distance_mean": mean("distance"), "distance_capped_mean": mean("distance_capped"),
         "target_distance_mean": mean("target_distance"), "overshoot_mean": mean("overshoot"),
         "falls": sum(bool(e["fell"]) for e in episodes), "fall_rate": mean("fell"),
+        "nonfinite": sum(bool(e.get("nonfinite")) for e in episodes),
         "success_rate": mean("reached_end"),
         # older eval JSONs lack "stalled": neither a fall nor a success
         "stalls": sum(not e["fell"] and not e["reached_end"] for e in episodes),

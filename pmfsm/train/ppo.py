@@ -64,20 +64,21 @@ def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int | None = N
           resume: bool = False,
           gait: str | None = None, reflexes: list[str] | None = None, progress: bool = True,
           make_env=None, resume_frames: int | None = None,
-          resume_envs: int | None = None) -> dict:
+          resume_envs: int | None = None, resume_config: PPOConfig | None = None) -> dict:
     """Train one agent; returns the run summary (also written to out/summary.json).
 
     seed None: 0 for a new run. On --resume the stored config, seed and specs are used; a
     `seed`, `gait` or `reflexes` that differ from the stored ones are refused,
     `resume_frames` (--frames) may raise the budget, `resume_envs` (--envs) must equal the
-    stored number of envs. SIGINT/SIGTERM: during set-up the process stops at once, nothing
+    stored number of envs, `resume_config` (--config) must hold the stored
+    hyper-parameters. SIGINT/SIGTERM: during set-up the process stops at once, nothing
     written (`Interrupted`); once the run folder is written, a checkpoint after the batch.
     """
     stop = StopFlag()
     with stop.installed():
         run = open_run(agent, task, cfg, out, seed=seed, resume=resume, gait=gait,
                        reflexes=reflexes, make_env=make_env, resume_frames=resume_frames,
-                       resume_envs=resume_envs)
+                       resume_envs=resume_envs, resume_config=resume_config)
         return _train(run, progress, stop)
 
 
@@ -97,7 +98,6 @@ def _train(run: Run, progress: bool, stop: StopFlag) -> dict:
         state = restore(learner, run.resume_from)
     else:
         state = TrainState()
-        write_run_file(run)
     log_fields = ProgressLog.fields_for(run.reward_terms, run.action_dim)
     truncate_csv(run.out / CSV_NAME, state.frames, log_fields)
     if state.frames >= cfg.frames:
@@ -109,6 +109,8 @@ def _train(run: Run, progress: bool, stop: StopFlag) -> dict:
     # whole batches: the budget is rounded up to a multiple of frames_per_batch
     remaining = -(-(cfg.frames - state.frames) // cfg.frames_per_batch) * cfg.frames_per_batch
     collector = build_collector(cfg, run.make, timed, remaining, run.seed + state.iteration)
+    if run.resume_from is None:
+        write_run_file(run)  # the run has started: a failed set-up leaves no run.json
     log = ProgressLog(run.out, cfg, f"{run.agent}/{run.task}", state.frames, run.reward_terms,
                       progress, run.action_dim)
     try:

@@ -1,8 +1,9 @@
 """Setting up a training run: the output folder, a new run or the one to resume, the
 envs it trains on, and the collector that steps them.
 
-Nothing is written here but `run.json`; the folder is created only once an env could be
-built (`probe`), so a bad task, gait or flag leaves nothing behind.
+Nothing is written here but `run.json`, once training starts (after the collector is
+built); the folder is created only once an env could be built (`probe`), so a bad task,
+gait or flag leaves nothing behind, and a folder without a checkpoint may be reused.
 """
 from __future__ import annotations
 
@@ -75,17 +76,29 @@ def prepare_out(out: Path, resume: bool) -> Path | None:
             raise UserError(f"--resume: no checkpoint ({LATEST}) in {out}",
                             hint="drop --resume to start a new run there")
         return ckpt
-    if ckpt is not None or run_file.exists():
-        other = json.loads(run_file.read_text()) if run_file.exists() else {}
+    if ckpt is not None or any(out.glob("ckpt-*.pt")):
+        other = _read_run_file(run_file)
         what = f" (agent {other.get('agent')}, task {other.get('task')})" if other else ""
         raise UserError(f"--out {out} already holds a run{what}",
                         hint="pass --resume to continue it, or choose another --out")
+    if run_file.exists():  # a run that stopped before its first checkpoint: nothing to keep
+        print(f"note: --out {out} holds no checkpoint (a run that stopped before its first "
+              "one); starting afresh there", file=sys.stderr)
     return None
+
+
+def _read_run_file(path: Path) -> dict:
+    """run.json's fields for a message ({} if it is missing or damaged)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return {}
+    return {k: str(data.get(k))[:80] for k in ("agent", "task")} if isinstance(data, dict) else {}
 
 
 def open_run(agent: str, task: str, cfg: PPOConfig, out, *, seed=None, resume=False,
              gait=None, reflexes=None, make_env=None, resume_frames=None,
-             resume_envs=None) -> Run:
+             resume_envs=None, resume_config=None) -> Run:
     """A new run, or the stored one to resume (its config, seed and spec texts; flags that
     ask for a different run are refused, see `train`)."""
     if make_env is None:
@@ -98,11 +111,11 @@ def open_run(agent: str, task: str, cfg: PPOConfig, out, *, seed=None, resume=Fa
         return Run(agent, task, cfg, out, seed, specs,
                    EnvFactory(make_env, task, agent, gait, reflexes))
     state = load_checkpoint(ckpt_path, agent=agent, task=task)
-    stored = PPOConfig.model_validate(state["config"])
+    stored = no_stored_address(PPOConfig.model_validate(state["config"]), ckpt_path)
     if resume_envs is not None and resume_envs != stored.num_envs:
         raise UserError(f"--resume: the run in {out} uses {stored.num_envs} envs, not "
                         f"{resume_envs}", hint="drop --envs when resuming")
-    check_resume_conflicts(state, out, seed, gait, reflexes, resume_frames)
+    check_resume_conflicts(state, out, seed, gait, reflexes, resume_frames, resume_config)
     cfg = stored.model_copy(update={"frames": resume_frames or stored.frames})
     # the gait/reflex texts the run started with, even if the files changed since; in a
     # private folder (a checkpoint is untrusted input: nothing of it becomes a path)
@@ -112,6 +125,24 @@ def open_run(agent: str, task: str, cfg: PPOConfig, out, *, seed=None, resume=Fa
     warn_if_task_changed(state["specs"], task)
     return Run(agent, task, cfg, out, state["seed"], state["specs"],
                EnvFactory(make_env, task, agent, gait, reflexes), resume_from=state)
+
+
+def no_stored_address(cfg: PPOConfig, path: Path) -> PPOConfig:
+    """The stored config without a Ray cluster address: a checkpoint is untrusted input
+    and never chooses a host to connect to (issue 22). The run resumes on a private local
+    Ray, or on the cluster $RAY_ADDRESS names (the person's own choice)."""
+    import os
+
+    ray = cfg.collector.ray
+    if not ray.address or ray.address == "local":
+        return cfg
+    mine = os.environ.get("RAY_ADDRESS") or None
+    print(f"note: {path} names the Ray cluster {ray.address[:80]!r}; a checkpoint does not "
+          f"choose where to connect, so it is ignored: "
+          + (f"joining $RAY_ADDRESS ({mine})" if mine else "starting a local Ray (set "
+             "RAY_ADDRESS to join a cluster)"), file=sys.stderr)
+    collector = cfg.collector.model_copy(update={"ray": ray.model_copy(update={"address": mine})})
+    return cfg.model_copy(update={"collector": collector})
 
 
 def probe(run: Run) -> None:

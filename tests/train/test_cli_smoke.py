@@ -91,6 +91,7 @@ def test_eval_reads_the_checkpoint_and_writes_json(run_dir, tmp_path):
     assert all(e["velocity_error"] >= 0 and math.isfinite(e["velocity_error"]) for e in episodes)
     assert all(e["distance_capped"] <= e["target_distance"] + 1e-6 for e in episodes)
     assert all(1 <= e["steps"] <= 1000 for e in episodes)
+    assert s["nonfinite"] == 0 and not any(e["nonfinite"] for e in episodes)  # a sound policy
 
 
 def test_corrupt_checkpoint_is_refused_without_traceback(run_dir, tmp_path):

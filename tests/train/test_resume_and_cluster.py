@@ -1,0 +1,153 @@
+"""What a checkpoint or a flag may not choose (issue 22): a checkpoint never picks a network
+peer; an unreachable cluster fails in seconds; --resume refuses a --config or a --frames
+that would silently change the run; a folder without a checkpoint is not "a run"."""
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from pmfsm.errors import UserError
+from pmfsm.train.checkpoint import check_resume_conflicts
+from pmfsm.train.config import PPOConfig
+from pmfsm.train.distributed import check_reachable
+from pmfsm.train.run import RUN_FILE, open_run, prepare_out
+
+REPO = Path(__file__).resolve().parents[2]
+TINY = Path(__file__).parent / "fixtures" / "pmfsm-tiny.pt"
+
+
+def closed_port() -> int:
+    """A port on 127.0.0.1 that nothing listens on (bound, then released)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def crafted_run(tmp_path: Path, **collector) -> Path:
+    state = torch.load(TINY, weights_only=True)
+    state["config"]["collector"] = {**state["config"]["collector"], **collector}
+    out = tmp_path / "run"
+    out.mkdir()
+    torch.save(state, out / "latest.pt")
+    return out
+
+
+@pytest.mark.parametrize("address", ["127.0.0.1:{port}", "ray://127.0.0.1:{port}",
+                                     "evil.example:6379"])
+def test_a_stored_cluster_address_is_never_used(tmp_path, monkeypatch, capsys, address):
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    address = address.format(port=closed_port())
+    out = crafted_run(tmp_path, backend="ray", ray={"address": address, "num_collectors": 2,
+                                                    "num_cpus_per_collector": 1.0})
+    run = open_run("pmfsm", "train-flat", PPOConfig(), out, resume=True)
+    assert run.cfg.collector.backend == "ray" and run.cfg.collector.ray.address is None
+    err = capsys.readouterr().err
+    assert address[:40] in err and "ignored" in err and "local Ray" in err
+
+
+def test_on_resume_the_cluster_is_the_persons_own_choice(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("RAY_ADDRESS", "auto")
+    out = crafted_run(tmp_path, backend="ray", ray={"address": "10.9.9.9:6379"})
+    run = open_run("pmfsm", "train-flat", PPOConfig(), out, resume=True)
+    assert run.cfg.collector.ray.address == "auto"
+    assert "joining $RAY_ADDRESS (auto)" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("form", ["127.0.0.1:{port}", "ray://127.0.0.1:{port}"])
+def test_an_unreachable_cluster_fails_in_seconds(form):
+    address = form.format(port=closed_port())
+    t0 = time.monotonic()
+    with pytest.raises(UserError, match=f"cannot reach the Ray cluster at {address}"):
+        check_reachable(address)
+    assert time.monotonic() - t0 < 20
+
+
+@pytest.mark.parametrize("address", ["nonsense", "127.0.0.1:", "127.0.0.1:99999", ":6379"])
+def test_an_address_that_is_no_host_port_is_refused(address):
+    with pytest.raises(UserError, match="is not host:port"):
+        check_reachable(address)
+
+
+def _sweep(tmp_path, *args, pre=""):
+    code = (f"import sys; {pre}from pmfsm.cli import main; sys.exit(main(sys.argv[1:]))")
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    return subprocess.run([sys.executable, "-c", code, "sweep", "--agents", "pmfsm", "--tasks",
+                           "train-flat", "--frames", "128", "--out", str(tmp_path / "sw"), *args],
+                          cwd=REPO, env={**env, "PYTHONPATH": str(REPO)}, capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_sweep_on_a_dead_address_fails_fast_and_writes_nothing(tmp_path):
+    address = f"127.0.0.1:{closed_port()}"
+    t0 = time.monotonic()
+    r = _sweep(tmp_path, "--address", address)
+    assert time.monotonic() - t0 < 20
+    assert r.returncode == 1 and f"cannot reach the Ray cluster at {address}" in r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "sw").exists()
+
+
+def test_sweep_without_ray_fails_before_writing_anything(tmp_path):
+    r = _sweep(tmp_path, pre="sys.modules['ray'] = None; ")  # as if the extra were absent
+    assert r.returncode == 1 and "needs ray, which is not installed" in r.stderr
+    assert "[cluster]" in r.stderr and not (tmp_path / "sw").exists()
+
+
+def _state(**config):
+    return {"seed": 0, "frames": 256, "specs": {}, "config": {**PPOConfig().model_dump(mode="json"),
+                                                               "frames": 1024, **config}}
+
+
+def test_resume_refuses_a_config_with_other_hyper_parameters(tmp_path):
+    state = _state()
+    same = PPOConfig(frames=4096, num_envs=8)  # frames / num_envs: their own flags
+    check_resume_conflicts(state, tmp_path, None, None, None, None, same)
+    for change in ({"learning_rate": 1e-3}, {"actor_hidden": (64,)}, {"gamma": 0.9}):
+        with pytest.raises(UserError, match=f"--config gives other.*{next(iter(change))}"):
+            check_resume_conflicts(state, tmp_path, None, None, None, None, PPOConfig(**change))
+
+
+@pytest.mark.parametrize("frames, ok", [(255, False), (256, False), (1023, False), (1024, True),
+                                        (5000, True)])
+def test_resume_refuses_frames_below_the_stored_budget(tmp_path, frames, ok):
+    if ok:
+        check_resume_conflicts(_state(), tmp_path, None, None, None, frames)
+    else:
+        with pytest.raises(UserError, match=f"--frames {frames} is below"):
+            check_resume_conflicts(_state(), tmp_path, None, None, None, frames)
+
+
+def test_cli_resume_with_another_config_is_refused(tmp_path, capsys):
+    from pmfsm.cli import main
+
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "latest.pt").write_bytes(TINY.read_bytes())
+    other = tmp_path / "other.yaml"
+    other.write_text("learning_rate: 0.01\n")
+    code = main(["train", "--agent", "pmfsm", "--task", "train-flat", "--out", str(out),
+                 "--resume", "--config", str(other)])
+    assert code == 1 and "--config gives other hyper-parameters" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("left", [[RUN_FILE], [RUN_FILE, "progress.csv"], []])
+def test_a_folder_without_a_checkpoint_can_be_used_again(tmp_path, left):
+    for name in left:
+        (tmp_path / name).write_text("{not json")
+    assert prepare_out(tmp_path, resume=False) is None
+    with pytest.raises(UserError, match="no checkpoint"):
+        prepare_out(tmp_path, resume=True)
+
+
+@pytest.mark.parametrize("ckpt", ["latest.pt", "ckpt-000000128.pt"])
+def test_a_folder_with_a_checkpoint_still_holds_a_run(tmp_path, ckpt):
+    (tmp_path / ckpt).write_bytes(b"x")
+    (tmp_path / RUN_FILE).write_text('{"agent": "pmtg", "task": [1]}')
+    with pytest.raises(UserError, match="already holds a run"):
+        prepare_out(tmp_path, resume=False)
