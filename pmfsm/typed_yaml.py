@@ -19,8 +19,9 @@ from pydantic_core import PydanticCustomError
 
 from pmfsm.dsl import parse_yaml
 from pmfsm.dsl.diagnostics import Diagnostic, SpecError, Span, did_you_mean, render_all
-from pmfsm.dsl.limits import too_large, unrepresentable
+from pmfsm.dsl.limits import MAX_FILE_BYTES, MAX_INT_DIGITS, shown, too_large, unrepresentable
 from pmfsm.errors import UsageError, UserError
+from pmfsm.inputs import NotRegularFile, read_capped
 
 Model = TypeVar("Model", bound=BaseModel)
 Loc = tuple  # a path of keys / indices into the document
@@ -39,9 +40,11 @@ def _representable(value: Any) -> Any:
         elif isinstance(item, (int, float)) and not isinstance(item, bool):
             why = unrepresentable(item)
             if why:
+                huge = isinstance(item, int) and abs(item) >= 10 ** MAX_INT_DIGITS
                 raise PydanticCustomError(
                     "number_range", "the value {number} {why}; numbers must be finite and "
-                    "fit a float32", {"number": repr(item), "why": why})
+                    "fit a float32", {"number": f"(an integer of more than {MAX_INT_DIGITS} digits)" if huge
+                     else shown(repr(item)), "why": why})
     return value
 
 
@@ -232,15 +235,22 @@ def load_model(model: type[Model], path: str | Path, what: str, hint: str | None
     """Read `path` and `parse_model` it; a missing or unreadable file is a UserError."""
     path = Path(path)
     try:
-        big = too_large(path.stat().st_size, f"{what} file {path}")
+        data = read_capped(path, MAX_FILE_BYTES)  # a regular file only, read to the limit
+        big = too_large(path.stat().st_size if len(data) > MAX_FILE_BYTES else len(data),
+                        f"{what} file {path}")
         if big:
             raise UserError(big)
-        text = path.read_text(encoding="utf-8")
+        text = data.decode("utf-8-sig")  # a byte-order mark is no part of the text
     except FileNotFoundError:
         raise UserError(f"{what} file not found: {path}") from None
     except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
         raise UserError(f"{what} file {path} is not UTF-8 text ({exc.reason} at byte "
-                        f"{exc.start})") from None
+                        f"{exc.start}, line {line}, column {column})") from None
+    except NotRegularFile:
+        raise UserError(f"{what} file {path} is not a regular file (a device, fifo or "
+                        "socket); give a YAML file") from None
     except OSError as exc:
         raise UserError(f"cannot read {what} file {path}: {exc.strerror}") from None
     return parse_model(model, text, str(path), what, hint, set_fields, error)

@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from pmfsm.dsl.limits import MAX_ROBOTS
+
 FLOAT32_MAX = 3.4028234663852886e38
 SEED_MAX = 2**62  # leaves room for the offsets added to a seed (eval, worker processes)
 
@@ -42,6 +44,15 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
     if value > 2**62:
         raise argparse.ArgumentTypeError(f"too large: {text[:30]!r}")
+    return value
+
+
+def robots(text: str) -> int:
+    """A number of robots simulated side by side (envs, episodes, repetitions): each one is
+    a MuJoCo model and data in memory, so it is bounded."""
+    value = positive_int(text)
+    if value > MAX_ROBOTS:
+        raise argparse.ArgumentTypeError(f"at most {MAX_ROBOTS} robots, got {text[:30]!r}")
     return value
 
 

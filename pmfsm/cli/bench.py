@@ -15,14 +15,14 @@ from __future__ import annotations
 import argparse
 import importlib.util
 
-from pmfsm.cli.argtypes import non_negative_int, positive_int
+from pmfsm.cli.argtypes import non_negative_int, positive_int, robots
 
 HELP = "measure env control-steps/s against raw MuJoCo physics (N = 16, 64, 256)"
 TERRAINS = {"flat": "vel", "stairs": "str"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--num-envs", type=positive_int, nargs="+", default=[16, 64, 256])
+    parser.add_argument("--num-envs", type=robots, nargs="+", default=[16, 64, 256])
     parser.add_argument("--terrains", nargs="+", choices=sorted(TERRAINS),
                         default=["flat", "stairs"])
     parser.add_argument("--agent", default="pmfsm-reflex",

@@ -13,8 +13,13 @@ HELP = "check gait and reflex specs and compile gaits into FSM tables"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from pmfsm import assets
+    from pmfsm.cli.argtypes import positive_float
+
     parser.add_argument("specs", nargs="+", metavar="SPEC",
-                        help="gait specs (.fsm, .yaml); with --check, reflex specs too")
+                        help="gait specs (.fsm, .yaml) or stock gaits by name ("
+                        + ", ".join(assets.stock_names("gait")) + "); with --check, reflex "
+                        "specs too (stock: " + ", ".join(assets.stock_names("reflex")) + ")")
     parser.add_argument("--check", action="store_true",
                         help="validate only: report diagnostics, write and print nothing else")
     parser.add_argument("-o", "--output", metavar="FILE",
@@ -26,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="add a reflex spec to every gait (repeatable)")
     parser.add_argument("--bounds", action="store_true",
                         help="print the model checker's worst-case bounds (control steps)")
-    parser.add_argument("--control-hz", type=float, default=None, metavar="HZ",
+    parser.add_argument("--control-hz", type=positive_float, default=None, metavar="HZ",
                         help="control rate the bounds and guards are counted at (default "
                         "40, the tasks')")
     parser.add_argument("--max-configs", type=int, default=None, metavar="N",
@@ -41,6 +46,10 @@ def run(args: argparse.Namespace) -> int:
     if args.output and len(args.specs) != 1:
         raise UsageError("-o/--output takes exactly one SPEC",
                          hint=f"got {len(args.specs)}; compile them one at a time")
+    if args.output:
+        from pmfsm.cli.paths import check_not_an_input
+
+        check_not_an_input(args.output, [*args.specs, *args.reflex], "-o/--output")
     results, diagnostics, sources, unreadable = check_all(args.specs, args.reflex)
     bounds = model_check(results, args)
     for spec, checked in results:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from pmfsm.cli.argtypes import positive_float, positive_int, seed
+from pmfsm.cli.argtypes import positive_float, robots, seed
 
 HELP = "run the open-loop PM-FSM (no policy) and report distance, falls and FSM states"
 MAX_STEPS = 10_000_000  # control steps: --seconds beyond this is a typo, not a demo
@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(no value: the stock upstairs + downstairs)")
     parser.add_argument("--robot", default=None, metavar="NAME|PATH",
                         help="a robot file (stock: a1, go1, hexapod) in place of the task's")
-    parser.add_argument("--num-envs", type=positive_int, default=1, help="robots side by side")
+    parser.add_argument("--num-envs", type=robots, default=1, help="robots side by side")
     parser.add_argument("--seed", type=seed, default=0)
 
 

@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from pmfsm.cli.argtypes import positive_int, seed
+from pmfsm.cli.argtypes import robots, seed
 
 VIDEO_SUFFIXES = (".mp4", ".mkv", ".mov")  # containers for imageio-ffmpeg's libx264
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")  # matplotlib's Agg/PDF/SVG backends, no extras
@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", required=True,
                         help="a stock test task (vel, per, str) or a task YAML; its `metric:` "
                              "says how episodes are scored")
-    parser.add_argument("--episodes", type=positive_int, default=10)
+    parser.add_argument("--episodes", type=robots, default=10)
     parser.add_argument("--seed", type=seed, default=0,
                         help="scenario seed S; scenarios are drawn with seed 10000 + S")
     parser.add_argument("--video", type=Path, metavar="FILE.mp4",

@@ -7,7 +7,10 @@ HELP = "draw a compiled gait FSM (with its reflexes) as Mermaid or Graphviz dot"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("spec", metavar="SPEC", help="a gait spec (.fsm, .yaml)")
+    from pmfsm import assets
+
+    parser.add_argument("spec", metavar="SPEC", help="a gait spec (.fsm, .yaml) or a stock "
+                        "gait by name (" + ", ".join(assets.stock_names("gait")) + ")")
     parser.add_argument("--format", choices=("mermaid", "dot"), default="mermaid")
     parser.add_argument("--reflex", action="append", default=[], metavar="REFLEX",
                         help="add a reflex spec (repeatable)")
@@ -23,6 +26,10 @@ def run(args: argparse.Namespace) -> int:
     from pmfsm.cli.compile_cmd import write_atomic
     from pmfsm.dsl import compile_file, graph
 
+    if args.output:
+        from pmfsm.cli.paths import check_not_an_input
+
+        check_not_an_input(args.output, [args.spec, *args.reflex], "-o/--output")
     fsm = compile_file(args.spec, reflexes=args.reflex)
     edges = highlighted(args) if args.highlight else set()
     text = graph.mermaid(fsm, edges) if args.format == "mermaid" else graph.dot(fsm, edges)

@@ -56,3 +56,19 @@ def check_output_dir(path: str | Path, flag: str) -> Path:
     if not path.exists():
         _check_parent(path, flag)
     return path
+
+
+def check_not_an_input(path: str | Path, inputs, flag: str) -> None:
+    """`path` (an output) is none of the files the command reads: `compile a.fsm -o a.fsm`
+    would replace the spec by its own compiled table. Stock names that are no file here
+    are left alone."""
+    out = Path(path)
+    for given in inputs:
+        source = Path(given)
+        if not source.is_file():
+            continue
+        same = (os.path.samefile(out, source) if out.exists()
+                else out.resolve() == source.resolve())
+        if same:
+            raise UsageError(f"{flag} {path}: is the input file {given}; it would be "
+                             "overwritten", hint="write the output to another file")

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from pmfsm.cli.argtypes import positive_int, seed
+from pmfsm.cli.argtypes import robots, seed
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 HELP = "push-robustness ladder: fall rate vs push impulse per agent, and the 50 % impulse"
@@ -18,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--untrained", action="append", default=[], metavar="AGENT",
                         choices=AGENTS,
                         help="also run AGENT's prior with action 0 (no policy)")
-    parser.add_argument("--reps", type=positive_int, default=6, help="robots per rung")
+    parser.add_argument("--reps", type=robots, default=6, help="robots per rung")
     parser.add_argument("--seed", type=seed, default=0,
                         help="scenario seed S; scenarios are drawn with seed 10000 + S")
     parser.add_argument("--json", type=Path, metavar="FILE.json", help="write the results")

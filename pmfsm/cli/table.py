@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from pmfsm.cli.argtypes import positive_int
+from pmfsm.cli.argtypes import robots
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 HELP = ("Table I over training seeds from the checkpoints of a sweep: IQM + CI, falls, "
@@ -32,12 +32,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="where table1.md/json, curves.png, robustness.* go (default %(default)s)")
     parser.add_argument("--reevaluate", action="store_true",
                         help="evaluate every checkpoint again (else reuse its eval JSONs)")
-    parser.add_argument("--episodes", type=positive_int, default=10,
+    parser.add_argument("--episodes", type=robots, default=10,
                         help="episodes per evaluation with --reevaluate")
     parser.add_argument("--robustness", action="store_true",
                         help="run the push ladder on the train-flat checkpoints (else reuse "
                              "RESULTS/robustness.json if present)")
-    parser.add_argument("--reps", type=positive_int, default=6, help="robots per ladder rung")
+    parser.add_argument("--reps", type=robots, default=6, help="robots per ladder rung")
     parser.add_argument("--scenario-seeds", type=_seed_list, default=(0,), metavar="S,S",
                         help="scenario seeds every checkpoint is scored on, pooled per run "
                         "(default 0; the fair protocol uses 0,1: docs/training.md)")
@@ -61,7 +61,14 @@ def run(args: argparse.Namespace) -> int:
     if args.aggregate:
         from pmfsm.sweep.render import load_aggregate, render_markdown
 
-        print(render_markdown(load_aggregate(args.sweep), reference=args.reference), end="")
+        agg = load_aggregate(args.sweep)
+        try:
+            text = render_markdown(agg, reference=args.reference)
+        except (KeyError, TypeError, ValueError, AttributeError, StopIteration) as exc:
+            # a hand-edited or damaged aggregate.json: cells of the wrong shape
+            raise UsageError(f"{args.sweep / 'aggregate.json'} is damaged ({type(exc).__name__}: "
+                             f"{str(exc)[:80]})", hint="rerun the sweep to rewrite it") from None
+        print(text, end="")
         return 0
     check_output_dir(args.results, "--results")
     from pmfsm.train.table import aggregate, cell_values, evaluate_runs, find_runs

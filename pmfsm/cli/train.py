@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pmfsm.cli.argtypes import positive_int, seed
+from pmfsm.cli.argtypes import positive_int, robots, seed
 from pmfsm.envs.backends import BACKENDS  # light: no numpy
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
@@ -16,7 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", required=True, help="train-flat, train-stairs or a task YAML")
     parser.add_argument("--frames", type=positive_int, help="budget in env steps (default: the "
                         "config's, 2 M = the paper's 2000 rollouts x 25 s x 40 Hz)")
-    parser.add_argument("--envs", type=positive_int, help="robots simulated side by side (config num_envs)")
+    parser.add_argument("--envs", type=robots, help="robots simulated side by side (config num_envs)")
     parser.add_argument("--seed", type=seed, default=None,
                         help="training seed (default 0; on --resume the run's own)")
     parser.add_argument("--out", type=Path, help="run folder (default runs/<task>/<agent>-s<seed>)")

@@ -10,7 +10,7 @@ import re
 
 from pmfsm.dsl import ir
 from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
-from pmfsm.dsl.limits import unrepresentable
+from pmfsm.dsl.limits import shown, unrepresentable
 from pmfsm.dsl.schema import KEYS
 from pmfsm.dsl.tree import Entry, Map, Node, Scalar, Seq, kind_name
 
@@ -79,7 +79,7 @@ class Builder:
             self.unit(node, unit, what)
             why = unrepresentable(node.value)
             if why:  # 1e309 is inf, 1e-320 is 0 in float32: neither may reach the runtime
-                self.error("E012", f"{what}: {node.text or node.value} {why}", node.span,
+                self.error("E012", f"{what}: {shown(node.text or node.value)} {why}", node.span,
                            "numbers must be finite and fit a float32")
                 return None
             return float(node.value)

@@ -21,7 +21,7 @@ from lark.exceptions import UnexpectedInput, VisitError
 
 from pmfsm.dsl import ir
 from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
-from pmfsm.dsl.limits import FLOAT32_MAX, MAX_EXPRESSION_DEPTH, unrepresentable
+from pmfsm.dsl.limits import FLOAT32_MAX, MAX_EXPRESSION_DEPTH, shown, unrepresentable
 from pmfsm.dsl.operators import BINARY, BY_SYMBOL, FUNCTIONS, compute
 from pmfsm.dsl.parse_fsm import describe_expected, parser, too_deep
 
@@ -52,7 +52,7 @@ class _Fold(Transformer):
         value = float(tok)
         why = unrepresentable(value)
         if why:
-            self.fail("E012", f"the number {tok.value} in {self.what} {why}", tok,
+            self.fail("E012", f"the number {shown(tok.value)} in {self.what} {why}", tok,
                       "numbers must be finite and fit a float32")
         return ["num", value]
 

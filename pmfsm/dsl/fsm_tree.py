@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from lark import Token, Transformer, v_args
 
 from pmfsm.dsl.diagnostics import Span
+from pmfsm.dsl.limits import integer
 from pmfsm.dsl.tree import Entry, Map, Node, Scalar, Seq
 
 # the collections repeated statements gather into; "" is a top-level entry of its own
@@ -85,7 +86,7 @@ class ToDocument(Transformer):
     # ---- values -----------------------------------------------------------------------
     def number(self, kids: list) -> Scalar:
         tok = kids[0]
-        value = float(tok) if any(c in tok for c in ".eE") else int(tok)
+        value = float(tok) if any(c in tok for c in ".eE") else integer(tok)
         return Scalar(value, tok_span(tok), tok.value)
 
     def string(self, kids: list) -> Scalar:

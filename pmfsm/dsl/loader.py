@@ -15,6 +15,7 @@ from pmfsm.dsl.build import build
 from pmfsm.dsl.diagnostics import Diagnostic, Span, SpecError
 from pmfsm.dsl.limits import MAX_FILE_BYTES, too_large
 from pmfsm.errors import UsageError
+from pmfsm.inputs import NotRegularFile, read_capped
 
 SUFFIXES = {".fsm": parse_fsm.parse, ".yaml": parse_yaml.parse, ".yml": parse_yaml.parse}
 
@@ -56,23 +57,22 @@ def read_text(path: str | Path) -> str:
         stock = ", ".join(assets.stock_names("gait") + assets.stock_names("reflex"))
         raise Unreadable("E011", "not a spec file (expected .fsm, .yaml or .yml)", path,
                          hint=f"or a stock spec: {stock}" if assets.is_bare_name(str(path)) else None)
-    if p.is_dir():
-        raise Unreadable("E006", "is a directory, not a spec file", path)
-    if p.exists() and not p.is_file():  # a fifo or a device would never end
-        raise Unreadable("E006", "is not a regular file", path)
     try:
-        with p.open("rb") as handle:
-            data = handle.read(MAX_FILE_BYTES + 1)
+        data = read_capped(p, MAX_FILE_BYTES)
     except FileNotFoundError:
         raise Unreadable("E006", "no such file", path) from None
+    except IsADirectoryError:
+        raise Unreadable("E006", "is a directory, not a spec file", path) from None
+    except NotRegularFile:  # a fifo or a device would never end
+        raise Unreadable("E006", "is not a regular file", path) from None
     except OSError as err:
         raise Unreadable("E006", f"cannot read ({err.strerror})", path) from None
     file = display(p)
     big = too_large(p.stat().st_size if len(data) > MAX_FILE_BYTES else len(data), "the file")
     if big:
         raise SpecError([Diagnostic("E014", big, file, Span(1, 1))], {})
-    try:
-        text = data.decode("utf-8")
+    try:  # a leading byte-order mark is dropped, as YAML's reader does: same in .fsm
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
         raise SpecError([_not_text(data, err.start, file)], {}) from None
     if "\0" in text:

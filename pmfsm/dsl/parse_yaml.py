@@ -14,7 +14,7 @@ import re
 import yaml
 
 from pmfsm.dsl.diagnostics import Diagnostic, Span
-from pmfsm.dsl.limits import MAX_YAML_DEPTH, MAX_YAML_NODES, too_large
+from pmfsm.dsl.limits import MAX_YAML_DEPTH, MAX_YAML_NODES, integer, shown, too_large
 from pmfsm.dsl.tree import Entry, Map, Node, Scalar, Seq
 
 
@@ -77,6 +77,35 @@ class BoundedLoader(yaml.SafeLoader):
         return node
 
 
+    # ---- YAML 1.1's number surprises, refused where the value is read ---------------
+    def _refuse(self, node, problem: str, hint: str):
+        raise LimitError("E010", problem, node.start_mark, hint)
+
+    def construct_yaml_int(self, node):
+        text = str(node.value).replace("_", "")
+        if ":" in text:  # YAML 1.1 base 60: `1:30` is 90
+            self._refuse(node, f"'{shown(node.value)}' is a base-60 number in YAML 1.1 "
+                         f"(it would read as {super().construct_yaml_int(node)})",
+                         "write the number itself, or quote it if you mean text")
+        digits = text.lstrip("+-")
+        if len(digits) > 1 and digits[0] == "0" and digits[1] not in "bxo":  # `010` is 8
+            self._refuse(node, f"'{shown(node.value)}' is an octal number in YAML 1.1 "
+                         f"(it would read as {super().construct_yaml_int(node)})",
+                         "drop the leading zeros for a decimal number (or write 0o10)")
+        if digits.isdigit():
+            return integer(text)  # no int() past Python's 4300-digit limit
+        return super().construct_yaml_int(node)
+
+    def construct_yaml_float(self, node):
+        if ":" in str(node.value):  # YAML 1.1 base 60: `1:30.5` is 90.5
+            self._refuse(node, f"'{shown(node.value)}' is a base-60 number in YAML 1.1 "
+                         f"(it would read as {super().construct_yaml_float(node)})",
+                         "write the number itself, or quote it if you mean text")
+        return super().construct_yaml_float(node)
+
+
+BoundedLoader.add_constructor("tag:yaml.org,2002:int", BoundedLoader.construct_yaml_int)
+BoundedLoader.add_constructor("tag:yaml.org,2002:float", BoundedLoader.construct_yaml_float)
 BoundedLoader.add_implicit_resolver("tag:yaml.org,2002:float", EXPONENT_FLOAT,
                                     list("-+0123456789."))
 

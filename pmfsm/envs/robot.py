@@ -21,6 +21,22 @@ from pmfsm import assets
 from pmfsm.envs.robot_spec import STAIRS_WIDTH_PER_LEG_LENGTH, RobotSpec, load_robot
 from pmfsm.envs.terrain import HIDDEN_Z  # m: where unused stairs boxes wait
 
+
+def _no_log_file() -> None:
+    """MuJoCo writes each warning to MUJOCO_LOG.TXT in the working folder by default: a
+    file outside the run, in whatever folder pmfsm was started from (issue 22). The
+    warnings still reach the console and the per-robot counters the simulator reads
+    (`MjData.warning`, pmfsm.envs.sim); only the file is switched off."""
+    config = getattr(mujoco, "MjLogConfig", None)
+    if config is None:  # MuJoCo before 4: no log settings
+        return
+    current = config.get()
+    current.logto_file = False
+    current.set()
+
+
+_no_log_file()  # on the first import of mujoco through pmfsm, before any model is built
+
 STEP_PREFIX = "terrain_step_"
 STEPS_BODY = "terrain_steps"
 HOME_CLEARANCE = (-0.005, 0.03)  # m: lowest foot's bottom above the ground at the home pose

@@ -17,10 +17,12 @@ from typing import Literal
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from pmfsm import assets
+from pmfsm.dsl.limits import (MAX_EPISODE_SECONDS, MAX_PUSHES, MAX_STAIR_STEPS, MIN_PHYSICS_DT,
+                              MIN_V_MAX)
 from pmfsm.errors import UserError
 from pmfsm.assets import STOCK_TASKS  # noqa: F401  (re-exported: pmfsm.envs.STOCK_TASKS)
 from pmfsm.envs.robot_spec import FallSpec, robot_file
-from pmfsm.typed_yaml import Interval, Strict, TypedYAMLError, parse_model
+from pmfsm.typed_yaml import Interval, Strict, TypedYAMLError, load_model, parse_model
 
 
 class StairsSpec(Strict):
@@ -42,6 +44,11 @@ class StairsSpec(Strict):
     def _treads(self) -> "StairsSpec":
         if self.min_tread > self.max_tread:
             raise ValueError("min_tread must not exceed max_tread")
+        steps = self.zone_length / self.min_tread  # each step is one box geom
+        if steps > MAX_STAIR_STEPS:
+            raise ValueError(f"min_tread {self.min_tread:g} m fills zone_length "
+                             f"{self.zone_length:g} m with up to {steps:.3g} steps; at most "
+                             f"{MAX_STAIR_STEPS} (one box each): raise min_tread")
         return self
 
     @property
@@ -77,6 +84,9 @@ class VelocitySpec(Strict):
     def _positive(self) -> "VelocitySpec":
         if self.v_max.min <= 0:
             raise ValueError("v_max must be positive (the reward divides by it)")
+        if self.v_max.min < MIN_V_MAX:
+            raise ValueError(f"v_max must be at least {MIN_V_MAX:g} m/s (the reward divides "
+                             f"by v_max², {self.v_max.min:g} would make it overflow)")
         for name in ("ramp_up", "hold", "ramp_down"):
             if getattr(self, name).min < 0:
                 raise ValueError(f"{name} must be non-negative")
@@ -105,6 +115,8 @@ class PushSpec(Strict):
         lo, hi = self.count
         if not 0 <= lo <= hi:
             raise ValueError("count must be [min, max] with 0 <= min <= max")
+        if hi > MAX_PUSHES:
+            raise ValueError(f"count: at most {MAX_PUSHES} pushes per episode, not {hi}")
         if self.window.min < 0 or self.duration.min <= 0:
             raise ValueError("push window must be >= 0 s and durations > 0 s")
         return self
@@ -153,6 +165,13 @@ class RandomizationSpec(Strict):
     com_offset_max: float = Field(0.0, ge=0, le=0.05)  # m, per axis, trunk CoM shift
 
 
+class _Info:
+    """What a field validator reads of `ValidationInfo` (`data`), for calling it by hand."""
+
+    def __init__(self, data: dict):
+        self.data = data
+
+
 class TaskSpec(Strict):
     name: str
     description: str = ""
@@ -163,8 +182,8 @@ class TaskSpec(Strict):
     # gait/TG leg -> robot leg, for specs whose legs are not named after the robot's
     leg_map: dict[str, str] | None = None
     control_hz: Literal[20, 40] = 40
-    physics_dt: float = Field(0.005, gt=0, le=0.01)  # s
-    episode_seconds: float = Field(25.0, gt=0)
+    physics_dt: float = Field(0.005, ge=MIN_PHYSICS_DT, le=0.01)  # s
+    episode_seconds: float = Field(25.0, gt=0)  # at most MAX_EPISODE_SECONDS (below)
     terrain: TerrainSpec = TerrainSpec()
     velocity: VelocitySpec
     pushes: PushSpec = PushSpec()
@@ -194,6 +213,26 @@ class TaskSpec(Strict):
             raise ValueError(f"stride_seconds {metric.stride_seconds:g} s must lie between "
                              f"one control step ({1.0 / hz:g} s) and the episode ({seconds:g} s)")
         return metric
+
+    @field_validator("episode_seconds")
+    @classmethod
+    def _one_step_at_least(cls, seconds: float, info: ValidationInfo) -> float:
+        hz = info.data.get("control_hz")
+        if math.isfinite(seconds) and seconds > MAX_EPISODE_SECONDS:  # inf: E012 instead
+            raise ValueError(f"{seconds:g} s is longer than {MAX_EPISODE_SECONDS:g} s (the "
+                             "episode's buffers grow with its steps)")
+        if hz and round(seconds * hz) < 1:
+            raise ValueError(f"{seconds:g} s is shorter than one control step ({1 / hz:g} s)")
+        return seconds
+
+    @model_validator(mode="after")
+    def _default_stride_fits(self) -> "TaskSpec":
+        # pydantic does not validate a default: the default metric block's window is
+        # checked against the episode here
+        if "metric" not in self.model_fields_set:
+            self._stride_fits(self.metric, _Info({"control_hz": self.control_hz,
+                                                   "episode_seconds": self.episode_seconds}))
+        return self
 
     @model_validator(mode="after")
     def _leg_map_one_to_one(self) -> "TaskSpec":
@@ -250,4 +289,6 @@ def parse_task(text: str, path: str = "<task>") -> TaskSpec:
 def load_task(task: str | Path) -> TaskSpec:
     """A stock task name (`vel`, `per`, `str`, `train-flat`, `train-stairs`) or a path."""
     path = assets.find(task, "task")
-    return parse_task(path.read_text(encoding="utf-8"), str(path))
+    # read as every typed file is (a regular file, capped, UTF-8 checked), then parsed
+    return load_model(TaskSpec, path, "task", TASK_HINT, set_fields={"source": str(path)},
+                      error=TaskError)

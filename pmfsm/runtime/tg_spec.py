@@ -62,6 +62,13 @@ def offsets_from_gait(compiled: CompiledFSM) -> dict[str, float]:
 
 def load_tg_spec(path: str | Path) -> TGSpec:
     """Read and validate a TG spec YAML; every problem with file:line:col and a caret."""
+    if Path(path).suffix == ".fsm":  # the FSM agents' gait language, not a TG's YAML
+        from pmfsm.errors import UserError
+
+        raise UserError(f"{path} is a gait spec for the FSM agents (pmfsm, pmfsm-reflex); "
+                        "the PMTG agents take a trajectory generator (TG) spec",
+                        hint="a TG spec YAML such as gaits/tg/trot.yaml (docs/runtime.md), "
+                             "or --agent pmfsm for this gait")
     return load_model(TGSpec, path, "trajectory generator spec",
                       hint="see gaits/tg/trot.yaml and docs/runtime.md for the keys")
 

@@ -9,9 +9,11 @@ by `pmfsm table --sweep OUT --aggregate`) after every finished run, atomically.
 from __future__ import annotations
 
 import json
+import math
 from datetime import datetime, timezone
 from pathlib import Path
 
+from pmfsm.inputs import json_object
 from pmfsm.sweep.runs import eval_json, write_atomic
 
 CONFIDENCE = 0.95
@@ -36,9 +38,12 @@ def run_results(p) -> dict[str, dict] | None:
     """test -> headline of a finished run (None while any eval JSON is missing)."""
     out = {}
     for test in p.tests:
-        try:
-            out[test] = headline(json.loads(eval_json(p.folder, test).read_text()))
-        except (OSError, ValueError, KeyError):
+        result = json_object(eval_json(p.folder, test))
+        try:  # a damaged file (wrong shapes too) counts as not evaluated yet
+            out[test] = headline(result)
+            if not math.isfinite(out[test]["value"]):
+                return None
+        except (TypeError, ValueError, KeyError, AttributeError):
             return None
     return out
 

@@ -13,14 +13,18 @@ REFERENCE = "pmfsm-reflex"  # the agent whose probability of improvement is show
 
 
 def load_aggregate(folder: Path) -> dict:
+    from pmfsm.inputs import read_json
+
     path = Path(folder) / "aggregate.json"
-    try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
+    if not path.exists():
         raise UsageError(f"no sweep aggregate at {path}",
-                         hint="give the --out folder of a `pmfsm sweep`") from None
-    except ValueError as exc:
-        raise UsageError(f"{path} is not JSON ({exc})") from None
+                         hint="give the --out folder of a `pmfsm sweep`")
+    data = read_json(path, "sweep aggregate", hint="rerun the sweep to rewrite it")
+    if not isinstance(data, dict) or not isinstance(data.get("cells"), list) or not all(
+            isinstance(c, dict) for c in data["cells"]):
+        raise UsageError(f"{path} is not a sweep aggregate (no list of cells)",
+                         hint="rerun the sweep to rewrite it")
+    return data
 
 
 def _num(v, digits: int) -> str:

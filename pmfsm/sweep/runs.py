@@ -11,6 +11,8 @@ A run folder `OUT/<train_task>/<agent>/s<seed>[-<hash of overrides>]` holds:
 """
 from __future__ import annotations
 
+import copy
+import functools
 import hashlib
 import json
 import shutil
@@ -18,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pmfsm.errors import UsageError, UserError
+from pmfsm.inputs import json_object, read_capped
 from pmfsm.sweep.spec import FILE_KEYS, Run, SweepSpec
 from pmfsm.train.config import PPOConfig, load_config
 
@@ -36,10 +39,15 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 def sha256(path: str) -> str:
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    from pmfsm.dsl.limits import MAX_FILE_BYTES
+
+    try:  # a spec file: regular, and no larger than any spec may be
+        data = read_capped(path, MAX_FILE_BYTES)
     except OSError as exc:
         raise UsageError(f"cannot read {path}: {exc.strerror}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise UsageError(f"{path} is larger than a spec file may be ({MAX_FILE_BYTES >> 10} KiB)")
+    return hashlib.sha256(data).hexdigest()
 
 
 def _set_dotted(data: dict, key: str, value) -> None:
@@ -49,24 +57,57 @@ def _set_dotted(data: dict, key: str, value) -> None:
     data[last] = value
 
 
+def _stamp(config: str | None) -> tuple:
+    """Which version of the config file `config` names: a changed file is read again."""
+    from pmfsm import assets
+
+    try:
+        info = assets.resolve(assets.DEFAULT_CONFIG if config is None else config,
+                              "config").stat()
+        return (info.st_mtime_ns, info.st_size, info.st_ino)
+    except (OSError, UserError):
+        return ()  # load_config says what is wrong
+
+
 def run_config(spec: SweepSpec, run: Run) -> PPOConfig:
-    """The base config (file:line:col errors) with the run's overrides and frames."""
-    data = load_config(spec.config).model_dump(mode="json")
-    for key, value in run.overrides.items():
+    """The base config (file:line:col errors) with the run's overrides and frames. Read
+    and validated once per distinct override set: a grid of 10^4 runs shares a few."""
+    overrides = json.dumps(run.overrides, sort_keys=True, default=str)
+    try:
+        return _run_config(spec.config, _stamp(spec.config), overrides, spec.frames)
+    except _Invalid as exc:
+        given = ", ".join(f"{k}={v!r}" for k, v in run.overrides.items()) or "none"
+        raise UsageError(f"run {run.name}: the config after the overrides ({given}) is "
+                         f"invalid: {exc}") from None
+
+
+class _Invalid(Exception):
+    """The overrides make the config invalid (the message lists the problems)."""
+
+
+@functools.lru_cache(maxsize=1024)  # a failure is not cached: it is raised again
+def _run_config(config: str | None, stamp: tuple, overrides_json: str,
+                frames: int | None) -> PPOConfig:
+    data = copy.deepcopy(_base_config(config, stamp))
+    overrides = json.loads(overrides_json)
+    for key, value in overrides.items():
         if key not in FILE_KEYS:
             _set_dotted(data, key, value)
-    if spec.frames is not None:
-        data["frames"] = spec.frames
+    if frames is not None:
+        data["frames"] = frames
     from pydantic import ValidationError
 
     try:
         return PPOConfig.model_validate(data)
     except ValidationError as exc:
-        given = ", ".join(f"{k}={v!r}" for k, v in run.overrides.items()) or "none"
-        raise UsageError(f"run {run.name}: the config after the overrides ({given}) is invalid: "
-                         + "; ".join(f"{'.'.join(map(str, e['loc']))}: "
-                                     f"{e['msg'].removeprefix('Value error, ')}"
-                                     for e in exc.errors())) from None
+        raise _Invalid("; ".join(f"{'.'.join(map(str, e['loc']))}: "
+                                 f"{e['msg'].removeprefix('Value error, ')}"
+                                 for e in exc.errors())) from None
+
+
+@functools.lru_cache(maxsize=16)
+def _base_config(config: str | None, stamp: tuple) -> dict:
+    return load_config(config).model_dump(mode="json")
 
 
 def spec_files(run: Run) -> tuple[str | None, list[str]]:
@@ -113,22 +154,17 @@ def eval_episodes(result: dict) -> int | None:
 
 def _evals_done(folder: Path, tests, episodes: int) -> bool:
     for test in tests:
-        try:
-            r = json.loads(eval_json(folder, test).read_text())
-        except (OSError, ValueError):
-            return False
-        if eval_episodes(r) != episodes:
+        r = json_object(eval_json(folder, test))
+        if r is None or eval_episodes(r) != episodes:
             return False
     return True
 
 
 def trained(folder: Path, frames: int) -> bool:
     """The final checkpoint is there: latest.pt, and the last session reached the budget."""
-    try:
-        summary = json.loads((folder / "summary.json").read_text())
-    except (OSError, ValueError):
-        return False
-    return (folder / "latest.pt").is_file() and summary.get("frames", 0) >= frames
+    summary = json_object(folder / "summary.json")
+    done = summary.get("frames", 0) if summary else 0
+    return (folder / "latest.pt").is_file() and isinstance(done, int) and done >= frames
 
 
 def plan(out: Path, spec: SweepSpec, run: Run, tests: tuple[str, ...]) -> Planned:
@@ -137,10 +173,7 @@ def plan(out: Path, spec: SweepSpec, run: Run, tests: tuple[str, ...]) -> Planne
     p = Planned(run, folder, params, "train", tests)
     stored_path = folder / PARAMS
     if stored_path.exists():
-        try:
-            stored = json.loads(stored_path.read_text())
-        except ValueError:
-            stored = None
+        stored = json_object(stored_path)  # None: damaged, refused below
         if stored != params:
             diff = sorted(k for k in params if not stored or stored.get(k) != params[k])
             p.todo, p.reason = "refused", (

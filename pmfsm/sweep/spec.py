@@ -15,6 +15,7 @@ from pydantic import Field, field_validator
 
 from pmfsm.cli.argtypes import SEED_MAX
 from pmfsm.dsl.diagnostics import did_you_mean
+from pmfsm.dsl.limits import MAX_ROBOTS
 from pmfsm.errors import UsageError
 from pmfsm.train.config import AGENTS, PPOConfig
 from pmfsm.typed_yaml import Strict, load_model
@@ -37,6 +38,7 @@ def config_keys(model=PPOConfig, prefix: str = "") -> list[str]:
 
 
 MAX_SEEDS = 10_000  # per sweep: a typo such as '0-99999999' would plan 10^8 runs
+MAX_RUNS = 10_000  # per sweep, the whole grid: each is a training run (hours)
 
 
 def parse_seeds(value) -> tuple[int, ...]:
@@ -75,7 +77,7 @@ class SweepSpec(Strict):
     overrides: dict[str, tuple[Any, ...]] = Field(default_factory=dict, alias="set")
     # training task (its file's stem) -> test tasks; default pmfsm.train.table.TESTS
     tests: dict[str, tuple[Literal["vel", "per", "str"], ...]] = Field(default_factory=dict)
-    episodes: int = Field(10, ge=1)  # evaluation episodes per test task
+    episodes: int = Field(10, ge=1, le=MAX_ROBOTS)  # evaluation episodes per test task (robots)
     out: str | None = None
     cpus_per_run: float = Field(2.0, gt=0)  # Ray CPUs one run reserves
     address: str | None = None  # Ray cluster; None: $RAY_ADDRESS or a local Ray
@@ -133,6 +135,13 @@ def grid(spec: SweepSpec) -> list[Run]:
     import itertools
 
     keys = sorted(spec.overrides)
+    size = len(spec.seeds) * len(spec.tasks) * len(spec.agents)
+    for key in keys:
+        size *= len(spec.overrides[key])
+    if size > MAX_RUNS:
+        raise UsageError(f"the sweep has {size} runs (seeds x tasks x agents x the --set "
+                         f"alternatives); at most {MAX_RUNS}",
+                         hint="split it into several sweeps, or give fewer alternatives")
     combos = [dict(zip(keys, values))
               for values in itertools.product(*(spec.overrides[k] for k in keys))]
     return [Run(agent, task, seed, combo)

@@ -6,22 +6,25 @@ No torch here: `pmfsm train --help` and config validation stay light. A bad file
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
 from pmfsm import assets
+from pmfsm.dsl.limits import (MAX_BATCH_FRAMES, MAX_LAYER_WIDTH, MAX_LAYERS, MAX_ROBOTS,
+                              MAX_THREADS)
 from pmfsm.envs import agents
 from pmfsm.typed_yaml import Strict, load_model
 
 AGENTS = tuple(agents.AGENTS)  # the agents' names, in the paper's order
+Width = Annotated[int, Field(ge=1, le=MAX_LAYER_WIDTH)]  # units of one hidden layer
 
 
 class RayConfig(Strict):
     """Where a Ray cluster is and how many remote collectors to start on it."""
 
     address: str | None = None  # None: start a local Ray instance; "auto": join a running one
-    num_collectors: int = Field(2, ge=1)
+    num_collectors: int = Field(2, ge=1, le=MAX_THREADS)
     num_cpus_per_collector: float = Field(1.0, gt=0)
 
 
@@ -35,16 +38,16 @@ class CollectorConfig(Strict):
     """
 
     backend: Literal["local", "ray"] = "local"
-    processes: int = Field(1, ge=1)
+    processes: int = Field(1, ge=1, le=MAX_THREADS)
     ray: RayConfig = RayConfig()
 
 
 class PPOConfig(Strict):
     frames: int = Field(2_000_000, ge=1)  # paper: 2000 rollouts x 25 s x 40 Hz
-    num_envs: int = Field(64, ge=1)  # robots simulated in one batched MuJoCo env
-    steps_per_env: int = Field(128, ge=1)  # control steps per robot per batch
-    epochs: int = Field(5, ge=1)  # PPO passes over each batch
-    minibatch_size: int = Field(2048, ge=1)  # frames per gradient step
+    num_envs: int = Field(64, ge=1, le=MAX_ROBOTS)  # robots simulated in one batched MuJoCo env
+    steps_per_env: int = Field(128, ge=1, le=MAX_BATCH_FRAMES)  # control steps per robot per batch
+    epochs: int = Field(5, ge=1, le=10_000)  # PPO passes over each batch
+    minibatch_size: int = Field(2048, ge=1, le=MAX_BATCH_FRAMES)  # frames per gradient step
     learning_rate: float = Field(3e-4, gt=0)
     anneal_lr: bool = True  # linear decay to 0 over the budget (as CleanRL)
     gamma: float = Field(0.99, gt=0, le=1)
@@ -55,8 +58,8 @@ class PPOConfig(Strict):
     loss_critic_type: Literal["l2", "smooth_l1"] = "l2"
     max_grad_norm: float = Field(0.5, gt=0)
     normalize_advantage: bool = True
-    actor_hidden: tuple[int, ...] = (128, 64)  # paper: 128-64 for actor and critic
-    critic_hidden: tuple[int, ...] = (128, 64)
+    actor_hidden: tuple[Width, ...] = Field((128, 64), max_length=MAX_LAYERS)  # paper: 128-64
+    critic_hidden: tuple[Width, ...] = Field((128, 64), max_length=MAX_LAYERS)  # for both
     activation: Literal["tanh", "elu", "relu"] = "tanh"
     init_log_std: float = -1.0  # initial exploration std exp(-1) = 0.37 in action units
     # the FSM priors' initial log-std (None: init_log_std). An FSM prior falls under far
@@ -67,11 +70,20 @@ class PPOConfig(Strict):
     checkpoint_every: int = Field(200_000, ge=1)  # frames between periodic checkpoints
     # torch intra-op threads for the learner. 1: the MLPs are tiny and MuJoCo's stepping
     # threads use the cores; 2 torch threads on this 2-core box were 10-50x slower.
-    torch_threads: int = Field(1, ge=1)
+    torch_threads: int = Field(1, ge=1, le=MAX_THREADS)
     collector: CollectorConfig = CollectorConfig()
 
     @model_validator(mode="after")
     def _consistent(self) -> "PPOConfig":
+        batch = self.frames_per_batch
+        if batch > MAX_BATCH_FRAMES:
+            raise ValueError(f"num_envs x steps_per_env = {batch} frames per batch; at most "
+                             f"{MAX_BATCH_FRAMES}")
+        if "minibatch_size" in self.model_fields_set and self.minibatch_size > batch:
+            # the default is left alone: a smaller --envs makes the batch one minibatch
+            raise ValueError(f"minibatch_size ({self.minibatch_size}) is larger than a batch "
+                             f"(num_envs x steps_per_env = {batch} frames): every gradient "
+                             "step would use the whole batch")
         if self.num_envs % self.collector.processes:
             raise ValueError(
                 f"num_envs ({self.num_envs}) must be a multiple of collector.processes "

@@ -48,13 +48,34 @@ class TimedPolicy(TensorDictModuleBase):
 
 
 def restore(learner: Learner, ckpt: dict) -> TrainState:
-    """Weights, optimiser, torch RNG and counters of a loaded checkpoint."""
-    learner.bundle.load_state_dict(ckpt["model"])
-    _check_optimizer_state(learner.optimizer, ckpt["optimizer"])
-    learner.optimizer.load_state_dict(ckpt["optimizer"])
-    torch.set_rng_state(ckpt["rng"]["torch"])
+    """Weights, optimiser, torch RNG and counters of a loaded checkpoint. Each part is
+    checked as it is restored: a damaged one is a UserError naming it, not a traceback."""
+    def damaged(part: str, exc: Exception):
+        return UserError(f"the checkpoint's {part} is damaged ({type(exc).__name__}: "
+                         f"{str(exc).splitlines()[0][:120] if str(exc) else '?'}); it cannot "
+                         "be resumed", hint="resume from an earlier checkpoint (ckpt-*.pt in "
+                         "the run folder), or start a fresh run in another folder")
+
+    try:
+        learner.bundle.load_state_dict(ckpt["model"])
+    except (RuntimeError, KeyError, TypeError, ValueError) as exc:
+        raise damaged("network weights", exc) from None
+    try:
+        _check_optimizer_state(learner.optimizer, ckpt["optimizer"])
+        learner.optimizer.load_state_dict(ckpt["optimizer"])
+    except UserError:
+        raise
+    except (RuntimeError, KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+        raise damaged("optimiser state", exc) from None
+    try:
+        torch.set_rng_state(ckpt["rng"]["torch"])
+    except (RuntimeError, TypeError, ValueError) as exc:
+        raise damaged("random-number generator state", exc) from None
+    timers = ckpt.get("timers", {})
     state = TrainState(ckpt["frames"], ckpt["iteration"])
-    state.timers.update(ckpt.get("timers", {}))
+    if isinstance(timers, dict):
+        state.timers.update({k: float(v) for k, v in timers.items()
+                             if k in TIMERS and isinstance(v, (int, float)) and not isinstance(v, bool)})
     return state
 
 

@@ -176,6 +176,7 @@ def write_summary(out: Path, agent: str, task: str, seed: int, frames: int, time
 
 
 def read_summary(out: Path) -> dict | None:
-    path = out / SUMMARY_NAME
-    return json.loads(path.read_text()) if path.exists() else None
+    from pmfsm.inputs import json_object
+
+    return json_object(out / SUMMARY_NAME)  # None if missing or damaged
 

@@ -23,10 +23,14 @@ def task_path(task: str) -> Path:
 def _entry(path: Path | None) -> dict | None:
     if path is None:
         return None
-    try:
-        return {"path": str(path), "name": path.name, "text": path.read_text()}
+    from pmfsm.dsl.limits import MAX_FILE_BYTES
+    from pmfsm.inputs import read_capped
+
+    try:  # a regular file, read to the spec-file limit (the env's parser refuses more)
+        text = read_capped(path, MAX_FILE_BYTES)[:MAX_FILE_BYTES + 1].decode("utf-8", "replace")
     except OSError:
-        return {"path": str(path), "name": path.name, "text": None}  # e.g. not written yet
+        text = None  # e.g. not written yet; the env's loader says what is wrong
+    return {"path": str(path), "name": path.name, "text": text}
 
 
 def collect_specs(task: str, agent: str, gait: str | None, reflexes: list[str] | None) -> dict:

@@ -38,11 +38,12 @@ DAMAGED_LADDER = "delete it, or run pmfsm table --robustness to measure the ladd
 def read_json(path: Path, hint: str) -> dict:
     """A JSON object from `path`; a UserError naming the file if it is not one."""
     from pmfsm.errors import UserError
+    from pmfsm.inputs import read_json as read_any
 
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise UserError(f"{path}: not a readable JSON file ({exc})", hint=hint) from None
+        data = read_any(path, hint=hint)
+    except UserError as exc:
+        raise UserError(f"{path}: not a readable JSON file ({exc.message})", hint=hint) from None
     if not isinstance(data, dict):
         raise UserError(f"{path}: not a JSON object", hint=hint)
     return data

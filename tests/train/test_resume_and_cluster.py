@@ -151,3 +151,38 @@ def test_a_folder_with_a_checkpoint_still_holds_a_run(tmp_path, ckpt):
     (tmp_path / RUN_FILE).write_text('{"agent": "pmtg", "task": [1]}')
     with pytest.raises(UserError, match="already holds a run"):
         prepare_out(tmp_path, resume=False)
+
+
+def _learner_and_state():
+    from pmfsm.train.update import build_learner
+
+    state = torch.load(TINY, weights_only=True)
+    cfg = PPOConfig.model_validate(state["config"])
+    return build_learner(cfg, state["obs_dim"], state["action_dim"], -1.0), state
+
+
+@pytest.mark.parametrize("part, damage", [
+    ("rng", lambda s: s["rng"].update(torch=torch.zeros(7, dtype=torch.uint8))),
+    ("rng", lambda s: s["rng"].update(torch=torch.zeros(0, dtype=torch.uint8))),
+    ("optimiser", lambda s: s.update(optimizer={"state": {"0": 5}, "param_groups": []})),
+    ("optimiser", lambda s: s.update(optimizer={"state": {"x": {}}, "param_groups": []})),
+    ("optimiser", lambda s: s.update(optimizer={"state": {}, "param_groups": [{"params": [0]}]})),
+    ("optimiser", lambda s: s.update(optimizer={})),
+    ("weights", lambda s: s["model"].pop(next(iter(s["model"])))),
+])
+def test_damaged_state_in_a_checkpoint_is_refused_on_restore(part, damage):
+    from pmfsm.train.loop import restore
+
+    learner, state = _learner_and_state()
+    state["optimizer"] = learner.optimizer.state_dict()  # a sound one for this version
+    damage(state)
+    with pytest.raises(UserError, match="damaged|does not match"):
+        restore(learner, state)
+
+
+def test_a_sound_state_restores():
+    from pmfsm.train.loop import restore
+
+    learner, state = _learner_and_state()
+    state["optimizer"] = learner.optimizer.state_dict()
+    assert restore(learner, state).frames == state["frames"]
