@@ -21,6 +21,8 @@ from pydantic import Field, field_validator
 
 from pmfsm import assets
 from pmfsm.errors import UserError
+from pmfsm.dsl.limits import MAX_FILE_BYTES
+from pmfsm.inputs import read_capped
 from pmfsm.typed_yaml import Strict, TypedYAMLError, key_span, load_model
 
 ROBOT_HINT = "see docs/robots.md for the robot file's keys"
@@ -149,6 +151,10 @@ def load_robot(arg: str | Path) -> RobotSpec:
         assets.find(str(arg) if assets.is_bare_name(arg) else path, "robot")  # its UserError
         raise UserError(f"robot file not found: {path}")
     # text and source are the program's: load_model passes them as set_fields
-    text = path.read_text(encoding="utf-8") if path.stat().st_size < 1_000_000 else ""
+    # (a regular file, read to the limit; load_model reads it again and says what is wrong)
+    try:
+        text = read_capped(path, MAX_FILE_BYTES).decode("utf-8", "replace")
+    except OSError:
+        text = ""
     return load_model(RobotSpec, path, "robot", ROBOT_HINT,
                       set_fields={"source": str(path), "text": text}, error=RobotError)

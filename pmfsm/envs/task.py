@@ -11,6 +11,7 @@ Units: s, Hz, m, m/s, N.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Literal
 
