@@ -219,3 +219,139 @@ def test_fuzz_spec_commands(data):
 
 def test_the_scratch_folder_is_the_only_place_written():
     assert not (REPO / "o.json").exists() and not (REPO / "run-0").exists()
+
+
+# ---- second round (issue 22): task, config, sweep and robot files and checkpoints, with
+# YAML 1.1 numbers, huge integers, byte-order marks and implausible sizes; every command
+# returns within a bound (a hang would be a failed example, not a stuck suite)
+ROUND2 = ["1:30", "010", "9" * 5000, "-" + "9" * 4400, "1.0e-20", "1.0e+30", "100000000",
+          "[0]", "[-1, 64]", "[100000000]", "0", "-0", "1e-6", "\ufeff", "yes", "2024-01-01",
+          "[0, 200000000]", "{min: 1.0e-30, max: 1.0}"]
+STOCK_FILES = {"task": ["envs/train-flat.yaml", "envs/str.yaml", "envs/vel.yaml"],
+               "config": ["configs/smoke.yaml", "configs/ppo.yaml"],
+               "robot": ["envs/robots/a1.yaml", "envs/robots/go1.yaml"]}
+BOUND_S = 120  # per command; a fifo, /dev/zero or 10^7 stairs boxes would never return
+
+
+@st.composite
+def hostile_values(draw, kind: str) -> str:
+    """A stock file of `kind` with some values replaced by second-round hostile ones."""
+    text = (REPO / draw(st.sampled_from(STOCK_FILES[kind]))).read_text()
+    lines = text.splitlines()
+    for _ in range(draw(st.integers(1, 3))):
+        i = draw(st.integers(0, len(lines) - 1))
+        key, sep, _ = lines[i].partition(":")
+        if sep and not key.lstrip().startswith("#"):
+            lines[i] = f"{key}: {draw(st.sampled_from(ROUND2))}"
+    out = "\n".join(lines) + "\n"
+    return ("\ufeff" + out) if draw(st.integers(0, 5)) == 0 else out
+
+
+def special_path():
+    return st.sampled_from(["/dev/zero", "/dev/null", str(SCRATCH / "fifo.yaml")])
+
+
+def hostile_file(kind: str, suffix: str = ".yaml"):
+    return st.one_of(input_file(suffix, hostile_values(kind)), input_file(suffix, hostile_values(kind)),
+                     special_path())
+
+
+def bounded_check(argv: list[str]) -> None:
+    import signal
+    import time
+
+    def expired(signum, frame):
+        raise TimeoutError(f"{argv} did not return in {BOUND_S} s")
+
+    old = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(BOUND_S)
+    t0 = time.monotonic()
+    try:
+        code, err = run(argv)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert code in ALLOWED and "Traceback" not in err and "internal error" not in err, (
+        argv, code, err[-2000:])
+    if code == 1:
+        assert err.strip(), argv  # exit 1 always says why
+    assert time.monotonic() - t0 < BOUND_S
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _a_fifo():
+    import os
+
+    fifo = SCRATCH / "fifo.yaml"
+    if not fifo.exists():
+        os.mkfifo(fifo)
+
+
+@FUZZ
+@given(st.data())
+def test_fuzz_task_and_config_files(data):
+    bounded_check(["train", "--agent", data.draw(AGENT), "--task",
+                   data.draw(st.one_of(hostile_file("task"), TASK)), "--config",
+                   data.draw(st.one_of(hostile_file("config"), CONFIG)), "--out",
+                   str(SCRATCH / "r2"), "--no-progress",
+                   *flags(data.draw, {"--envs": INT, "--frames": INT})])
+
+
+@FUZZ
+@given(st.data())
+def test_fuzz_robot_files(data):
+    bounded_check(["demo", "--seconds", "0.05", "--robot",
+                   data.draw(st.one_of(hostile_file("robot"), input_file(".yaml")))])
+
+
+@st.composite
+def sweep_text(draw) -> str:
+    keys = {"agents": ["[pmfsm]", "[pmtg, pmfsm]", "[nope]", "pmfsm", "[]"],
+            "tasks": ["[train-flat]", "[vel]", "[]", "[" + "x" * 50 + "]"],
+            "seeds": ["0-2", "0-99999999", "[0, 1]", "1:30", "010", "9" * 5000, "-1"],
+            "frames": ["128", "0", "9" * 5000, "1:30", "1.5"],
+            "episodes": ["2", "0", "100000000", "9" * 5000],
+            "set": ["{learning_rate: [1.0e-4, 3.0e-4]}", "{num_envs: [100000000]}",
+                    "{bogus: [1]}", "{actor_hidden: [[0]]}",
+                    "{learning_rate: [" + ", ".join(["1.0e-4"] * 200) + "]}"],
+            "cpus_per_run": ["1", "0", "-1", "nan"], "address": ["127.0.0.1:1", "x", "auto"]}
+    chosen = draw(st.lists(st.sampled_from(sorted(keys)), min_size=1, max_size=6, unique=True))
+    return "".join(f"{k}: {draw(st.sampled_from(keys[k]))}\n" for k in chosen)
+
+
+@FUZZ
+@given(st.data())
+def test_fuzz_sweep_files(data, monkeypatch_module):
+    path = data.draw(st.one_of(input_file(".yaml", sweep_text()), input_file(".yaml", sweep_text()),
+                               special_path()))
+    bounded_check(["sweep", path, "--out", str(SCRATCH / "sw")])
+
+
+@pytest.fixture(scope="module")
+def monkeypatch_module():
+    """The sweep stops where it would start Ray: everything before (the file, the grid, the
+    planning, the address, the folders) runs for real."""
+    from pmfsm.sweep import driver
+
+    mp = pytest.MonkeyPatch()
+
+    def reached(*args, **kwargs):
+        raise _Reached
+
+    mp.setattr(driver, "ray_init", reached)
+    yield mp
+    mp.undo()
+
+
+@FUZZ
+@given(st.data())
+def test_fuzz_checkpoints_on_resume(data):
+    import shutil
+
+    out = SCRATCH / "resume"
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir()
+    (out / "latest.pt").write_bytes(data.draw(checkpoint_bytes()))
+    bounded_check(["train", "--agent", "pmfsm", "--task", "train-flat", "--out", str(out),
+                   "--resume", "--no-progress", *flags(data.draw, {
+                       "--frames": INT, "--config": CONFIG, "--seed": INT})])

@@ -27,7 +27,10 @@ WORDS = ["gait", "reflex", "legs", "matrix", "modulation", "durations", "pose", 
          "knee", "f", "A", "h", "FL", "FR", "RL", "RR", "S", "T", "{", "}", "[", "]", "(", ")",
          "=", ",", ":", "+", "-", "*", "/", "^", "**", "1e309", "1e-320", "-0", ".nan",
          ".inf", "0", "1", "0.5", "10^10^10", "&a", "*a", "- ", "\n", "\n    ", "#", '"',
-         "'", "sqrt", "min(", "\t", "\r\n", "é", "\x00", "\ufeff", "---", "? ", "!!python"]
+         "'", "sqrt", "min(", "\t", "\r\n", "é", "\x00", "\ufeff", "---", "? ", "!!python",
+         # YAML 1.1's surprises and numbers past Python's 4300-digit int() limit (issue 22)
+         "1:30", "8:32.5", "010", "0x1F", "0b101", "1_000", "9" * 4400, "-" + "9" * 5000,
+         "0." + "9" * 5000, "yes", "off", "~", "2024-01-01"]
 texts = st.one_of(
     st.text(max_size=300),
     st.lists(st.sampled_from(WORDS), max_size=80).map(" ".join),
