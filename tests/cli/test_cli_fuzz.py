@@ -321,7 +321,7 @@ def sweep_text(draw) -> str:
 
 @FUZZ
 @given(st.data())
-def test_fuzz_sweep_files(data, monkeypatch_module):
+def test_fuzz_sweep_files(monkeypatch_module, data):
     path = data.draw(st.one_of(input_file(".yaml", sweep_text()), input_file(".yaml", sweep_text()),
                                special_path()))
     bounded_check(["sweep", path, "--out", str(SCRATCH / "sw")])
