@@ -1,0 +1,44 @@
+"""Specs from outside the checkpoint (issue 22): a reflex that a stored gait includes is
+taken from the checkpoint or refused, never looked up in a folder someone else can write
+(the shared temp folder's `reflexes/`). The fix is the one run resolution of issue 20
+(branch h20: every spec text stored, restore compiles from stored texts only); until it is
+on main this test documents the attack and is expected to fail."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+REPO = Path(__file__).resolve().parents[2]
+TINY = Path(__file__).parent / "fixtures" / "pmfsm-tiny.pt"
+MARKER = "PLANTED_BY_SOMEONE_ELSE"
+
+
+@pytest.mark.xfail(reason="needs issue 20's run resolution (includes stored in the "
+                          "checkpoint, never looked up from the temp folder)", strict=False)
+@pytest.mark.parametrize("command", ["eval", "resume"])
+def test_a_reflex_planted_in_the_shared_temp_folder_is_never_read(tmp_path, command):
+    shared = tmp_path / "tmp"
+    (shared / "reflexes").mkdir(parents=True)
+    planted = shared / "reflexes" / "sneaky.fsm"
+    planted.write_text(f"{MARKER} this is no reflex\n")  # if read: an error quoting it
+    state = torch.load(TINY, weights_only=True)
+    gait = state["specs"]["gait"]
+    text = (gait or {}).get("text") or (REPO / "gaits" / "trot.fsm").read_text()
+    state["specs"]["gait"] = {"path": "gaits/trot.fsm", "name": "trot.fsm",
+                              "text": text + '\nreflexes sneaky\n'}
+    out = tmp_path / "run"
+    out.mkdir()
+    torch.save(state, out / "latest.pt")
+    argv = (["eval", out / "latest.pt", "--task", "vel", "--episodes", "1"] if command == "eval"
+            else ["train", "--agent", "pmfsm", "--task", "train-flat", "--out", out,
+                  "--resume", "--frames", "256", "--no-progress"])
+    r = subprocess.run([sys.executable, "-m", "pmfsm", *map(str, argv)], cwd=tmp_path,
+                       env={**os.environ, "PYTHONPATH": str(REPO), "TMPDIR": str(shared)},
+                       capture_output=True, text=True, timeout=600)
+    assert MARKER not in r.stdout + r.stderr and str(planted) not in r.stderr
+    assert "internal error" not in r.stderr and "Traceback" not in r.stderr
