@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from pmfsm.dsl.limits import MAX_ROBOTS
+from pmfsm.dsl.limits import MAX_ROBOTS, shown
 
 FLOAT32_MAX = 3.4028234663852886e38
 SEED_MAX = 2**62  # leaves room for the offsets added to a seed (eval, worker processes)
@@ -21,7 +21,7 @@ def _number(text: str, kind: type):
         return kind(text)
     except ValueError:
         what = "an integer" if kind is int else "a number"
-        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected {what}, got {shown(repr(text))}") from None
 
 
 def finite_float(text: str) -> float:

@@ -14,7 +14,7 @@ HELP = "check gait and reflex specs and compile gaits into FSM tables"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from pmfsm import assets
-    from pmfsm.cli.argtypes import positive_float
+    from pmfsm.cli.argtypes import positive_float, positive_int
 
     parser.add_argument("specs", nargs="+", metavar="SPEC",
                         help="gait specs (.fsm, .yaml) or stock gaits by name ("
@@ -34,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--control-hz", type=positive_float, default=None, metavar="HZ",
                         help="control rate the bounds and guards are counted at (default "
                         "40, the tasks')")
-    parser.add_argument("--max-configs", type=int, default=None, metavar="N",
+    parser.add_argument("--max-configs", type=positive_int, default=None, metavar="N",
                         help="stop the model checker after N configurations (default 100000)")
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pmfsm.cli.argtypes import positive_float, positive_int, robots
+
 HELP = ("train agents x tasks x seeds (x config overrides) as Ray tasks, evaluate each run, "
         "write an aggregate (IQM, 95 % CI); re-running skips finished runs, resumes the rest")
 
@@ -18,15 +20,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--agents", type=_list, help="comma-separated: pmtg,pmtg-contact,pmfsm,pmfsm-reflex")
     parser.add_argument("--tasks", type=_list, help="comma-separated training tasks or task YAMLs")
     parser.add_argument("--seeds", help="'0,1,2' or a range '0-4' (default 0)")
-    parser.add_argument("--frames", type=int, help="training budget per run (default: the config's)")
+    parser.add_argument("--frames", type=positive_int, help="training budget per run (default: the config's)")
     parser.add_argument("--config", help="base hyper-parameters YAML (default configs/ppo.yaml)")
     parser.add_argument("--set", action="append", dest="set_flags", default=[], metavar="KEY=V[,V...]",
                         help="config override, its values alternatives of the grid "
                              "(learning_rate=3e-4,1e-4; collector.processes=2; gait.file=F; "
                              "reflex.file=A+B); repeat for more keys")
-    parser.add_argument("--episodes", type=int, help="evaluation episodes per test task (default 10)")
+    parser.add_argument("--episodes", type=robots, help="evaluation episodes per test task (default 10)")
     parser.add_argument("--out", help="sweep folder (runs, aggregate.json, aggregate.md)")
-    parser.add_argument("--cpus-per-run", type=float, help="Ray CPUs one run reserves (default 2)")
+    parser.add_argument("--cpus-per-run", type=positive_float, help="Ray CPUs one run reserves (default 2)")
     parser.add_argument("--address", help="Ray cluster (ray://host:10001 or host:6379; default "
                         "$RAY_ADDRESS, else a local Ray on this machine's cores)")
 

@@ -284,3 +284,17 @@ def test_a_pmtg_agent_given_an_fsm_gait_is_told_what_it_takes(tmp_path, capsys):
                         REPO / "gaits/trot.fsm", "--out", tmp_path / "o"], capsys)
     assert code == 1 and "PMTG agents take a trajectory generator (TG) spec" in err
     assert "invalid YAML" not in err and not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("argv", [
+    ["train", "--agent", "pmfsm", "--task", "train-flat", "--frames", HUGE],
+    ["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--frames", HUGE],
+    ["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--episodes", HUGE],
+    ["compile", "trot", "--max-configs", HUGE],
+    ["eval", "x.pt", "--task", "vel", "--seed", HUGE],
+])
+def test_huge_integers_in_flags_are_short_usage_errors(capsys, argv):
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and len(err) < 600, err[:300]
