@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Open-loop FSM prior variants on STR (20 episodes, scenario seed 10000): each gait variant
+# with no reflex (pmfsm), the stock reflexes and the late-contact DR, at the nominal rho and
+# at the stock FSM's best grid point (f at the top of its range).
+# Writes results/priors/variants/<gait>-<reflexes>-<rho>.json.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+V=results/priors/variants
+for gait in gaits/trot.fsm $V/trot-t1.fsm $V/trot-tol015.fsm $V/trot-t1-tol015.fsm $V/trot-t15-tol015.fsm; do
+  g=$(basename "$gait" .fsm)
+  for rho in 0,0,0 1,0,0; do
+    for arm in none stock late; do
+      out=$V/$g-$arm-${rho//,/_}.json
+      [ -f "$out" ] && continue
+      case $arm in
+        none) args=(--agent pmfsm) ;;
+        stock) args=(--agent pmfsm-reflex) ;;
+        late) args=(--agent pmfsm-reflex --reflex reflexes/upstairs.fsm --reflex $V/dr-late.fsm) ;;
+      esac
+      echo "$g $arm rho $rho: $(pmfsm prior "${args[@]}" --gait "$gait" --task str --rho "$rho" --episodes 20 --json "$out")"
+    done
+  done
+done
