@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # Open-loop FSM prior variants on STR (20 episodes, scenario seed 10000): each gait variant
-# with no reflex (pmfsm), the stock reflexes and the late-contact DR, at the nominal rho and
-# at the stock FSM's best grid point (f at the top of its range).
+# with no reflex (pmfsm) and the stock reflexes (the late-contact DR only with the stock
+# trot: it did worse), at the nominal rho and
+# at the stock FSM's best grid point (f at the top of its range). tolerance 0.15 alone did
+# worse than the stock gait, so its combinations with a shorter timeout were not run.
 # Writes results/priors/variants/<gait>-<reflexes>-<rho>.json.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 V=results/priors/variants
-for gait in gaits/trot.fsm $V/trot-t1.fsm $V/trot-tol015.fsm $V/trot-t1-tol015.fsm $V/trot-t15-tol015.fsm; do
+for gait in gaits/trot.fsm $V/trot-t1.fsm $V/trot-tol015.fsm $V/trot-f35.fsm $V/trot-f35-t1.fsm; do
   g=$(basename "$gait" .fsm)
   for rho in 0,0,0 1,0,0; do
-    for arm in none stock late; do
+    for arm in none stock; do
       out=$V/$g-$arm-${rho//,/_}.json
       [ -f "$out" ] && continue
       case $arm in
