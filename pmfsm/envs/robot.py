@@ -134,11 +134,13 @@ def _model_error(robot: RobotSpec, why: str):
 
 
 def _read_model(robot: RobotSpec, xml_path: Path) -> mujoco.MjSpec:
-    """The model's MjSpec, with a located error when it is not a MuJoCo model."""
-    if not xml_path.is_file():
+    """The model's MjSpec (from the robot's stored MJCF text if it has one, else the
+    file), with a located error when it is not a MuJoCo model."""
+    if not robot.mjcf_text and not xml_path.is_file():
         raise _model_error(robot, "a folder, not a file" if xml_path.is_dir() else "no such file")
     try:
-        spec = mujoco.MjSpec.from_file(str(xml_path))
+        spec = (mujoco.MjSpec.from_string(robot.mjcf_text) if robot.mjcf_text
+                else mujoco.MjSpec.from_file(str(xml_path)))
     except ValueError as exc:  # XML syntax, unknown elements, missing meshes
         raise _model_error(robot, f"not a valid MuJoCo XML model ({_first_line(exc)})") from None
     if spec.geom("floor") is None:

@@ -80,6 +80,9 @@ class RobotSpec(Strict):
     fall: FallSpec
     source: str = Field("", exclude=True)  # the file it came from (filled by the loader)
     text: str = Field("", exclude=True, repr=False)  # its text (checkpoints store it)
+    # the MJCF's text when the robot comes from stored texts (a checkpoint): compiled from
+    # it, no file opened; "" = read the file at mjcf_path()
+    mjcf_text: str = Field("", exclude=True, repr=False)
 
     @field_validator("legs")
     @classmethod
@@ -127,12 +130,14 @@ class RobotError(TypedYAMLError):
     """A bad robot file: every problem as a located diagnostic."""
 
 
-def parse_robot(text: str, path: str = "<robot>") -> RobotSpec:
-    """Parse and validate a robot file from YAML text; RobotError with positions."""
+def parse_robot(text: str, path: str = "<robot>", mjcf_text: str = "") -> RobotSpec:
+    """Parse and validate a robot file from YAML text; RobotError with positions.
+    mjcf_text: its model's text (stored texts: the model is compiled from it)."""
     from pmfsm.typed_yaml import parse_model
 
     return parse_model(RobotSpec, text, path, "robot", ROBOT_HINT,
-                       set_fields={"source": path, "text": text}, error=RobotError)
+                       set_fields={"source": path, "text": text, "mjcf_text": mjcf_text},
+                       error=RobotError)
 
 
 def robot_file(arg: str | Path) -> Path:

@@ -22,7 +22,6 @@ overflow of the contact/constraint buffers (`d.overflow`) counts as unstable ins
 from __future__ import annotations
 
 import contextlib
-from pathlib import Path
 
 import numpy as np
 import torch
