@@ -26,9 +26,9 @@ import contextlib
 import numpy as np
 import torch
 
+from pmfsm import assets
 from pmfsm.envs.backends.course_tensors import CourseTensors
 from pmfsm.envs.backends.readout import TorchReadout
-from pmfsm import assets
 from pmfsm.envs.robot import RobotIndex, as_robot, leg_kinematics, load_model, stairs_width
 from pmfsm.envs.sim import MAX_QVEL, num_terrain_boxes
 from pmfsm.envs.task import StairsSpec
