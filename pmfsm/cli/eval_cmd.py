@@ -30,7 +30,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--video", type=Path, metavar="FILE.mp4",
                         help="render episode 0 offscreen (MUJOCO_GL=egl unless set)")
     parser.add_argument("--plot-feet", type=Path, metavar="FILE.png",
-                        help="plot the FR foot trajectory of episode 0 in the hip frame")
+                        help="plot the robot's second leg's foot trajectory (the "
+                             "quadrupeds' FR) of episode 0 in the hip frame")
+    parser.add_argument("--robot", metavar="NAME|PATH",
+                        help="a robot file in place of the checkpoint's (same leg count)")
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
 
 
@@ -103,11 +106,13 @@ def run(args: argparse.Namespace) -> int:
         from pmfsm.train.evaluate import evaluate
 
         r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,
-                     video=args.video, plot_feet=args.plot_feet, json_path=args.json)
+                     video=args.video, plot_feet=args.plot_feet, json_path=args.json,
+                     robot=args.robot)
     s, n = r["summary"], r["num_episodes"]
     what = f"bundle {r['bundle']} at {r['control_hz']} Hz" if "bundle" in r else \
         f"{r['trained_frames']} frames"
     print(f"{r['agent']} ({r['train_task']}, {what}) on {r['task']}, "
+          f"robot {r.get('robot', 'a1')}, "
           f"{n} episode{'s' if n != 1 else ''}, scenario seed {r['scenario_seed']}:")
     print(f"  {s['metric']} = {s['value']:.3f} {s['unit']}   falls {s['falls']}/{n}   "
           f"success {s['success_rate']:.0%}")

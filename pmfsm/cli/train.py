@@ -27,6 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gait", help="gait spec file (default: the env's, gaits/trot.fsm)")
     parser.add_argument("--reflex", action="append", dest="reflexes", metavar="FILE",
                         help="reflex spec file (repeat; default for pmfsm-reflex: upstairs + downstairs)")
+    parser.add_argument("--robot", metavar="NAME|PATH",
+                        help="robot file in place of the task's (stock: a1, go1, hexapod; "
+                        "docs/robots.md)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--backend", choices=BACKENDS, default="mujoco",
                         help="physics: mujoco (CPU MuJoCo, the default) or warp (MuJoCo Warp "
@@ -75,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
     summary = train(args.agent, args.task, cfg, out, seed=args.seed, resume=args.resume,
                     gait=args.gait, reflexes=args.reflexes, progress=not args.no_progress,
                     make_env=make_env, resume_frames=args.frames, resume_envs=args.envs,
-                    resume_config=cfg if args.config is not None else None)
+                    resume_config=cfg if args.config is not None else None,
+                    robot=args.robot)
     split = summary["time_split_pct"]
     fps = summary["fps_this_session"]
     print(f"{args.agent} on {args.task}: {summary['frames']} frames"

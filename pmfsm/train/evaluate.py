@@ -1,4 +1,4 @@
-"""Evaluate a checkpoint on a test task, a video, the FR foot plot.
+"""Evaluate a checkpoint on a test task, a video, a foot plot (the quadrupeds' FR).
 
 Episodes run side by side (one robot per episode in one batched env) with the policy's
 deterministic action (tanh of the Gaussian mean). Scenarios come from the env seeded with
@@ -21,11 +21,11 @@ from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
 from pmfsm.train.metrics import HEADLINE, ActionUsage, EpisodeScore, summarize, target_distances
 from pmfsm.train.networks import ModelBundle, build_modules
-from pmfsm.train.specs import materialize, warn_if_task_changed
+from pmfsm.train.specs import materialize, restore_robot, warn_if_task_changed
 
 SCENARIO_SEED_BASE = 10_000
 VIDEO_EVERY = 2  # render every 2nd control step: 20 fps at 40 Hz (software GL is slow)
-FR = 1  # leg index of the front-right leg in FL, FR, RL, RR
+PLOT_LEG = 1  # the robot file's second leg (the quadrupeds' FR) for --plot-feet
 
 
 def load_policy(ckpt: dict):
@@ -96,7 +96,8 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeSco
 
 
 def _recorders(env, video, plot_feet):
-    """(frames, feet, on_step): collect episode 0's video frames and FR hip/knee angles."""
+    """(frames, feet, on_step): collect episode 0's video frames and PLOT_LEG's hip/knee
+    angles."""
     frames, feet = [], []
     frame = _renderer(env) if video else None
 
@@ -107,15 +108,16 @@ def _recorders(env, video, plot_feet):
             frames.append(frame(0))
         if plot_feet:
             q = env.sim.joint_pos[0]
-            feet.append((float(q[3 * FR + 1]), float(q[3 * FR + 2])))
+            feet.append((float(q[3 * PLOT_LEG + 1]), float(q[3 * PLOT_LEG + 2])))
 
     return frames, feet, on_step
 
 
 def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed: int = 0,
              video: str | Path | None = None, plot_feet: str | Path | None = None,
-             json_path: str | Path | None = None) -> dict:
-    """Score a checkpoint on a task (a stock name or a task YAML); see the module doc."""
+             json_path: str | Path | None = None, robot: str | Path | None = None) -> dict:
+    """Score a checkpoint on a task (a stock name or a task YAML); see the module doc.
+    The robot is the checkpoint's (its stored texts), or `robot` (--robot) in its place."""
     from tensordict.nn import InteractionType, set_interaction_type
 
     from pmfsm.envs import make_env
@@ -128,7 +130,8 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         gait, reflexes = materialize(ckpt["specs"], Path(tmp))
         warn_if_task_changed(ckpt["specs"])
         env = make_env(task, ckpt["agent"], num_envs=episodes, seed=scenario_seed,
-                       gait=gait, reflexes=reflexes)
+                       gait=gait, reflexes=reflexes,
+                       robot=restore_robot(ckpt["specs"]) if robot is None else robot)
     obs_dim = env.observation_spec["observation"].shape[-1]
     if obs_dim != ckpt["obs_dim"]:
         raise UserError(f"checkpoint expects {ckpt['obs_dim']} observations, the "
@@ -143,6 +146,7 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         "checkpoint": str(checkpoint), "agent": ckpt["agent"], "train_task": ckpt["task"],
         "trained_frames": ckpt["frames"], "budget_frames": ckpt["config"].get("frames"),
         "train_seed": ckpt["seed"], "task": env.task.name, "task_file": env.task.source,
+        "robot": env.robot.name,
         "num_episodes": episodes, "seed": seed, "scenario_seed": scenario_seed,
         "episodes": per_episode, "summary": summary,
         "action_usage": score.action_usage.summary(), "provenance": provenance(),
@@ -157,7 +161,8 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         _write_video(Path(video), frames, fps=max(1, round(1 / (env.task.control_dt * VIDEO_EVERY))))
         result["video"] = str(video)
     if plot_feet:
-        _plot_feet(Path(plot_feet), feet, env.kinematics, ckpt, env.task)
+        _plot_feet(Path(plot_feet), feet, env.kinematics, ckpt, env.task,
+                   env.robot.leg_names[PLOT_LEG])
         result["plot_feet"] = str(plot_feet)
     if json_path:
         _atomic_write(Path(json_path), json.dumps(result, indent=2))
@@ -182,8 +187,9 @@ def _write_video(path: Path, frames: list, fps: int) -> None:
                 w.append_data(f)
 
 
-def _plot_feet(path: Path, angles, kinematics, ckpt, task, start_s=5.0, seconds=2.0):
-    """FR foot x-z in the hip frame (the env's leg kinematics): a point per control step."""
+def _plot_feet(path: Path, angles, kinematics, ckpt, task, leg="FR", start_s=5.0, seconds=2.0):
+    """PLOT_LEG's foot x-z in the hip frame (the env's leg kinematics): a point per
+    control step."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -202,7 +208,7 @@ def _plot_feet(path: Path, angles, kinematics, ckpt, task, start_s=5.0, seconds=
     ax.set_xlabel("x (m, forward)")
     ax.set_ylabel("z (m, up)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(f"FR foot, {ckpt['agent']} on {task.name}, {len(xz)} steps", fontsize=9)
+    ax.set_title(f"{leg} foot, {ckpt['agent']} on {task.name}, {len(xz)} steps", fontsize=9)
     fig.tight_layout()
     from pmfsm import atomic
 

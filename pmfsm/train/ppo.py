@@ -64,21 +64,24 @@ def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int | None = N
           resume: bool = False,
           gait: str | None = None, reflexes: list[str] | None = None, progress: bool = True,
           make_env=None, resume_frames: int | None = None,
-          resume_envs: int | None = None, resume_config: PPOConfig | None = None) -> dict:
+          resume_envs: int | None = None, resume_config: PPOConfig | None = None,
+          robot: str | None = None) -> dict:
     """Train one agent; returns the run summary (also written to out/summary.json).
 
     seed None: 0 for a new run. On --resume the stored config, seed and specs are used; a
     `seed`, `gait` or `reflexes` that differ from the stored ones are refused,
     `resume_frames` (--frames) may raise the budget, `resume_envs` (--envs) must equal the
     stored number of envs, `resume_config` (--config) must hold the stored
-    hyper-parameters. SIGINT/SIGTERM: during set-up the process stops at once, nothing
+    hyper-parameters. `robot` (--robot): a robot file in place of the task's (stored
+    in the checkpoint; a resumed run keeps its own). SIGINT/SIGTERM: during set-up the process stops at once, nothing
     written (`Interrupted`); once the run folder is written, a checkpoint after the batch.
     """
     stop = StopFlag()
     with stop.installed():
         run = open_run(agent, task, cfg, out, seed=seed, resume=resume, gait=gait,
                        reflexes=reflexes, make_env=make_env, resume_frames=resume_frames,
-                       resume_envs=resume_envs, resume_config=resume_config)
+                       resume_envs=resume_envs, resume_config=resume_config,
+                       robot=robot)
         return _train(run, progress, stop)
 
 

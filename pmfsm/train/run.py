@@ -23,7 +23,7 @@ from pmfsm.train.checkpoint import (LATEST, check_resume_conflicts, latest_check
                                     load_checkpoint)
 from pmfsm.train.config import PPOConfig
 from pmfsm.train.progress import REWARD_TERMS_KEY, episode_transforms
-from pmfsm.train.specs import collect_specs, materialize, warn_if_task_changed
+from pmfsm.train.specs import collect_specs, materialize, restore_robot, warn_if_task_changed
 
 RUN_FILE = "run.json"
 
@@ -38,10 +38,12 @@ class EnvFactory:
     agent: str
     gait: str | None
     reflexes: list[str] | None
+    robot: object = None  # a RobotSpec or a robot file's name/path; None: the task's
 
     def bare(self, num_envs: int, seed: int):
+        extra = {} if self.robot is None else {"robot": self.robot}
         return self.make_env(self.task, self.agent, num_envs=num_envs, seed=seed,
-                             gait=self.gait, reflexes=self.reflexes)
+                             gait=self.gait, reflexes=self.reflexes, **extra)
 
     def __call__(self, num_envs: int, seed: int):
         from torchrl.envs import TransformedEnv
@@ -98,7 +100,7 @@ def _read_run_file(path: Path) -> dict:
 
 def open_run(agent: str, task: str, cfg: PPOConfig, out, *, seed=None, resume=False,
              gait=None, reflexes=None, make_env=None, resume_frames=None,
-             resume_envs=None, resume_config=None) -> Run:
+             resume_envs=None, resume_config=None, robot=None) -> Run:
     """A new run, or the stored one to resume (its config, seed and spec texts; flags that
     ask for a different run are refused, see `train`)."""
     if make_env is None:
@@ -107,15 +109,21 @@ def open_run(agent: str, task: str, cfg: PPOConfig, out, *, seed=None, resume=Fa
     ckpt_path = prepare_out(out, resume)
     if ckpt_path is None:
         seed = 0 if seed is None else seed
-        specs = collect_specs(task, agent, gait, reflexes)
+        specs = collect_specs(task, agent, gait, reflexes, robot)
         return Run(agent, task, cfg, out, seed, specs,
-                   EnvFactory(make_env, task, agent, gait, reflexes))
+                   EnvFactory(make_env, task, agent, gait, reflexes, robot))
     state = load_checkpoint(ckpt_path, agent=agent, task=task)
     stored = no_stored_address(PPOConfig.model_validate(state["config"]), ckpt_path)
     if resume_envs is not None and resume_envs != stored.num_envs:
         raise UserError(f"--resume: the run in {out} uses {stored.num_envs} envs, not "
                         f"{resume_envs}", hint="drop --envs when resuming")
     check_resume_conflicts(state, out, seed, gait, reflexes, resume_frames, resume_config)
+    stored_robot = restore_robot(state["specs"])  # the robot the run started on
+    if robot is not None and (stored_robot is None or robot not in (
+            stored_robot.name, state["specs"].get("robot_arg"))):
+        raise UserError(f"--resume: the run in {out} trains robot "
+                        f"{getattr(stored_robot, 'name', 'a1')!r}, not {robot!r}",
+                        hint="drop --robot when resuming")
     cfg = stored.model_copy(update={"frames": resume_frames or stored.frames})
     # the gait/reflex texts the run started with, even if the files changed since; in a
     # private folder (a checkpoint is untrusted input: nothing of it becomes a path)
@@ -124,7 +132,7 @@ def open_run(agent: str, task: str, cfg: PPOConfig, out, *, seed=None, resume=Fa
     gait, reflexes = materialize(state["specs"], Path(spec_dir))
     warn_if_task_changed(state["specs"], task)
     return Run(agent, task, cfg, out, state["seed"], state["specs"],
-               EnvFactory(make_env, task, agent, gait, reflexes), resume_from=state)
+               EnvFactory(make_env, task, agent, gait, reflexes, stored_robot), resume_from=state)
 
 
 def no_stored_address(cfg: PPOConfig, path: Path) -> PPOConfig:

@@ -1,4 +1,5 @@
-"""Which spec files a run uses (task, gait, reflexes), and their text for the checkpoint.
+"""Which spec files a run uses (task, gait, reflexes, robot), and their text for the
+checkpoint.
 
 A checkpoint stores the TEXT of these files, so a run can be re-evaluated or resumed with
 exactly the specs it was trained with even after the files on disk change: `materialize`
@@ -12,6 +13,7 @@ from pathlib import Path
 
 from pmfsm import assets
 from pmfsm.assets import STOCK_TASKS
+from pmfsm.envs.robot_spec import load_robot
 from pmfsm.errors import UserError
 
 
@@ -33,8 +35,10 @@ def _entry(path: Path | None) -> dict | None:
     return {"path": str(path), "name": path.name, "text": text}
 
 
-def collect_specs(task: str, agent: str, gait: str | None, reflexes: list[str] | None) -> dict:
-    """The spec files this run reads, with their text, plus the arguments as given."""
+def collect_specs(task: str, agent: str, gait: str | None, reflexes: list[str] | None,
+                  robot: str | None = None) -> dict:
+    """The spec files this run reads, with their text, plus the arguments as given. The
+    robot: `robot` (--robot) or the task's, its robot file and its MJCF."""
     if reflexes and agent != "pmfsm-reflex":  # it would record reflexes it never runs
         raise UserError(f"reflexes need the agent pmfsm-reflex; agent {agent} runs none and "
                         "does not observe a reflex state")
@@ -44,13 +48,42 @@ def collect_specs(task: str, agent: str, gait: str | None, reflexes: list[str] |
                                "gait" if fsm else "tg")
     names = reflexes or (assets.DEFAULT_REFLEXES if agent == "pmfsm-reflex" else ())
     reflex_paths = [assets.resolve(name, "reflex") for name in names]
+    robot_path = _robot_path(task, robot)
     return {
         "task": _entry(task_path(task)),
         "gait": _entry(gait_path),
         "reflexes": [_entry(p) for p in reflex_paths],
         "gait_arg": gait,
         "reflexes_arg": list(reflexes) if reflexes else None,
+        "robot": _entry(robot_path),
+        "robot_mjcf": _entry(load_robot(robot_path).mjcf_path()),
+        "robot_arg": robot,
     }
+
+
+def _robot_path(task: str, robot: str | None) -> Path:
+    """The robot file of a run: `robot` (a stock name or path), else the task's."""
+    if robot is not None:
+        return Path(load_robot(robot).source)  # validated: a bad robot file fails here
+    from pmfsm.envs.task import load_task
+
+    return load_task(task).robot_path()
+
+
+def restore_robot(specs: dict):
+    """The robot a checkpoint was trained on (a RobotSpec compiled from its stored robot
+    file and MJCF texts: no file opened), or None for a checkpoint older than robot files
+    (its task's robot, the A1)."""
+    entry, mjcf = (specs.get("robot"), specs.get("robot_mjcf")) if isinstance(specs, dict) \
+        else (None, None)
+    if entry is None:
+        return None
+    if not all(isinstance(e, dict) and isinstance(e.get("text"), str) for e in (entry, mjcf)):
+        raise UserError("the checkpoint's robot texts are damaged")
+    from pmfsm.envs.robot_spec import parse_robot
+
+    where = entry.get("path") if isinstance(entry.get("path"), str) else "<robot>"
+    return parse_robot(entry["text"], f"{where} (stored in the checkpoint)", mjcf["text"])
 
 
 SPEC_SUFFIXES = (".fsm", ".yaml", ".yml")

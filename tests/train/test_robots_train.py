@@ -30,8 +30,11 @@ def test_train_and_eval_on_another_robot(tmp_path, robot, gait, act):
     assert ckpt["frames"] == 512 and ckpt["action_dim"] == act
     stored = ckpt["specs"]["robot"]
     assert stored["text"] == (REPO / "envs" / "robots" / f"{robot}.yaml").read_text()
-    # eval rebuilds the env on the checkpoint's robot (no --robot needed)
-    r = pmfsm("eval", out / "latest.pt", "--task", "vel", "--episodes", "1",
+    # eval rebuilds the env on the checkpoint's robot (no --robot needed); a 2 s episode
+    short = tmp_path / "short.yaml"
+    short.write_text((REPO / "envs" / "vel.yaml").read_text().replace(
+        "episode_seconds: 25", "episode_seconds: 2"))
+    r = pmfsm("eval", out / "latest.pt", "--task", short, "--episodes", "1",
               "--json", tmp_path / "e.json")
     assert r.returncode == 0, r.stderr
     assert json.loads((tmp_path / "e.json").read_text())["robot"] == robot
