@@ -65,12 +65,13 @@ class BundleDriver:
 def build_env(manifest: dict, task, episodes: int, seed: int):
     """The env of the bundle's agent on `task`, with the spec texts the bundle carries."""
     from pmfsm.envs import make_env
-    from pmfsm.train.specs import materialize
+    from pmfsm.train.specs import materialize, restore_robot
 
     with tempfile.TemporaryDirectory(prefix="pmfsm-specs-") as tmp:
-        gait, reflexes = materialize(manifest.get("specs") or {}, Path(tmp))
+        specs = manifest.get("specs") or {}
+        gait, reflexes = materialize(specs, Path(tmp))
         env = make_env(task, manifest["agent"], num_envs=episodes, seed=seed, gait=gait,
-                       reflexes=reflexes)
+                       reflexes=reflexes, robot=restore_robot(specs))  # the bundle's robot
     if env.task.randomization.drop_probability > 0:
         raise UserError(f"task '{env.task.name}' drops control steps (randomization."
                         "drop_probability); a bundle's controller assumes each command it "

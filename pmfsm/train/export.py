@@ -156,12 +156,12 @@ def _write_torchscript(policy: PolicyMean, obs: torch.Tensor, dest: Path) -> Non
 def _build_env(ckpt: dict, tmp: Path):
     """A one-robot env of the run's task with the stored specs (as `pmfsm eval` builds it)."""
     from pmfsm.envs import make_env
-    from pmfsm.train.specs import materialize, warn_if_task_changed
+    from pmfsm.train.specs import materialize, restore_robot, warn_if_task_changed
 
     gait, reflexes = materialize(ckpt["specs"], tmp)
     warn_if_task_changed(ckpt["specs"])
     return make_env(ckpt["task"], ckpt["agent"], num_envs=1, seed=0, gait=gait,
-                    reflexes=reflexes)
+                    reflexes=reflexes, robot=restore_robot(ckpt["specs"]))  # the run's robot
 
 
 def export(checkpoint: str | Path, out: str | Path) -> dict:

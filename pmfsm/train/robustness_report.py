@@ -14,14 +14,15 @@ def _checkpoint_run(path: Path, reps: int, seed: int):
 
     from pmfsm.train.checkpoint import load_checkpoint
     from pmfsm.train.evaluate import load_policy
-    from pmfsm.train.specs import materialize
+    from pmfsm.train.specs import materialize, restore_robot
 
     ckpt = load_checkpoint(path)
     actor = load_policy(ckpt)
     with tempfile.TemporaryDirectory(prefix="pmfsm-specs-") as tmp:
         gait, reflexes = materialize(ckpt["specs"], Path(tmp))
         with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
-            rungs, before, after = run_ladder(actor, ckpt["agent"], reps, seed, gait, reflexes)
+            rungs, before, after = run_ladder(actor, ckpt["agent"], reps, seed, gait, reflexes,
+                                              restore_robot(ckpt["specs"]))
     return ckpt["agent"], rungs, before, after
 
 
