@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Short PPO runs on the robots added by robot files (docs/robots.md): the Go1 with the stock
-# trot, the hexapod with gaits/hexapod_tripod.fsm; flat training task, 400 k frames each,
+# trot, the hexapod with gaits/hexapod_tripod.fsm; flat training task, 200 k frames each,
 # one physics thread, one after the other. Then the curves: python results/robots/plot.py
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 export PMFSM_SIM_THREADS=1
 mkdir -p results/robots/logs
-nice -n 10 pmfsm train --agent pmfsm --task train-flat --robot go1 --frames 400000 \
+nice -n 10 pmfsm train --agent pmfsm --task train-flat --robot go1 --frames 200000 \
     --out results/robots/go1-pmfsm --no-progress 2>&1 | tee results/robots/logs/go1-pmfsm.log
 nice -n 10 pmfsm train --agent pmfsm --task train-flat --robot hexapod --gait hexapod_tripod \
-    --frames 400000 --out results/robots/hexapod-pmfsm --no-progress \
+    --frames 200000 --out results/robots/hexapod-pmfsm --no-progress \
     2>&1 | tee results/robots/logs/hexapod-pmfsm.log
 python results/robots/plot.py
