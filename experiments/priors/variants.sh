@@ -23,3 +23,12 @@ for gait in gaits/trot.fsm $V/trot-t1.fsm $V/trot-tol015.fsm $V/trot-f35.fsm $V/
     done
   done
 done
+# The quick trot (gaits/trot_quick.fsm, = trot-f35-t1) at its nominal rho with UR alone and
+# with a DR whose dwell fits its 2-step retraction (the stock DR never fires there:
+# `pmfsm compile gaits/trot_quick.fsm --check --reflex downstairs` says W401).
+for arm in ur ur-dr1; do
+  out=$V/trot_quick-$arm-0_0_0.json
+  [ -f "$out" ] && continue
+  dr=(); [ $arm = ur-dr1 ] && dr=(--reflex $V/dr-dwell1.fsm)
+  echo "trot_quick $arm rho 0,0,0: $(pmfsm prior --agent pmfsm-reflex --gait gaits/trot_quick.fsm --reflex reflexes/upstairs.fsm "${dr[@]}" --task str --rho 0,0,0 --episodes 20 --json "$out")"
+done
