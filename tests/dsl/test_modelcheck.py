@@ -49,10 +49,20 @@ def block(err: str, code: str) -> str:
     return "\n".join(out)
 
 
+# gaits whose timeouts leave the stock DR no time to fire (a real mismatch the checker
+# finds: a 2-step retraction at f >= 3 Hz with timeout 1.0, DR's dwell is 3 steps)
+DR_NEVER_FIRES = {"gaits/trot_quick.fsm"}
+
+
 @pytest.mark.parametrize("gait", STOCK_GAITS)
 def test_every_stock_gait_passes_with_the_stock_reflexes(capsys, gait):
     code, out, err = run(capsys, gait, *REFLEXES, "--strict")
-    assert code == 0 and err == ""
+    if gait in DR_NEVER_FIRES:
+        assert code == 1 and "warning[W401 reflex-never-fires]: reflex DR never fires" in err
+        assert err.count("warning[") == 1 and "error[" not in err
+        assert run(capsys, gait, "--reflex", "upstairs", "--strict")[0] == 0
+    else:
+        assert code == 0 and err == ""
 
 
 def test_stock_reflexes_alone_pass(capsys):
