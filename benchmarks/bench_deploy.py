@@ -8,7 +8,9 @@ and ONNX Runtime to one thread. Each bundle's Controller steps through `steps` s
 readings recorded from the MuJoCo env (the bundle's own controller driving 1 robot on str,
 so the FSM changes state and the reflexes can fire); per step: the whole `step` (observation,
 ONNX policy, prior, composition), and the ONNX call and the prior step alone, as median and
-99th percentile over the steps, best of `repeats`.
+99th percentile over the steps, best of `repeats`; `cpu med` is the whole step's median in
+this thread's CPU time (on a shared machine wall time also counts the time other processes
+hold the core).
 """
 from __future__ import annotations
 
@@ -48,12 +50,14 @@ def record_sensors(bundle: Path, steps: int) -> list[dict]:
     return readings
 
 
-def time_steps(fn, items) -> list[float]:
+def time_steps(fn, items, clock=time.perf_counter_ns) -> list[float]:
+    """Microseconds per call, by `clock` (wall time, or this thread's CPU time, which a
+    shared machine's other processes inflate less)."""
     out = []
     for item in items:
-        t0 = time.perf_counter_ns()
+        t0 = clock()
         fn(item)
-        out.append((time.perf_counter_ns() - t0) / 1e3)
+        out.append((clock() - t0) / 1e3)
     return out
 
 
@@ -74,6 +78,8 @@ def bench(bundle: Path, readings: list[dict], repeats: int) -> dict:
         c.reset()
         whole = stats(time_steps(c.step, readings))
         c.reset()
+        cpu = stats(time_steps(c.step, readings, time.thread_time_ns))
+        c.reset()
         obs = [c.observation(s).copy() for s in readings[:2000]]
         onnx = stats(time_steps(lambda o: c._session.run(None, {"observation": o}), obs))
         c.reset()
@@ -82,7 +88,7 @@ def bench(bundle: Path, readings: list[dict], repeats: int) -> dict:
         prior_in = [(np.asarray(s["contacts"], bool),
                      np.asarray(s["joint_pos"], np.float32).reshape(c.L, 3)) for s in readings]
         prior = stats(time_steps(lambda a: c.prior.step(rho, a[0], a[1], fb), prior_in))
-        for key, value in (("step", whole), ("onnx", onnx), ("prior", prior)):
+        for key, value in (("step", whole), ("cpu", cpu), ("onnx", onnx), ("prior", prior)):
             if key not in best or value[0] < best[key][0]:
                 best[key] = value
     return best
@@ -107,13 +113,14 @@ def main(argv=None) -> int:
                 export(TABLE1 / agent / "s0" / "latest.pt", bundles[-1])
         print(f"bench_deploy: {args.steps} recorded sensor readings (str), 1 core, ONNX Runtime "
               f"1 thread, best of {args.repeats}; microseconds per control step")
-        print(f"{'bundle':<16} {'step med':>9} {'step p99':>9} {'onnx med':>9} {'prior med':>10} "
-              f"{'prior p99':>10}")
+        print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+        print(f"{'bundle':<16} {'step med':>9} {'step p99':>9} {'cpu med':>8} {'onnx med':>9} "
+              f"{'prior med':>10} {'prior p99':>10}")
         for bundle in bundles:
             readings = record_sensors(bundle, args.steps)
             r = bench(bundle, readings, args.repeats)
-            print(f"{bundle.name:<16} {r['step'][0]:9.1f} {r['step'][1]:9.1f} {r['onnx'][0]:9.1f} "
-                  f"{r['prior'][0]:10.1f} {r['prior'][1]:10.1f}")
+            print(f"{bundle.name:<16} {r['step'][0]:9.1f} {r['step'][1]:9.1f} {r['cpu'][0]:8.1f} "
+                  f"{r['onnx'][0]:9.1f} {r['prior'][0]:10.1f} {r['prior'][1]:10.1f}")
     return 0
 
 

@@ -18,16 +18,24 @@ INF = f32(np.inf)
 
 def ideal_cycle_steps(f, dt: float):
     """T = ⌈1/(f·dt)⌉, at least 1 (f = 0: T = inf)."""
-    with np.errstate(divide="ignore"):
-        return np.maximum(np.ceil(np.reciprocal(f32(f)) * f32(1.0 / dt) - CEIL_SLACK), f32(1.0))
+    f = f32(f)
+    if f == 0:
+        return INF
+    return max(np.ceil(f32(1.0) / f * f32(1.0 / dt) - CEIL_SLACK), f32(1.0))
 
 
 def gain(distance: np.ndarray, inv_n: np.ndarray, tolerance: float) -> np.ndarray:
-    """K = 1 - (δ/|Δe|)^(1/n), and 1 where |Δe| <= δ (pmfsm.runtime.interpolation.gain)."""
-    with np.errstate(divide="ignore"):
-        ratio = np.reciprocal(distance) * f32(tolerance)
-        ratio[ratio >= 1.0] = 0.0
-        return f32(1.0) - np.exp(np.log(ratio) * inv_n)
+    """K = 1 - (δ/|Δe|)^(1/n), and 1 where |Δe| <= δ (pmfsm.runtime.interpolation.gain):
+    δ/|Δe| as torch computes it, (1/|Δe|)·δ; where it is >= 1, K = 1 (0^(1/n) = 0)."""
+    far = distance * f32(1.0 / tolerance) > f32(0.5)  # cheap guard: no 1/0 below
+    ratio = np.zeros_like(distance)
+    np.multiply(np.reciprocal(distance, where=far, out=np.ones_like(distance)), f32(tolerance),
+                out=ratio, where=far)
+    use = ratio > 0
+    use &= ratio < 1.0
+    log = np.full_like(distance, -np.inf)
+    np.log(ratio, out=log, where=use)
+    return f32(1.0) - np.exp(log * inv_n)
 
 
 class FSM:
@@ -43,6 +51,8 @@ class FSM:
         self.tables = state_tables(fsm, self.reflexes.match if self.reflexes else None)
         self.poses = PoseTable(fsm, thigh, calf, depth, lower, upper)
         self.S = len(fsm["states"])
+        self._quantities = np.zeros((4, self.L), f32)
+        self._met = np.zeros((self.L, 3), bool)
         self._nominal_pk = nominal[:, 1:3].astype(f32)
         self._abduction = nominal[:, 0:1].astype(f32)
         self.reset()
@@ -124,7 +134,8 @@ class FSM:
         fired_now, first, column = self._triggers(error, contacts,
                                                   bool(rt.in_reflex[row]) or exit_ok)
         retracted = rt.retract[key] & contacts
-        met = np.stack((reached | retracted, contacts, np.zeros(L, bool)), axis=-1)
+        met = self._met  # [L, 3]: reached (or retracted on touchdown), contact, never
+        met[:, 0], met[:, 1] = reached | retracted, contacts
         done = bool((met | rt.exit_free[key]).all())
         step_limit = rt.limit[row] if rt.has_limit[row] else state_limit / f32(self.timeout)
         step_exit = done or bool(self.reflex_steps >= step_limit)
@@ -164,8 +175,10 @@ class FSM:
         self.last_air = np.where(began, self.air_run, self.last_air)
         self.contact_run = np.where(contacts, self.contact_run + f32(1.0), f32(0.0))
         self.air_run = np.where(contacts, f32(0.0), self.air_run + f32(1.0))
-        quantities = np.stack((self.contact_run, self.air_run, self.last_air, -error))  # [4, L]
-        met = quantities[rt.cond_rows] >= rt.cond_threshold  # [3R, L]
+        q = self._quantities  # [4, L]: contact run, airborne run, airborne before, -error
+        q[0], q[1], q[2] = self.contact_run, self.air_run, self.last_air
+        np.negative(error, out=q[3])
+        met = q[rt.cond_rows] >= rt.cond_threshold  # [3R, L]
         met = (met ^ rt.cond_flip) | rt.cond_free
         fire = met.reshape(rt.count, 3, self.L).all(1).reshape(-1) \
             & rt.match[self.state] & self.unfired

@@ -69,6 +69,7 @@ class PoseTable:
         self.ratio, self.inv_calf = f32(thigh / calf), f32(1.0 / calf)
         self.lower, self.upper = lower[:, 1:3], upper[:, 1:3]  # [L, 2]
         self._legs = np.arange(self.L)
+        self._out = np.empty((self.L, 2), f32)
 
     def targets(self, rho, pose_index, lift_offset=None, hip_offset=None) -> np.ndarray:
         values = self.bank(rho).reshape(2, self.L, 3)
@@ -83,12 +84,14 @@ class PoseTable:
             depth_term = np.where(is_lift, second, fk)
         if lift_offset is not None:
             depth_term = depth_term - self.inv_calf * lift_offset
-        cos_rel = np.clip(depth_term - self.ratio * np.cos(hip), f32(-1.0), f32(1.0))
+        cos_rel = np.minimum(np.maximum(depth_term - self.ratio * np.cos(hip), f32(-1.0)), f32(1.0))
         knee = -np.arccos(cos_rel) - hip
         if not self.all_lift:
             keep = ~is_lift if lift_offset is None else ~is_lift & (lift_offset == 0)
             knee = np.where(keep, second, knee)
-        return np.clip(np.stack((hip, knee), axis=-1), self.lower, self.upper)
+        out = self._out
+        out[:, 0], out[:, 1] = hip, knee
+        return np.minimum(np.maximum(out, self.lower), self.upper)
 
 
 def _selected(selector: dict, legs, self_leg, swing) -> list[bool]:
