@@ -67,6 +67,15 @@ def stats(us: list[float]) -> tuple[float, float]:
     return float(np.median(us)), float(np.percentile(us, 99))
 
 
+def numpy_op_us(calls: int = 20000) -> float:
+    """Median wall time of one np.add on two [4] float32 arrays (the machine's load shows
+    here: the controller's cost is mostly such calls)."""
+    import numpy as np
+
+    a = np.ones(4, np.float32)
+    return stats(time_steps(lambda _: np.add(a, a), range(calls)))[0]
+
+
 def bench(bundle: Path, readings: list[dict], repeats: int) -> dict:
     import numpy as np
 
@@ -113,7 +122,8 @@ def main(argv=None) -> int:
                 export(TABLE1 / agent / "s0" / "latest.pt", bundles[-1])
         print(f"bench_deploy: {args.steps} recorded sensor readings (str), 1 core, ONNX Runtime "
               f"1 thread, best of {args.repeats}; microseconds per control step")
-        print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+        print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; one numpy "
+              f"ufunc on a [4] array: {numpy_op_us():.2f} us median (the prior is mostly such calls)")
         print(f"{'bundle':<16} {'step med':>9} {'step p99':>9} {'cpu med':>8} {'onnx med':>9} "
               f"{'prior med':>10} {'prior p99':>10}")
         for bundle in bundles:

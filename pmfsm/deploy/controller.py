@@ -26,6 +26,9 @@ from pmfsm.deploy.tg import TG
 f32 = np.float32
 
 
+COMMON = ("body_z_axis", "forward_velocity", "angular_velocity", "target_velocity")
+
+
 class SensorError(ValueError):
     """A sensor reading missing, of the wrong size, or not finite."""
 
@@ -78,6 +81,9 @@ class Controller:
         self._span = np.array([hi - lo for lo, hi in ranges], f32)
         self.feedback_scale = float(m["feedback_scale"])
         self._layout = [(row["name"], row["start"], row["size"]) for row in m["observation"]]
+        if [row[0] for row in self._layout[:4]] != list(COMMON):
+            raise BundleError(f"{bundle.folder / 'manifest.json'}: observation must begin with "
+                              f"{', '.join(COMMON)}")
         self.obs_dim = int(m["policy"]["obs_dim"])
         options = ort.SessionOptions()
         options.intra_op_num_threads = options.inter_op_num_threads = int(threads)
@@ -89,6 +95,9 @@ class Controller:
             raise BundleError(f"{bundle.folder / m['policy']['onnx']}: ONNX Runtime cannot "
                               f"load it ({str(exc)[:160]})") from None
         self._obs = np.zeros((1, self.obs_dim), f32)
+        self._buf = np.zeros(8 + 3 * self.L)  # float64 readings (see _read)
+        self._contacts = np.zeros(self.L, bool)
+        self._u_fb = np.zeros((self.L, 3), f32)  # abduction feedback stays 0
         self.reset()
 
     @classmethod
@@ -106,36 +115,63 @@ class Controller:
         self.last_action = np.zeros(3 + 2 * self.L, f32)
         self.last_observation = self._obs[0].copy()
 
+    def _read(self, sensors: Mapping) -> None:
+        """Copy the float readings into one float64 buffer, checked finite at once:
+        [z axis (3) | forward velocity | angular velocity (3) | target velocity | joints]."""
+        buf = self._buf
+        try:
+            if "body_z_axis" in sensors:
+                buf[0:3] = sensors["body_z_axis"]
+            else:
+                buf[0:3] = body_z_axis(sensors["quaternion"])
+            buf[3] = sensors["forward_velocity"]
+            buf[4:7] = sensors["angular_velocity"]
+            buf[7] = sensors["target_velocity"]
+            buf[8:] = np.ravel(sensors["joint_pos"])
+            self._contacts[:] = np.ravel(sensors["contacts"])
+        except (KeyError, ValueError, TypeError):
+            self._diagnose(sensors)
+            raise
+        if not np.isfinite(buf).all():
+            self._diagnose(sensors)
+
+    def _diagnose(self, sensors: Mapping) -> None:
+        """Raise a SensorError naming the first bad reading."""
+        if "body_z_axis" in sensors:
+            _vector(sensors, "body_z_axis", 3)
+        else:
+            _vector(sensors, "quaternion", 4)
+        for key, size in (("forward_velocity", 1), ("angular_velocity", 3),
+                          ("target_velocity", 1), ("joint_pos", 3 * self.L)):
+            _vector(sensors, key, size)
+        _vector(sensors, "contacts", self.L, bool)
+
     def observation(self, sensors: Mapping) -> np.ndarray:
         """[1, D] float32: what the policy reads (manifest.observation)."""
-        if "body_z_axis" in sensors:
-            z_axis = _vector(sensors, "body_z_axis", 3)
-        else:
-            z_axis = body_z_axis(_vector(sensors, "quaternion", 4))
-        values = {"body_z_axis": z_axis,
-                  "forward_velocity": _vector(sensors, "forward_velocity", 1),
-                  "angular_velocity": _vector(sensors, "angular_velocity", 3),
-                  "target_velocity": _vector(sensors, "target_velocity", 1, np.float32),
-                  **self.prior.features()}
-        if any(name == "contacts" for name, _, _ in self._layout):
-            values["contacts"] = _vector(sensors, "contacts", self.L, bool)
-        obs = self._obs
-        for name, start, size in self._layout:
-            obs[0, start:start + size] = values[name]
+        self._read(sensors)
+        return self._observe()
+
+    def _observe(self) -> np.ndarray:
+        buf, obs = self._buf, self._obs
+        obs[0, 0:8] = buf[0:8]  # z axis, forward velocity, angular velocity, target velocity
+        obs[0, 7] = f32(buf[7])  # (the target as the env holds it: float32)
+        features = self.prior.features()
+        for name, start, size in self._layout[4:]:
+            obs[0, start:start + size] = self._contacts if name == "contacts" else features[name]
         return obs
 
     def step(self, sensors: Mapping) -> np.ndarray:
         """sensors -> joint targets [3L] float32 rad in robot.joints order (docs/deploy.md)."""
-        contacts = _vector(sensors, "contacts", self.L, bool)
-        joint_pos = _vector(sensors, "joint_pos", 3 * self.L, np.float32).reshape(self.L, 3)
-        obs = self.observation(sensors)
+        self._read(sensors)
+        obs = self._observe()
         raw = self._session.run(None, {"observation": obs})[0][0]
-        raw = np.clip(raw, f32(-1.0), f32(1.0))
+        raw = np.minimum(np.maximum(raw, f32(-1.0)), f32(1.0))
         rho = self._low + (raw[:3] + f32(1.0)) * f32(0.5) * self._span
-        u_fb = np.zeros((self.L, 3), f32)
+        u_fb = self._u_fb
         u_fb[:, 1:3] = raw[3:].reshape(self.L, 2) * f32(self.feedback_scale)
-        prior = self.prior.step(rho, contacts, joint_pos, self._feedback)
-        ctrl = np.clip(prior + u_fb, self._lower, self._upper)
+        joint_pos = self._buf[8:].astype(f32).reshape(self.L, 3)
+        prior = self.prior.step(rho, self._contacts.copy(), joint_pos, self._feedback)
+        ctrl = np.minimum(np.maximum(prior + u_fb, self._lower), self._upper)
         self._feedback = (ctrl - prior)[:, 1:3]
         self.last_action, self.last_observation = raw, obs[0].copy()
         return ctrl.reshape(-1)
