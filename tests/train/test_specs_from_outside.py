@@ -20,8 +20,8 @@ MARKER = "PLANTED_BY_SOMEONE_ELSE"
 
 @pytest.mark.xfail(reason="needs issue 20's run resolution (includes stored in the "
                           "checkpoint, never looked up from the temp folder)", strict=False)
-@pytest.mark.parametrize("command", ["eval", "resume"])
-def test_a_reflex_planted_in_the_shared_temp_folder_is_never_read(tmp_path, command):
+def test_a_reflex_planted_in_the_shared_temp_folder_is_never_read(tmp_path, command="eval"):
+    """(eval; a resume restores the specs through the same code: `materialize`)"""
     shared = tmp_path / "tmp"
     (shared / "reflexes").mkdir(parents=True)
     planted = shared / "reflexes" / "sneaky.fsm"
