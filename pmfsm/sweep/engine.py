@@ -162,7 +162,13 @@ def ray_init(address: str | None, cpus_per_run: float) -> float:
         # Ray's memory monitor kills workers when the *machine* is short of memory, whoever
         # uses it; a run's memory is its subprocess's, left to the kernel like any process
         os.environ.setdefault("RAY_memory_monitor_refresh_ms", "0")
-        ray.init(num_cpus=os.cpu_count(), include_dashboard=False, **quiet)
+        try:
+            ray.init(num_cpus=os.cpu_count(), include_dashboard=False, **quiet)
+        except Exception as exc:  # Ray raises a bare Exception when its node times out
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise UserError(f"could not start a local Ray: {first[:200]}",
+                            hint="a busy machine can make Ray's start time out; run the "
+                                 "same command again (finished runs are skipped)") from None
     else:
         try:
             ray.init(address=address, **quiet)

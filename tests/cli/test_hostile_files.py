@@ -298,3 +298,33 @@ def test_huge_integers_in_flags_are_short_usage_errors(capsys, argv):
         main(argv)
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and len(err) < 600, err[:300]
+
+
+def test_a_task_file_that_is_not_utf8_is_a_message(tmp_path, capsys):
+    task = tmp_path / "t.yaml"
+    task.write_bytes((REPO / "envs/train-flat.yaml").read_bytes() + b"# caf\xe9\n")
+    code, _, err = run(["train", "--agent", "pmfsm", "--task", task, "--out", tmp_path / "o"],
+                       capsys)
+    assert code == 1 and "is not UTF-8 text" in err and "line" in err
+
+
+def test_a_short_episode_is_refused_with_the_default_metric_too(tmp_path, capsys):
+    text = (REPO / "envs/train-flat.yaml").read_text()
+    import re
+
+    text = re.sub(r"(?ms)^metric:.*?(?=^\S|\Z)", "", text)  # the default metric block
+    task = tmp_path / "t.yaml"
+    task.write_text(re.sub(r"(?m)^episode_seconds:.*$", "episode_seconds: 0.1", text))
+    code, _, err = run(["train", "--agent", "pmfsm", "--task", task, "--out", tmp_path / "o"],
+                       capsys)
+    assert code == 1 and "stride_seconds 0.5 s must lie between" in err
+
+
+@pytest.mark.parametrize("command", ["compile", "graph"])
+def test_help_names_the_stock_gaits(capsys, command):
+    from pmfsm import assets
+
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert all(name in out for name in assets.stock_names("gait"))
