@@ -229,10 +229,8 @@ def parse_model(model: type[Model], text: str, path: str, what: str,
         raise fail(sorted(set(problems))) from None
 
 
-def load_model(model: type[Model], path: str | Path, what: str, hint: str | None = None,
-               set_fields: dict[str, Any] | None = None,
-               error: type[TypedYAMLError] = TypedYAMLError) -> Model:
-    """Read `path` and `parse_model` it; a missing or unreadable file is a UserError."""
+def read_limited(path: str | Path, what: str) -> str:
+    """The UTF-8 text of a config-like file, within the size limit; else a UserError."""
     path = Path(path)
     try:
         data = read_capped(path, MAX_FILE_BYTES)  # a regular file only, read to the limit
@@ -240,7 +238,7 @@ def load_model(model: type[Model], path: str | Path, what: str, hint: str | None
                         f"{what} file {path}")
         if big:
             raise UserError(big)
-        text = data.decode("utf-8-sig")  # a byte-order mark is no part of the text
+        return data.decode("utf-8-sig")  # a byte-order mark is no part of the text
     except FileNotFoundError:
         raise UserError(f"{what} file not found: {path}") from None
     except UnicodeDecodeError as exc:
@@ -253,6 +251,13 @@ def load_model(model: type[Model], path: str | Path, what: str, hint: str | None
                         "socket); give a YAML file") from None
     except OSError as exc:
         raise UserError(f"cannot read {what} file {path}: {exc.strerror}") from None
+
+
+def load_model(model: type[Model], path: str | Path, what: str, hint: str | None = None,
+               set_fields: dict[str, Any] | None = None,
+               error: type[TypedYAMLError] = TypedYAMLError) -> Model:
+    """Read `path` and `parse_model` it; a missing or unreadable file is a UserError."""
+    text = read_limited(path, what)
     return parse_model(model, text, str(path), what, hint, set_fields, error)
 
 

@@ -23,7 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gait", default=None, help="gait spec (default gaits/trot.fsm)")
     parser.add_argument("--reflexes", nargs="*", default=None, metavar="SPEC",
                         help="run pmfsm-reflex with these reflex specs "
-                             "(no value: the stock upstairs + downstairs)")
+                             "(no value: the stock upstairs + downstairs); a gait that "
+                             "includes reflexes runs them without this flag")
     parser.add_argument("--robot", default=None, metavar="NAME|PATH",
                         help="a robot file (stock: a1, go1, hexapod) in place of the task's")
     parser.add_argument("--num-envs", type=robots, default=1, help="robots side by side")
@@ -34,13 +35,14 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from pmfsm.envs import make_env
+    from pmfsm.envs.run_spec import resolve_demo_run
     from pmfsm.errors import UsageError, UserError
 
     if args.seconds * 40 > MAX_STEPS:
         raise UsageError(f"--seconds {args.seconds:g}: at most {MAX_STEPS // 40} s")
-    agent = "pmfsm" if args.reflexes is None else "pmfsm-reflex"
-    env = make_env(TERRAINS.get(args.task, args.task), agent, num_envs=args.num_envs,
-                   seed=args.seed, gait=args.gait, reflexes=args.reflexes or None,
+    task_name = TERRAINS.get(args.task, args.task)
+    run = resolve_demo_run(task_name, args.gait, args.reflexes, args.robot)
+    env = make_env(task_name, run.agent, num_envs=args.num_envs, seed=args.seed, run=run,
                    robot=args.robot)
     n, task = env.num_envs, env.task
     steps = int(round(args.seconds * task.control_hz))

@@ -52,10 +52,15 @@ def run(args: argparse.Namespace) -> int:
     from pmfsm.cli.paths import check_output_dir
 
     check_output_dir(spec.out, "--out")  # a file there: a usage error before any run starts
-    from pmfsm.train.specs import check_task_name
+    from pmfsm.envs.run_spec import resolve_run
+    from pmfsm.sweep.runs import spec_files
+    from pmfsm.sweep.spec import grid
 
-    for task in spec.tasks:
-        check_task_name(task)
+    # every distinct run resolved once here (pmfsm.envs.run_spec: the stock defaults and
+    # the agent/reflex rule), so a bad task, spec or combination fails before Ray starts
+    for key in {(r.agent, r.task, spec_files(r)[0], tuple(spec_files(r)[1])) for r in grid(spec)}:
+        agent, task, gait, reflexes = key
+        resolve_run(agent, task, gait, list(reflexes) or None)
     check_reachable(spec.address or os.environ.get("RAY_ADDRESS"))  # seconds, not Ray's minutes
     from pmfsm.sweep.driver import run_sweep
 

@@ -44,15 +44,10 @@ def run(args: argparse.Namespace) -> int:
     import signal
 
     from pmfsm.cli.paths import check_output_dir
-    from pmfsm.errors import UsageError
+    from pmfsm.envs.run_spec import check_reflexes_allowed, check_task_name
     from pmfsm.train.config import load_config
-    from pmfsm.train.specs import check_task_name
 
-    if args.reflexes and args.agent != "pmfsm-reflex":
-        # the other agents do not observe the reflex state, so a reflex would act unseen
-        # by the policy and change what the agent is: refused rather than compiled in
-        raise UsageError(f"--reflex needs --agent pmfsm-reflex (agent {args.agent} runs no "
-                         "reflexes and does not observe a reflex state)")
+    check_reflexes_allowed(args.agent, args.reflexes)  # before the config is read
     check_task_name(args.task)
     cfg = load_config(args.config, frames=args.frames, num_envs=args.envs)
     task_name = Path(args.task).stem
@@ -61,17 +56,14 @@ def run(args: argparse.Namespace) -> int:
 
     device = _device(args.device, cfg)
     make_env = None  # the trainer's default, pmfsm.make_env on CPU MuJoCo
-    if args.backend != "mujoco" or device != "cpu":
+    if args.backend != "mujoco":
         from functools import partial
 
         from pmfsm.envs import make_env as make_any_env
+        from pmfsm.envs.backends.warp_sim import import_warp
 
-        if args.backend != "mujoco":
-            from pmfsm.envs.backends.warp_sim import import_warp
-
-            import_warp()  # not installed: a UserError before anything is written
-        # picklable for workers; the learner follows the env's device (pmfsm.train.run.probe)
-        make_env = partial(make_any_env, backend=args.backend, device=device)
+        import_warp()  # not installed: a UserError before anything is written
+        make_env = partial(make_any_env, backend=args.backend)  # picklable for workers
 
     from pmfsm.train.ppo import train  # heavy: torch, torchrl
 
@@ -79,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
                     gait=args.gait, reflexes=args.reflexes, progress=not args.no_progress,
                     make_env=make_env, resume_frames=args.frames, resume_envs=args.envs,
                     resume_config=cfg if args.config is not None else None,
-                    robot=args.robot)
+                    robot=args.robot, device=device)
     split = summary["time_split_pct"]
     fps = summary["fps_this_session"]
     print(f"{args.agent} on {args.task}: {summary['frames']} frames"

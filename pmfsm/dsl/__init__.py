@@ -18,7 +18,7 @@ from pmfsm.dsl.diagnostics import Diagnostic, SpecError
 if TYPE_CHECKING:
     from pmfsm.dsl.compiled import CompiledFSM
 
-__all__ = ["CompiledFSM", "Diagnostic", "SpecError", "check_files", "compile_file", "load_spec"]
+__all__ = ["CompiledFSM", "Diagnostic", "SpecError", "check_files", "compile_checked", "compile_file", "load_spec"]
 
 
 def __getattr__(name: str):
@@ -53,10 +53,17 @@ def compile_file(path: str | Path, reflexes=()) -> CompiledFSM:
     Raises `SpecError` (a `UserError`, rendered with file:line:col and carets) if the gait
     or any reflex has an error; `UsageError` if a file is missing.
     """
+    from pmfsm.dsl import loader
+
+    return compile_checked(loader.check(path, tuple(reflexes)), path)
+
+
+def compile_checked(checked, path: str | Path) -> CompiledFSM:
+    """A `loader.Checked` gait -> CompiledFSM; SpecError if it has an error or is a reflex
+    (`path`: the gait as messages name it)."""
     from pmfsm.dsl import ir, loader
     from pmfsm.dsl.compile import compile_gait
 
-    checked = loader.check(path, tuple(reflexes))
     if not checked.ok:
         raise SpecError(checked.diagnostics, checked.sources)
     if not isinstance(checked.spec, ir.GaitSpec):

@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from pmfsm import assets
 from pmfsm.dsl import ir, parse_fsm, parse_yaml, validate
@@ -26,6 +27,7 @@ class Checked:
     reflexes: list[ir.ReflexSpec] = field(default_factory=list)
     diagnostics: list[Diagnostic] = field(default_factory=list)
     sources: dict[str, str] = field(default_factory=dict)  # file -> text, for rendering
+    included: dict[str, Ref] = field(default_factory=dict)  # include name -> what it found
 
     @property
     def ok(self) -> bool:
@@ -119,15 +121,59 @@ def resolve_include(name: str, gait_file: Path) -> Path | None:
     return None
 
 
+@dataclass(frozen=True)
+class Ref:
+    """A reflex spec the loader will read: from a file (`file_ref`), or a text stored in a
+    checkpoint (`text_ref`: nothing on the filesystem is looked at)."""
+
+    key: str  # identity: a reflex named twice (include and --reflex) is read once
+    file: str  # the name its diagnostics show
+    suffix: str  # picks the parser
+    read: Callable[[], str]  # its text; Unreadable / SpecError as `read_text`
+
+
+def file_ref(path: Path) -> Ref:
+    return Ref(str(path.resolve()), display(path), path.suffix, lambda: read_text(path))
+
+
+def text_ref(text: str, file: str, suffix: str, key: str | None = None) -> Ref:
+    """A stored text, checked against the same size and text limits as a file."""
+    def read() -> str:
+        big = too_large(len(text.encode("utf-8", "surrogatepass")), "the file")
+        if big:
+            raise SpecError([Diagnostic("E014", big, file, Span(1, 1))], {})
+        if "\0" in text:
+            raise SpecError([_not_text(text.encode("utf-8", "replace"),
+                                       text.encode("utf-8", "replace").index(b"\0"), file)], {})
+        return text
+
+    return Ref(key or file, file, suffix, read)
+
+
 def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = ()) -> Checked:
     """Load and validate a gait (with included and extra reflexes) or a lone reflex.
     `path` and `reflexes` are paths or stock names (`trot`, `upstairs`: pmfsm.assets)."""
     path = assets.resolve(path, "gait", "reflex")
     reflexes = [assets.resolve(extra, "reflex") for extra in reflexes]
     file = display(path)
-    text = read_text(path)
+
+    def include(name: str) -> Ref | None:
+        found = resolve_include(name, path)
+        return None if found is None else file_ref(found)
+
+    return check_refs(file_ref(path), [file_ref(Path(extra)) for extra in reflexes], include,
+                      f"looked beside {file} and in reflexes/ folders")
+
+
+def check_refs(gait: Ref, extras: list[Ref], include: Callable[[str], Ref | None],
+               not_found: str) -> Checked:
+    """`check` on refs: `include(name)` finds a reflex the gait names (None: an E006 with
+    the hint `not_found`); `extras` are the command line's reflexes (a usage error if
+    unreadable). Checked.included maps each include name to the Ref it found."""
+    file = gait.file
+    text = gait.read()
     result = Checked(spec=None, sources={file: text})
-    spec, diagnostics = parse_text(text, file, path.suffix)
+    spec, diagnostics = parse_text(text, file, gait.suffix)
     result.spec, result.diagnostics = spec, diagnostics
     if spec is None:
         return result
@@ -137,24 +183,24 @@ def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = ()) -> Che
     result.diagnostics += validate.check_gait(spec, file)
     legs = [leg.value for leg in spec.legs]
     known = validate.groups(spec, validate.Checker(file))
-    wanted: list[tuple[Path, ir.Name | None]] = []
+    wanted: list[tuple[Ref, ir.Name | None]] = []
     for name in spec.reflexes:
-        found = resolve_include(name.value, path)
+        found = include(name.value)
         if found is None:
             result.diagnostics.append(Diagnostic(
-                "E006", f"reflex spec '{name.value}' not found", file, name.span,
-                f"looked beside {file} and in reflexes/ folders"))
+                "E006", f"reflex spec '{name.value}' not found", file, name.span, not_found))
         else:
             wanted.append((found, name))
-    for extra in reflexes:
-        read_text(extra)  # a missing command-line reflex is a usage error
-        wanted.append((Path(extra), None))
-    seen: set[Path] = set()
+            result.included[name.value] = found
+    for extra in extras:
+        extra.read()  # a missing command-line reflex is a usage error
+        wanted.append((extra, None))
+    seen: set[str] = set()
     for found, name in wanted:
-        if found.resolve() in seen:
+        if found.key in seen:
             continue
-        seen.add(found.resolve())
-        rfile = display(found)
+        seen.add(found.key)
+        rfile = found.file
         rtext = _read_include(found, name, file, result)
         if rtext is None:
             continue
@@ -172,11 +218,11 @@ def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = ()) -> Che
     return result
 
 
-def _read_include(found: Path, name: ir.Name | None, file: str, result: Checked) -> str | None:
+def _read_include(found: Ref, name: ir.Name | None, file: str, result: Checked) -> str | None:
     """The text of a reflex the gait names; a file that is no spec is the gait's error
     (at the name), a binary or oversized one the reflex file's. None if unreadable."""
     try:
-        return read_text(found)
+        return found.read()
     except Unreadable as err:
         if name is None:  # given on the command line: a usage error
             raise

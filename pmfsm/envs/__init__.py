@@ -16,14 +16,17 @@ from pmfsm.envs.task import STOCK_TASKS, load_task  # noqa: E402  (no torch)
 
 def make_env(task: str | Path, agent: str, num_envs: int = 16, seed: int = 0,
              gait: str | Path | None = None, reflexes=None, device="cpu",
-             nthread: int | None = None, backend: str = "mujoco", robot=None):
+             nthread: int | None = None, backend: str = "mujoco", robot=None, run=None):
     """An `A1Env` (TorchRL EnvBase, batch size [num_envs]).
 
     task: a stock name (vel, per, str, train-flat, train-stairs) or a task YAML path.
     agent: pmtg, pmtg-contact, pmfsm or pmfsm-reflex.
     gait: a gait spec (FSM agents; default gaits/trot.fsm) or a TG spec (PMTG agents;
-    default gaits/tg/trot.yaml). reflexes: reflex spec paths for pmfsm-reflex (default:
-    reflexes/upstairs.fsm and reflexes/downstairs.fsm). nthread: physics threads
+    default gaits/tg/trot.yaml). reflexes: reflex spec paths for pmfsm-reflex (None: the
+    stock reflexes/upstairs.fsm and reflexes/downstairs.fsm; []: only the gait's
+    includes). Resolved by `pmfsm.envs.run_spec.resolve_run`; or pass `run`, a RunSpec
+    resolved (or restored from a checkpoint) already, instead of gait and reflexes.
+    nthread: physics threads
     (default: the simulator's choice, every core). backend: "mujoco" (CPU MuJoCo, the
     default) or "warp" (MuJoCo Warp on `device`, e.g. "cuda:0" or "cpu"; the env's
     tensors live there too: pmfsm/envs/backends). robot: a robot file's stock name (a1,
@@ -31,18 +34,24 @@ def make_env(task: str | Path, agent: str, num_envs: int = 16, seed: int = 0,
     """
     from pmfsm.envs.agents import agent_spec
     from pmfsm.envs.backends import check_backend
+    from pmfsm.envs.run_spec import resolve_run
 
     check_backend(backend)
     if num_envs < 1:
         from pmfsm.errors import UserError
 
         raise UserError(f"num_envs must be at least 1, got {num_envs}")
-    kwargs = dict(num_envs=num_envs, seed=seed, gait=gait, reflexes=reflexes, device=device,
-                  nthread=nthread, robot=robot)
+    spec = agent_spec(agent)
+    if run is None:
+        run = resolve_run(agent, None, gait, reflexes)
+    elif gait is not None or reflexes is not None:
+        raise TypeError("make_env: pass either run or gait/reflexes")  # a bug in the caller
+    kwargs = dict(num_envs=num_envs, seed=seed, run=run, device=device, nthread=nthread,
+                  robot=robot)
     if backend == "warp":
         from pmfsm.envs.backends.device_env import DeviceEnv
 
-        return DeviceEnv(load_task(task), agent_spec(agent), backend="warp", **kwargs)
+        return DeviceEnv(load_task(task), spec, backend="warp", **kwargs)
     from pmfsm.envs.env import A1Env
 
-    return A1Env(load_task(task), agent_spec(agent), **kwargs)
+    return A1Env(load_task(task), spec, **kwargs)

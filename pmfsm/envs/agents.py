@@ -18,7 +18,6 @@ spec files: any file the DSL compiles plugs in, no Python per gait.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 from pmfsm import assets
 from pmfsm.errors import UserError
@@ -62,15 +61,12 @@ def agent_spec(name: str) -> AgentSpec:
     return AGENTS[name]
 
 
-def build_prior(agent: AgentSpec, num_envs: int, dt: float, kinematics, device,
-                gait: str | Path | None = None, reflexes=None,
+def build_prior(agent: AgentSpec, num_envs: int, dt: float, kinematics, device, run,
                 robot_legs: tuple[str, ...] | None = None, leg_map: dict | None = None):
     """The agent's prior (FSMExecutor or TrajectoryGenerator) and its ActionMap.
 
-    gait: a gait spec (`.fsm`/`.yaml`) for the FSM agents, a TG spec (`gaits/tg/*.yaml`) for
-    the PMTG agents; None = the stock trot. reflexes: reflex spec paths for
-    `pmfsm-reflex` (None = stock upstairs + downstairs); ignored by the other agents.
-    Each is a path or a stock name (pmfsm.assets).
+    run: the resolved run (`pmfsm.envs.run_spec.RunSpec`): the FSM agents' gait compiled
+    with every reflex it runs, or the PMTG agents' TG spec, from the run's texts.
     robot_legs: the robot (a RobotSpec: its legs, and located binding errors) or its leg
     names in its joint order (default the stock robot's);
     the spec's legs are bound to them by name, or by `leg_map` (spec leg -> robot leg,
@@ -78,21 +74,13 @@ def build_prior(agent: AgentSpec, num_envs: int, dt: float, kinematics, device,
     """
     from pmfsm import runtime
 
+    where = (run.gait_label(), run.gait.text)  # the spec as binding errors show it
     if agent.prior == "fsm":
-        from pmfsm.dsl import compile_file
-
-        gait_path = assets.find(gait or assets.DEFAULT_GAIT, "gait")
-        reflex_paths = ()
-        if agent.reflexes:
-            names = assets.DEFAULT_REFLEXES if reflexes is None else reflexes
-            reflex_paths = tuple(assets.find(p, "reflex") for p in names)
-        compiled = _bound(compile_file(gait_path, reflexes=reflex_paths), gait_path,
-                          robot_legs, leg_map)
+        compiled = _bound(run.compiled(), where, robot_legs, leg_map)
         prior = runtime.FSMExecutor(compiled, num_envs, dt, kinematics, device=device)
         modulation, scale = compiled.modulation, compiled.feedback_scale
     else:
-        tg_path = assets.find(gait or assets.DEFAULT_TG, "tg")
-        spec = _bound_tg(runtime.load_tg_spec(tg_path), tg_path, robot_legs, leg_map)
+        spec = _bound_tg(run.tg_spec(), where, robot_legs, leg_map)
         prior = runtime.TrajectoryGenerator(spec, num_envs, dt, kinematics, device=device)
         modulation, scale = spec.modulation, spec.feedback_scale
     action_map = runtime.ActionMap(modulation, scale, kinematics)
@@ -107,26 +95,28 @@ def _robot_legs(robot_legs) -> tuple[str, ...]:
     return tuple(getattr(robot_legs, "leg_names", robot_legs))
 
 
-def _binding_error(path, exc: ValueError, spec_legs, robot_legs) -> UserError:
-    """Located in the spec's and the robot file's `legs` when the robot is a RobotSpec."""
+def _binding_error(where, exc: ValueError, spec_legs, robot_legs) -> UserError:
+    """Located in the spec's and the robot file's `legs` when the robot is a RobotSpec.
+    where: (the spec as messages name it, its text)."""
+    path, text = where
     if hasattr(robot_legs, "leg_names"):
         from pmfsm.envs.binding import binding_error
 
-        return binding_error(path, spec_legs, robot_legs, str(exc))
+        return binding_error(path, spec_legs, robot_legs, str(exc), spec_text=text)
     from pmfsm.envs.binding import BINDING_HINT
 
     return UserError(f"{path}: {exc}", hint=BINDING_HINT)
 
 
-def _bound(compiled, path, robot_legs, leg_map):
+def _bound(compiled, where, robot_legs, leg_map):
     """The compiled gait with its legs bound to the robot's by name (CompiledFSM.bound_to)."""
     try:
         return compiled.bound_to(_robot_legs(robot_legs), leg_map)
     except ValueError as exc:
-        raise _binding_error(path, exc, compiled.legs, robot_legs) from None
+        raise _binding_error(where, exc, compiled.legs, robot_legs) from None
 
 
-def _bound_tg(spec, path, robot_legs, leg_map):
+def _bound_tg(spec, where, robot_legs, leg_map):
     """A TG spec with legs (and per-leg offsets) renamed and ordered as the robot's."""
     from pmfsm.dsl.compiled import bind_legs
 
@@ -134,7 +124,7 @@ def _bound_tg(spec, path, robot_legs, leg_map):
     try:
         to = bind_legs(spec.legs, legs, leg_map)
     except ValueError as exc:
-        raise _binding_error(path, exc, spec.legs, robot_legs) from None
+        raise _binding_error(where, exc, spec.legs, robot_legs) from None
     offsets = spec.offsets
     if isinstance(offsets, dict):
         offsets = {to[leg]: value for leg, value in offsets.items()}

@@ -43,9 +43,11 @@ def _spec_legs_span(path: str, text: str) -> Span:
     return Span(line, col, end_column=col + 4)
 
 
-def binding_error(spec_path, spec_legs, robot, why: str) -> LegBindingError:
-    """The located error for spec legs `spec_legs` (from file `spec_path`) that do not
-    bind to `robot`'s (a RobotSpec), `why` being bind_legs' reason."""
+def binding_error(spec_path, spec_legs, robot, why: str,
+                  spec_text: str | None = None) -> LegBindingError:
+    """The located error for spec legs `spec_legs` (from file `spec_path`, whose text is
+    `spec_text`; None: read from the file) that do not bind to `robot`'s (a RobotSpec),
+    `why` being bind_legs' reason."""
     spec_legs, robot_legs = tuple(spec_legs), robot.leg_names
     missing = [leg for leg in spec_legs if leg not in robot_legs]
     extra = [leg for leg in robot_legs if leg not in spec_legs]
@@ -59,10 +61,11 @@ def binding_error(spec_path, spec_legs, robot, why: str) -> LegBindingError:
         details.append(f"the spec leaves out the robot's leg {' '.join(extra)}")
     detail = f" ({'; '.join(details)})" if details else ""
     spec_path = str(spec_path)
-    try:
-        spec_text = Path(spec_path).read_text(encoding="utf-8")
-    except OSError:
-        spec_text = ""
+    if spec_text is None:
+        try:
+            spec_text = Path(spec_path).read_text(encoding="utf-8")
+        except OSError:
+            spec_text = ""
     line, col, _ = robot.where("legs")
     diagnostics = [
         Diagnostic("E501", f"{why}{detail}", file=spec_path,

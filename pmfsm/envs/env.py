@@ -64,9 +64,17 @@ class A1Env(EnvBase):
     batch_locked = True
 
     def __init__(self, task: TaskSpec, agent: AgentSpec, num_envs: int = 16, seed: int = 0,
-                 gait=None, reflexes=None, device="cpu", nthread: int | None = None,
-                 robot=None):
+                 run=None, device="cpu", nthread: int | None = None, robot=None):
+        """run: the resolved run (pmfsm.envs.run_spec.RunSpec) whose prior this env runs;
+        None = the agent's stock specs."""
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
+        if run is None:
+            from pmfsm.envs.run_spec import resolve_run
+
+            run = resolve_run(agent.name, None)
+        if run.agent != agent.name:
+            raise ValueError(f"the run is for agent {run.agent}, not {agent.name}")  # a bug
+        self.run = run
         self.task, self.agent, self.num_envs = task, agent, num_envs
         # robot: a RobotSpec, a robot file's stock name or path (`--robot`), else the task's
         self.robot = as_robot(task.robot_path() if robot is None else robot)
@@ -80,7 +88,7 @@ class A1Env(EnvBase):
         _set_friction(self.sim, task.terrain.friction)
         self.kinematics = self.sim.kinematics.to(self.device)
         self.prior, self.action_map = build_prior(agent, num_envs, task.control_dt,
-                                                  self.kinematics, self.device, gait, reflexes,
+                                                  self.kinematics, self.device, run,
                                                   self.robot, task.leg_map)
         self.scenario = Scenario(task, num_envs, self.device)
         n, dev = num_envs, self.device

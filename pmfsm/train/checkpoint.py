@@ -100,9 +100,13 @@ def _specs_ok(specs) -> bool:
     if not isinstance(specs, dict):
         return False
     reflexes = specs.get("reflexes") or []
+    includes = specs.get("includes") or {}  # since the run resolution (absent before)
     args = specs.get("reflexes_arg")
     return (_spec_entry_ok(specs.get("task")) and _spec_entry_ok(specs.get("gait"))
+            and _spec_entry_ok(specs.get("robot"))
             and isinstance(reflexes, list) and all(_spec_entry_ok(e) and e for e in reflexes)
+            and isinstance(includes, dict) and all(isinstance(k, str) and _spec_entry_ok(e) and e
+                                                  for k, e in includes.items())
             and isinstance(specs.get("gait_arg"), (str, type(None)))
             and (args is None or (isinstance(args, list) and all(isinstance(a, str) for a in args))))
 

@@ -10,18 +10,17 @@ pmfsm.train.metrics, and `--json` writes the contract of docs/training.md.
 from __future__ import annotations
 
 import json
-import tempfile
 from pathlib import Path
 
 import torch
 
+from pmfsm import atomic
 from pmfsm.errors import UserError
 from pmfsm.provenance import provenance
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
 from pmfsm.train.metrics import HEADLINE, ActionUsage, EpisodeScore, summarize, target_distances
 from pmfsm.train.networks import ModelBundle, build_modules
-from pmfsm.train.specs import materialize, restore_robot, warn_if_task_changed
 
 SCENARIO_SEED_BASE = 10_000
 VIDEO_EVERY = 2  # render every 2nd control step: 20 fps at 40 Hz (software GL is slow)
@@ -121,17 +120,16 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
     from tensordict.nn import InteractionType, set_interaction_type
 
     from pmfsm.envs import make_env
+    from pmfsm.envs.run_spec import RunSpec, warn_if_task_changed
 
     ckpt = load_checkpoint(checkpoint)
     torch.set_num_threads(ckpt["config"].get("torch_threads", 1))
     actor = load_policy(ckpt)
     scenario_seed = SCENARIO_SEED_BASE + seed
-    with tempfile.TemporaryDirectory(prefix="pmfsm-specs-") as tmp:
-        gait, reflexes = materialize(ckpt["specs"], Path(tmp))
-        warn_if_task_changed(ckpt["specs"])
-        env = make_env(task, ckpt["agent"], num_envs=episodes, seed=scenario_seed,
-                       gait=gait, reflexes=reflexes,
-                       robot=restore_robot(ckpt["specs"]) if robot is None else robot)
+    run = RunSpec.restore(ckpt["specs"], ckpt["agent"])  # the stored texts, never files
+    warn_if_task_changed(ckpt["specs"])
+    env = make_env(task, ckpt["agent"], num_envs=episodes, seed=scenario_seed, run=run,
+                   robot=run.robot_spec() if robot is None else robot)
     obs_dim = env.observation_spec["observation"].shape[-1]
     if obs_dim != ckpt["obs_dim"]:
         raise UserError(f"checkpoint expects {ckpt['obs_dim']} observations, the "
@@ -165,14 +163,8 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
                    env.robot.leg_names[PLOT_LEG])
         result["plot_feet"] = str(plot_feet)
     if json_path:
-        _atomic_write(Path(json_path), json.dumps(result, indent=2))
+        atomic.write_text(Path(json_path), json.dumps(result, indent=2))
     return result
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    from pmfsm import atomic
-
-    atomic.write_text(path, text)
 
 
 def _write_video(path: Path, frames: list, fps: int) -> None:

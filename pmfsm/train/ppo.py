@@ -25,7 +25,7 @@ from pmfsm.train.checkpoint import LATEST
 from pmfsm.train.config import PPOConfig
 from pmfsm.train.loop import TimedPolicy, TrainState, restore, train_loop
 from pmfsm.train.progress import CSV_NAME, ProgressLog, read_summary, truncate_csv, write_summary
-from pmfsm.train.run import Run, build_collector, open_run, probe, write_run_file
+from pmfsm.train.run import Run, build_collector, open_run, write_run_file
 from pmfsm.train.update import build_learner
 
 
@@ -65,7 +65,7 @@ def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int | None = N
           gait: str | None = None, reflexes: list[str] | None = None, progress: bool = True,
           make_env=None, resume_frames: int | None = None,
           resume_envs: int | None = None, resume_config: PPOConfig | None = None,
-          robot: str | None = None) -> dict:
+          robot: str | None = None, device: str = "cpu") -> dict:
     """Train one agent; returns the run summary (also written to out/summary.json).
 
     seed None: 0 for a new run. On --resume the stored config, seed and specs are used; a
@@ -73,7 +73,8 @@ def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int | None = N
     `resume_frames` (--frames) may raise the budget, `resume_envs` (--envs) must equal the
     stored number of envs, `resume_config` (--config) must hold the stored
     hyper-parameters. `robot` (--robot): a robot file in place of the task's (stored
-    in the checkpoint; a resumed run keeps its own). SIGINT/SIGTERM: during set-up the process stops at once, nothing
+    in the checkpoint; a resumed run keeps its own). device: the envs' and the learner's
+    torch device. SIGINT/SIGTERM: during set-up the process stops at once, nothing
     written (`Interrupted`); once the run folder is written, a checkpoint after the batch.
     """
     stop = StopFlag()
@@ -81,7 +82,7 @@ def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int | None = N
         run = open_run(agent, task, cfg, out, seed=seed, resume=resume, gait=gait,
                        reflexes=reflexes, make_env=make_env, resume_frames=resume_frames,
                        resume_envs=resume_envs, resume_config=resume_config,
-                       robot=robot)
+                       robot=robot, device=device)
         return _train(run, progress, stop)
 
 
@@ -89,21 +90,15 @@ def _train(run: Run, progress: bool, stop: StopFlag) -> dict:
     cfg = run.cfg
     torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(run.seed)
-    probe(run)  # dims and reward terms
-    run.out.mkdir(parents=True, exist_ok=True)  # only once the env could be built
-    stop.arm()  # from here a signal ends in a checkpoint
 
     from pmfsm.envs.agents import agent_spec
 
     learner = build_learner(cfg, run.obs_dim, run.action_dim,
                             cfg.initial_log_std(agent_spec(run.agent).prior), device=run.device)
-    if run.resume_from is not None:
-        state = restore(learner, run.resume_from)
-    else:
-        state = TrainState()
-    log_fields = ProgressLog.fields_for(run.reward_terms, run.action_dim)
-    truncate_csv(run.out / CSV_NAME, state.frames, log_fields)
+    state = TrainState() if run.resume_from is None else restore(learner, run.resume_from)
     if state.frames >= cfg.frames:
+        fields = ProgressLog.fields_for(run.reward_terms, run.action_dim)
+        truncate_csv(run.out / CSV_NAME, state.frames, fields)
         print(f"{run.out}: already trained for {state.frames} frames (budget {cfg.frames})")
         # keep the summary of the session that trained
         return read_summary(run.out) or _summary(run, state, [])
@@ -111,15 +106,23 @@ def _train(run: Run, progress: bool, stop: StopFlag) -> dict:
     timed = TimedPolicy(learner.actor)
     # whole batches: the budget is rounded up to a multiple of frames_per_batch
     remaining = -(-(cfg.frames - state.frames) // cfg.frames_per_batch) * cfg.frames_per_batch
+    # the envs are built here, once, before anything is written: a bad task or robot
+    # leaves no folder behind, and a signal during the build stops at once
     collector = build_collector(cfg, run.make, timed, remaining, run.seed + state.iteration)
-    if run.resume_from is None:
-        write_run_file(run)  # the run has started: a failed set-up leaves no run.json
-    log = ProgressLog(run.out, cfg, f"{run.agent}/{run.task}", state.frames, run.reward_terms,
-                      progress, run.action_dim)
     try:
-        wall, frames_run = train_loop(run, learner, state, collector, timed, log, stop)
+        run.out.mkdir(parents=True, exist_ok=True)
+        stop.arm()  # from here a signal ends in a checkpoint
+        if run.resume_from is None:
+            write_run_file(run)  # the run has started: a failed set-up leaves no run.json
+        fields = ProgressLog.fields_for(run.reward_terms, run.action_dim)
+        truncate_csv(run.out / CSV_NAME, state.frames, fields)
+        log = ProgressLog(run.out, cfg, f"{run.agent}/{run.task}", state.frames,
+                          run.reward_terms, progress, run.action_dim)
+        try:
+            wall, frames_run = train_loop(run, learner, state, collector, timed, log, stop)
+        finally:
+            log.close()
     finally:
-        log.close()
         collector.shutdown()
     summary = _summary(run, state, log.rows, wall, frames_run)
     if stop.signum is not None:

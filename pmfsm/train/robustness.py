@@ -32,7 +32,7 @@ def ladder(reps: int) -> list[dict]:
             for d in DIRECTIONS for f in FORCES for t in DURATIONS for _ in range(reps)]
 
 
-def _push_env(agent: str, robots: int, seed: int, gait, reflexes, robot=None):
+def _push_env(agent: str, robots: int, seed: int, run, robot=None):
     """The `per` task with one push slot per robot and a short episode."""
     from pmfsm.envs.agents import agent_spec
     from pmfsm.envs.env import A1Env
@@ -42,8 +42,7 @@ def _push_env(agent: str, robots: int, seed: int, gait, reflexes, robot=None):
     pushes = PushSpec(count=(1, 1), f_xy_max=1.0, f_z_max=1.0)  # rewritten per robot below
     task = task.model_copy(update={"pushes": pushes,
                                    "episode_seconds": PUSH_AT + max(DURATIONS) + AFTER})
-    return A1Env(task, agent_spec(agent), num_envs=robots, seed=seed, gait=gait, robot=robot,
-                 reflexes=reflexes)
+    return A1Env(task, agent_spec(agent), num_envs=robots, seed=seed, run=run, robot=robot)
 
 
 def _set_pushes(env, rungs: list[dict], gen: torch.Generator) -> None:
@@ -62,13 +61,14 @@ def _set_pushes(env, rungs: list[dict], gen: torch.Generator) -> None:
     sc.push_force[:, 0] = (force[:, None] * vec).to(sc.push_force)
 
 
-def run_ladder(policy, agent: str, reps: int = 6, seed: int = 0, gait=None, reflexes=None,
-               robot=None):
-    """Per robot: (rung, fell_before_push, fell_after_push)."""
+def run_ladder(policy, agent: str, reps: int = 6, seed: int = 0, run=None, robot=None):
+    """Per robot: (rung, fell_before_push, fell_after_push). run: the RunSpec whose prior
+    runs (pmfsm.envs.run_spec; None: the agent's stock specs); robot: a RobotSpec or None
+    (the task's)."""
     from pmfsm.train.evaluate import SCENARIO_SEED_BASE, run_episodes
 
     rungs = ladder(reps)
-    env = _push_env(agent, len(rungs), SCENARIO_SEED_BASE + seed, gait, reflexes, robot)
+    env = _push_env(agent, len(rungs), SCENARIO_SEED_BASE + seed, run, robot)
     gen = torch.Generator().manual_seed(SCENARIO_SEED_BASE + seed)
     score = run_episodes(env, policy, after_reset=lambda: _set_pushes(env, rungs, gen))
     end_s = score.steps * env.task.control_dt  # s: when each episode stopped counting

@@ -1,7 +1,6 @@
 """Run the push ladder for checkpoints (pooled per agent), print, and plot the curves."""
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import torch
@@ -14,15 +13,14 @@ def _checkpoint_run(path: Path, reps: int, seed: int):
 
     from pmfsm.train.checkpoint import load_checkpoint
     from pmfsm.train.evaluate import load_policy
-    from pmfsm.train.specs import materialize, restore_robot
+    from pmfsm.envs.run_spec import RunSpec
 
     ckpt = load_checkpoint(path)
     actor = load_policy(ckpt)
-    with tempfile.TemporaryDirectory(prefix="pmfsm-specs-") as tmp:
-        gait, reflexes = materialize(ckpt["specs"], Path(tmp))
-        with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
-            rungs, before, after = run_ladder(actor, ckpt["agent"], reps, seed, gait, reflexes,
-                                              restore_robot(ckpt["specs"]))
+    run = RunSpec.restore(ckpt["specs"], ckpt["agent"])  # the stored texts, no files
+    with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
+        rungs, before, after = run_ladder(actor, ckpt["agent"], reps, seed, run,
+                                          run.robot_spec())
     return ckpt["agent"], rungs, before, after
 
 

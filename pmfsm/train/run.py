@@ -1,17 +1,16 @@
 """Setting up a training run: the output folder, a new run or the one to resume, the
 envs it trains on, and the collector that steps them.
 
-Nothing is written here but `run.json`, once training starts (after the collector is
-built); the folder is created only once an env could be built (`probe`), so a bad task,
-gait or flag leaves nothing behind, and a folder without a checkpoint may be reused.
+The run itself (agent, task, specs, robot, config) is resolved once, by
+pmfsm.envs.run_spec. Nothing is written here but `run.json`, once training starts; the
+folder is created only once the collector's envs could be built (pmfsm.train.ppo: the envs
+are built once per run), so a bad task, gait or flag leaves nothing behind, and a folder
+without a checkpoint may be reused.
 """
 from __future__ import annotations
 
-import atexit
 import json
-import shutil
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -22,8 +21,7 @@ from pmfsm.provenance import provenance
 from pmfsm.train.checkpoint import (LATEST, check_resume_conflicts, latest_checkpoint,
                                     load_checkpoint)
 from pmfsm.train.config import PPOConfig
-from pmfsm.train.progress import REWARD_TERMS_KEY, episode_transforms
-from pmfsm.train.specs import collect_specs, materialize, restore_robot, warn_if_task_changed
+from pmfsm.train.progress import episode_transforms
 
 RUN_FILE = "run.json"
 
@@ -35,15 +33,14 @@ class EnvFactory:
 
     make_env: Callable  # pmfsm.make_env, or a test's stand-in with its signature
     task: str
-    agent: str
-    gait: str | None
-    reflexes: list[str] | None
+    run: object  # the RunSpec (pmfsm.envs.run_spec): the prior's specs, as texts
+    device: str = "cpu"  # the envs' torch device
     robot: object = None  # a RobotSpec or a robot file's name/path; None: the task's
 
     def bare(self, num_envs: int, seed: int):
         extra = {} if self.robot is None else {"robot": self.robot}
-        return self.make_env(self.task, self.agent, num_envs=num_envs, seed=seed,
-                             gait=self.gait, reflexes=self.reflexes, **extra)
+        return self.make_env(self.task, self.run.agent, num_envs=num_envs, seed=seed,
+                             run=self.run, device=self.device, **extra)
 
     def __call__(self, num_envs: int, seed: int):
         from torchrl.envs import TransformedEnv
@@ -60,13 +57,13 @@ class Run:
     cfg: PPOConfig
     out: Path
     seed: int
-    specs: dict  # the spec files' texts (pmfsm.train.specs), stored in every checkpoint
+    specs: dict  # RunSpec.stored(): every spec text the run read, stored in each checkpoint
     make: EnvFactory
     resume_from: dict | None = None  # the loaded checkpoint of a resumed run
-    obs_dim: int = 0  # from `probe`
-    action_dim: int = 0
+    obs_dim: int = 0  # the observation's width D (RunSpec.obs_dim)
+    action_dim: int = 0  # the action's width 2k + 3 (RunSpec.action_dim)
     reward_terms: tuple[str, ...] = field(default=())  # the env's named reward terms
-    device: str = "cpu"  # the env's torch device (`probe`): the learner is put there too
+    device: str = "cpu"  # the envs' torch device: the learner is put there too
 
 
 def prepare_out(out: Path, resume: bool) -> Path | None:
@@ -100,39 +97,52 @@ def _read_run_file(path: Path) -> dict:
 
 def open_run(agent: str, task: str, cfg: PPOConfig, out, *, seed=None, resume=False,
              gait=None, reflexes=None, make_env=None, resume_frames=None,
-             resume_envs=None, resume_config=None, robot=None) -> Run:
+             resume_envs=None, resume_config=None, robot=None, device: str = "cpu") -> Run:
     """A new run, or the stored one to resume (its config, seed and spec texts; flags that
     ask for a different run are refused, see `train`)."""
+    from pmfsm.envs.run_spec import RunSpec, resolve_run, warn_if_task_changed
+
     if make_env is None:
         from pmfsm.envs import make_env
     out = Path(out)
     ckpt_path = prepare_out(out, resume)
     if ckpt_path is None:
         seed = 0 if seed is None else seed
-        specs = collect_specs(task, agent, gait, reflexes, robot)
-        return Run(agent, task, cfg, out, seed, specs,
-                   EnvFactory(make_env, task, agent, gait, reflexes, robot))
+        spec = resolve_run(agent, task, gait, reflexes, config=cfg, robot=robot)
+        return _run(spec, task, cfg, out, seed, spec.stored(), make_env, device, robot)
     state = load_checkpoint(ckpt_path, agent=agent, task=task)
     stored = no_stored_address(PPOConfig.model_validate(state["config"]), ckpt_path)
     if resume_envs is not None and resume_envs != stored.num_envs:
         raise UserError(f"--resume: the run in {out} uses {stored.num_envs} envs, not "
                         f"{resume_envs}", hint="drop --envs when resuming")
     check_resume_conflicts(state, out, seed, gait, reflexes, resume_frames, resume_config)
-    stored_robot = restore_robot(state["specs"])  # the robot the run started on
+    # the gait/reflex/robot texts the run started with, even if the files changed since;
+    # from the checkpoint only (untrusted input: nothing of it becomes a path)
+    spec = RunSpec.restore(state["specs"], agent)
+    spec.compiled() if spec.fsm else spec.tg_spec()  # a damaged spec: refused before set-up
+    stored_robot = spec.robot_spec()  # the robot the run started on
     if robot is not None and (stored_robot is None or robot not in (
             stored_robot.name, state["specs"].get("robot_arg"))):
         raise UserError(f"--resume: the run in {out} trains robot "
                         f"{getattr(stored_robot, 'name', 'a1')!r}, not {robot!r}",
                         hint="drop --robot when resuming")
     cfg = stored.model_copy(update={"frames": resume_frames or stored.frames})
-    # the gait/reflex texts the run started with, even if the files changed since; in a
-    # private folder (a checkpoint is untrusted input: nothing of it becomes a path)
-    spec_dir = tempfile.mkdtemp(prefix="pmfsm-specs-")
-    atexit.register(shutil.rmtree, spec_dir, True)
-    gait, reflexes = materialize(state["specs"], Path(spec_dir))
     warn_if_task_changed(state["specs"], task)
-    return Run(agent, task, cfg, out, state["seed"], state["specs"],
-               EnvFactory(make_env, task, agent, gait, reflexes, stored_robot), resume_from=state)
+    return _run(spec, task, cfg, out, state["seed"], state["specs"], make_env, device,
+                stored_robot, (state["obs_dim"], state["action_dim"]), resume_from=state)
+
+
+def _run(spec, task, cfg, out, seed, specs, make_env, device, robot, sizes=None,
+         resume_from=None) -> Run:
+    """The Run of a resolved RunSpec. Its sizes (D, 2k + 3): a resumed run's from its
+    checkpoint, a new one's from the agent and the robot's leg count (RunSpec.obs_dim,
+    action_dim): no env is built to read them."""
+    from pmfsm.envs.rewards import REWARD_TERMS
+
+    obs_dim, action_dim = sizes or (spec.obs_dim(), spec.action_dim())
+    return Run(spec.agent, task, cfg, out, seed, specs,
+               EnvFactory(make_env, task, spec, device, robot), resume_from=resume_from,
+               obs_dim=obs_dim, action_dim=action_dim, reward_terms=REWARD_TERMS, device=device)
 
 
 def no_stored_address(cfg: PPOConfig, path: Path) -> PPOConfig:
@@ -151,16 +161,6 @@ def no_stored_address(cfg: PPOConfig, path: Path) -> PPOConfig:
              "RAY_ADDRESS to join a cluster)"), file=sys.stderr)
     collector = cfg.collector.model_copy(update={"ray": ray.model_copy(update={"address": mine})})
     return cfg.model_copy(update={"collector": collector})
-
-
-def probe(run: Run) -> None:
-    """Build one robot's env for its specs: observation and action widths, reward terms."""
-    env = run.make.bare(1, run.seed)
-    run.obs_dim = env.observation_spec["observation"].shape[-1]
-    run.action_dim = env.action_spec.shape[-1]
-    run.device = str(env.device)
-    spec = env.observation_spec
-    run.reward_terms = tuple(spec[REWARD_TERMS_KEY].keys()) if REWARD_TERMS_KEY in spec.keys() else ()
 
 
 def write_run_file(run: Run) -> None:

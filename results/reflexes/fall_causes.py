@@ -10,7 +10,6 @@ import argparse
 import json
 import math
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,7 @@ from tensordict.nn import InteractionType, set_interaction_type
 import pmfsm
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.evaluate import SCENARIO_SEED_BASE, load_policy, run_episodes
-from pmfsm.train.specs import materialize
+from pmfsm.envs.run_spec import RunSpec
 
 
 def roll_pitch(quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -34,10 +33,8 @@ def roll_pitch(quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def falls_of(path: Path, episodes: int) -> dict:
     ckpt = load_checkpoint(path)
     actor = load_policy(ckpt)
-    with tempfile.TemporaryDirectory() as tmp:
-        gait, reflexes = materialize(ckpt["specs"], Path(tmp))
-        env = pmfsm.make_env("str", ckpt["agent"], num_envs=episodes,
-                             seed=SCENARIO_SEED_BASE, gait=gait, reflexes=reflexes)
+    env = pmfsm.make_env("str", ckpt["agent"], num_envs=episodes, seed=SCENARIO_SEED_BASE,
+                         run=RunSpec.restore(ckpt["specs"], ckpt["agent"]))
     seen = {}
 
     def on_step(t, score):  # before the score's update: alive = not yet counted as done

@@ -11,7 +11,7 @@ from pmfsm import atomic
 from pmfsm.cli import main
 from pmfsm.errors import UserError
 from pmfsm.train.checkpoint import check_resume_conflicts, load_checkpoint, save_checkpoint
-from pmfsm.train.specs import materialize
+from pmfsm.envs.run_spec import RunSpec, resolve_run
 
 REPO = Path(__file__).resolve().parents[2]
 TROT = (REPO / "gaits" / "trot.fsm").read_text()
@@ -47,38 +47,26 @@ def _crafted(tmp_path, name, path="../../victim.fsm"):
 
 
 @pytest.mark.parametrize("name", HOSTILE_NAMES[:8])
-def test_restored_specs_stay_in_the_private_folder(tmp_path, name):
-    folder = tmp_path / "a" / "b" / "private"
-    victim = tmp_path / "a" / "victim.fsm"  # where "../../victim.fsm" points from folder
+def test_restored_specs_are_texts_under_sanitized_names_and_nothing_is_written(
+        tmp_path, monkeypatch, name):
+    victim = tmp_path / "a" / "victim.fsm"
     victim.parent.mkdir()
     victim.write_text("precious")
-    gait, reflexes = materialize(_crafted(tmp_path, name, str(victim)), folder)
+    monkeypatch.chdir(tmp_path)
+    run = RunSpec.restore(_crafted(tmp_path, name, str(victim)), "pmfsm-reflex")
     assert victim.read_text() == "precious"
-    for written in [gait, *reflexes]:
-        assert Path(written).parent == folder
-        assert Path(written).name.replace("-", "").replace("_", "").replace(".", "").isalnum()
-    assert Path(gait).read_text() == TROT and Path(reflexes[0]).read_text() == UPSTAIRS
-    assert sorted(p.name for p in folder.iterdir()) == sorted(Path(p).name for p in [gait, *reflexes])
+    for spec in [run.gait, *run.reflexes]:
+        assert spec.name.replace("-", "").replace("_", "").replace(".", "").isalnum()
+    assert run.gait.text == TROT and run.reflexes[0].text == UPSTAIRS
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]
     assert not Path("/tmp/pmfsm-victim.fsm").exists()
-
-
-def test_a_symlink_planted_in_the_folder_is_not_followed(tmp_path):
-    folder = tmp_path / "private"
-    folder.mkdir()
-    victim = tmp_path / "victim.txt"
-    victim.write_text("precious")
-    (folder / "gait-trot.fsm").symlink_to(victim)
-    with pytest.raises(FileExistsError):
-        materialize(_crafted(tmp_path, "trot.fsm"), folder)
-    assert victim.read_text() == "precious"
 
 
 @pytest.mark.parametrize("name", ["passwd", "x.sh", "trot.fsm/..", None, 7])
 def test_a_spec_name_that_is_no_spec_file_is_refused(tmp_path, name):
     specs = {"gait": {"path": "x", "name": name, "text": TROT}, "reflexes": []}
     with pytest.raises(UserError, match="gait spec"):
-        materialize(specs, tmp_path / "f")
-    assert not any((tmp_path / "f").iterdir())
+        RunSpec.restore(specs, "pmfsm")
 
 
 def test_eval_of_a_crafted_checkpoint_writes_nothing_outside(tmp_path, monkeypatch):
@@ -188,10 +176,8 @@ def test_reflexes_for_the_plain_pmfsm_agent_are_refused(tmp_path, capsys):
                  str(REPO / "reflexes/upstairs.fsm"), "--out", str(tmp_path / "r")])
     assert code == 2 and "--reflex needs --agent pmfsm-reflex" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
-    from pmfsm.train.specs import collect_specs
-
     with pytest.raises(UserError, match="pmfsm-reflex"):
-        collect_specs("train-flat", "pmfsm", None, ["reflexes/upstairs.fsm"])
+        resolve_run("pmfsm", "train-flat", None, ["reflexes/upstairs.fsm"])
 
 
 # ---- pmfsm.atomic: the umask, the mode of an existing file, symlinks, no temp left -----

@@ -37,7 +37,9 @@ def test_episode_stats_match_a_step_by_step_count(tmp_path):
     task.update(name="short", episode_seconds=1.0, robot=str(REPO / "envs" / "robots" / "a1.xml"))
     path = tmp_path / "short.yaml"
     path.write_text(yaml.safe_dump(task))
-    make = EnvFactory(make_env, str(path), "pmfsm", None, None)
+    from pmfsm.envs.run_spec import resolve_run
+
+    make = EnvFactory(make_env, str(path), resolve_run("pmfsm", str(path)))
     policy = lambda td: td.set("action", torch.rand(td.shape + (11,)) * 2 - 1)  # noqa: E731
     collector = Collector(make(3, 0), policy, frames_per_batch=3 * 70, total_frames=3 * 140)
     ep_return, ep_length = torch.zeros(3), torch.zeros(3, dtype=torch.long)

@@ -62,14 +62,13 @@ def test_normalizer_matches_batch_statistics_over_two_updates():
 
 def test_specs_are_restored_from_the_checkpoint_text(tmp_path):
     """The run's texts, not the files on disk (edited since): always from the checkpoint."""
-    from pmfsm.train.specs import materialize
+    from pmfsm.envs.run_spec import RunSpec
 
     gait = tmp_path / "trot.fsm"
     gait.write_text("gait v2")  # edited since training
     specs = {"gait": {"path": str(gait), "name": "trot.fsm", "text": "gait v1"},
              "reflexes": [{"path": str(gait), "name": "up.fsm", "text": "reflex v1"}],
              "gait_arg": None, "reflexes_arg": None}
-    g, refl = materialize(specs, tmp_path / "out")
-    assert Path(g).read_text() == "gait v1" and Path(g).parent == tmp_path / "out"
-    assert [Path(p).read_text() for p in refl] == ["reflex v1"]
-    assert gait.read_text() == "gait v2"
+    run = RunSpec.restore(specs, "pmfsm-reflex")
+    assert run.gait.text == "gait v1" and [r.text for r in run.reflexes] == ["reflex v1"]
+    assert gait.read_text() == "gait v2" and sorted(tmp_path.iterdir()) == [gait]

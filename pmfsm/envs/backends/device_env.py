@@ -24,11 +24,11 @@ class DeviceEnv(A1Env):
     "mujoco" (CPU MuJoCo through `MujocoPhysics`, the reference the tests compare with)."""
 
     def __init__(self, task: TaskSpec, agent: AgentSpec, num_envs: int = 16, seed: int = 0,
-                 gait=None, reflexes=None, device="cpu", nthread: int | None = None,
+                 run=None, device="cpu", nthread: int | None = None,
                  backend: str = "warp", robot=None):
         self.backend = backend
-        super().__init__(task, agent, num_envs=num_envs, seed=seed, gait=gait,
-                         reflexes=reflexes, device=device, nthread=nthread, robot=robot)
+        super().__init__(task, agent, num_envs=num_envs, seed=seed, run=run, device=device,
+                         nthread=nthread, robot=robot)
 
     def _make_sim(self, nthread: int | None):
         task = self.task
