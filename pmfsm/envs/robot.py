@@ -234,7 +234,6 @@ class RobotIndex:
     joint_upper: np.ndarray  # [3k] rad
     thigh_length: float  # m: hip joint -> knee joint
     calf_length: float  # m: knee joint -> foot centre
-    foot_radius: float  # m
     total_mass: float  # kg
     contact_force: float  # N: contact flag threshold on the touch sensors
 
@@ -289,7 +288,6 @@ class RobotIndex:
             joint_upper=model.jnt_range[jnt_ids, 1].copy(),
             thigh_length=thigh,
             calf_length=calf,
-            foot_radius=float(model.geom_size[foot_ids[0], 0]),
             total_mass=float(model.body_subtreemass[trunk]),
             contact_force=robot.contact_force,
         )

@@ -203,10 +203,6 @@ class BatchedSim:
         return self._qpos[:, self.index.qpos_adr]
 
     @property
-    def joint_vel(self) -> np.ndarray:  # [N, 3k] rad/s
-        return self._qvel[:, self.index.dof_adr]
-
-    @property
     def joint_torque(self) -> np.ndarray:  # [N, 3k] N·m, servo output of the last substep
         return self._actuator_force[:, self.index.actuator_ids]
 

@@ -79,7 +79,6 @@ class FSMExecutor:
         self._nominal_pk = nominal[:, 1:3].unsqueeze(0)  # [1, L, 2] hip, knee
         self._abduction = nominal[:, 0:1].unsqueeze(0).expand(N, L, 1)  # [N, L, 1]
         self._retraction = torch.full((N, L), SUB_STATE_CODE["retraction"], device=dev)
-        self._true = torch.ones(N, L, dtype=torch.bool, device=dev)
         self._false = torch.zeros(N, L, dtype=torch.bool, device=dev)
         self._no_reflex = torch.zeros(N, 1, device=dev)
         self._allocate()

@@ -26,7 +26,6 @@ from pmfsm.train.config import PPOConfig, load_config
 
 PARAMS = "params.json"
 CONFIG = "config.yaml"
-TRAIN_LOG = "train.log"
 # what the trainer leaves before its first checkpoint; removed to start such a run afresh
 TRAINER_FILES = ("run.json", "progress.csv", "summary.json", "tb", "specs")
 

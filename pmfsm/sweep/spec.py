@@ -20,7 +20,6 @@ from pmfsm.errors import UsageError
 from pmfsm.train.config import AGENTS, PPOConfig
 from pmfsm.typed_yaml import Strict, load_model
 
-TEST_TASKS = ("vel", "per", "str")
 # --set keys that are not PPOConfig fields: the spec files a run reads
 FILE_KEYS = ("gait.file", "reflex.file")
 

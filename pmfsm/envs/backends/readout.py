@@ -16,17 +16,13 @@ class TorchReadout:
         def as_index(a):
             return torch.as_tensor(np.asarray(a), dtype=torch.long, device=device)
 
-        self._qpos_adr, self._dof_adr = as_index(index.qpos_adr), as_index(index.dof_adr)
+        self._qpos_adr = as_index(index.qpos_adr)
         self._touch_adr, self._actuator_ids = as_index(index.touch_adr), as_index(index.actuator_ids)
         self._contact_force = float(index.contact_force)  # N
 
     @property
     def joint_pos(self) -> torch.Tensor:  # [N, 3k] rad, robot joint order
         return self.qpos.index_select(1, self._qpos_adr)
-
-    @property
-    def joint_vel(self) -> torch.Tensor:  # [N, 3k] rad/s
-        return self.qvel.index_select(1, self._dof_adr)
 
     @property
     def joint_torque(self) -> torch.Tensor:  # [N, 3k] N·m, servo output of the last substep
