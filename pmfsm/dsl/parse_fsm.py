@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import stat
 import sys
+from contextvars import ContextVar
 from pathlib import Path
 
 from lark import Lark, Token, Tree
@@ -23,7 +24,22 @@ from pmfsm.dsl.tree import Map
 GRAMMAR = Path(__file__).with_name("grammar.lark")
 # first words of statements the grammar knows (for "did you mean" on a garbled line)
 KEYWORDS = ("matrix", "modulation", "const", "pose", "group", "on", "step")
-_COMMENTS: list[Token] = []  # filled by the lexer during one parse (see `parse_tree`)
+
+
+class _CommentSink:
+    """The lexer's COMMENT callback: appends to the comment list of the parse in progress
+    in this thread/context (`parse_tree` sets one per parse, so parses in threads, or one
+    started from another, never share a list); outside `parse_tree` comments are dropped."""
+
+    current: ContextVar[list | None] = ContextVar("pmfsm_fsm_comments", default=None)
+
+    def append(self, token: Token) -> None:
+        sink = self.current.get()
+        if sink is not None:
+            sink.append(token)
+
+
+_COMMENTS = _CommentSink()  # the parser's lexer_callbacks target (see `parse_tree`)
 _PARSER: Lark | None = None
 
 
@@ -90,13 +106,14 @@ def parse_tree(text: str, file: str = "") -> tuple[Tree | None, list[Token], lis
     big = too_large(len(text.encode("utf-8", "surrogatepass")), "the file")
     if big:
         return None, [], [Diagnostic("E014", big, file, Span(1, 1))]
-    _COMMENTS.clear()
+    comments: list[Token] = []
+    reset = _CommentSink.current.set(comments)
     try:
         tree = parser().parse(text, start="start")
     except UnexpectedInput as err:
         return None, [], [syntax_diagnostic(err, text, file)]
-    comments = list(_COMMENTS)
-    _COMMENTS.clear()
+    finally:
+        _CommentSink.current.reset(reset)
     deep = too_deep(tree, text)
     if deep is not None:
         m = deep.meta
