@@ -1,36 +1,113 @@
 """Checkpoints: one `torch.save`d dict per file, written atomically, validated on load.
 
 A checkpoint carries everything needed to resume or re-evaluate a run without the files it
-was trained with: the config, the agent and task names, the TEXT of the spec files (task,
-gait, reflexes), the network (observation normaliser included) and optimiser states, the
+was trained with: the config, the agent and task names, the TEXT of every spec file the
+run read (`RunSpec.stored()`, pmfsm/envs/run_spec.py: task, robot, gait, its includes,
+every --reflex), the network (observation normaliser included) and optimiser states, the
 frame counter and the RNG state. Only tensors, numbers, strings, lists and dicts are
 stored, so it loads with `torch.load(weights_only=True)` (no pickled code is ever run).
 
 A checkpoint is untrusted input (they are shared between people): `load_checkpoint`
-checks the type of every field it hands on, and each way a file can be unreadable gets
-its own one-line message.
+validates it against the `Checkpoint` model (pydantic, strict types) and names every field
+of the wrong type or range, and each way a file can be unreadable gets its own one-line
+message.
 """
 from __future__ import annotations
 
 import stat
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import torch
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError, field_validator
 
 from pmfsm import atomic
 from pmfsm.errors import UserError
 
 FORMAT = "pmfsm-checkpoint"
 FORMAT_VERSION = 1
-REQUIRED_KEYS = (
-    "format", "version", "agent", "task", "config", "specs", "frames", "iteration",
-    "seed", "obs_dim", "action_dim", "model", "optimizer", "rng",
-)
 LATEST = "latest.pt"  # name of the newest checkpoint in a run's folder
 ZIP_MAGIC = b"PK\x03\x04"  # torch.save writes a zip archive
 MAX_DIM = 100_000  # observation / action widths beyond this are not a real checkpoint
+
+
+class _Loose(BaseModel):
+    """Strict types (no coercion: 10 is not "10", True is not 1); keys beyond the declared
+    ones are kept (a newer pmfsm may add some)."""
+
+    model_config = ConfigDict(strict=True, extra="allow", arbitrary_types_allowed=True)
+
+
+class SpecEntry(_Loose):
+    """One stored spec file (pmfsm.envs.run_spec.SpecText.entry)."""
+
+    path: StrictStr = ""
+    name: StrictStr = ""
+    text: StrictStr | None = None  # None: the file could not be read when stored
+
+
+def _no_empty_entries(value):
+    if isinstance(value, (list, dict)):
+        entries = value if isinstance(value, list) else list(value.values())
+        if not all(entries):
+            raise ValueError("an empty spec entry")
+    return value or None  # a falsy value (0, "", {}) is "none stored", as written before
+
+
+class StoredSpecs(_Loose):
+    """The spec texts of the run (RunSpec.stored())."""
+
+    task: SpecEntry | None = None
+    gait: SpecEntry | None = None
+    robot: SpecEntry | None = None
+    reflexes: list[SpecEntry] | None = None
+    includes: dict[StrictStr, SpecEntry] | None = None  # since includes are stored
+    gait_arg: StrictStr | None = None
+    reflexes_arg: list[StrictStr] | None = None
+
+    @field_validator("reflexes", "includes", mode="before")
+    @classmethod
+    def _entries(cls, value):
+        return _no_empty_entries(value)
+
+
+class RngState(_Loose):
+    torch: torch.Tensor
+
+    @field_validator("torch")
+    @classmethod
+    def _bytes(cls, value: torch.Tensor) -> torch.Tensor:
+        if value.dtype != torch.uint8:
+            raise ValueError("the torch RNG state is a uint8 tensor")
+        return value
+
+
+Count = Annotated[StrictInt, Field(ge=0, le=2**62)]
+Width = Annotated[StrictInt, Field(ge=1, le=MAX_DIM)]
+
+
+class Checkpoint(_Loose):
+    """What a checkpoint holds; `load_checkpoint` validates a loaded file against it and
+    names each field of the wrong type or range."""
+
+    format: Literal["pmfsm-checkpoint"]
+    version: Literal[1]
+    agent: StrictStr
+    task: StrictStr
+    config: dict  # a PPOConfig's dump, validated as one after the fields
+    specs: StoredSpecs
+    frames: Count
+    iteration: Count
+    seed: Annotated[StrictInt, Field(ge=0, le=2**63)]
+    obs_dim: Width
+    action_dim: Width
+    model: dict[StrictStr, torch.Tensor]  # the ModelBundle's state_dict (normaliser too)
+    optimizer: dict
+    rng: RngState
+
+
+REQUIRED_KEYS = tuple(Checkpoint.model_fields)  # every field is required
 
 
 def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> Path:
@@ -84,53 +161,15 @@ def _read_torch_file(path: Path) -> Any:
         ) from None
 
 
-def _is_int(value, lo: int, hi: int) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and lo <= value <= hi
-
-
-def _spec_entry_ok(entry) -> bool:
-    if entry is None:
-        return True
-    return (isinstance(entry, dict) and isinstance(entry.get("path", ""), str)
-            and isinstance(entry.get("name", ""), str)
-            and isinstance(entry.get("text"), (str, type(None))))
-
-
-def _specs_ok(specs) -> bool:
-    if not isinstance(specs, dict):
-        return False
-    reflexes = specs.get("reflexes") or []
-    includes = specs.get("includes") or {}  # since the run resolution (absent before)
-    args = specs.get("reflexes_arg")
-    return (_spec_entry_ok(specs.get("task")) and _spec_entry_ok(specs.get("gait"))
-            and _spec_entry_ok(specs.get("robot"))
-            and isinstance(reflexes, list) and all(_spec_entry_ok(e) and e for e in reflexes)
-            and isinstance(includes, dict) and all(isinstance(k, str) and _spec_entry_ok(e) and e
-                                                  for k, e in includes.items())
-            and isinstance(specs.get("gait_arg"), (str, type(None)))
-            and (args is None or (isinstance(args, list) and all(isinstance(a, str) for a in args))))
-
-
 def _bad_fields(data: dict) -> list[str]:
-    """Names of fields whose type or range no checkpoint we write could have."""
-    checks = {
-        "agent": isinstance(data["agent"], str),
-        "task": isinstance(data["task"], str),
-        "config": isinstance(data["config"], dict),
-        "specs": _specs_ok(data["specs"]),
-        "frames": _is_int(data["frames"], 0, 2**62),
-        "iteration": _is_int(data["iteration"], 0, 2**62),
-        "seed": _is_int(data["seed"], 0, 2**63),
-        "obs_dim": _is_int(data["obs_dim"], 1, MAX_DIM),
-        "action_dim": _is_int(data["action_dim"], 1, MAX_DIM),
-        "model": isinstance(data["model"], dict) and all(
-            isinstance(k, str) and isinstance(v, torch.Tensor) for k, v in data["model"].items()),
-        "optimizer": isinstance(data["optimizer"], dict),
-        "rng": isinstance(data["rng"], dict)
-        and isinstance(data["rng"].get("torch"), torch.Tensor)
-        and data["rng"]["torch"].dtype == torch.uint8,
-    }
-    return [name for name, ok in checks.items() if not ok]
+    """Names of fields whose type or range no checkpoint we write could have, in the
+    order of `Checkpoint`'s fields."""
+    try:
+        Checkpoint.model_validate(data)
+    except ValidationError as exc:
+        bad = {str(err["loc"][0]) for err in exc.errors() if err["loc"]}
+        return [name for name in REQUIRED_KEYS if name in bad]
+    return []
 
 
 def load_checkpoint(path: str | Path, agent: str | None = None, task: str | None = None) -> dict:
@@ -138,8 +177,6 @@ def load_checkpoint(path: str | Path, agent: str | None = None, task: str | None
 
     `agent` / `task`, when given, must match what the checkpoint was trained with.
     """
-    from pydantic import ValidationError
-
     from pmfsm.train.config import PPOConfig
 
     path = Path(path)
