@@ -14,7 +14,6 @@ scenario seeds (SCENARIO_SEED_BASE + seed), episodes and figures (pmfsm.train.me
 from __future__ import annotations
 
 import json
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -65,13 +64,11 @@ class BundleDriver:
 def build_env(manifest: dict, task, episodes: int, seed: int):
     """The env of the bundle's agent on `task`, with the spec texts the bundle carries."""
     from pmfsm.envs import make_env
-    from pmfsm.train.specs import materialize, restore_robot
+    from pmfsm.envs.run_spec import RunSpec
 
-    with tempfile.TemporaryDirectory(prefix="pmfsm-specs-") as tmp:
-        specs = manifest.get("specs") or {}
-        gait, reflexes = materialize(specs, Path(tmp))
-        env = make_env(task, manifest["agent"], num_envs=episodes, seed=seed, gait=gait,
-                       reflexes=reflexes, robot=restore_robot(specs))  # the bundle's robot
+    run = RunSpec.restore(manifest.get("specs") or {}, manifest["agent"])  # texts, no files
+    env = make_env(task, manifest["agent"], num_envs=episodes, seed=seed, run=run,
+                   robot=run.robot_spec())  # the bundle's robot
     if env.task.randomization.drop_probability > 0:
         raise UserError(f"task '{env.task.name}' drops control steps (randomization."
                         "drop_probability); a bundle's controller assumes each command it "

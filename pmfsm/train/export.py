@@ -33,10 +33,8 @@ import torch
 from torch import nn
 
 from pmfsm.errors import UserError
+from pmfsm.train.manifest import ONNX_OPSET, manifest
 
-BUNDLE_FORMAT = "pmfsm-bundle"
-BUNDLE_VERSION = 1
-ONNX_OPSET = 17
 CHECK_BATCH = 64  # random observations the exported policies are checked on
 CHECK_ATOL = 1e-5  # action units: ONNX Runtime against torch on those observations
 
@@ -153,22 +151,21 @@ def _write_torchscript(policy: PolicyMean, obs: torch.Tensor, dest: Path) -> Non
         torch.jit.save(traced, str(dest))
 
 
-def _build_env(ckpt: dict, tmp: Path):
+def _build_env(ckpt: dict):
     """A one-robot env of the run's task with the stored specs (as `pmfsm eval` builds it)."""
     from pmfsm.envs import make_env
-    from pmfsm.train.specs import materialize, restore_robot, warn_if_task_changed
+    from pmfsm.envs.run_spec import RunSpec, warn_if_task_changed
 
-    gait, reflexes = materialize(ckpt["specs"], tmp)
+    run = RunSpec.restore(ckpt["specs"], ckpt["agent"])  # the stored texts, never files
     warn_if_task_changed(ckpt["specs"])
-    return make_env(ckpt["task"], ckpt["agent"], num_envs=1, seed=0, gait=gait,
-                    reflexes=reflexes, robot=restore_robot(ckpt["specs"]))  # the run's robot
+    return make_env(ckpt["task"], ckpt["agent"], num_envs=1, seed=0, run=run,
+                    robot=run.robot_spec())  # the run's robot
 
 
 def export(checkpoint: str | Path, out: str | Path) -> dict:
     """Write the bundle of `checkpoint` into the folder `out` (a new or empty folder);
     return its manifest."""
     from pmfsm.train.checkpoint import load_checkpoint
-    from pmfsm.train.manifest import manifest
 
     path, out = Path(checkpoint), Path(out)
     ckpt = load_checkpoint(path)
@@ -178,8 +175,7 @@ def export(checkpoint: str | Path, out: str | Path) -> dict:
     out.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     try:
-        with tempfile.TemporaryDirectory(prefix="pmfsm-specs-") as specs_tmp:
-            env = _build_env(ckpt, Path(specs_tmp))
+        env = _build_env(ckpt)
         if env.observation_spec["observation"].shape[-1] != ckpt["obs_dim"]:
             raise UserError(f"{path}: the policy reads {ckpt['obs_dim']} observations, the "
                             f"'{env.task.name}' env of agent {ckpt['agent']} gives "

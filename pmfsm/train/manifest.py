@@ -10,7 +10,9 @@ import platform
 
 import numpy as np
 
-from pmfsm.train.export import BUNDLE_FORMAT, BUNDLE_VERSION, ONNX_OPSET
+from pmfsm.deploy.bundle import BUNDLE_FORMAT, BUNDLE_VERSION  # the reader's, one definition
+
+ONNX_OPSET = 17  # the opset pmfsm.train.export writes the policy with
 
 # the 8 observations every agent shares (pmfsm.envs.agents.COMMON_OBS), in order
 COMMON_LAYOUT = (

@@ -5,7 +5,6 @@ float32 tolerance at every step, on flat ground with pushes and on stairs with r
 firing, for PM-FSM-reflex and PMTG."""
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -26,15 +25,13 @@ def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int) 
     from pmfsm.train.bundle_eval import robot_sensors
     from pmfsm.train.checkpoint import load_checkpoint
     from pmfsm.train.evaluate import SCENARIO_SEED_BASE, load_policy
-    from pmfsm.train.specs import materialize
+    from pmfsm.envs.run_spec import RunSpec
 
     ckpt = load_checkpoint(ckpt_path)
     agent = ckpt["agent"]
     actor = load_policy(ckpt)
-    with tempfile.TemporaryDirectory() as tmp:
-        gait, reflexes = materialize(ckpt["specs"], Path(tmp))
-        env = make_env(task, agent, num_envs=robots, seed=SCENARIO_SEED_BASE, gait=gait,
-                       reflexes=reflexes)
+    env = make_env(task, agent, num_envs=robots, seed=SCENARIO_SEED_BASE,
+                   run=RunSpec.restore(ckpt["specs"], agent))
     controllers = [Controller.from_bundle(bundle) for _ in range(robots)]
     worst = {"targets": 0.0, "observation": 0.0, "action": 0.0}
     alive = np.ones(robots, bool)
