@@ -12,7 +12,7 @@ A no-physics env with A1Env's exact specs (observation, the nested "info" and
   A1Env._pack nests it (adds what constructing that TensorDict costs).
 
 Beside them, the budget: the overhead per control step that env/raw >= 0.95 (and >= 0.85)
-allows, from raw MuJoCo's step time at the same N (benchmarks/bench_physics.raw_physics_rate,
+allows, from raw MuJoCo's step time at the same N (pmfsm.envs.physics_rate.raw_physics_rate,
 best of 3). Overhead of A1Env is at least the "prebuilt" figure whatever the physics, FSM
 and read-out cost; when that alone exceeds the budget, the target cannot be met with
 TorchRL's EnvBase on this machine.
@@ -99,7 +99,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     import torch
 
-    from bench_physics import raw_physics_rate
+    from pmfsm.envs.physics_rate import raw_physics_rate
 
     from pmfsm.envs import make_env
 

@@ -5,7 +5,7 @@ the stock PPO config otherwise) is trained from scratch in a temporary folder, a
 wall time split as the trainer records it (summary.json `time_split_s`): simulation (env
 stepping inside the collector), policy (actor forward passes in the collector) and update
 (GAE + PPO epochs). Beside it, the physics floor: raw MuJoCo stepping of the same robots
-for the same frames (`benchmarks/bench_physics.raw_physics_rate`, best of 3, the same
+for the same frames (`pmfsm.envs.physics_rate.raw_physics_rate`, best of 3, the same
 physics threads, no TorchRL, no FSM). The headline is one number, training time / physics
 floor. The time spent inside `BatchedSim.step` during the run is printed too: measured in
 the same process as the training, it is the figure a busy machine distorts least.
@@ -69,7 +69,7 @@ def train_once(args, physics: PhysicsTimer) -> tuple[dict, object]:
 
 def physics_floor(args, frames: int, threads: int | None) -> float:
     """Seconds raw MuJoCo takes for `frames` control steps of `args.envs` robots."""
-    from bench_physics import raw_physics_rate
+    from pmfsm.envs.physics_rate import raw_physics_rate
 
     from pmfsm.envs.task import load_task
 

@@ -7,7 +7,7 @@
                                                        # runtime, read-out, TorchRL), not physics alone
     ... --terrain stairs --envs 4096 --steps 200 --out results/bench/warp-h100.txt
 
-Workload: `bench_physics.gait_controls` (home + trot-like sinusoids, open loop, per-robot
+Workload: `pmfsm.envs.physics_rate.gait_controls` (home + trot-like sinusoids, open loop, per-robot
 phase), 5 physics substeps per control step (40 Hz control, 200 Hz physics), flat or the
 STR stairs course. On CUDA the substeps are one captured graph (pmfsm/envs/backends/
 warp_sim.py). A rate is robot control steps per wall-clock second over `--steps` timed
@@ -28,7 +28,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_physics import gait_controls  # noqa: E402
+from pmfsm.envs.physics_rate import gait_controls  # noqa: E402
 
 from pmfsm.envs.backends.warp_sim import WarpSim, import_warp  # noqa: E402
 from pmfsm.envs.sim import BatchedSim  # noqa: E402

@@ -4,7 +4,7 @@ For each terrain (flat = task `vel`, stairs = task `str`) and each N, the enviro
 stepped through TorchRL's `step_and_maybe_reset` (what a collector calls), by default with
 action 0 (the open-loop FSM walk, the same kind of workload as the raw runs' open-loop trot;
 `--actions random` adds falls and the partial resets they cause), and compared with raw physics: `mujoco.rollout` for the same model, substeps and
-thread count, with no TorchRL and no FSM (`benchmarks/bench_physics.raw_physics_rate`).
+thread count, with no TorchRL and no FSM (`pmfsm.envs.physics_rate.raw_physics_rate`).
 Rates are robot control steps per second (N x batched steps / s). "physics share" is the
 fraction of the env's wall time spent inside `BatchedSim.step` in the same run: the env's
 efficiency, unaffected by other load on the machine (the env/raw ratio compares two runs
@@ -13,7 +13,6 @@ made at different moments).
 from __future__ import annotations
 
 import argparse
-import importlib.util
 
 from pmfsm.cli.argtypes import non_negative_int, positive_int, robots
 
@@ -40,18 +39,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _raw_physics():
-    """`raw_physics_rate` from benchmarks/bench_physics.py (a script of the checkout, not
-    installed with the package): None when pmfsm runs from an install."""
-    from pmfsm.assets import checkout_root
+    """`raw_physics_rate` (pmfsm.envs.physics_rate: part of the package, so `pmfsm bench`
+    compares with raw MuJoCo from an installed wheel too)."""
+    from pmfsm.envs.physics_rate import raw_physics_rate
 
-    root = checkout_root()
-    script = root / "benchmarks" / "bench_physics.py" if root else None
-    if script is None or not script.is_file():
-        return None
-    spec = importlib.util.spec_from_file_location("pmfsm_bench_physics", script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return getattr(module, "raw_physics_rate", None)
+    return raw_physics_rate
 
 
 def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
