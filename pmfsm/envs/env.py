@@ -101,7 +101,7 @@ class A1Env(EnvBase):
         # clipping, a dropped step); the FSM judges "reached" against the command
         self._feedback = torch.zeros(n, k, 2, device=dev)
         # the reflexes' ids in code order (the telemetry's keys); () without reflexes
-        self.reflex_ids = getattr(getattr(self.prior, "reflexes", None), "ids", ())
+        self.reflex_ids = self.prior.reflex_ids
         self._drops = task.randomization.drop_probability > 0
         self._pushes = task.pushes.count[1] > 0 and (task.pushes.f_xy_max > 0
                                                       or task.pushes.f_z_max > 0)
@@ -243,27 +243,20 @@ class A1Env(EnvBase):
             out[name] = torch.where(mask[:, None], value, old[name]) if name in old else value
         return out
 
-    def _reflex_code(self) -> torch.Tensor:
-        """[N,1] float: the code of each robot's active reflex (0: none)."""
-        tables = getattr(self.prior, "reflexes", None)
-        if tables is None:
-            return torch.zeros(self.num_envs, 1, device=self.device)
-        return tables.code.index_select(0, self.prior.reflex_row).unsqueeze(-1)
-
     def _pack(self, seen: dict, terminated, truncated) -> TensorDict:
         col = lambda x: x.to(torch.float32)[:, None]  # noqa: E731
+        told = self.prior.telemetry()  # the Prior protocol (pmfsm.runtime.prior)
         info = TensorDict({
             "forward_velocity": col(seen["v_fwd"]),
             "target_velocity": col(seen["v_target"]),
             "distance": col(seen["distance"]),
             "fell": col(seen["fell"]),
             "blowups": self._blowups[:, None].clone(),
-            "reflex": self._reflex_code(),
+            "reflex": told.code.to(torch.float32).reshape(self.num_envs, 1),
             "nonfinite": col(seen.get("nonfinite", torch.zeros_like(seen["fell"]))),
         }, batch_size=self.batch_size, device=self.device)
         if self.reflex_ids:
-            firings, steps = self.prior.reflex_firings, self.prior.reflex_steps_total
-            for key, table in (("reflex_firings", firings), ("reflex_steps", steps)):
+            for key, table in (("reflex_firings", told.firings), ("reflex_steps", told.steps)):
                 info[key] = TensorDict({r: table[:, i:i + 1].clone()
                                         for i, r in enumerate(self.reflex_ids)},
                                        batch_size=self.batch_size, device=self.device)

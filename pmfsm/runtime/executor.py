@@ -31,6 +31,7 @@ from pmfsm.errors import UserError
 from pmfsm.runtime.interpolation import gain, ideal_cycle_steps, inverse_steps
 from pmfsm.runtime.kinematics import LegKinematics
 from pmfsm.runtime.output import PriorOutput
+from pmfsm.runtime.prior import PriorTelemetry
 from pmfsm.runtime.poses import PoseTable
 from pmfsm.runtime.reflexes import ReflexTables
 from pmfsm.runtime.states import StateTables
@@ -321,6 +322,17 @@ class FSMExecutor:
             "reflex": torch.zeros(N, 1, device=self.device),
             "state": torch.full((N,), self._start, dtype=torch.long, device=self.device),
         }
+
+    @property
+    def reflex_ids(self) -> tuple[str, ...]:
+        """The reflexes' ids in code order; () without reflexes (pmfsm.runtime.prior)."""
+        return self.reflexes.ids if self.reflexes is not None else ()
+
+    def telemetry(self) -> PriorTelemetry:
+        """The active reflex's code [N, 1] and each reflex's firings and steps [N, R]."""
+        code = self._no_reflex.clone() if self.reflexes is None else \
+            self._code.index_select(0, self.reflex_row)
+        return PriorTelemetry(code, self.reflex_firings, self.reflex_steps_total)
 
     def observe(self) -> PriorOutput:
         """The current prior targets [N, L, 3] and features, without stepping."""

@@ -21,6 +21,7 @@ from pmfsm.dsl.compiled import CompiledFSM
 from pmfsm.errors import UserError
 from pmfsm.runtime.kinematics import HIP, KNEE, LegKinematics
 from pmfsm.runtime.output import PriorOutput
+from pmfsm.runtime.prior import PriorTelemetry
 from pmfsm.runtime.tg_spec import TWO_PI, TGSpec, load_tg_spec, offsets_from_gait
 
 __all__ = ["TGSpec", "TrajectoryGenerator", "load_tg_spec", "offsets_from_gait"]
@@ -117,6 +118,13 @@ class TrajectoryGenerator:
         """Features right after a reset (phase 0), for all N."""
         zeros = torch.zeros(self.num_envs, device=self.device)
         return {"phase": torch.stack((zeros + 1.0, zeros), dim=-1)}
+
+    reflex_ids: tuple[str, ...] = ()  # a TG runs no reflexes (pmfsm.runtime.prior)
+
+    def telemetry(self) -> PriorTelemetry:
+        """No reflex: code 0, and [N, 0] firings and steps."""
+        empty = torch.zeros(self.num_envs, 0, device=self.device)
+        return PriorTelemetry(torch.zeros(self.num_envs, 1, device=self.device), empty, empty)
 
     def observe(self) -> PriorOutput:
         phase = torch.stack((torch.cos(self.phase), torch.sin(self.phase)), dim=-1)
