@@ -11,9 +11,9 @@ import argparse
 import math
 
 from pmfsm.dsl.limits import MAX_ROBOTS, shown
+from pmfsm.train.config import SEED_MAX  # noqa: F401  (light: pydantic; sweep files share it)
 
 FLOAT32_MAX = 3.4028234663852886e38
-SEED_MAX = 2**62  # leaves room for the offsets added to a seed (eval, worker processes)
 
 
 def _number(text: str, kind: type):

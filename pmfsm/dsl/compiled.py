@@ -181,7 +181,7 @@ class CompiledFSM:
         names every bad field or inconsistency."""
         from pmfsm.dsl.decode import decode
 
-        return decode(data)
+        return decode(data, cls, FORMAT_VERSION)
 
     @classmethod
     def from_json(cls, text: str) -> "CompiledFSM":

@@ -1,21 +1,20 @@
 """The DSL -> runtime boundary: a compiled FSM's JSON data decoded into a `CompiledFSM`,
 validated once, so the runtime can trust what it runs.
 
-Two layers: the types (pydantic's `TypeAdapter` over the dataclasses of
-pmfsm.dsl.compiled: every `Literal` field, missing fields, wrong types), then the
-consistency of the FSM (`consistency_problems`: states referenced and defined, a phase and
+Below pmfsm.dsl.compiled, which calls it (`CompiledFSM.from_dict` passes the class and
+its format version: no import cycle). Two layers: the types (pydantic's `TypeAdapter`
+over the dataclasses of pmfsm.dsl.compiled: every `Literal` field, missing fields, wrong
+types), then the consistency of the FSM (`consistency_problems`: states referenced and defined, a phase and
 a pose per leg, positive durations, tolerance and timeout, reflexes with steps). The adapter
 is built on first use (it costs ~100 ms), so `pmfsm compile --check` never pays for it.
 """
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from pmfsm.dsl.vocab import SUB_STATES
 from pmfsm.errors import UserError
-
-if TYPE_CHECKING:
-    from pmfsm.dsl.compiled import CompiledFSM
 
 MAX_LISTED = 5  # problems listed in one message
 
@@ -25,12 +24,10 @@ class CompiledFSMError(UserError):
 
 
 @lru_cache(maxsize=1)
-def _adapter():
+def _adapter(cls: type):
     from pydantic import TypeAdapter
 
-    from pmfsm.dsl.compiled import CompiledFSM
-
-    return TypeAdapter(CompiledFSM)
+    return TypeAdapter(cls)
 
 
 def _where(loc) -> str:
@@ -40,21 +37,21 @@ def _where(loc) -> str:
     return out or "(top level)"
 
 
-def decode(data: Any, source: str = "") -> "CompiledFSM":
-    """`CompiledFSM` from JSON data; CompiledFSMError naming each bad field."""
+def decode(data: Any, cls: type, version: int, source: str = ""):
+    """A `cls` (CompiledFSM: this module is below pmfsm.dsl.compiled, which passes it and
+    its format `version`) from JSON data; CompiledFSMError naming each bad field."""
     from pydantic import ValidationError
 
-    from pmfsm.dsl.compiled import FORMAT_VERSION
 
     name = source or (data.get("source") or data.get("gait") if isinstance(data, dict) else "")
     name = name if isinstance(name, str) and name else "compiled FSM"
     if not isinstance(data, dict):
         raise CompiledFSMError(f"{name}: a compiled FSM is a JSON object, not {type(data).__name__}")
-    if data.get("version", FORMAT_VERSION) != FORMAT_VERSION:
+    if data.get("version", version) != version:
         raise CompiledFSMError(f"{name}: compiled FSM format version {data.get('version')!r:.20} "
-                               f"is not {FORMAT_VERSION}", hint="recompile it with `pmfsm compile`")
+                               f"is not {version}", hint="recompile it with `pmfsm compile`")
     try:
-        fsm = _adapter().validate_python(data)
+        fsm = _adapter(cls).validate_python(data)
     except ValidationError as exc:
         errors = exc.errors(include_url=False)
         lines = [f"  {_where(e['loc'])}: {e['msg']}" for e in errors[:MAX_LISTED]]
@@ -66,10 +63,8 @@ def decode(data: Any, source: str = "") -> "CompiledFSM":
     return fsm
 
 
-def consistency_problems(fsm: "CompiledFSM") -> list[str]:
+def consistency_problems(fsm) -> list[str]:
     """What makes a well-typed CompiledFSM unrunnable (empty if nothing)."""
-    from pmfsm.dsl.compiled import SUB_STATES
-
     problems = []
     if fsm.tolerance <= 0 or fsm.timeout <= 0:
         problems.append("tolerance and timeout must be positive")
@@ -97,7 +92,8 @@ def consistency_problems(fsm: "CompiledFSM") -> list[str]:
     return problems
 
 
-def check_consistent(fsm: "CompiledFSM") -> None:
+def check_consistent(fsm) -> None:
+    """CompiledFSMError listing what makes `fsm` (a CompiledFSM) unrunnable, if anything."""
     problems = consistency_problems(fsm)
     if problems:
         where = fsm.source or fsm.gait

@@ -60,11 +60,11 @@ def tail(path: Path, lines: int = LOG_TAIL) -> str:
 
 
 def _child(cmd: list[str], log_path: Path, job: dict, keep_fd: int) -> int:
-    """Run one pmfsm command (through pmfsm.sweep.child: it dies with this process), its
+    """Run one pmfsm command (through pmfsm.cli.child: it dies with this process), its
     output appended to log_path; forward stop requests as SIGINT. Returns its exit code."""
     log_path.parent.mkdir(parents=True, exist_ok=True)
     python, _, _, *args = cmd  # [python, "-m", "pmfsm", ...]: the command to run by hand
-    tied = [python, "-m", "pmfsm.sweep.child", str(os.getpid()), *args]
+    tied = [python, "-m", "pmfsm.cli.child", str(os.getpid()), *args]
     with log_path.open("a") as log:
         log.write(f"$ {shlex.join(cmd)}\n")
         log.flush()

@@ -13,11 +13,10 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator
 
-from pmfsm.cli.argtypes import SEED_MAX
 from pmfsm.dsl.diagnostics import did_you_mean
 from pmfsm.dsl.limits import MAX_ROBOTS
 from pmfsm.errors import UsageError
-from pmfsm.train.config import AGENTS, PPOConfig
+from pmfsm.train.config import AGENTS, SEED_MAX, PPOConfig
 from pmfsm.typed_yaml import Strict, load_model
 
 # --set keys that are not PPOConfig fields: the spec files a run reads

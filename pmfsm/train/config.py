@@ -18,6 +18,9 @@ from pmfsm.typed_yaml import Strict, load_model
 
 AGENTS = tuple(agents.AGENTS)  # the agents' names, in the paper's order
 Width = Annotated[int, Field(ge=1, le=MAX_LAYER_WIDTH)]  # units of one hidden layer
+# the largest training seed: leaves room for the offsets added to a seed (evaluation adds
+# 10000, worker processes multiples of 1000) within the 64-bit seeds torch and numpy take
+SEED_MAX = 2**62
 
 
 class RayConfig(Strict):

@@ -1,11 +1,11 @@
-"""pmfsm.sweep.child: a run's command is tied to the Ray task's process."""
+"""pmfsm.cli.child: a run's command is tied to the Ray task's process."""
 import os
 import signal
 import subprocess
 import sys
 import time
 
-from pmfsm.sweep import child
+from pmfsm.cli import child
 
 
 def test_a_command_whose_parent_is_gone_does_not_start(capsys):
@@ -14,10 +14,10 @@ def test_a_command_whose_parent_is_gone_does_not_start(capsys):
 
 
 def test_the_command_gets_sigterm_when_its_parent_dies(tmp_path):
-    # parent: starts `pmfsm.sweep.child <its pid> ...` around a command that waits, then is
+    # parent: starts `pmfsm.cli.child <its pid> ...` around a command that waits, then is
     # killed with SIGKILL (as Ray kills a worker); the child must end by SIGTERM
     marker = tmp_path / "pid"
-    waiter = ("import os, sys, time, pmfsm.sweep.child as c, pmfsm.cli as cli;"
+    waiter = ("import os, sys, time, pmfsm.cli.child as c, pmfsm.cli as cli;"
               "cli.main = lambda args: (open(sys.argv[-1], 'w').write(str(os.getpid())),"
               " time.sleep(60));"
               "sys.exit(c.main(sys.argv[1:]))")

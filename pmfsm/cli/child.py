@@ -1,4 +1,4 @@
-"""`python -m pmfsm.sweep.child PPID ARGS...`: run `pmfsm ARGS`, tied to its parent.
+"""`python -m pmfsm.cli.child PPID ARGS...`: run `pmfsm ARGS`, tied to its parent.
 
 A sweep's Ray task starts each `pmfsm train` / `pmfsm eval` through this module. On Linux
 the command asks the kernel for SIGTERM when the task's process dies (prctl
