@@ -14,11 +14,11 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from pmfsm.inputs import json_object
-from pmfsm.sweep.runs import eval_json, write_atomic
+from pmfsm.atomic import write_text
+from pmfsm.sweep.runs import eval_json
+from pmfsm.train.stats import (CONFIDENCE, RESAMPLES, SEED, estimate,  # noqa: F401  (re-exported)
+                               permutation_test, probability_of_improvement)
 
-CONFIDENCE = 0.95
-RESAMPLES = 2000
-SEED = 0  # the bootstrap's generator: the same runs give the same intervals
 LOWER_IS_BETTER = {"E_v": True, "D": False}
 
 
@@ -46,75 +46,6 @@ def run_results(p) -> dict[str, dict] | None:
         except (TypeError, ValueError, KeyError, AttributeError):
             return None
     return out
-
-
-def estimate(values: list[float]) -> dict:
-    """IQM over seeds with its bootstrap interval."""
-    import torch
-    from torchrl.collectors import bootstrap_estimate
-
-    gen = torch.Generator().manual_seed(SEED)
-    r = bootstrap_estimate(torch.tensor(values, dtype=torch.float64), statistic="iqm",
-                           confidence=CONFIDENCE, num_resamples=RESAMPLES, generator=gen)
-    return {"iqm": float(r["estimate"]), "ci_low": float(r["ci_low"]), "ci_high": float(r["ci_high"])}
-
-
-def probability_of_improvement(x: list[float], y: list[float], lower_is_better: bool) -> dict:
-    """P(X better than Y) for two agents' per-seed values (Mann-Whitney: the fraction of
-    all (x_i, y_j) pairs where x_i is better, ties half). Its interval is
-    `bootstrap_estimate` of the mean over X's seeds of each seed's win fraction against
-    every y_j: it resamples X's seeds only (Y's are held fixed), so it is narrower than an
-    interval that resamples both."""
-    import torch
-    from torchrl.collectors import bootstrap_estimate
-
-    a = torch.tensor(x, dtype=torch.float64)[:, None]
-    b = torch.tensor(y, dtype=torch.float64)[None, :]
-    wins = (a < b) if lower_is_better else (a > b)
-    score = wins.double() + 0.5 * (a == b).double()  # [n_x, n_y]
-    gen = torch.Generator().manual_seed(SEED)
-    r = bootstrap_estimate(score.mean(1), statistic="mean", confidence=CONFIDENCE,
-                           num_resamples=RESAMPLES, generator=gen)
-    return {"p": float(score.mean()), "ci_low": float(r["ci_low"]), "ci_high": float(r["ci_high"]),
-            "n_x": len(x), "n_y": len(y), **permutation_test(x, y, lower_is_better)}
-
-
-EXACT_LIMIT = 200_000  # relabelings enumerated exactly (10 vs 10 seeds: 184 756)
-MONTE_CARLO = 20_000  # random relabelings beyond that (a fixed generator)
-
-
-def _u(values, in_x, lower_is_better: bool) -> float:
-    """Mann-Whitney U of the group `in_x`: pairs (x, y) where x is better, ties half."""
-    xs = [v for v, m in zip(values, in_x) if m]
-    ys = [v for v, m in zip(values, in_x) if not m]
-    sign = -1.0 if lower_is_better else 1.0
-    return sum(1.0 if sign * (a - b) > 0 else 0.5 if a == b else 0.0 for a in xs for b in ys)
-
-
-def permutation_test(x: list[float], y: list[float], lower_is_better: bool) -> dict:
-    """One-sided exact permutation p of "X is better than Y" (Mann-Whitney U as the
-    statistic): the fraction of all ways to relabel the n_x + n_y runs into groups of
-    n_x and n_y whose U is at least the observed one. With 5 vs 5 seeds the smallest
-    possible p is 1/252 = 0.004; 3 vs 3 cannot go below 0.05."""
-    import itertools
-    import math
-    import random
-
-    values, n = list(x) + list(y), len(x) + len(y)
-    if not x or not y:
-        return {"perm_p": None, "perm_exact": None}
-    observed = _u(values, [True] * len(x) + [False] * len(y), lower_is_better)
-    total = math.comb(n, len(x))
-    if total <= EXACT_LIMIT:
-        splits = (set(c) for c in itertools.combinations(range(n), len(x)))
-        exact, count = True, total
-    else:
-        rng = random.Random(SEED)
-        splits = (set(rng.sample(range(n), len(x))) for _ in range(MONTE_CARLO))
-        exact, count = False, MONTE_CARLO
-    hits = sum(_u(values, [i in c for i in range(n)], lower_is_better) >= observed - 1e-12
-               for c in splits)
-    return {"perm_p": hits / count, "perm_exact": exact}
 
 
 def _mean(values):
@@ -169,6 +100,6 @@ def write(out: Path, planned: list, spec) -> dict:
     from pmfsm.sweep.render import render_markdown
 
     agg = build(planned, spec)
-    write_atomic(out / "aggregate.json", json.dumps(agg, indent=2))
-    write_atomic(out / "aggregate.md", render_markdown(agg))
+    write_text(out / "aggregate.json", json.dumps(agg, indent=2))
+    write_text(out / "aggregate.md", render_markdown(agg))
     return agg

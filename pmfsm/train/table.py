@@ -146,7 +146,7 @@ def cell_values(runs, scenario_seeds=(0,)) -> dict:
 
 def aggregate(cells: dict, robustness: dict | None) -> dict:
     """IQM + CI, falls and success per cell; probabilities of improvement."""
-    from pmfsm.sweep.aggregate import estimate, probability_of_improvement
+    from pmfsm.train.stats import estimate, probability_of_improvement
 
     table = {}
     for (test, agent), items in cells.items():

@@ -1,0 +1,131 @@
+"""The package layers of pmfsm: no module imports a higher layer, and no two modules of a
+package import each other, at module level or inside a function (read from the source
+with `ast`, nothing is imported). The order, lowest first (docs/architecture.md):
+
+    base      pmfsm.errors, atomic, signals, provenance, assets (no pmfsm imports above)
+    dsl       the spec language: text -> CompiledFSM (no torch)
+    yaml      pmfsm.typed_yaml: typed YAML files with the DSL's located diagnostics
+    runtime   the batched torch runtime (FSMExecutor, TrajectoryGenerator, ActionMap)
+    deploy    an exported bundle's controller (numpy + onnxruntime only)
+    envs      TorchRL envs on MuJoCo, and the run resolution (pmfsm.envs.run_spec)
+    train     PPO, checkpoints, evaluation
+    sweep     grids of runs on Ray
+    cli       the `pmfsm` commands
+    top       pmfsm/__init__.py (the public facade) and pmfsm/__main__.py
+
+A module may import its own package and any lower layer. `TYPE_CHECKING` imports count
+too: a type from a higher layer is a design smell the same as a call.
+"""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1] / "pmfsm"
+LAYERS = [
+    ("base", ["errors", "atomic", "signals", "provenance", "assets"]),
+    ("dsl", ["dsl"]),
+    ("yaml", ["typed_yaml"]),
+    ("runtime", ["runtime"]),
+    ("deploy", ["deploy"]),
+    ("envs", ["envs"]),
+    ("train", ["train"]),
+    ("sweep", ["sweep"]),
+    ("cli", ["cli"]),
+    ("top", ["__init__", "__main__"]),
+]
+RANK = {name: rank for rank, (_, names) in enumerate(LAYERS) for name in names}
+
+
+def _modules() -> dict[str, Path]:
+    """Dotted module name -> file, for every module of the package."""
+    out = {}
+    for path in ROOT.rglob("*.py"):
+        if "_data" in path.parts:
+            continue
+        parts = path.relative_to(ROOT.parent).with_suffix("").parts
+        out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return out
+
+
+MODULES = _modules()
+
+
+FACADE = {"make_env": "pmfsm.envs"}  # what pmfsm/__init__.py hands out, and from where
+
+
+def _imports(path: Path) -> set[str]:
+    """The pmfsm modules a file imports, anywhere in it (`from pmfsm import assets` is
+    pmfsm.assets; `from pmfsm.dsl import loader` is pmfsm.dsl.loader; `from pmfsm import
+    make_env` is pmfsm.envs). The bare package `pmfsm` (its `__version__`) is every
+    module's parent, imported with any of them, and not counted."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.startswith("pmfsm.")}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0 \
+                and (node.module == "pmfsm" or node.module.startswith("pmfsm.")):
+            for alias in node.names:
+                sub = f"{node.module}.{alias.name}"
+                if sub in MODULES:
+                    found.add(sub)
+                elif node.module == "pmfsm":
+                    found |= {FACADE[alias.name]} if alias.name in FACADE else set()
+                else:
+                    found.add(node.module)
+    return found
+
+
+def _layer(module: str) -> str:
+    parts = module.split(".")
+    return "__init__" if len(parts) == 1 else parts[1]
+
+
+def test_every_package_has_a_layer():
+    unplaced = {_layer(m) for m in MODULES} - set(RANK)
+    assert not unplaced, f"give these a layer in tests/test_layers.py: {sorted(unplaced)}"
+
+
+def test_no_module_imports_a_higher_layer():
+    upward = []
+    for module, path in sorted(MODULES.items()):
+        own = RANK[_layer(module)]
+        for target in sorted(_imports(path)):
+            if target in MODULES and RANK[_layer(target)] > own:
+                upward.append(f"{path.relative_to(ROOT.parent)}: imports {target}")
+    assert not upward, "upward imports:\n" + "\n".join(upward)
+
+
+def test_no_import_cycle_between_modules():
+    """Within a package a module may use another, not both ways round (package __init__
+    files re-export their modules and are left out)."""
+    graph = {m: {t for t in _imports(p) if t in MODULES and not MODULES[t].name == "__init__.py"}
+             for m, p in MODULES.items() if p.name != "__init__.py"}
+    cycles = sorted({tuple(sorted((a, b))) for a, targets in graph.items() for b in targets
+                     if a != b and a in graph.get(b, ())})
+    assert not cycles, f"modules importing each other: {cycles}"
+
+
+def test_the_checker_sees_an_upward_import(tmp_path, monkeypatch):
+    """The test itself fails on a violation (a dsl module importing the envs)."""
+    bad = tmp_path / "bad.py"
+    bad.write_text("def f():\n    from pmfsm.envs import make_env\n")
+    assert "pmfsm.envs" in _imports(bad)
+    assert RANK[_layer("pmfsm.envs")] > RANK[_layer("pmfsm.dsl.bad")]
+
+
+def test_the_env_calls_its_prior_through_the_protocol_only():
+    """pmfsm/envs/env.py never probes the prior with getattr/hasattr (pmfsm.runtime.Prior),
+    and both priors satisfy the protocol."""
+    from pmfsm.runtime import FSMExecutor, Prior, TrajectoryGenerator
+
+    tree = ast.parse((ROOT / "envs" / "env.py").read_text(encoding="utf-8"))
+    probes = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Call)
+              and isinstance(n.func, ast.Name) and n.func.id in ("getattr", "hasattr")
+              and ast.unparse(n.args[0]).startswith("self.prior")]
+    assert not probes, f"env.py probes the prior at lines {probes}"
+    for cls in (FSMExecutor, TrajectoryGenerator):
+        missing = [m for m in ("reset", "step", "observe", "initial_features", "telemetry",
+                               "reflex_ids") if not hasattr(cls, m)]
+        assert not missing, (cls.__name__, missing)
+    assert Prior is not None
