@@ -136,23 +136,15 @@ def model_check(results, args) -> list[str]:
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write via a temporary file in the same folder, so nothing is ever half-written."""
-    import os
-    import tempfile
-
+    """`-o FILE` of compile, graph and schema: into an existing folder (else a usage
+    error), through pmfsm.atomic (nothing half-written, the umask's mode)."""
+    from pmfsm import atomic
     from pmfsm.errors import UsageError
 
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise UsageError(f"{path}: the folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic.write_text(path, text)
 
 
 def describe(fsm) -> str:

@@ -17,11 +17,11 @@ from pathlib import Path
 from pmfsm.envs.threads import SIM_THREADS_ENV
 from pmfsm.errors import UsageError
 from pmfsm.signals import handling
+from pmfsm.atomic import write_text
 from pmfsm.sweep import aggregate
 from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init
 from pmfsm.sweep.progress import Progress
-from pmfsm.sweep.runs import (CONFIG, Planned, eval_json, plan, prepare_folder, spec_files,
-                              write_atomic)
+from pmfsm.sweep.runs import CONFIG, Planned, eval_json, plan, prepare_folder, spec_files
 from pmfsm.sweep.spec import SweepSpec, grid
 
 
@@ -139,7 +139,7 @@ def _follow(todo: list[Planned], spec, out, planned, progress: Progress, interru
         ready, _ = ray.wait(list(pending), num_returns=len(pending), timeout=POLL_S)
         if interrupts.count > stops:
             stops = interrupts.count
-            write_atomic(stop_file(out), str(stops))
+            write_text(stop_file(out), str(stops))
             print("stopping: running trainings checkpoint, then exit (Ctrl-C again: stop at "
                   "once, a third time: leave without waiting)" if stops == 1 else
                   "stopping at once", file=sys.stderr, flush=True)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pmfsm.errors import UsageError, UserError
+from pmfsm.atomic import write_text
 from pmfsm.inputs import json_object, read_capped
 from pmfsm.sweep.spec import FILE_KEYS, Run, SweepSpec
 from pmfsm.train.config import PPOConfig, load_config
@@ -28,13 +29,6 @@ PARAMS = "params.json"
 CONFIG = "config.yaml"
 # what the trainer leaves before its first checkpoint; removed to start such a run afresh
 TRAINER_FILES = ("run.json", "progress.csv", "summary.json", "tb", "specs")
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Temp file in the same folder + os.replace; permissions per the umask (pmfsm.atomic)."""
-    from pmfsm.atomic import write_text
-
-    write_text(path, text)
 
 
 def sha256(path: str) -> str:
@@ -196,8 +190,8 @@ def prepare_folder(p: Planned) -> None:
         raise UserError(p.reason)
     p.folder.mkdir(parents=True, exist_ok=True)
     if not (p.folder / PARAMS).exists():
-        write_atomic(p.folder / PARAMS, json.dumps(p.params, indent=2))
-    write_atomic(p.folder / CONFIG, yaml.safe_dump(p.params["config"], sort_keys=False))
+        write_text(p.folder / PARAMS, json.dumps(p.params, indent=2))
+    write_text(p.folder / CONFIG, yaml.safe_dump(p.params["config"], sort_keys=False))
     if p.todo == "train":
         for name in TRAINER_FILES:
             target = p.folder / name
