@@ -12,6 +12,7 @@ from pmfsm.train.config import AGENTS  # light: pydantic only
 HELP = ("Table I over training seeds from the checkpoints of a sweep: IQM + CI, falls, "
         "success, probability of improvement, robustness and learning curves")
 DEFAULT_SWEEP = Path("results/sweeps/table1")
+DEFAULT_OUT = Path("runs/table")  # runs/ is git-ignored: a table never lands in the repo by default
 
 
 def _seed_list(text: str) -> tuple[int, ...]:
@@ -28,8 +29,10 @@ def _seed_list(text: str) -> tuple[int, ...]:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sweep", type=Path, default=DEFAULT_SWEEP, metavar="DIR",
                         help="the runs of `pmfsm sweep --out DIR` (default %(default)s)")
-    parser.add_argument("--results", type=Path, default=Path("results"),
-                        help="where table1.md/json, curves.png, robustness.* go (default %(default)s)")
+    parser.add_argument("--out", "--results", dest="results", type=Path, default=DEFAULT_OUT,
+                        metavar="DIR", help="where table1.md/json, curves.png, robustness.* go "
+                        "(default %(default)s, outside the tracked tree; `--out results` "
+                        "rewrites the committed table, with its notes.md)")
     parser.add_argument("--reevaluate", action="store_true",
                         help="evaluate every checkpoint again (else reuse its eval JSONs)")
     parser.add_argument("--episodes", type=robots, default=10,
@@ -70,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
                              f"{str(exc)[:80]})", hint="rerun the sweep to rewrite it") from None
         print(text, end="")
         return 0
-    check_output_dir(args.results, "--results")
+    check_output_dir(args.results, "--out/--results")
     from pmfsm.train.table import aggregate, cell_values, evaluate_runs, find_runs
     from pmfsm.train.table import DAMAGED_LADDER, ladder_fall_rates, rates_from, read_json
     from pmfsm.train.table_render import plot_curves, render
