@@ -19,8 +19,8 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from pmfsm.errors import UsageError, UserError
 from pmfsm.atomic import write_text
+from pmfsm.errors import UsageError, UserError
 from pmfsm.inputs import json_object, read_capped
 from pmfsm.sweep.spec import FILE_KEYS, Run, SweepSpec
 from pmfsm.train.config import PPOConfig, load_config

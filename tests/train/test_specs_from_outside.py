@@ -1,8 +1,8 @@
 """Specs from outside the checkpoint (issue 22): a reflex that a stored gait includes is
 taken from the checkpoint or refused, never looked up in a folder someone else can write
-(the shared temp folder's `reflexes/`). The fix is the one run resolution of issue 20
-(branch h20: every spec text stored, restore compiles from stored texts only); until it is
-on main this test documents the attack and is expected to fail."""
+(the shared temp folder's `reflexes/`). Fixed by the one run resolution of issue 20
+(pmfsm/envs/run_spec.py: every spec text stored, restore compiles from stored texts only):
+this checkpoint's gait includes a reflex it does not hold, so it is refused (E006)."""
 from __future__ import annotations
 
 import os
@@ -10,7 +10,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
 import torch
 
 REPO = Path(__file__).resolve().parents[2]
@@ -18,10 +17,8 @@ TINY = Path(__file__).parent / "fixtures" / "pmfsm-tiny.pt"
 MARKER = "PLANTED_BY_SOMEONE_ELSE"
 
 
-@pytest.mark.xfail(reason="needs issue 20's run resolution (includes stored in the "
-                          "checkpoint, never looked up from the temp folder)", strict=False)
 def test_a_reflex_planted_in_the_shared_temp_folder_is_never_read(tmp_path, command="eval"):
-    """(eval; a resume restores the specs through the same code: `materialize`)"""
+    """(eval; a resume restores the specs through the same code: `RunSpec.restore`)"""
     shared = tmp_path / "tmp"
     (shared / "reflexes").mkdir(parents=True)
     planted = shared / "reflexes" / "sneaky.fsm"
