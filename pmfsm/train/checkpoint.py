@@ -60,7 +60,9 @@ class StoredSpecs(_Loose):
 
     task: SpecEntry | None = None
     gait: SpecEntry | None = None
-    robot: SpecEntry | None = None
+    robot: SpecEntry | None = None  # the robot file (envs/robots/<name>.yaml)
+    robot_mjcf: SpecEntry | None = None  # its MJCF
+    robot_arg: StrictStr | None = None  # --robot as given
     reflexes: list[SpecEntry] | None = None
     includes: dict[StrictStr, SpecEntry] | None = None  # since includes are stored
     gait_arg: StrictStr | None = None
