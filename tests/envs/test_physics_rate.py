@@ -3,17 +3,17 @@ so it works from an installed wheel: no script of the checkout is loaded."""
 import ast
 from pathlib import Path
 
-from pmfsm import assets
-
 REPO = Path(__file__).resolve().parents[2]
 
 
-def test_bench_takes_raw_physics_from_the_package_even_without_a_checkout(monkeypatch):
+def test_bench_takes_raw_physics_from_the_package():
+    """The function is the package's (an installed wheel has it), not a checkout script's."""
     from pmfsm.cli import bench
+    from pmfsm.envs import physics_rate
 
-    monkeypatch.setattr(assets, "checkout_root", lambda: None)  # as an installed wheel
-    rate = bench._raw_physics()(2, False, num_steps=5, repeats=1)
-    assert rate > 0
+    raw = bench._raw_physics()
+    assert raw is physics_rate.raw_physics_rate and raw.__module__ == "pmfsm.envs.physics_rate"
+    assert raw(2, False, num_steps=5, repeats=1) > 0
 
 
 def test_no_command_loads_a_file_of_the_checkout():
