@@ -92,9 +92,10 @@ class RunSpec:
 
     def tg_spec(self):
         """The PMTG agents' trajectory generator spec (`TGSpec`), from its text."""
-        from pmfsm.runtime.tg_spec import TGSpec
+        from pmfsm.runtime.tg_spec import TGSpec, refuse_gait_spec
         from pmfsm.typed_yaml import parse_model
 
+        refuse_gait_spec(self.gait.path or self.gait.name)
         return parse_model(TGSpec, self.gait.text, self.gait.path or self.gait.name,
                            "trajectory generator spec",
                            hint="see gaits/tg/trot.yaml and docs/runtime.md for the keys")

@@ -60,15 +60,21 @@ def offsets_from_gait(compiled: CompiledFSM) -> dict[str, float]:
     return offsets
 
 
-def load_tg_spec(path: str | Path) -> TGSpec:
-    """Read and validate a TG spec YAML; every problem with file:line:col and a caret."""
-    if Path(path).suffix == ".fsm":  # the FSM agents' gait language, not a TG's YAML
+def refuse_gait_spec(name: str | Path) -> None:
+    """A `.fsm` file is the FSM agents' gait language, not a TG's YAML: say so (one check,
+    for a TG spec read from a file or restored from its stored text)."""
+    if str(name).lower().endswith(".fsm"):
         from pmfsm.errors import UserError
 
-        raise UserError(f"{path} is a gait spec for the FSM agents (pmfsm, pmfsm-reflex); "
+        raise UserError(f"{name} is a gait spec for the FSM agents (pmfsm, pmfsm-reflex); "
                         "the PMTG agents take a trajectory generator (TG) spec",
                         hint="a TG spec YAML such as gaits/tg/trot.yaml (docs/runtime.md), "
                              "or --agent pmfsm for this gait")
+
+
+def load_tg_spec(path: str | Path) -> TGSpec:
+    """Read and validate a TG spec YAML; every problem with file:line:col and a caret."""
+    refuse_gait_spec(path)
     return load_model(TGSpec, path, "trajectory generator spec",
                       hint="see gaits/tg/trot.yaml and docs/runtime.md for the keys")
 
