@@ -23,7 +23,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1] / "pmfsm"
 LAYERS = [
-    ("base", ["errors", "atomic", "signals", "provenance", "inputs", "assets"]),
+    ("base", ["errors", "atomic", "signals", "provenance", "inputs", "assets", "affine"]),
     ("dsl", ["dsl"]),
     ("yaml", ["typed_yaml"]),
     ("runtime", ["runtime"]),

@@ -14,6 +14,8 @@ from typing import Callable
 
 import numpy as np
 
+from pmfsm.affine import affine as _shared_affine
+
 VARIABLES = ("f", "A", "h")  # columns of rho (Hz, rad, m)
 VAR_INDEX = {name: i for i, name in enumerate(VARIABLES)}
 FLOAT32_MAX = 3.4028234663852886e38
@@ -84,33 +86,9 @@ def normalize(expr) -> tuple:
     raise ExprError(f"unknown expression operator {op!r:.20}")
 
 
-def affine(node: tuple) -> list[float] | None:
-    """[c0, c_f, c_A, c_h] if node == c0 + c_f·f + c_A·A + c_h·h, else None."""
-    kind = node[0]
-    if kind == "num":
-        return [node[1], 0.0, 0.0, 0.0]
-    if kind == "var":
-        out = [0.0] * 4
-        out[1 + VAR_INDEX[node[1]]] = 1.0
-        return out
-    if kind == "neg":
-        inner = affine(node[1])
-        return None if inner is None else [-c for c in inner]
-    if kind in ("add", "sub", "mul", "div"):
-        a, b = affine(node[1]), affine(node[2])
-        if a is None or b is None:
-            return None
-        if kind == "add":
-            return [x + y for x, y in zip(a, b)]
-        if kind == "sub":
-            return [x - y for x, y in zip(a, b)]
-        a_const, b_const = not any(a[1:]), not any(b[1:])
-        if kind == "mul" and (a_const or b_const):
-            scale, other = (a[0], b) if a_const else (b[0], a)
-            return [scale * c for c in other]
-        if kind == "div" and b_const and b[0] != 0.0:
-            return [c / b[0] for c in a]
-    return None
+def affine(node) -> list[float] | None:
+    """[c0, c_f, c_A, c_h] if node == c0 + c_f·f + c_A·A + c_h·h, else None (pmfsm.affine)."""
+    return _shared_affine(node, VAR_INDEX)
 
 
 def _build(node: tuple) -> Callable[[np.ndarray], np.float32]:

@@ -13,6 +13,7 @@ from typing import Callable
 
 import torch
 
+from pmfsm.affine import affine as _shared_affine
 from pmfsm.dsl.compiled import VARIABLES
 from pmfsm.dsl.operators import BINARY, FUNCTIONS, compute
 
@@ -60,33 +61,9 @@ def _normalize(expr) -> Node:
     raise ValueError(f"unknown expression operator {op!r}")
 
 
-def _affine(node: Node) -> list[float] | None:
-    """[c0, c_f, c_A, c_h] if node == c0 + c_f·f + c_A·A + c_h·h, else None."""
-    kind = node[0]
-    if kind == "num":
-        return [node[1], 0.0, 0.0, 0.0]
-    if kind == "var":
-        out = [0.0] * 4
-        out[1 + VAR_INDEX[node[1]]] = 1.0
-        return out
-    if kind == "neg":
-        inner = _affine(node[1])
-        return None if inner is None else [-c for c in inner]
-    if kind in ("add", "sub", "mul", "div"):
-        a, b = _affine(node[1]), _affine(node[2])
-        if a is None or b is None:
-            return None
-        if kind == "add":
-            return [x + y for x, y in zip(a, b)]
-        if kind == "sub":
-            return [x - y for x, y in zip(a, b)]
-        a_const, b_const = not any(a[1:]), not any(b[1:])
-        if kind == "mul" and (a_const or b_const):
-            scale, other = (a[0], b) if a_const else (b[0], a)
-            return [scale * c for c in other]
-        if kind == "div" and b_const and b[0] != 0.0:
-            return [c / b[0] for c in a]
-    return None
+def _affine(node) -> list[float] | None:
+    """[c0, c_f, c_A, c_h] if node == c0 + c_f·f + c_A·A + c_h·h, else None (pmfsm.affine)."""
+    return _shared_affine(node, VAR_INDEX)
 
 
 def _skeleton(node: Node, consts: list[float]) -> Node:
