@@ -10,8 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from pmfsm.dsl.limits import MAX_ROBOTS, shown
-from pmfsm.train.config import SEED_MAX  # noqa: F401  (light: pydantic; sweep files share it)
+from pmfsm.dsl.limits import MAX_ROBOTS, SEED_MAX, shown
 
 FLOAT32_MAX = 3.4028234663852886e38
 

@@ -8,6 +8,10 @@ from __future__ import annotations
 
 import math
 
+# the largest training seed: leaves room for the offsets added to a seed (evaluation adds
+# 10000, worker processes multiples of 1000) within the 64-bit seeds torch and numpy take.
+# Here, not in train.config, so the CLI's flags need no pydantic (`compile --check` stays light)
+SEED_MAX = 2**62
 MAX_FILE_BYTES = 64 << 10  # 64 KiB: the stock specs and tasks are 1-3 kB; parsing time stays < 1 s
 MAX_YAML_NODES = 50_000  # YAML values once every alias is expanded ("billion laughs")
 MAX_SHOWN = 200  # diagnostics rendered as text per run; the rest are counted (all in JSON)

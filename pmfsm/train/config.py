@@ -12,15 +12,13 @@ from pydantic import Field, model_validator
 
 from pmfsm import assets
 from pmfsm.dsl.limits import (MAX_BATCH_FRAMES, MAX_LAYER_WIDTH, MAX_LAYERS, MAX_ROBOTS,
-                              MAX_THREADS)
+                              MAX_THREADS, SEED_MAX)
 from pmfsm.envs import agents
 from pmfsm.typed_yaml import Strict, load_model
 
 AGENTS = tuple(agents.AGENTS)  # the agents' names, in the paper's order
 Width = Annotated[int, Field(ge=1, le=MAX_LAYER_WIDTH)]  # units of one hidden layer
-# the largest training seed: leaves room for the offsets added to a seed (evaluation adds
-# 10000, worker processes multiples of 1000) within the 64-bit seeds torch and numpy take
-SEED_MAX = 2**62
+# SEED_MAX (the largest training seed) is pmfsm.dsl.limits', imported above for the sweep spec
 
 
 class RayConfig(Strict):
