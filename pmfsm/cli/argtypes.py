@@ -68,3 +68,16 @@ def seed(text: str) -> int:
         raise argparse.ArgumentTypeError(f"a seed is an integer from 0 to 2**62, got "
                                          f"{text if len(text) <= 30 else text[:27] + '...'}")
     return value
+
+
+MAX_SCENARIO_SEEDS = 16
+
+
+def seed_list(text: str) -> tuple[int, ...]:
+    """'0,1': 1 to 16 distinct comma-separated seeds (a repeated seed would count the same
+    scenarios twice)."""
+    values = tuple(seed(p) for p in text.split(","))
+    if not values or len(values) > MAX_SCENARIO_SEEDS or len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError(
+            f"give 1 to {MAX_SCENARIO_SEEDS} distinct comma-separated seeds, got {shown(text)}")
+    return values

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pmfsm.cli.argtypes import positive_int, seed
+from pmfsm.cli.argtypes import positive_int, seed_list
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 HELP = "score an agent's prior open-loop (constant rho, no policy): a grid search over rho"
@@ -23,16 +23,6 @@ def _rho(text: str) -> tuple[float, float, float]:
     return values
 
 
-def _seeds(text: str) -> tuple[int, ...]:
-    try:
-        values = tuple(seed(p) for p in text.split(","))
-    except argparse.ArgumentTypeError as exc:
-        raise argparse.ArgumentTypeError(f"--seeds: {exc}") from None
-    if not values or len(values) > 16:
-        raise argparse.ArgumentTypeError("give 1 to 16 comma-separated scenario seeds")
-    return values
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--agent", required=True, choices=AGENTS,
                         help="whose prior: the PMTG agents run the TG, the PM-FSM agents the FSM")
@@ -47,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "instead of a grid")
     parser.add_argument("--episodes", type=positive_int, default=16,
                         help="episodes per scenario seed and point (default 16)")
-    parser.add_argument("--seeds", type=_seeds, default=(0,),
+    parser.add_argument("--seeds", type=seed_list, default=(0,),
                         help="scenario seeds S (scenarios drawn with 10000 + S), e.g. 0,1")
     parser.add_argument("--json", type=Path, metavar="FILE", help="write every point as JSON")
 

@@ -6,24 +6,13 @@ import json
 import sys
 from pathlib import Path
 
-from pmfsm.cli.argtypes import robots
+from pmfsm.cli.argtypes import robots, seed_list
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 HELP = ("Table I over training seeds from the checkpoints of a sweep: IQM + CI, falls, "
         "success, probability of improvement, robustness and learning curves")
 DEFAULT_SWEEP = Path("results/sweeps/table1")
 DEFAULT_OUT = Path("runs/table")  # runs/ is git-ignored: a table never lands in the repo by default
-
-
-def _seed_list(text: str) -> tuple[int, ...]:
-    import argparse
-
-    from pmfsm.cli.argtypes import seed
-
-    values = tuple(seed(p) for p in text.split(","))
-    if not values or len(values) > 16 or len(set(values)) != len(values):
-        raise argparse.ArgumentTypeError("give 1 to 16 distinct comma-separated seeds")
-    return values
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,7 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run the push ladder on the train-flat checkpoints (else reuse "
                              "RESULTS/robustness.json if present)")
     parser.add_argument("--reps", type=robots, default=6, help="robots per ladder rung")
-    parser.add_argument("--scenario-seeds", type=_seed_list, default=(0,), metavar="S,S",
+    parser.add_argument("--scenario-seeds", type=seed_list, default=(0,), metavar="S,S",
                         help="scenario seeds every checkpoint is scored on, pooled per run "
                         "(default 0; the fair protocol uses 0,1: docs/training.md)")
     parser.add_argument("--priors", type=Path, metavar="DIR",

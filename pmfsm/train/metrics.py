@@ -150,6 +150,12 @@ def target_distances(scenario, max_steps: int, dt: float) -> torch.Tensor:
     return (scenario.target_velocity(t.unsqueeze(1)).sum(0) * dt).cpu()  # [S, N] -> [N]
 
 
+def action_names(action_dim: int) -> tuple[str, ...]:
+    """The action dimensions' names: the prior's (f, A, h), then the 2k feedback terms in
+    the robot's joint order (leg by leg: hip pitch, knee), fb0 ... fb<2k-1>."""
+    return ("f", "A", "h") + tuple(f"fb{i}" for i in range(action_dim - 3))
+
+
 class ActionUsage:
     """Did the policy use its actions? Per action dimension over the counted steps of every
     episode: mean, mean |.| and std of the raw action (in [-1, 1] after the env's clip; 0 =
@@ -157,7 +163,7 @@ class ActionUsage:
     physical units (f Hz, A rad, h m; ActionMap.split)."""
 
     def __init__(self, action_dim: int, action_map=None):
-        self.names = ("f", "A", "h") + tuple(f"fb{i}" for i in range(action_dim - 3))
+        self.names = action_names(action_dim)
         self.action_map = action_map
         self.count = 0.0
         self.sum, self.abs, self.sq = (torch.zeros(action_dim, dtype=torch.float64) for _ in range(3))
