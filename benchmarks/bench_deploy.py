@@ -32,7 +32,7 @@ def record_sensors(bundle: Path, steps: int) -> list[dict]:
     from torchrl.envs.utils import step_mdp
 
     from pmfsm.deploy import load_bundle
-    from pmfsm.train.bundle_eval import BundleDriver, build_env, robot_sensors
+    from pmfsm.evaluate.bundle_eval import BundleDriver, build_env, robot_sensors
 
     env = build_env(load_bundle(bundle).manifest, "str", 1, 10_000)
     driver = BundleDriver(env, bundle)
@@ -114,7 +114,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="bench-deploy-") as tmp:
         bundles = args.bundle
         if not bundles:
-            from pmfsm.train.export import export
+            from pmfsm.export.bundle import export
 
             bundles = []
             for agent in ("pmfsm-reflex", "pmtg"):

@@ -8,7 +8,10 @@ with `ast`, nothing is imported). The order, lowest first (docs/architecture.md)
     runtime   the batched torch runtime (FSMExecutor, TrajectoryGenerator, ActionMap)
     deploy    an exported bundle's controller (numpy + onnxruntime only)
     envs      TorchRL envs on MuJoCo, and the run resolution (pmfsm.envs.run_spec)
-    train     PPO, checkpoints, evaluation
+    train     PPO and checkpoints
+    export    a checkpoint -> a deployable bundle (torch side)
+    evaluate  scoring checkpoints, bundles and open-loop priors; the push ladder
+    report    Table I and sweep aggregates over seeds (stats, aggregation, rendering)
     sweep     grids of runs on Ray
     cli       the `pmfsm` commands
     top       pmfsm/__init__.py (the public facade) and pmfsm/__main__.py
@@ -30,6 +33,9 @@ LAYERS = [
     ("deploy", ["deploy"]),
     ("envs", ["envs"]),
     ("train", ["train"]),
+    ("export", ["export"]),
+    ("evaluate", ["evaluate"]),
+    ("report", ["report"]),
     ("sweep", ["sweep"]),
     ("cli", ["cli"]),
     ("top", ["__init__", "__main__"]),

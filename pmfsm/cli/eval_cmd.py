@@ -1,6 +1,6 @@
-"""`pmfsm eval`: score a checkpoint on VEL (E_v) or PER / STR (D) (pmfsm/train/evaluate.py),
+"""`pmfsm eval`: score a checkpoint on VEL (E_v) or PER / STR (D) (pmfsm/evaluate/episodes.py),
 or an exported bundle with `--bundle DIR` (its own controller drives the robots:
-pmfsm/train/bundle_eval.py)."""
+pmfsm/evaluate/bundle_eval.py)."""
 from __future__ import annotations
 
 import argparse
@@ -80,7 +80,7 @@ def _bundle_result(args: argparse.Namespace) -> dict:
     from pmfsm.deploy import load_bundle
 
     load_bundle(args.bundle)  # a bad bundle refused before mujoco starts
-    from pmfsm.train.bundle_eval import evaluate_bundle
+    from pmfsm.evaluate.bundle_eval import evaluate_bundle
 
     return evaluate_bundle(args.bundle, args.task, episodes=args.episodes, seed=args.seed,
                            json_path=args.json)
@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
         if args.video is not None:
             os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
             _check_gl_backend()
-        from pmfsm.train.evaluate import evaluate
+        from pmfsm.evaluate.episodes import evaluate
 
         r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,
                      video=args.video, plot_feet=args.plot_feet, json_path=args.json,

@@ -1,4 +1,4 @@
-"""`pmfsm export`: a checkpoint -> a deployable bundle folder (pmfsm/train/export.py)."""
+"""`pmfsm export`: a checkpoint -> a deployable bundle folder (pmfsm/export/bundle.py)."""
 from __future__ import annotations
 
 import argparse
@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
         if importlib.util.find_spec(module) is None:
             raise UsageError(f"pmfsm export needs the Python package {module}, not installed",
                              hint="pip install 'pmfsm[deploy]'")
-    from pmfsm.train.export import export
+    from pmfsm.export.bundle import export
 
     data = export(args.checkpoint, args.out)
     src = data["source"]

@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     from pmfsm.cli.paths import check_output_file
     from pmfsm.errors import UsageError
     from pmfsm.provenance import provenance
-    from pmfsm.train import openloop
+    from pmfsm.evaluate import openloop
 
     if args.reflexes and args.agent != "pmfsm-reflex":
         raise UsageError(f"--reflex needs --agent pmfsm-reflex (agent {args.agent} runs none)")

@@ -1,4 +1,4 @@
-"""`pmfsm robustness`: fall rate against push impulse for checkpoints (pmfsm/train/robustness.py)."""
+"""`pmfsm robustness`: fall rate against push impulse for checkpoints (pmfsm/evaluate/robustness.py)."""
 from __future__ import annotations
 
 import argparse
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.json, "--json", (".json",))
     if args.plot:
         check_output_file(args.plot, "--plot", (".png", ".pdf", ".svg"))
-    from pmfsm.train.robustness_report import measure, plot, print_report
+    from pmfsm.evaluate.robustness_report import measure, plot, print_report
 
     result = measure(args.checkpoints, args.untrained, args.reps, args.seed)
     result["command"] = "pmfsm robustness " + " ".join(

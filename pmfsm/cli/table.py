@@ -1,4 +1,4 @@
-"""`pmfsm table`: the paper's Table I over seeds, from a sweep's checkpoints (pmfsm/train/table.py)."""
+"""`pmfsm table`: the paper's Table I over seeds, from a sweep's checkpoints (pmfsm/report/table.py)."""
 from __future__ import annotations
 
 import argparse
@@ -63,9 +63,9 @@ def run(args: argparse.Namespace) -> int:
         print(text, end="")
         return 0
     check_output_dir(args.results, "--out/--results")
-    from pmfsm.train.table import aggregate, cell_values, evaluate_runs, find_runs
-    from pmfsm.train.table import DAMAGED_LADDER, ladder_fall_rates, rates_from, read_json
-    from pmfsm.train.table_render import plot_curves, render
+    from pmfsm.report.table import aggregate, cell_values, evaluate_runs, find_runs
+    from pmfsm.report.table import DAMAGED_LADDER, ladder_fall_rates, rates_from, read_json
+    from pmfsm.report.table_render import plot_curves, render
 
     runs = find_runs(args.sweep)
     if not runs:
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         rates = rates_from(read_json(ladder_json, DAMAGED_LADDER)) if stored else None
     ladder = read_json(ladder_json, DAMAGED_LADDER) if ladder_json.is_file() else None
     agg = aggregate(cell_values(runs, args.scenario_seeds), rates)
-    from pmfsm.train.table_render import load_priors
+    from pmfsm.report.table_render import load_priors
 
     priors = load_priors(args.priors) if args.priors else None
     command = "pmfsm " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["table"] else "pmfsm table"

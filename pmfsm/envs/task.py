@@ -208,7 +208,7 @@ class TaskSpec(Strict):
     @classmethod
     def _stride_fits(cls, metric: MetricSpec, info: ValidationInfo) -> MetricSpec:
         # a window shorter than a control step or longer than the episode would silently
-        # make the stride E_v the instantaneous one (pmfsm.train.metrics.EpisodeScore)
+        # make the stride E_v the instantaneous one (pmfsm.evaluate.metrics.EpisodeScore)
         hz, seconds = info.data.get("control_hz"), info.data.get("episode_seconds")
         if hz and seconds and not 1.0 / hz <= metric.stride_seconds <= seconds:
             raise ValueError(f"stride_seconds {metric.stride_seconds:g} s must lie between "

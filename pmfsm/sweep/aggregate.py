@@ -16,7 +16,7 @@ from pathlib import Path
 from pmfsm.inputs import json_object
 from pmfsm.atomic import write_text
 from pmfsm.sweep.runs import eval_json
-from pmfsm.train.stats import (CONFIDENCE, RESAMPLES, SEED, estimate,  # noqa: F401  (re-exported)
+from pmfsm.report.stats import (CONFIDENCE, RESAMPLES, SEED, estimate,  # noqa: F401  (re-exported)
                                permutation_test, probability_of_improvement)
 
 LOWER_IS_BETTER = {"E_v": True, "D": False}

@@ -26,7 +26,7 @@ from pmfsm.sweep.spec import SweepSpec, grid
 
 
 def tests_for(spec: SweepSpec, train_task: str) -> tuple[str, ...]:
-    from pmfsm.train.table import TESTS
+    from pmfsm.report.table import TESTS
 
     tests = spec.tests.get(train_task) or TESTS.get(train_task)
     if not tests:

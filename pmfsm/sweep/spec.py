@@ -73,7 +73,7 @@ class SweepSpec(Strict):
     config: str | None = None  # base hyper-parameters YAML (default configs/ppo.yaml)
     # key -> alternatives; each run takes one alternative of every key (cross product)
     overrides: dict[str, tuple[Any, ...]] = Field(default_factory=dict, alias="set")
-    # training task (its file's stem) -> test tasks; default pmfsm.train.table.TESTS
+    # training task (its file's stem) -> test tasks; default pmfsm.report.table.TESTS
     tests: dict[str, tuple[Literal["vel", "per", "str"], ...]] = Field(default_factory=dict)
     episodes: int = Field(10, ge=1, le=MAX_ROBOTS)  # evaluation episodes per test task (robots)
     out: str | None = None

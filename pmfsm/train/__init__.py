@@ -1,8 +1,9 @@
-"""PPO training, checkpoints, evaluation and Table I (docs/training.md).
+"""PPO training and checkpoints (docs/training.md).
 
 Modules: `config` (typed hyper-parameters, no torch), `networks` (actor, critic, observation
-normaliser), `ppo` (the training loop), `checkpoint` (atomic save, validated load),
-`evaluate` (E_v, D, video, foot plot), `table` (Table I and learning curves), `distributed`
-(Ray collectors), `specs` (the spec files a run uses, stored as text). Nothing heavy is
-imported here.
+normaliser), `ppo` (the training entry point), `loop` and `update` (collection and the PPO
+update), `run` (a run's folder, collector and files), `progress` (progress.csv, summary),
+`checkpoint` (atomic save, validated load), `distributed` (Ray collectors). Evaluation is
+pmfsm.evaluate, bundles pmfsm.export, Table I and sweep aggregates pmfsm.report. Nothing
+heavy is imported here.
 """

@@ -20,7 +20,6 @@ from torchrl.envs.transforms import Compose, RewardSum, StepCounter
 from torchrl.record.loggers import TensorboardLogger
 
 from pmfsm.train.config import PPOConfig
-from pmfsm.train.metrics import action_names
 
 CSV_NAME = "progress.csv"
 SUMMARY_NAME = "summary.json"
@@ -40,6 +39,12 @@ def episode_transforms() -> Compose:
 
 def reward_columns(terms) -> tuple[str, ...]:
     return tuple(f"reward/{name}" for name in terms)
+
+
+def action_names(action_dim: int) -> tuple[str, ...]:
+    """The action dimensions' names: the prior's (f, A, h), then the 2k feedback terms in
+    the robot's joint order (leg by leg: hip pitch, knee), fb0 ... fb<2k-1>."""
+    return ("f", "A", "h") + tuple(f"fb{i}" for i in range(action_dim - 3))
 
 
 ACTION_STATS = ("mean", "abs", "std")  # per dimension, raw action units in [-1, 1]

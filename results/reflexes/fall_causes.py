@@ -18,7 +18,7 @@ from tensordict.nn import InteractionType, set_interaction_type
 
 import pmfsm
 from pmfsm.train.checkpoint import load_checkpoint
-from pmfsm.train.evaluate import SCENARIO_SEED_BASE, load_policy, run_episodes
+from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, load_policy, run_episodes
 from pmfsm.envs.run_spec import RunSpec
 
 

@@ -19,7 +19,7 @@ import torch
 import pmfsm
 from pmfsm.runtime.executor import SUB_STATE_CODE
 from pmfsm.runtime.interpolation import ideal_cycle_steps
-from pmfsm.train.evaluate import SCENARIO_SEED_BASE, run_episodes
+from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, run_episodes
 
 F_NOMINAL = 3.0  # Hz: the middle of the trot's f range, what action 0 commands
 WINDOW = 20  # control steps before the fall (0.5 s at 40 Hz)

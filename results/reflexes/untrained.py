@@ -18,8 +18,8 @@ from pathlib import Path
 import torch
 
 import pmfsm
-from pmfsm.train.evaluate import SCENARIO_SEED_BASE, run_episodes
-from pmfsm.train.metrics import summarize
+from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, run_episodes
+from pmfsm.evaluate.metrics import summarize
 
 
 class Noise:

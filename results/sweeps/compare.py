@@ -5,7 +5,7 @@ Used for an ablation sweep against the Table I sweep, e.g.
     python results/sweeps/compare.py results/sweeps/table1 results/sweeps/ablation-timeout1 \
         --test str --json results/sweeps/ablation-timeout1/compare.json
 
-Runs and cells are read as `pmfsm table` reads them (pmfsm.train.table): a run counts once
+Runs and cells are read as `pmfsm table` reads them (pmfsm.report.table): a run counts once
 it finished training and its eval/<test>.json exists.
 """
 import argparse
@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from pmfsm.sweep.aggregate import probability_of_improvement
-from pmfsm.train.table import aggregate, cell_values, find_runs
+from pmfsm.report.table import aggregate, cell_values, find_runs
 
 
 def cells(sweep: Path, test: str) -> dict[str, dict]:

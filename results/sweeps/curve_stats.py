@@ -8,7 +8,7 @@ import csv
 import sys
 from pathlib import Path
 
-from pmfsm.train.table import find_runs
+from pmfsm.report.table import find_runs
 
 
 def mean(values):

@@ -13,7 +13,7 @@ first update's weights; its losses do not compare, the cut budget anneals the ra
 differently).
 
 Each RUN_DIR holds latest.pt and eval/<task>.json (pmfsm sweep's layout). The evaluation is
-that of the JSON (its episodes, seed), with `pmfsm.train.evaluate.evaluate`. Per task the
+that of the JSON (its episodes, seed), with `pmfsm.evaluate.episodes.evaluate`. Per task the
 largest absolute difference of any episode's distance, capped distance and velocity errors
 is printed; fall flags and step counts must match exactly. Exit 1 if anything differs by
 more than --tolerance (default 1e-6: float32 arithmetic, same inputs).
@@ -87,7 +87,7 @@ def main(argv=None) -> int:
     parser.add_argument("--train", action="store_true",
                         help="retrain two batches and compare progress.csv instead")
     args = parser.parse_args(argv)
-    from pmfsm.train.evaluate import evaluate
+    from pmfsm.evaluate.episodes import evaluate
 
     rows, failed = [], False
     for run in args.runs:

@@ -84,7 +84,7 @@ def test_eval_outputs_are_checked_before_the_evaluation(flag, name, message, any
 
 
 def test_robustness_pools_a_checkpoint_given_twice_once(any_file, tmp_path, monkeypatch, capsys):
-    from pmfsm.train import robustness_report
+    from pmfsm.evaluate import robustness_report
 
     seen = []
     monkeypatch.setattr(robustness_report, "measure", lambda ckpts, *a: seen.extend(ckpts) or {})

@@ -23,7 +23,7 @@ def bundles(tmp_path_factory) -> dict[str, Path]:
     """agent -> a bundle folder `pmfsm export` wrote from its checkpoint."""
     pytest.importorskip("onnx")
     pytest.importorskip("onnxruntime")
-    from pmfsm.train.export import export
+    from pmfsm.export.bundle import export
 
     out = tmp_path_factory.mktemp("bundles")
     folders = {}

@@ -64,7 +64,7 @@ def test_eval_bundle_reproduces_the_checkpoint_figures(bundles, checkpoints, tmp
 
 @pytest.mark.parametrize("agent", ["pmfsm-reflex", "pmtg"])
 def test_a_40hz_bundle_walks_at_20hz(bundles, tmp_path, agent):
-    from pmfsm.train.bundle_eval import evaluate_bundle
+    from pmfsm.evaluate.bundle_eval import evaluate_bundle
 
     task = tmp_path / "flat-20hz.yaml"
     task.write_text(FLAT_20HZ.format(seconds=8))

@@ -50,7 +50,7 @@ def test_onnx_torchscript_and_the_checkpoint_agree(bundles, checkpoints, agent):
     from tensordict.nn import InteractionType, set_interaction_type
 
     from pmfsm.train.checkpoint import load_checkpoint
-    from pmfsm.train.evaluate import load_policy
+    from pmfsm.evaluate.episodes import load_policy
 
     ckpt = load_checkpoint(checkpoints[agent])
     obs = torch.randn(32, ckpt["obs_dim"], generator=torch.Generator().manual_seed(1))

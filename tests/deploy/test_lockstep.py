@@ -22,9 +22,9 @@ def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int) 
 
     from pmfsm.deploy import Controller
     from pmfsm.envs import make_env
-    from pmfsm.train.bundle_eval import robot_sensors
+    from pmfsm.evaluate.bundle_eval import robot_sensors
     from pmfsm.train.checkpoint import load_checkpoint
-    from pmfsm.train.evaluate import SCENARIO_SEED_BASE, load_policy
+    from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, load_policy
     from pmfsm.envs.run_spec import RunSpec
 
     ckpt = load_checkpoint(ckpt_path)

@@ -3,7 +3,7 @@ import torch
 from torchrl.envs.utils import step_mdp
 
 import pmfsm
-from pmfsm.train.evaluate import SCENARIO_SEED_BASE, run_episodes
+from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, run_episodes
 
 
 def test_info_has_the_active_reflex_and_counters_per_reflex_id():

@@ -75,7 +75,7 @@ def test_eval_of_a_crafted_checkpoint_writes_nothing_outside(tmp_path, monkeypat
     monkeypatch.chdir(tmp_path)
     specs = _crafted(tmp_path, "../../../../../../.." + str(victim), str(victim))
     ckpt = save_checkpoint(tmp_path / "evil.pt", _payload(specs=specs, model=_model()))
-    from pmfsm.train.evaluate import evaluate
+    from pmfsm.evaluate.episodes import evaluate
 
     evaluate(ckpt, "vel", episodes=1)
     assert victim.read_text() == "precious"

@@ -15,7 +15,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
-from pmfsm.train.evaluate import load_policy
+from pmfsm.evaluate.episodes import load_policy
 from pmfsm.train.networks import ModelBundle, build_modules
 
 FIXTURES = Path(__file__).parent / "fixtures"

@@ -7,8 +7,8 @@ import torch
 import yaml
 
 from pmfsm import make_env
-from pmfsm.train import openloop
-from pmfsm.train.metrics import ActionUsage
+from pmfsm.evaluate import openloop
+from pmfsm.evaluate.metrics import ActionUsage
 from pmfsm.train.progress import action_columns, action_stats
 
 REPO = Path(__file__).resolve().parents[2]

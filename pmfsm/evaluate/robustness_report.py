@@ -5,14 +5,14 @@ from pathlib import Path
 
 import torch
 
-from pmfsm.train.robustness import DIRECTIONS, run_ladder, summarize_ladder
+from pmfsm.evaluate.robustness import DIRECTIONS, run_ladder, summarize_ladder
 
 
 def _checkpoint_run(path: Path, reps: int, seed: int):
     from tensordict.nn import InteractionType, set_interaction_type
 
     from pmfsm.train.checkpoint import load_checkpoint
-    from pmfsm.train.evaluate import load_policy
+    from pmfsm.evaluate.episodes import load_policy
     from pmfsm.envs.run_spec import RunSpec
 
     ckpt = load_checkpoint(path)

@@ -3,8 +3,8 @@ import json
 
 import pytest
 
-from pmfsm.train.table import aggregate, cell_values, find_runs
-from pmfsm.train.table_render import render
+from pmfsm.report.table import aggregate, cell_values, find_runs
+from pmfsm.report.table_render import render
 
 VALUES = {  # agent -> STR D per seed: the reflex agent better on every seed
     "pmtg": [1.0, 2.0, 1.5], "pmtg-contact": [2.0, 2.5, 1.0],
@@ -100,7 +100,7 @@ def test_runs_pool_their_scenario_seeds(tmp_path):
     """Two scenario seeds of one run: episode-weighted value, falls and stalls summed."""
     import json as _json
 
-    from pmfsm.train.table import pooled_summary
+    from pmfsm.report.table import pooled_summary
 
     paths = []
     for seed, (value, falls, stalls) in enumerate([(4.0, 2, 5), (6.0, 4, 3)]):

@@ -9,7 +9,7 @@ input); their raw actions also go to the env's own torch prior, which runs besid
 for the telemetry (reflex firings), as the lockstep test shows both agree.
 
 `evaluate_bundle` scores a bundle exactly as `pmfsm eval` scores a checkpoint: the same
-scenario seeds (SCENARIO_SEED_BASE + seed), episodes and figures (pmfsm.train.metrics).
+scenario seeds (SCENARIO_SEED_BASE + seed), episodes and figures (pmfsm.evaluate.metrics).
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def robot_sensors(env, td, i: int) -> dict:
 
 
 class BundleDriver:
-    """A policy for pmfsm.train.evaluate.run_episodes: one Controller per robot."""
+    """A policy for pmfsm.evaluate.episodes.run_episodes: one Controller per robot."""
 
     def __init__(self, env, bundle: str | Path, control_hz: float | None = None):
         from pmfsm.deploy import Controller
@@ -81,8 +81,8 @@ def evaluate_bundle(bundle: str | Path, task, episodes: int = 10, seed: int = 0,
     """Score a bundle on a task; the controller runs at the task's control rate."""
     from pmfsm.deploy import load_bundle
     from pmfsm.provenance import provenance
-    from pmfsm.train.evaluate import SCENARIO_SEED_BASE, run_episodes
-    from pmfsm.train.metrics import HEADLINE, summarize
+    from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, run_episodes
+    from pmfsm.evaluate.metrics import HEADLINE, summarize
 
     manifest = load_bundle(bundle).manifest
     scenario_seed = SCENARIO_SEED_BASE + seed

@@ -5,7 +5,7 @@ deterministic action (tanh of the Gaussian mean). Scenarios come from the env se
 SCENARIO_SEED_BASE + seed, never a training seed (training seeds are small integers).
 The task file declares its metric (`metric:` in the task YAML); the scores per episode
 (capped distance, falls, success, both E_v readings, reflex telemetry) are those of
-pmfsm.train.metrics, and `--json` writes the contract of docs/training.md.
+pmfsm.evaluate.metrics, and `--json` writes the contract of docs/training.md.
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from pmfsm.errors import UserError
 from pmfsm.provenance import provenance
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
-from pmfsm.train.metrics import HEADLINE, ActionUsage, EpisodeScore, summarize, target_distances
+from pmfsm.evaluate.metrics import HEADLINE, ActionUsage, EpisodeScore, summarize, target_distances
 from pmfsm.train.networks import ModelBundle, build_modules
 
 SCENARIO_SEED_BASE = 10_000

@@ -12,7 +12,7 @@ import numpy as np
 
 from pmfsm.deploy.bundle import BUNDLE_FORMAT, BUNDLE_VERSION  # the reader's, one definition
 
-ONNX_OPSET = 17  # the opset pmfsm.train.export writes the policy with
+ONNX_OPSET = 17  # the opset pmfsm.export.bundle writes the policy with
 
 # the 8 observations every agent shares (pmfsm.envs.agents.COMMON_OBS), in order
 COMMON_LAYOUT = (

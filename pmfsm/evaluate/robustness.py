@@ -65,7 +65,7 @@ def run_ladder(policy, agent: str, reps: int = 6, seed: int = 0, run=None, robot
     """Per robot: (rung, fell_before_push, fell_after_push). run: the RunSpec whose prior
     runs (pmfsm.envs.run_spec; None: the agent's stock specs); robot: a RobotSpec or None
     (the task's)."""
-    from pmfsm.train.evaluate import SCENARIO_SEED_BASE, run_episodes
+    from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, run_episodes
 
     rungs = ladder(reps)
     env = _push_env(agent, len(rungs), SCENARIO_SEED_BASE + seed, run, robot)

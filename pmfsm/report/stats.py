@@ -1,7 +1,7 @@
 """The statistics of Table I and of a sweep's aggregate, over seeds: the IQM with a 95 %
 percentile-bootstrap interval (`torchrl.collectors.bootstrap_estimate`), the probability of
 improvement P(X better than Y), and a one-sided exact permutation test. Used by
-pmfsm.train.table and pmfsm.sweep.aggregate (which is above train: it imports these).
+pmfsm.report.table and pmfsm.sweep.aggregate (which is above train: it imports these).
 """
 from __future__ import annotations
 

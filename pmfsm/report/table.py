@@ -89,7 +89,7 @@ def eval_path(folder: Path, test: str, scenario_seed: int = 0) -> Path:
 def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_seeds=(0,)) -> None:
     """Make sure run/eval/<test>[.seed<S>].json exists for every test of every run and
     every scenario seed S."""
-    from pmfsm.train.evaluate import evaluate
+    from pmfsm.evaluate.episodes import evaluate
 
     for r in runs:
         for test in TESTS[r["train_task"]]:
@@ -146,7 +146,7 @@ def cell_values(runs, scenario_seeds=(0,)) -> dict:
 
 def aggregate(cells: dict, robustness: dict | None) -> dict:
     """IQM + CI, falls and success per cell; probabilities of improvement."""
-    from pmfsm.train.stats import estimate, probability_of_improvement
+    from pmfsm.report.stats import estimate, probability_of_improvement
 
     table = {}
     for (test, agent), items in cells.items():
@@ -183,7 +183,7 @@ def ladder_fall_rates(runs, reps: int, results: Path) -> dict:
     """agent -> per-run mean fall rate over the ladder (train-flat runs); writes
     results/robustness.json and .png."""
     from pmfsm import atomic
-    from pmfsm.train.robustness_report import measure, plot, print_report
+    from pmfsm.evaluate.robustness_report import measure, plot, print_report
 
     flat = [r for r in runs if r["train_task"] == "train-flat"]
     result = measure([r["folder"] / "latest.pt" for r in flat], [], reps, seed=0)

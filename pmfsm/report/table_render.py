@@ -4,7 +4,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-from pmfsm.train.table import LABEL, PAPER, TESTS
+from pmfsm.report.table import LABEL, PAPER, TESTS
 from pmfsm.train.config import AGENTS
 
 HEAD = {"vel": "VEL E_v (m/s) ↓", "per": "PER D (m) ↑", "str": "STR D (m) ↑"}

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import torch
 
+from pmfsm.train.progress import action_names
+
 
 class EpisodeScore:
     """Scores of E episodes. update() takes a step's ("next", "info") and ("next", "done")."""
@@ -148,12 +150,6 @@ def target_distances(scenario, max_steps: int, dt: float) -> torch.Tensor:
     sampled as the env samples it (after each control step)."""
     t = torch.arange(1, max_steps + 1, dtype=torch.float32, device=scenario.v_max.device) * dt
     return (scenario.target_velocity(t.unsqueeze(1)).sum(0) * dt).cpu()  # [S, N] -> [N]
-
-
-def action_names(action_dim: int) -> tuple[str, ...]:
-    """The action dimensions' names: the prior's (f, A, h), then the 2k feedback terms in
-    the robot's joint order (leg by leg: hip pitch, knee), fb0 ... fb<2k-1>."""
-    return ("f", "A", "h") + tuple(f"fb{i}" for i in range(action_dim - 3))
 
 
 class ActionUsage:

@@ -3,7 +3,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from pmfsm.train.metrics import EpisodeScore, summarize
+from pmfsm.evaluate.metrics import EpisodeScore, summarize
 
 
 def _step(score, v, vt, dist, fell, done, firings=None):

@@ -1,5 +1,5 @@
 """Open-loop priors: an agent's prior driven by a constant raw rho and no feedback, with
-no policy at all, scored like a trained agent (pmfsm.train.evaluate's episodes and
+no policy at all, scored like a trained agent (pmfsm.evaluate.episodes's episodes and
 metrics). `search` grids the rho box [-1, 1]^3 (f, A, h in raw action units) and reports
 its best point: the baseline every trained agent is compared with ("training that does
 not beat its own prior says so").
@@ -14,8 +14,8 @@ import time
 
 import torch
 
-from pmfsm.train.evaluate import SCENARIO_SEED_BASE, run_episodes
-from pmfsm.train.metrics import summarize
+from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, run_episodes
+from pmfsm.evaluate.metrics import summarize
 
 MAX_LEVELS = 9  # 9^3 = 729 points: more is a typo, not a search
 

@@ -33,7 +33,7 @@ import torch
 from torch import nn
 
 from pmfsm.errors import UserError
-from pmfsm.train.manifest import ONNX_OPSET, manifest
+from pmfsm.export.manifest import ONNX_OPSET, manifest
 
 CHECK_BATCH = 64  # random observations the exported policies are checked on
 CHECK_ATOL = 1e-5  # action units: ONNX Runtime against torch on those observations
