@@ -120,6 +120,9 @@ def run(args: argparse.Namespace) -> int:
           f"{s['target_distance_mean']:.2f} m, overshoot {s['overshoot_mean']:.2f} m)   "
           f"E_v {s['velocity_error_mean']:.3f} m/s instantaneous, "
           f"{s['velocity_error_stride_mean']:.3f} stride-averaged")
+    if s.get("standing_steps_mean"):
+        print(f"  E_v counts {s['standing_steps_mean']:.0f} steps per episode (mean) after an "
+              "early end as the robot standing still")
     if s.get("nonfinite"):
         print(f"  warning: {s['nonfinite']} episode(s) ended on a non-finite action, "
               "observation or reward (a broken policy, e.g. NaN weights); counted as falls",

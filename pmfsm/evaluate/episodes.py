@@ -19,7 +19,8 @@ from pmfsm.errors import UserError
 from pmfsm.provenance import provenance
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
-from pmfsm.evaluate.metrics import HEADLINE, ActionUsage, EpisodeScore, summarize, target_distances
+from pmfsm.evaluate.metrics import (HEADLINE, ActionUsage, EpisodeScore, summarize,
+                                    target_distances, target_profile)
 from pmfsm.train.networks import ModelBundle, build_modules
 
 SCENARIO_SEED_BASE = 10_000
@@ -65,7 +66,8 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeSco
     policy: a TensorDict module writing "action" (None: action 0, the prior's nominal ρ
     and no feedback). on_step(t, score_before_update) is called after every env step
     (videos, foot plots); after_reset() right after the reset (e.g. to set the pushes).
-    Returns the episodes' scores, with the actions' usage in `score.action_usage`."""
+    Returns the episodes' scores (E_v over the task's whole horizon, pmfsm.evaluate.metrics),
+    with the actions' usage in `score.action_usage`."""
     from torchrl.envs.utils import step_mdp
 
     task = env.task
@@ -78,6 +80,8 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeSco
     if after_reset is not None:
         after_reset()
     score.set_target_distance(target_distances(env.scenario, task.max_steps, task.control_dt))
+    # E_v covers the whole horizon: after an early end the robot counts as standing still
+    score.set_target_profile(target_profile(env.scenario, task.max_steps, task.control_dt))
     for t in range(task.max_steps + 1):
         if policy is None:
             td["action"] = torch.zeros(env.num_envs, env.action_spec.shape[-1])
@@ -91,6 +95,7 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeSco
         if not bool(score.alive.any()):
             break
         td = step_mdp(td)
+    score.finish()
     return score
 
 

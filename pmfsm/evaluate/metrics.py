@@ -15,6 +15,13 @@ step (a fall, a blow-up or the end of the episode). Per episode:
   velocity_error     E_v on the instantaneous trunk velocity: mean |v_R - v_T| (m/s)
   velocity_error_stride  E_v on velocities averaged over the task's stride window (one
                      ideal gait cycle), which removes each stride's oscillation
+  standing_steps     control steps E_v scored with the robot standing still (below)
+
+E_v covers the whole horizon (set_target_profile): an episode that ends early (a fall, a
+non-finite policy, a blow-up) is scored from its end to the horizon as if the robot stood
+still there, v_R = 0 against the target profile, so a policy cannot earn a small E_v by
+falling early (issue 22); an episode that lives to the horizon is scored as before. Without
+a profile (set_target_profile never called) E_v covers the counted steps only.
   reflex_firings     {reflex id: firings}; reflex_time_fraction: control steps in any
                      reflex / counted steps (and per id in reflex_time_fraction_by_id)
 
@@ -48,6 +55,8 @@ class EpisodeScore:
         self.nonfinite = torch.zeros(E, dtype=torch.bool)
         self.truncated_alive = torch.zeros(E, dtype=torch.bool)  # reached the episode's end
         self.target_distance = torch.zeros(E)
+        self.profile: torch.Tensor | None = None  # [T, E] m/s target after each step
+        self.standing = torch.zeros(E)  # steps scored standing still after an early end
         self.firings = torch.zeros(E, len(reflex_ids))
         self.reflex_steps = torch.zeros(E, len(reflex_ids))
 
@@ -55,17 +64,33 @@ class EpisodeScore:
         """[E] m: what the target profile integrates to over the full episode."""
         self.target_distance = target_distance.detach().float().cpu().view(-1)
 
-    def update(self, info, done, terminated=None) -> None:
-        alive = self.alive
-        v_r, v_t = info["forward_velocity"].view(-1), info["target_velocity"].view(-1)
-        self.abs_err_sum += torch.where(alive, (v_r - v_t).abs(), 0.0)
+    def set_target_profile(self, v_target: torch.Tensor) -> None:
+        """[T, E] m/s: each episode's target velocity after each of the T control steps of
+        the horizon; E_v then covers all T steps (the module doc)."""
+        self.profile = v_target.detach().float().cpu().reshape(-1, len(self.steps))
+
+    def _score_velocity(self, v_r: torch.Tensor, v_t: torch.Tensor, alive: torch.Tensor):
+        """One step of both E_v sums. v_r, v_t [E] m/s as measured; episodes no longer
+        alive stand still against the profile while the horizon lasts."""
+        scored = alive
+        if self.profile is not None and self._t < len(self.profile):
+            v_r = torch.where(alive, v_r, 0.0)
+            v_t = torch.where(alive, v_t, self.profile[self._t])
+            scored = torch.ones_like(alive)
+            self.standing += (~alive).float()
+        self.abs_err_sum += torch.where(scored, (v_r - v_t).abs(), 0.0)
         # every episode starts at step 0, so one step counter indexes all ring buffers
         slot, self._t = self._t % self.window, self._t + 1
         self._v_robot[:, slot], self._v_target[:, slot] = v_r, v_t
         full = torch.tensor(self._t >= self.window)  # a whole window of steps is in
         stride = (self._v_robot.mean(1) - self._v_target.mean(1)).abs()
-        self.stride_err_sum += torch.where(alive & full, stride, 0.0)
-        self.stride_count += (alive & full).float()
+        self.stride_err_sum += torch.where(scored & full, stride, 0.0)
+        self.stride_count += (scored & full).float()
+
+    def update(self, info, done, terminated=None) -> None:
+        alive = self.alive
+        self._score_velocity(info["forward_velocity"].view(-1),
+                             info["target_velocity"].view(-1), alive)
         self.steps += alive.float()
         self.distance = torch.where(alive, info["distance"].view(-1), self.distance)
         fell = info["fell"].view(-1) > 0.5
@@ -80,9 +105,18 @@ class EpisodeScore:
                 buf.copy_(torch.where(alive.unsqueeze(-1), now, buf))
         self.alive = alive & ~done
 
+    def finish(self) -> None:
+        """After the last update: score the rest of the horizon (every episode has ended),
+        each robot standing still. [E]-wide steps, at most T of them."""
+        if self.profile is None:
+            return
+        ended, still = torch.zeros_like(self.alive), torch.zeros(len(self.steps))
+        while self._t < len(self.profile):
+            self._score_velocity(still, still, ended)
+
     # ---- results ------------------------------------------------------------------------
     def velocity_error(self) -> torch.Tensor:
-        return self.abs_err_sum / self.steps.clamp_min(1)
+        return self.abs_err_sum / (self.steps + self.standing).clamp_min(1)
 
     def velocity_error_stride(self) -> torch.Tensor:
         # episodes shorter than one window fall back to the instantaneous error
@@ -106,7 +140,7 @@ class EpisodeScore:
                 "overshoot": float(over[i]), "fell": bool(self.fell[i]),
                 "nonfinite": bool(self.nonfinite[i]),
                 "reached_end": bool(reached[i]), "stalled": bool(~self.fell[i] & ~reached[i]),
-                "steps": int(self.steps[i]),
+                "steps": int(self.steps[i]), "standing_steps": int(self.standing[i]),
                 "velocity_error": float(v_err[i]), "velocity_error_stride": float(v_stride[i]),
                 "reflex_firings": {r: int(self.firings[i, j]) for j, r in enumerate(self.reflex_ids)},
                 "reflex_time_fraction": float(in_reflex[i]),
@@ -137,6 +171,11 @@ def summarize(episodes: list[dict], kind: str, reflex_ids=()) -> dict:
         "stalls": sum(not e["fell"] and not e["reached_end"] for e in episodes),
         "velocity_error_mean": mean("velocity_error"),
         "velocity_error_stride_mean": mean("velocity_error_stride"),
+        # how E_v treats an episode that ended early (the module doc); older JSONs lack it
+        "velocity_error_after_end": "standing" if episodes and "standing_steps" in episodes[0]
+                                    else "not scored",
+        "standing_steps_mean": mean("standing_steps") if episodes and
+                               "standing_steps" in episodes[0] else 0.0,
         "reflex_firings_per_episode": {
             r: sum(e["reflex_firings"][r] for e in episodes) / n for r in reflex_ids},
         "reflex_time_fraction_mean": mean("reflex_time_fraction"),
@@ -150,6 +189,13 @@ def target_distances(scenario, max_steps: int, dt: float) -> torch.Tensor:
     sampled as the env samples it (after each control step)."""
     t = torch.arange(1, max_steps + 1, dtype=torch.float32, device=scenario.v_max.device) * dt
     return (scenario.target_velocity(t.unsqueeze(1)).sum(0) * dt).cpu()  # [S, N] -> [N]
+
+
+def target_profile(scenario, max_steps: int, dt: float) -> torch.Tensor:
+    """[S, N] m/s: each robot's target velocity after each of the S = max_steps control
+    steps, sampled as the env samples it."""
+    t = torch.arange(1, max_steps + 1, dtype=torch.float32, device=scenario.v_max.device) * dt
+    return scenario.target_velocity(t.unsqueeze(1)).cpu()
 
 
 class ActionUsage:

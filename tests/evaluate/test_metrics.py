@@ -63,3 +63,60 @@ def test_reflex_firings_are_read_at_the_episode_end():
     assert [e["reflex_firings"]["UR"] for e in ep] == [3, 2]  # robot 1 stopped counting
     assert ep[0]["reflex_time_fraction"] == pytest.approx(3 / 2)  # steps in reflex / steps
     assert summarize(ep, "distance", ("UR",))["reflex_firings_per_episode"]["UR"] == 2.5
+
+
+def test_an_episode_that_ends_early_is_scored_to_the_horizon_standing_still():
+    # issue 22: falling after one step must not buy a small E_v
+    score = EpisodeScore(2, dt=0.25, stride_seconds=0.5)  # window of 2 steps
+    score.set_target_profile(torch.full((4, 2), 0.6))  # [T=4, E=2] m/s
+    _step(score, [0.6, 0.6], [0.6, 0.6], [0.1, 0.1], [0, 1], [False, True])  # 1 falls
+    _step(score, [0.5, 9.0], [0.6, 0.6], [0.2, 5.0], [0, 0], [False, False])
+    _step(score, [0.6, 9.0], [0.6, 0.6], [0.3, 5.0], [0, 0], [False, False])
+    _step(score, [0.6, 9.0], [0.6, 0.6], [0.4, 5.0], [0, 0], [True, False])
+    score.finish()  # nothing left: the horizon is over
+    # robot 0 lives: its own errors (0, 0.1, 0, 0); robot 1: 0, then 0.6 standing still x 3
+    assert score.velocity_error().tolist() == pytest.approx([0.1 / 4, 1.8 / 4])
+    # stride windows ending at steps 2-4: robot 0 (0.05, 0.05, 0); robot 1 (0.3, 0.6, 0.6)
+    assert score.velocity_error_stride().tolist() == pytest.approx([0.1 / 3, 1.5 / 3])
+    ep = score.episodes()
+    assert [e["steps"] for e in ep] == [4, 1] and [e["standing_steps"] for e in ep] == [0, 3]
+    assert ep[1]["distance"] == pytest.approx(0.1)  # D still stops at the fall
+    s = summarize(ep, "velocity_error")
+    assert s["velocity_error_after_end"] == "standing" and s["standing_steps_mean"] == 1.5
+
+
+def test_finish_scores_the_rest_of_the_horizon_against_the_target_profile():
+    score = EpisodeScore(1, dt=0.25, stride_seconds=0.25)
+    score.set_target_profile(torch.tensor([[0.2], [0.4], [0.6], [0.0]]))
+    _step(score, [0.2], [0.2], [0.05], [1], [True])  # tracks perfectly, then falls
+    score.finish()
+    assert score.velocity_error().item() == pytest.approx((0.4 + 0.6 + 0.0) / 4)
+    assert score.episodes()[0]["standing_steps"] == 3
+    # without a profile (older callers) E_v covers the counted steps only, as before
+    old = EpisodeScore(1, dt=0.25, stride_seconds=0.25)
+    _step(old, [0.2], [0.2], [0.05], [1], [True])
+    old.finish()
+    assert old.velocity_error().item() == 0.0 and old.episodes()[0]["standing_steps"] == 0
+
+
+def test_a_policy_that_falls_is_charged_for_the_rest_of_the_horizon():
+    from pmfsm import make_env
+    from pmfsm.evaluate.episodes import run_episodes
+    from pmfsm.evaluate.metrics import target_profile
+
+    env = make_env("vel", "pmfsm", num_envs=2, seed=10_000)
+    a = env.action_spec.shape[-1]
+    extreme = torch.tensor([[1.0] * a, [-1.0] * a])  # every command at a limit: it falls
+
+    def policy(td):
+        td["action"] = extreme.clone()
+        return td
+
+    score = run_episodes(env, policy)
+    profile = target_profile(env.scenario, env.task.max_steps, env.task.control_dt)  # [T, 2]
+    T = env.task.max_steps
+    for i, e in enumerate(score.episodes()):
+        assert e["fell"] and e["steps"] < T / 4 and e["steps"] + e["standing_steps"] == T
+        # at least the target speed of every step it did not walk, averaged over T
+        charged = float(profile[e["steps"]:, i].abs().sum()) / T
+        assert e["velocity_error"] >= charged > 0.2

@@ -78,6 +78,15 @@ def test_eval_of_a_broken_policy_counts_every_episode_as_a_failure(tmp_path):
     assert s["nonfinite"] == 2 and s["falls"] == 2 and s["success_rate"] == 0
     assert all(e["nonfinite"] and e["fell"] and not e["reached_end"] for e in result["episodes"])
     assert "non-finite" in r.stderr and "falls 2/2" in r.stdout
+    # E_v is honest: the horizon after its one step counts as standing still, so the error
+    # is about the mean target speed (target_distance / 25 s), never near 0
+    for e in result["episodes"]:
+        assert e["steps"] == 1 and e["standing_steps"] == 999
+        mean_target = e["target_distance"] / 25.0  # m/s over vel's 25 s
+        assert mean_target > 0.2
+        assert e["velocity_error"] == pytest.approx(mean_target, abs=0.01)
+        assert e["velocity_error_stride"] == pytest.approx(mean_target, abs=0.02)
+    assert s["value"] > 0.2 and s["velocity_error_after_end"] == "standing"
 
 
 def _train(out, cfg, *extra):
