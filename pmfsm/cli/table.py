@@ -1,4 +1,4 @@
-"""`pmfsm table`: the paper's Table I over seeds, from a sweep's checkpoints (pmfsm/report/table.py)."""
+"""`pmfsm table`: the paper's Table I over seeds, from a sweep's checkpoints (pmfsm/report/)."""
 from __future__ import annotations
 
 import argparse
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"no sweep folder at {args.sweep}",
                          hint="run results/sweeps/run_table1.sh (pmfsm sweep) first")
     if args.aggregate:
-        from pmfsm.sweep.render import load_aggregate, render_markdown
+        from pmfsm.report.render import load_aggregate, render_markdown
 
         agg = load_aggregate(args.sweep)
         try:
@@ -63,9 +63,11 @@ def run(args: argparse.Namespace) -> int:
         print(text, end="")
         return 0
     check_output_dir(args.results, "--out/--results")
-    from pmfsm.report.table import aggregate, cell_values, evaluate_runs, find_runs
-    from pmfsm.report.table import DAMAGED_LADDER, ladder_fall_rates, rates_from, read_json
-    from pmfsm.report.table_render import plot_curves, render
+    from pmfsm.report.aggregate import DAMAGED_LADDER, read_json
+    from pmfsm.report.curves import plot_curves
+    from pmfsm.report.render import load_priors, render_table
+    from pmfsm.report.table import aggregate, evaluate_runs, find_runs, run_summaries
+    from pmfsm.report.table import ladder_fall_rates, rates_from
 
     runs = find_runs(args.sweep)
     if not runs:
@@ -78,12 +80,10 @@ def run(args: argparse.Namespace) -> int:
         stored = ladder_json.is_file()
         rates = rates_from(read_json(ladder_json, DAMAGED_LADDER)) if stored else None
     ladder = read_json(ladder_json, DAMAGED_LADDER) if ladder_json.is_file() else None
-    agg = aggregate(cell_values(runs, args.scenario_seeds), rates)
-    from pmfsm.report.table_render import load_priors
-
+    agg = aggregate(run_summaries(runs, args.scenario_seeds), rates)
     priors = load_priors(args.priors) if args.priors else None
     command = "pmfsm " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["table"] else "pmfsm table"
-    text = render(agg, args.episodes, str(args.sweep), command, ladder, priors,
+    text = render_table(agg, args.episodes, str(args.sweep), command, ladder, priors,
                   args.scenario_seeds)
     notes = args.results / "notes.md"
     if notes.is_file():

@@ -1,6 +1,7 @@
 """Table I and sweep aggregates over training seeds (`pmfsm table`, `pmfsm sweep`).
 
-Modules: `table` (Table I from a sweep's run folders), `table_render` (its markdown and
-learning curves), `stats` (IQM, bootstrap interval, probability of improvement,
-permutation test). Nothing heavy is imported here.
+Modules: `aggregate` (the one aggregator: eval JSONs read, cells over seeds, probabilities
+of improvement), `stats` (IQM, bootstrap interval, probability of improvement,
+permutation test), `table` (Table I from a sweep's run folders), `render` (Table I's and a
+sweep's markdown), `curves` (the learning curves). Nothing heavy is imported here.
 """

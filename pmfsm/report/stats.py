@@ -1,7 +1,7 @@
 """The statistics of Table I and of a sweep's aggregate, over seeds: the IQM with a 95 %
 percentile-bootstrap interval (`torchrl.collectors.bootstrap_estimate`), the probability of
-improvement P(X better than Y), and a one-sided exact permutation test. Used by
-pmfsm.report.table and pmfsm.sweep.aggregate (which is above train: it imports these).
+improvement P(X better than Y), and a one-sided exact permutation test. Used by the one
+aggregator (pmfsm/report/aggregate.py) for Table I and a sweep's aggregate alike.
 """
 from __future__ import annotations
 

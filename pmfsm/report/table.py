@@ -6,13 +6,16 @@ checkpoint with `--reevaluate`), runs the push-robustness ladder on the train-fl
 checkpoints (`--robustness`), and writes `results/table1.md`, `results/table1.json`,
 `results/curves.png` and `results/robustness.{json,png}`. Per cell: the IQM over seeds of
 each run's headline value, with a 95 % bootstrap interval (`bootstrap_estimate`), mean falls
-and success; pairwise probabilities of improvement between agents.
+and success; pairwise probabilities of improvement between agents (the one aggregator,
+pmfsm/report/aggregate.py; rendered by pmfsm/report/render.py).
 """
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
+from pmfsm.report.aggregate import (DAMAGED_RUN, ESTIMATE, cells, improvement, pooled_summary,
+                                    read_json)
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 TESTS = {"train-flat": ("vel", "per"), "train-stairs": ("str",)}
@@ -25,40 +28,6 @@ PAPER = {
 }
 LABEL = {"pmtg": "PMTG", "pmtg-contact": "PMTG-contact", "pmfsm": "PM-FSM",
          "pmfsm-reflex": "PM-FSM-reflex"}
-
-
-# the keys of an eval JSON's summary that the table reads
-SUMMARY_KEYS = ("metric", "value", "falls", "success_rate", "distance_mean", "velocity_error_mean")
-# hints for a damaged file
-DAMAGED_RUN = "the run folder is damaged: move it aside, or rerun the sweep to redo that run"
-DAMAGED_EVAL = "delete it (or run pmfsm table --reevaluate) to evaluate that checkpoint again"
-DAMAGED_LADDER = "delete it, or run pmfsm table --robustness to measure the ladder again"
-
-
-def read_json(path: Path, hint: str) -> dict:
-    """A JSON object from `path`; a UserError naming the file if it is not one."""
-    from pmfsm.errors import UserError
-    from pmfsm.inputs import read_json as read_any
-
-    try:
-        data = read_any(path, hint=hint)
-    except UserError as exc:
-        raise UserError(f"{path}: not a readable JSON file ({exc.message})", hint=hint) from None
-    if not isinstance(data, dict):
-        raise UserError(f"{path}: not a JSON object", hint=hint)
-    return data
-
-
-def eval_summary(path: Path) -> dict:
-    """The `summary` of an eval JSON, with the keys the table reads (else a UserError)."""
-    from pmfsm.errors import UserError
-
-    summary = read_json(path, DAMAGED_EVAL).get("summary")
-    missing = [k for k in SUMMARY_KEYS if not isinstance(summary, dict) or k not in summary]
-    if missing:
-        raise UserError(f"{path}: an eval JSON without summary.{', summary.'.join(missing)}",
-                        hint=DAMAGED_EVAL)
-    return summary
 
 
 def find_runs(sweep: Path) -> list[dict]:
@@ -104,71 +73,38 @@ def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_see
                     f"{s['value']:.3f} falls {s['falls']}/{episodes} success {s['success_rate']:.0%}")
 
 
-def _episodes(path: Path) -> int:
-    eps = read_json(path, DAMAGED_EVAL).get("episodes")
-    return len(eps) if isinstance(eps, list) else int(eps or 0)
-
-
-def pooled_summary(paths: list[Path]) -> dict:
-    """One run's summary over the eval JSONs of several scenario seeds: episode-weighted
-    means; falls, stalls and episodes summed. Stalls (alive at the end, short of the
-    target) are counted from older JSONs that lack them as episodes - falls - successes."""
-    parts = [(eval_summary(p), _episodes(p)) for p in paths]
-    known = all(n for _, n in parts)  # hand-made or very old files may not list episodes
-    weights = [n if known else 1 for _, n in parts]
-    total = sum(weights)
-    wmean = lambda key: sum(s[key] * w for (s, _), w in zip(parts, weights)) / total  # noqa: E731
-    if all("stalls" in s for s, _ in parts):
-        stalls = sum(s["stalls"] for s, _ in parts)
-    else:
-        stalls = (sum(round(n * (1 - s["success_rate"])) - s["falls"] for s, n in parts)
-                  if known else None)
-    return {"metric": parts[0][0]["metric"], "value": wmean("value"),
-            "falls": sum(s["falls"] for s, _ in parts), "stalls": stalls,
-            "success_rate": wmean("success_rate"), "distance_mean": wmean("distance_mean"),
-            "velocity_error_mean": wmean("velocity_error_mean"),
-            "episodes": total if known else None,
-            "scenario_files": len(parts)}
-
-
-def cell_values(runs, scenario_seeds=(0,)) -> dict:
-    """(test, agent) -> per-run summaries pooled over the scenario seeds, in seed order."""
-    cells = {}
+def run_summaries(runs, scenario_seeds=(0,)) -> list[dict]:
+    """One record per run and test (pmfsm.report.aggregate): the run's summary pooled over
+    the scenario seeds' eval JSONs, in seed order; a test with no eval JSON is left out."""
+    records = []
     for r in sorted(runs, key=lambda r: r["seed"]):
         for test in TESTS[r["train_task"]]:
             paths = [eval_path(r["folder"], test, s) for s in scenario_seeds]
             paths = [p for p in paths if p.is_file()]
             if paths:
-                s = pooled_summary(paths)
-                cells.setdefault((test, r["agent"]), []).append({**s, "seed": r["seed"]})
-    return cells
+                records.append({**pooled_summary(paths), "test": test, "agent": r["agent"],
+                                "seed": r["seed"]})
+    return records
 
 
-def aggregate(cells: dict, robustness: dict | None) -> dict:
-    """IQM + CI, falls and success per cell; probabilities of improvement."""
-    from pmfsm.report.stats import estimate, probability_of_improvement
+# Table I's cell, in table1.json's order (pmfsm.report.aggregate.COLUMNS)
+CELL = ("test", "agent", "metric", "n", "seeds", "values", ESTIMATE, "falls_per_run",
+        "stalls_per_run", "episodes_per_run", "success_rate", "distance_mean",
+        "velocity_error_mean")
 
-    table = {}
-    for (test, agent), items in cells.items():
-        values = [s["value"] for s in items]
-        table[f"{test}/{agent}"] = {
-            "test": test, "agent": agent, "metric": items[0]["metric"], "n": len(items),
-            "seeds": [s["seed"] for s in items], "values": values, **estimate(values),
-            "falls_per_run": [s["falls"] for s in items],
-            "stalls_per_run": [s.get("stalls") for s in items],
-            "episodes_per_run": [s.get("episodes") for s in items],
-            "success_rate": sum(s["success_rate"] for s in items) / len(items),
-            "distance_mean": sum(s["distance_mean"] for s in items) / len(items),
-            "velocity_error_mean": sum(s["velocity_error_mean"] for s in items) / len(items),
-        }
-    pairs = []
-    for test in ("vel", "per", "str"):
-        for x in AGENTS:
-            for y in AGENTS:
-                cx, cy = table.get(f"{test}/{x}"), table.get(f"{test}/{y}")
-                if x != y and cx and cy:
-                    pairs.append({"test": test, "x": x, "y": y, **probability_of_improvement(
-                        cx["values"], cy["values"], cx["metric"] == "E_v")})
+
+def aggregate(records: list[dict], robustness: dict | None) -> dict:
+    """IQM + CI, falls and success per cell (keyed `test/agent`); probabilities of
+    improvement per test, in Table I's order (test, then agent X, then Y), and over the
+    push ladder's per-run fall rates (`robustness`: agent -> rates) when given."""
+    from pmfsm.report.stats import probability_of_improvement
+
+    table = cells(records, ("test", "agent"), CELL)
+    order = {(t, a): (i, j) for i, t in enumerate(("vel", "per", "str"))
+             for j, a in enumerate(AGENTS)}
+    ranked = sorted((c for c in table if (c["test"], c["agent"]) in order),
+                    key=lambda c: order[c["test"], c["agent"]])
+    pairs = improvement(ranked, ("test",), ("test",))
     if robustness:
         for x in AGENTS:
             for y in AGENTS:
@@ -176,7 +112,7 @@ def aggregate(cells: dict, robustness: dict | None) -> dict:
                 if x != y and rx and ry:  # lower mean fall rate over the ladder is better
                     pairs.append({"test": "per-ladder", "x": x, "y": y,
                                   **probability_of_improvement(rx, ry, True)})
-    return {"cells": table, "improvement": pairs}
+    return {"cells": {f"{c['test']}/{c['agent']}": c for c in table}, "improvement": pairs}
 
 
 def ladder_fall_rates(runs, reps: int, results: Path) -> dict:

@@ -13,13 +13,13 @@ import json
 import sys
 from pathlib import Path
 
-from pmfsm.sweep.aggregate import probability_of_improvement
-from pmfsm.report.table import aggregate, cell_values, find_runs
+from pmfsm.report.stats import probability_of_improvement
+from pmfsm.report.table import aggregate, find_runs, run_summaries
 
 
 def cells(sweep: Path, test: str) -> dict[str, dict]:
     """agent -> the table's cell for `test` (IQM, CI, values, falls, success)."""
-    table = aggregate(cell_values(find_runs(sweep)), None)["cells"]
+    table = aggregate(run_summaries(find_runs(sweep)), None)["cells"]
     return {c["agent"]: c for c in table.values() if c["test"] == test}
 
 

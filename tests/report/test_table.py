@@ -3,8 +3,8 @@ import json
 
 import pytest
 
-from pmfsm.report.table import aggregate, cell_values, find_runs
-from pmfsm.report.table_render import render
+from pmfsm.report.render import render_table
+from pmfsm.report.table import aggregate, find_runs, run_summaries
 
 VALUES = {  # agent -> STR D per seed: the reflex agent better on every seed
     "pmtg": [1.0, 2.0, 1.5], "pmtg-contact": [2.0, 2.5, 1.0],
@@ -31,7 +31,7 @@ def _sweep(tmp_path, values=VALUES):
 def test_cells_hold_the_iqm_interval_falls_and_success(tmp_path):
     runs = _sweep(tmp_path)
     assert len(runs) == 12
-    agg = aggregate(cell_values(runs), None)
+    agg = aggregate(run_summaries(runs), None)
     c = agg["cells"]["str/pmfsm-reflex"]
     assert c["n"] == 3 and c["values"] == [6.0, 5.0, 7.0] and c["seeds"] == [0, 1, 2]
     assert c["ci_low"] <= c["iqm"] <= c["ci_high"] and c["iqm"] == pytest.approx(6.0)
@@ -39,7 +39,7 @@ def test_cells_hold_the_iqm_interval_falls_and_success(tmp_path):
 
 
 def test_probability_of_improvement_of_the_reflex_agent_on_str(tmp_path):
-    agg = aggregate(cell_values(_sweep(tmp_path)), {"pmfsm": [0.2, 0.3], "pmtg": [0.5, 0.6]})
+    agg = aggregate(run_summaries(_sweep(tmp_path)), {"pmfsm": [0.2, 0.3], "pmtg": [0.5, 0.6]})
     by = {(p["test"], p["x"], p["y"]): p for p in agg["improvement"]}
     assert by["str", "pmfsm-reflex", "pmtg"]["p"] == 1.0  # every seed beats every seed
     assert by["str", "pmtg", "pmfsm-reflex"]["p"] == 0.0
@@ -50,8 +50,8 @@ def test_probability_of_improvement_of_the_reflex_agent_on_str(tmp_path):
 
 
 def test_markdown_shows_every_agent_and_the_papers_values(tmp_path):
-    agg = aggregate(cell_values(_sweep(tmp_path)), None)
-    text = render(agg, 10, "SWEEP", "pmfsm table", None)
+    agg = aggregate(run_summaries(_sweep(tmp_path)), None)
+    text = render_table(agg, 10, "SWEEP", "pmfsm table", None)
     row = next(line for line in text.splitlines() if line.startswith("| PM-FSM-reflex |"))
     assert "6.00 [" in row and "(n=3, falls 1.0, success 50%) | 5.34" in row
     # every seed better, but 3 vs 3 runs cannot give an exact permutation p below 1/20
@@ -68,7 +68,7 @@ def test_a_damaged_eval_json_is_an_error_naming_the_file(tmp_path, damage):
     bad = tmp_path / "train-stairs" / "pmfsm" / "s1" / "eval" / "str.json"
     bad.write_text(damage)
     with pytest.raises(UserError) as info:
-        cell_values(runs)
+        run_summaries(runs)
     assert str(bad) in str(info.value) and "--reevaluate" in info.value.hint
 
 
@@ -85,7 +85,7 @@ def test_a_half_written_run_is_skipped_and_a_damaged_one_named(tmp_path):
 
 
 def test_exact_permutation_p_of_an_ordering():
-    from pmfsm.sweep.aggregate import permutation_test
+    from pmfsm.report.stats import permutation_test
 
     # 5 vs 5 fully separated: 1 of the C(10, 5) = 252 relabellings is as extreme
     assert permutation_test([6, 7, 8, 9, 10], [1, 2, 3, 4, 5], False) == {
@@ -100,7 +100,7 @@ def test_runs_pool_their_scenario_seeds(tmp_path):
     """Two scenario seeds of one run: episode-weighted value, falls and stalls summed."""
     import json as _json
 
-    from pmfsm.report.table import pooled_summary
+    from pmfsm.report.aggregate import pooled_summary
 
     paths = []
     for seed, (value, falls, stalls) in enumerate([(4.0, 2, 5), (6.0, 4, 3)]):

@@ -1,51 +1,16 @@
-"""The aggregate: IQM and bootstrap interval per cell (torchrl), probability of improvement,
-both eval JSON layouts, markdown through `pmfsm table --sweep DIR --aggregate`."""
+"""A sweep's aggregate (pmfsm/sweep/aggregate.py over pmfsm.report): cells from the runs'
+eval JSONs, markdown through `pmfsm table --sweep DIR --aggregate` (the stats and the
+eval JSON layouts: tests/report/test_aggregate.py)."""
 import json
 import subprocess
 import sys
 
 import pytest
-import torch
-from torchrl.collectors import bootstrap_estimate
 
 from pmfsm.sweep import aggregate
-from pmfsm.sweep.render import render_markdown
+from pmfsm.report.render import render_markdown
 from pmfsm.sweep.runs import eval_json, plan
 from pmfsm.sweep.spec import grid, load_spec
-
-
-def test_headline_reads_the_summary_contract_and_the_older_layout():
-    new = {"task": "per", "episodes": [{"distance": 3.0}, {"distance": 5.0}],
-           "summary": {"metric": "D", "value": 4.0, "falls": 1, "success_rate": 0.5}, "mean": 9.0}
-    old = {"task": "vel", "metric": "E_v", "mean": 0.2, "falls": 2, "episodes": 10}
-    assert aggregate.headline(new) == {"metric": "D", "value": 4.0, "falls": 1,
-                                       "success_rate": 0.5, "episodes": 2}
-    assert aggregate.headline(old) == {"metric": "E_v", "value": 0.2, "falls": 2,
-                                       "success_rate": None, "episodes": 10}
-
-
-def test_estimate_is_torchrls_iqm_bootstrap():
-    values = [1.0, 2.0, 3.0, 4.0, 100.0]
-    got = aggregate.estimate(values)
-    assert got["iqm"] == pytest.approx(3.0)  # the 100 is trimmed
-    ref = bootstrap_estimate(torch.tensor(values, dtype=torch.float64), statistic="iqm",
-                             num_resamples=aggregate.RESAMPLES,
-                             generator=torch.Generator().manual_seed(aggregate.SEED))
-    assert got["ci_low"] == pytest.approx(float(ref["ci_low"]))
-    assert got["ci_high"] == pytest.approx(float(ref["ci_high"]))
-    assert got["ci_low"] <= got["iqm"] <= got["ci_high"]
-
-
-def test_probability_of_improvement():
-    better = aggregate.probability_of_improvement([5, 6, 7], [1, 2, 3], lower_is_better=False)
-    assert better["p"] == 1.0 and better["ci_low"] == 1.0
-    assert aggregate.probability_of_improvement([5, 6, 7], [1, 2, 3], True)["p"] == 0.0
-    # x = [1, 3] against y = [2, 2]: x wins 2 of 4 pairs -> 0.5; ties count half
-    assert aggregate.probability_of_improvement([1, 3], [2, 2], False)["p"] == 0.5
-    assert aggregate.probability_of_improvement([2], [2], False)["p"] == 0.5
-    mixed = aggregate.probability_of_improvement([1, 4, 6], [2, 3, 5], False)
-    assert mixed["p"] == pytest.approx(5 / 9)
-    assert 0 <= mixed["ci_low"] <= mixed["p"] <= mixed["ci_high"] <= 1
 
 
 def _fake_sweep(tmp_path):

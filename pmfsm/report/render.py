@@ -1,20 +1,28 @@
-"""Table I as markdown (results/table1.md) and the learning curves with bands over seeds."""
+"""The aggregates as markdown: Table I (`render_table`, results/table1.md, from
+pmfsm.report.table.aggregate) and a sweep's aggregate (`render_markdown`, OUT/aggregate.md,
+from pmfsm/sweep/aggregate.py; printed again by `pmfsm table --sweep OUT --aggregate`)."""
 from __future__ import annotations
 
-import csv
+import json
 from pathlib import Path
 
-from pmfsm.report.table import LABEL, PAPER, TESTS
+from pmfsm.errors import UsageError
+from pmfsm.report.table import LABEL, PAPER
 from pmfsm.train.config import AGENTS
 
 HEAD = {"vel": "VEL E_v (m/s) ↓", "per": "PER D (m) ↑", "str": "STR D (m) ↑"}
 
 
+def digits(metric: str) -> int:
+    """Decimals a value is shown with: E_v (m/s) 3, D (m) 2."""
+    return 3 if metric == "E_v" else 2
+
+
 def _cell(c: dict | None, test: str) -> str:
     if c is None:
         return "—"
-    digits = 3 if c["metric"] == "E_v" else 2
-    f = lambda v: f"{v:.{digits}f}"  # noqa: E731
+    d = digits(c["metric"])
+    f = lambda v: f"{v:.{d}f}"  # noqa: E731
     n = max(len(c["falls_per_run"]), 1)
     falls = sum(c["falls_per_run"]) / n
     stalls = [v for v in c.get("stalls_per_run", []) if v is not None]
@@ -30,10 +38,9 @@ def _prior_cell(prior: dict | None, test: str) -> str:
     if prior is None:
         return "—"
     b = prior["best"]
-    digits = 3 if b["metric"] == "E_v" else 2
     n = b.get("episodes", "?")
     rho = ", ".join(f"{v:+.1f}" for v in b["rho_raw"])
-    return (f"{b['value']:.{digits}f} (falls {b['falls']}/{n}, stalls {b['stalls']}, "
+    return (f"{b['value']:.{digits(b['metric'])}f} (falls {b['falls']}/{n}, stalls {b['stalls']}, "
             f"success {b['success_rate']:.0%}; raw rho {rho})")
 
 
@@ -91,7 +98,7 @@ def prior_comparison(agg: dict, priors: dict) -> list[str]:
     return lines
 
 
-def render(agg: dict, episodes: int, sweep: str, command: str, ladder: dict | None,
+def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dict | None,
            priors: dict | None = None, scenario_seeds=(0,)) -> str:
     cells, priors = agg["cells"], priors or {}
     seeds = ", ".join(str(10_000 + s) for s in scenario_seeds)
@@ -143,8 +150,6 @@ def render(agg: dict, episodes: int, sweep: str, command: str, ladder: dict | No
 
 def load_priors(folder: Path) -> dict:
     """(agent, test) -> a `pmfsm prior --json` file named `<agent>-<test>.json` in folder."""
-    import json
-
     out = {}
     for path in sorted(Path(folder).glob("*.json")):
         for a in AGENTS:
@@ -154,56 +159,97 @@ def load_priors(folder: Path) -> dict:
     return out
 
 
-def _rows(path: Path):
-    with path.open() as f:
-        rows = list(csv.DictReader(f))
-    return [int(r["frames"]) for r in rows], [float(r["reward_per_step"]) for r in rows]
+# --- a sweep's aggregate (pmfsm/sweep/aggregate.py) ---
+
+UNIT = {"E_v": "m/s", "D": "m"}
+REFERENCE = "pmfsm-reflex"  # the agent whose probability of improvement is shown
 
 
-def _running_mean(y, window: int):
-    """Mean of the last `window` values (fewer at the start)."""
-    import numpy as np
+def load_aggregate(folder: Path) -> dict:
+    """OUT/aggregate.json of a sweep, checked to hold a list of cells (else a UsageError)."""
+    from pmfsm.inputs import read_json
 
-    c = np.cumsum(np.concatenate(([0.0], y)))
-    j = np.arange(1, len(y) + 1)
-    start = np.maximum(j - window, 0)
-    return (c[j] - c[start]) / (j - start)
+    path = Path(folder) / "aggregate.json"
+    if not path.exists():
+        raise UsageError(f"no sweep aggregate at {path}",
+                         hint="give the --out folder of a `pmfsm sweep`")
+    data = read_json(path, "sweep aggregate", hint="rerun the sweep to rewrite it")
+    if not isinstance(data, dict) or not isinstance(data.get("cells"), list) or not all(
+            isinstance(c, dict) for c in data["cells"]):
+        raise UsageError(f"{path} is not a sweep aggregate (no list of cells)",
+                         hint="rerun the sweep to rewrite it")
+    return data
 
 
-def plot_curves(runs, out: Path, window: int = 8) -> Path | None:
-    """Reward per step against frames: per agent and training task, the median over seeds
-    and the band between the 25th and 75th percentiles (running mean over `window`
-    batches, one episode, which removes the velocity profile's phase)."""
-    import matplotlib
+def _num(v, d: int) -> str:
+    return "—" if v is None else f"{v:.{d}f}"
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
 
-    from pmfsm import atomic
+def _label(task: str, variant: str, cells: list[dict]) -> str:
+    if not variant:
+        return task
+    overrides = next(c["overrides"] for c in cells if c["variant"] == variant)
+    return f"{task}, {', '.join(f'{k}={v}' for k, v in overrides.items())} ({variant})"
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
-    for ax, task in zip(axes, TESTS):
-        for i, agent in enumerate(AGENTS):
-            curves = [_rows(r["folder"] / "progress.csv") for r in runs
-                      if r["agent"] == agent and r["train_task"] == task]
-            if not curves:
-                continue
-            n = min(len(y) for _, y in curves)
-            x = np.array(curves[0][0][:n])
-            ys = np.array([_running_mean(np.array(y[:n]), window) for _, y in curves])
-            lo, mid, hi = np.percentile(ys, [25, 50, 75], axis=0)
-            ax.plot(x, mid, color=f"C{i}", label=f"{LABEL[agent]} ({len(curves)} seeds)")
-            ax.fill_between(x, lo, hi, color=f"C{i}", alpha=0.2)
-        ax.set_title(task)
-        ax.set_xlabel("frames")
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("mean reward per step")
-    for ax in axes:
-        if ax.lines:
-            ax.legend(fontsize=8)
-    fig.tight_layout()
-    with atomic.replacing(out) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
-    return out
+
+def _cell_text(c: dict) -> str:
+    d = digits(c["metric"])
+    text = f"{_num(c['iqm'], d)} [{_num(c['ci_low'], d)}, {_num(c['ci_high'], d)}]"
+    extra = f"n={c['n']}, falls {_num(c['mean_falls'], 1)}/{c['episodes']}"
+    if c.get("success_rate") is not None:
+        extra += f", success {100 * c['success_rate']:.0f} %"
+    return f"{text} ({extra})"
+
+
+def _improvement_lines(agg: dict, reference: str) -> list[str]:
+    rows = [r for r in agg["improvement"] if r["x"] == reference]
+    if not rows:
+        return []
+    lines = ["", f"## Probability of improvement of {reference} over each other agent", "",
+             "P(X better than Y) over all pairs of seeds (ties count half); interval: "
+             "bootstrap over X's seeds, Y's held fixed.", "",
+             "| Training task | Test | over | P | interval | seeds X / Y |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['train_task']}{' ' + r['variant'] if r['variant'] else ''} | "
+                     f"{r['test']} | {r['y']} | {r['p']:.2f} | [{r['ci_low']:.2f}, "
+                     f"{r['ci_high']:.2f}] | {r['n_x']} / {r['n_y']} |")
+    return lines
+
+
+def render_markdown(agg: dict, reference: str = REFERENCE) -> str:
+    cells = agg["cells"]
+    runs = agg["runs"]
+    done = sum(r["finished"] for r in runs)
+    lines = ["# Sweep aggregate (written by `pmfsm sweep`; "
+             "render: `pmfsm table --sweep OUT --aggregate`)", "",
+             f"{done} of {len(runs)} runs finished ({agg['written']}). Per cell over seeds: "
+             f"IQM [{100 * agg['confidence']:.0f} % percentile-bootstrap interval, "
+             f"{agg['num_resamples']} resamples, torchrl.collectors.bootstrap_estimate] of each "
+             "run's headline value (E_v in m/s for vel, lower is better; D in m for per and "
+             "str, higher is better), n seeds, mean falls per run of `episodes` episodes.", ""]
+    groups: dict = {}
+    for c in cells:
+        groups.setdefault((c["train_task"], c["variant"]), []).append(c)
+    for (task, variant), group in groups.items():
+        tests = list(dict.fromkeys(c["test"] for c in group))
+        agents = list(dict.fromkeys(c["agent"] for c in group))
+        lines += [f"## {_label(task, variant, cells)}", "",
+                  "| Agent | " + " | ".join(
+                      f"{t} {next(c['metric'] for c in group if c['test'] == t)} "
+                      f"({UNIT.get(next(c['metric'] for c in group if c['test'] == t), '')})"
+                      for t in tests) + " |",
+                  "|---|" + "---|" * len(tests)]
+        for agent in agents:
+            by_test = {c["test"]: c for c in group if c["agent"] == agent}
+            lines.append(f"| {agent} | " + " | ".join(
+                _cell_text(by_test[t]) if t in by_test else "—" for t in tests) + " |")
+        lines.append("")
+    if not cells:
+        lines += ["No run has finished yet.", ""]
+    ref = reference if any(c["agent"] == reference for c in cells) else (
+        cells[0]["agent"] if cells else reference)
+    improvement = _improvement_lines(agg, ref)
+    if improvement and ref != reference:  # say so, rather than switch silently
+        improvement[3:3] = [f"({reference} has no finished run; shown for {ref}.)", ""]
+    lines += improvement
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,148 @@
+"""The one aggregator over training seeds, for Table I (`pmfsm table`, pmfsm/report/table.py)
+and a sweep's aggregate (`pmfsm sweep`, OUT/aggregate.json, pmfsm/sweep/aggregate.py).
+
+Its input is one record per run and test: the identity of the run (agent, train_task, test,
+a sweep's variant and overrides), its seed and the numbers of its eval JSON(s) (`metric`,
+`value`, `falls`, ...; read here, by `pooled_summary` or `headline`). `cells` groups the
+records into cells over seeds and gives each the IQM of its runs' headline values with a
+95 % percentile-bootstrap interval (pmfsm/report/stats.py) and the columns its caller
+names; `improvement` gives every two agents of a group P(X better than Y). Table I and the
+sweep keep their own file formats by naming their own columns, in order.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from pmfsm.report.stats import estimate, probability_of_improvement
+
+LOWER_IS_BETTER = {"E_v": True, "D": False}
+
+# the keys of an eval JSON's summary that Table I reads
+SUMMARY_KEYS = ("metric", "value", "falls", "success_rate", "distance_mean", "velocity_error_mean")
+# hints for a damaged file
+DAMAGED_RUN = "the run folder is damaged: move it aside, or rerun the sweep to redo that run"
+DAMAGED_EVAL = "delete it (or run pmfsm table --reevaluate) to evaluate that checkpoint again"
+DAMAGED_LADDER = "delete it, or run pmfsm table --robustness to measure the ladder again"
+
+
+def read_json(path: Path, hint: str) -> dict:
+    """A JSON object from `path`; a UserError naming the file if it is not one."""
+    from pmfsm.errors import UserError
+    from pmfsm.inputs import read_json as read_any
+
+    try:
+        data = read_any(path, hint=hint)
+    except UserError as exc:
+        raise UserError(f"{path}: not a readable JSON file ({exc.message})", hint=hint) from None
+    if not isinstance(data, dict):
+        raise UserError(f"{path}: not a JSON object", hint=hint)
+    return data
+
+
+def eval_summary(path: Path) -> dict:
+    """The `summary` of an eval JSON, with the keys Table I reads (else a UserError)."""
+    from pmfsm.errors import UserError
+
+    summary = read_json(path, DAMAGED_EVAL).get("summary")
+    missing = [k for k in SUMMARY_KEYS if not isinstance(summary, dict) or k not in summary]
+    if missing:
+        raise UserError(f"{path}: an eval JSON without summary.{', summary.'.join(missing)}",
+                        hint=DAMAGED_EVAL)
+    return summary
+
+
+def _episodes(path: Path) -> int:
+    eps = read_json(path, DAMAGED_EVAL).get("episodes")
+    return len(eps) if isinstance(eps, list) else int(eps or 0)
+
+
+def pooled_summary(paths: list[Path]) -> dict:
+    """One run's summary over the eval JSONs of several scenario seeds (Table I, strict: a
+    damaged file is a UserError naming it): episode-weighted means; falls, stalls and
+    episodes summed. Stalls (alive at the end, short of the target) are counted from older
+    JSONs that lack them as episodes - falls - successes."""
+    parts = [(eval_summary(p), _episodes(p)) for p in paths]
+    known = all(n for _, n in parts)  # hand-made or very old files may not list episodes
+    weights = [n if known else 1 for _, n in parts]
+    total = sum(weights)
+    wmean = lambda key: sum(s[key] * w for (s, _), w in zip(parts, weights)) / total  # noqa: E731
+    if all("stalls" in s for s, _ in parts):
+        stalls = sum(s["stalls"] for s, _ in parts)
+    else:
+        stalls = (sum(round(n * (1 - s["success_rate"])) - s["falls"] for s, n in parts)
+                  if known else None)
+    return {"metric": parts[0][0]["metric"], "value": wmean("value"),
+            "falls": sum(s["falls"] for s, _ in parts), "stalls": stalls,
+            "success_rate": wmean("success_rate"), "distance_mean": wmean("distance_mean"),
+            "velocity_error_mean": wmean("velocity_error_mean"),
+            "episodes": total if known else None,
+            "scenario_files": len(parts)}
+
+
+def headline(result: dict) -> dict:
+    """The numbers of one eval JSON a sweep's aggregate uses (lenient: the caller counts a
+    file this raises on as not evaluated yet): `summary` (the eval contract), or the older
+    top-level `metric` / `mean` / `falls`."""
+    s = result.get("summary") or {}
+    eps = result.get("episodes")
+    n = len(eps) if isinstance(eps, list) else eps
+    return {"metric": s.get("metric", result.get("metric")),
+            "value": float(s["value"] if "value" in s else result["mean"]),
+            "falls": s.get("falls", result.get("falls")),
+            "success_rate": s.get("success_rate"), "episodes": n}
+
+
+def _mean(values):
+    values = [v for v in values if v is not None]
+    return sum(values) / len(values) if values else None
+
+
+# A cell's columns from its records (one per run, in seed order); any other column name is
+# the first record's value (the identity keys, a sweep's overrides).
+COLUMNS = {
+    "metric": lambda g: g[0]["metric"],
+    "lower_is_better": lambda g: LOWER_IS_BETTER.get(g[0]["metric"], False),
+    "n": len,
+    "seeds": lambda g: [r["seed"] for r in g],
+    "values": lambda g: [r["value"] for r in g],
+    "falls_per_run": lambda g: [r["falls"] for r in g],
+    "stalls_per_run": lambda g: [r.get("stalls") for r in g],
+    "episodes_per_run": lambda g: [r.get("episodes") for r in g],
+    "mean_falls": lambda g: _mean([r["falls"] for r in g]),
+    "success_rate": lambda g: _mean([r["success_rate"] for r in g]),
+    "distance_mean": lambda g: _mean([r["distance_mean"] for r in g]),
+    "velocity_error_mean": lambda g: _mean([r["velocity_error_mean"] for r in g]),
+}
+ESTIMATE = "estimate"  # the column name that stands for iqm, ci_low, ci_high of the values
+
+
+def cells(records: list[dict], by: tuple[str, ...], columns: tuple[str, ...]) -> list[dict]:
+    """One cell per distinct `by` of the records (in order of first appearance), each with
+    `columns` in that order."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in records:
+        groups.setdefault(tuple(r[k] for k in by), []).append(r)
+    out = []
+    for group in groups.values():
+        cell = {}
+        for name in columns:
+            if name == ESTIMATE:
+                cell.update(estimate([r["value"] for r in group]))
+            else:
+                cell[name] = COLUMNS[name](group) if name in COLUMNS else group[0][name]
+        out.append(cell)
+    return out
+
+
+def improvement(cells: list[dict], within: tuple[str, ...], label: tuple[str, ...]) -> list[dict]:
+    """P(X better than Y) for every two agents' cells that agree on `within`, in cell order
+    (x, then y); each row starts with the `label` keys of X's cell."""
+    out = []
+    for x in cells:
+        for y in cells:
+            if x["agent"] != y["agent"] and all(x[k] == y[k] for k in within):
+                out.append({**{k: x[k] for k in label}, "x": x["agent"], "y": y["agent"],
+                            **probability_of_improvement(
+                                x["values"], y["values"],
+                                LOWER_IS_BETTER.get(x["metric"], False))})
+    return out
