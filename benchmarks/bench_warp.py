@@ -3,7 +3,7 @@
     python benchmarks/bench_warp.py                    # CPU device: N = 16, 64, with CPU MuJoCo
                                                        # (BatchedSim) at the same N, same process
     python benchmarks/bench_warp.py --device cuda:0    # N = 1024, 2048, 4096, 8192, 16384
-    python benchmarks/bench_warp.py --env              # the whole env step (DeviceEnv: FSM
+    python benchmarks/bench_warp.py --env              # the whole env step (A1Env on warp: FSM
                                                        # runtime, read-out, TorchRL), not physics alone
     ... --terrain stairs --envs 4096 --steps 200 --out results/bench/warp-h100.txt
 
@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--envs", help="comma-separated N (default: 16,64 on cpu, 1024..16384 on cuda)")
     p.add_argument("--steps", type=int, help="timed control steps per run (default 20 cpu, 200 cuda)")
     p.add_argument("--terrain", choices=("flat", "stairs", "both"), default="flat")
-    p.add_argument("--env", action="store_true", help="time the whole DeviceEnv step, not physics alone")
+    p.add_argument("--env", action="store_true", help="time the whole env step, not physics alone")
     p.add_argument("--out", type=Path, help="also write the table to this file")
     args = p.parse_args(argv)
     device = torch.device(args.device)
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     envs = [int(x) for x in args.envs.split(",")] if args.envs else (GPU_ENVS if cuda else CPU_ENVS)
     steps = args.steps or (200 if cuda else 20)
     terrains = ("flat", "stairs") if args.terrain == "both" else (args.terrain,)
-    what = "env step (DeviceEnv, agent pmfsm, zero actions)" if args.env else "physics (WarpSim.step)"
+    what = "env step (A1Env on warp, agent pmfsm, zero actions)" if args.env else "physics (WarpSim.step)"
     lines = [f"bench_warp: {what} on {wp.get_device(str(wp.device_from_torch(device)))} "
              f"(warp {wp.__version__}), {steps} timed control steps of 5 substeps; "
              "rates in robot control steps/s",

@@ -135,3 +135,23 @@ def test_the_env_calls_its_prior_through_the_protocol_only():
                                "reflex_ids") if not hasattr(cls, m)]
         assert not missing, (cls.__name__, missing)
     assert Prior is not None
+
+
+def test_the_env_reaches_the_physics_through_its_backend_only():
+    """One env class on every physics: pmfsm/envs/env.py imports no engine (BatchedSim,
+    WarpSim, MujocoPhysics) and no backend class, only the factory, and both backends
+    have every member of the PhysicsBackend protocol."""
+    import typing
+
+    from pmfsm.envs.backends import PhysicsBackend
+    from pmfsm.envs.backends.device import DeviceBackend
+    from pmfsm.envs.backends.host import HostBackend
+
+    engines = {"pmfsm.envs.sim", "pmfsm.envs.backends.warp_sim", "pmfsm.envs.backends.host",
+               "pmfsm.envs.backends.device", "pmfsm.envs.backends.mujoco_physics"}
+    assert not _imports(ROOT / "envs" / "env.py") & engines
+    members = set(typing.get_type_hints(PhysicsBackend)) | {
+        m for m in vars(PhysicsBackend) if not m.startswith("_")}
+    for cls in (HostBackend, DeviceBackend):
+        missing = [m for m in sorted(members) if m not in ("name", "sim") and not hasattr(cls, m)]
+        assert not missing, (cls.__name__, missing)

@@ -46,12 +46,7 @@ def make_env(task: str | Path, agent: str, num_envs: int = 16, seed: int = 0,
         run = resolve_run(agent, None, gait, reflexes)
     elif gait is not None or reflexes is not None:
         raise TypeError("make_env: pass either run or gait/reflexes")  # a bug in the caller
-    kwargs = dict(num_envs=num_envs, seed=seed, run=run, device=device, nthread=nthread,
-                  robot=robot)
-    if backend == "warp":
-        from pmfsm.envs.backends.device_env import DeviceEnv
-
-        return DeviceEnv(load_task(task), spec, backend="warp", **kwargs)
     from pmfsm.envs.env import A1Env
 
-    return A1Env(load_task(task), spec, **kwargs)
+    return A1Env(load_task(task), spec, num_envs=num_envs, seed=seed, run=run, device=device,
+                 nthread=nthread, robot=robot, backend=backend)

@@ -8,8 +8,13 @@ robot of k legs (the A1: k = 4, an 11-number action, 12 joints):
     prior.step(rho, contacts, joint_pos)  -> targets [N,k,3]   (one call: FSM or TG)
     ActionMap.compose(targets, u_fb)      -> joint targets, clipped to the joint limits
     dropped control steps hold the previous targets; pushes from the episode's schedule
-    BatchedSim.step(ctrl [N,3k], force [N,3]) -> substeps of MuJoCo on both cores
+    physics.step(ctrl [N,3k], force [N,3]) -> substeps of MuJoCo on both cores
     observation, reward, fall and truncation as batched tensors
+
+The physics is a `PhysicsBackend` (pmfsm/envs/backends), chosen by name at construction
+(`backend`: "mujoco", CPU MuJoCo read through numpy, the default; "warp", MuJoCo Warp read
+through torch on `device`); the env calls only it for the physics, and its read-out code
+(`_observe`) runs on whichever array type the backend reads out (numpy or torch).
 
 An input "joint_targets" [N,3k] (rad), when the step's tensordict has one, replaces the
 composed targets: an exported bundle's controller drives the robots (`pmfsm eval --bundle`).
@@ -41,6 +46,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from pmfsm.envs.agents import AgentSpec, build_prior
+from pmfsm.envs.backends import make_backend
 from pmfsm.envs.robot import as_robot
 from pmfsm.envs.rewards import REWARD_TERMS, reward_terms, total_reward
 from pmfsm.envs.scenario import Scenario
@@ -54,7 +60,7 @@ INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups
 # pmfsm.envs.rewards); the results become tensors once, at the end of the read-out.
 def body_z_axis(quat):
     """[N,3]: the body frame's z axis in world coordinates, from quaternions (w,x,y,z)
-    [N,4] (numpy, or torch for DeviceEnv)."""
+    [N,4] (numpy, or torch on a device backend)."""
     w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
     stack = torch.stack if isinstance(quat, torch.Tensor) else np.stack
     return stack((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)), -1)
@@ -64,9 +70,11 @@ class A1Env(EnvBase):
     batch_locked = True
 
     def __init__(self, task: TaskSpec, agent: AgentSpec, num_envs: int = 16, seed: int = 0,
-                 run=None, device="cpu", nthread: int | None = None, robot=None):
+                 run=None, device="cpu", nthread: int | None = None, robot=None,
+                 backend: str = "mujoco"):
         """run: the resolved run (pmfsm.envs.run_spec.RunSpec) whose prior this env runs;
-        None = the agent's stock specs."""
+        None = the agent's stock specs. backend: the physics (pmfsm.envs.backends
+        BACKENDS, or the test reference "mujoco-torch"); nthread: CPU MuJoCo's threads."""
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         if run is None:
             from pmfsm.envs.run_spec import resolve_run
@@ -81,7 +89,9 @@ class A1Env(EnvBase):
         fall = task.fall.over(self.robot.fall)
         self.fall = fall  # the fall test in force: the robot's, with the task's figures
         self._max_tilt_cos = math.cos(math.radians(fall.max_tilt_deg))
-        self.sim = self._make_sim(nthread)
+        self.backend = backend
+        self.physics = make_backend(backend, task, self.robot, num_envs, self.device, nthread)
+        self.sim = self.physics.sim  # the engine itself (render, tools, tests)
         k = self.num_legs = self.sim.index.num_legs
         self.obs_dim = agent.obs_dim(k)
         self._feature_widths = agent.feature_widths(k)
@@ -107,18 +117,9 @@ class A1Env(EnvBase):
                                                       or task.pushes.f_z_max > 0)
         self._features = self._initial_features(torch.ones(n, dtype=torch.bool, device=dev), {})
         self.last_prior_output = None  # the prior's last PriorOutput (demo, eval)
-        self._state = self._prior_inputs(self.sim.foot_contact)
+        self._state = self._prior_inputs(self.physics.foot_contact)
         self._make_specs()
         self._set_seed(seed)
-
-    def _make_sim(self, nthread: int | None):
-        """The physics (`BatchedSim`, CPU MuJoCo; `DeviceEnv` builds another backend's)."""
-        from pmfsm.envs.sim import BatchedSim
-
-        task = self.task
-        return BatchedSim(self.robot, self.num_envs, control_dt=task.control_dt,
-                          physics_dt=task.physics_dt, nthread=nthread,
-                          terrain=_course_spec(task), leg_collisions=task.terrain.leg_collisions)
 
     # ---- specs (declared once, batch dim first) -------------------------------------
     def _make_specs(self) -> None:
@@ -154,75 +155,58 @@ class A1Env(EnvBase):
         sim_seed = torch.randint(0, 2**62, (1,), generator=self._gen, device=self.device)
         self._rng = np.random.default_rng(int(sim_seed.cpu()))
 
-    # ---- state read-out ---------------------------------------------------------------
-    def _tensor(self, array) -> torch.Tensor:
-        return torch.from_numpy(np.asarray(array, dtype=np.float32)).to(self.device)
-
-    def _ground_height(self, x: np.ndarray) -> np.ndarray:
-        """[N] m: the terrain height under each trunk (0 on flat ground)."""
-        if self.task.terrain.kind != "stairs":
-            return 0.0
-        return self.sim.course.height_at(x)
-
+    # ---- state read-out (arrays: the backend's numpy or torch) -------------------------
     @property
     def blowups(self) -> int:
         """Robots reset after a physics blow-up since construction, all robots together."""
         return int(self._blowups.sum())
 
-    def _prior_inputs(self, contacts: np.ndarray) -> dict[str, torch.Tensor]:
+    def _prior_inputs(self, contacts) -> dict[str, torch.Tensor]:
         """What the prior reads each step: contacts [N,k] bool, joint angles [N,k,3] rad."""
-        joint_pos = self._tensor(self.sim.joint_pos).reshape(self.num_envs, self.num_legs, 3)
-        return {"contacts": torch.from_numpy(contacts).to(self.device), "joint_pos": joint_pos}
+        ph = self.physics
+        joint_pos = ph.tensor(ph.joint_pos).reshape(self.num_envs, self.num_legs, 3)
+        return {"contacts": ph.flags(contacts), "joint_pos": joint_pos}
 
-    def _observe(self, v_target: torch.Tensor, contacts: np.ndarray | None = None
-                 ) -> dict[str, torch.Tensor]:
-        """What the step reports from the simulator's current state (numpy, then tensors
-        once): "observation", "reward" [N,1] and its "reward_terms", "fell" (termination),
-        and for "info" "v_fwd" and "distance". Reads only; contacts [N,k] bool (default:
-        the simulator's)."""
-        qpos, qvel = self.sim.qpos, self.sim.qvel  # live [N, nq], [N, nv] float64 views
-        contacts = self.sim.foot_contact if contacts is None else contacts
+    def _observe(self, v_target: torch.Tensor, contacts=None) -> dict[str, torch.Tensor]:
+        """What the step reports from the physics' current state (backend arrays, then
+        tensors once): "observation", "reward" [N,1] and its "reward_terms", "fell"
+        (termination), and for "info" "v_fwd" and "distance". Reads only; contacts [N,k]
+        bool (default: the physics')."""
+        ph = self.physics
+        qpos, qvel = ph.qpos, ph.qvel  # live [N, nq], [N, nv] views
+        contacts = ph.foot_contact if contacts is None else contacts
         z_axis = body_z_axis(qpos[:, 3:7])
         v_fwd = qvel[:, 0]  # m/s, world +x (the course direction)
-        v_t = self._to_physics(v_target)
+        v_t = ph.to_physics(v_target)
         fell = self._fallen(qpos, z_axis)
         terms = self._reward_terms(v_fwd, v_t, fell)
         return {"observation": self._observation(z_axis, v_fwd, v_t, contacts),
-                "reward": self._tensor(total_reward(terms))[:, None],
-                "reward_terms": {k: self._tensor(v)[:, None] for k, v in terms.items()},
-                "fell": torch.as_tensor(fell).to(self.device), "v_fwd": self._tensor(v_fwd),
-                "distance": self._tensor(qpos[:, 0]) - self._start_x}
+                "reward": ph.tensor(total_reward(terms))[:, None],
+                "reward_terms": {k: ph.tensor(v)[:, None] for k, v in terms.items()},
+                "fell": ph.flags(fell), "v_fwd": ph.tensor(v_fwd),
+                "distance": ph.tensor(qpos[:, 0]) - self._start_x}
 
-    def _to_physics(self, values: torch.Tensor):
-        """An env tensor in the read-out's array type: numpy here (DeviceEnv: torch on the
-        physics device, in its dtype)."""
-        return values.cpu().numpy()
-
-    def _fallen(self, qpos: np.ndarray, z_axis: np.ndarray) -> np.ndarray:
+    def _fallen(self, qpos, z_axis):
         """[N] bool: trunk below the fall test's height over the ground, or tilted too far."""
-        height = qpos[:, 2] - self._ground_height(qpos[:, 0])
+        height = qpos[:, 2] - self.physics.ground_height(qpos[:, 0])
         return (height < self.fall.min_height) | (z_axis[:, 2] < self._max_tilt_cos)
 
-    def _reward_terms(self, v_fwd, v_t, fell) -> dict[str, np.ndarray]:
-        rw = self.task.reward
-        return reward_terms(v_fwd, v_t, self._to_physics(self.scenario.v_max),
-                            self.sim.joint_torque, fell, rw.c_tau, rw.fall_penalty)
+    def _reward_terms(self, v_fwd, v_t, fell) -> dict:
+        rw, ph = self.task.reward, self.physics
+        return reward_terms(v_fwd, v_t, ph.to_physics(self.scenario.v_max),
+                            ph.joint_torque, fell, rw.c_tau, rw.fall_penalty)
 
     def _observation(self, z_axis, v_fwd, v_t, contacts) -> torch.Tensor:
         """[N, D] float32: body z axis, forward and angular velocity, target velocity, then
         the agent's features (contacts and/or the prior's)."""
-        obs = np.empty((self.num_envs, self.obs_dim), dtype=np.float32)
-        obs[:, 0:3], obs[:, 3], obs[:, 4:7], obs[:, 7] = z_axis, v_fwd, self.sim.qvel[:, 3:6], v_t
-        col = 8
-        for name, width in self._feature_widths:
-            value = contacts if name == "contacts" else self._features[name].cpu().numpy()
-            obs[:, col:col + width] = value
-            col += width
-        return self._tensor(obs)
+        parts = [z_axis, v_fwd[:, None], self.physics.qvel[:, 3:6], v_t[:, None]]
+        for name, _ in self._feature_widths:
+            parts.append(contacts if name == "contacts" else self._features[name])
+        return self.physics.concat(parts)
 
     def _read_out(self, v_target: torch.Tensor) -> dict[str, torch.Tensor]:
         """`_observe` plus v_target, and the next step's prior inputs kept in `self._state`."""
-        contacts = self.sim.foot_contact  # [N, k] bool
+        contacts = self.physics.foot_contact  # [N, k] bool
         self._state = self._prior_inputs(contacts)
         seen = self._observe(v_target, contacts)
         seen["v_target"] = v_target
@@ -273,12 +257,13 @@ class A1Env(EnvBase):
         """Fresh episode for the masked robots ([N] bool); the others are untouched."""
         task = self.task
         mask_np = mask.cpu().numpy()
-        self.sim.reset(mask_np, self._rng, stairs=task.terrain.kind == "stairs",
-                       com_offset_max=task.randomization.com_offset_max)
+        self.physics.reset(mask_np, self._rng, stairs=task.terrain.kind == "stairs",
+                           com_offset_max=task.randomization.com_offset_max)
         self.prior.reset(mask)
         self.scenario.sample(mask, self._gen)
         self._steps = torch.where(mask, 0, self._steps)
-        self._start_x = torch.where(mask, self._tensor(self.sim.qpos[:, 0]), self._start_x)
+        self._start_x = torch.where(mask, self.physics.tensor(self.physics.qpos[:, 0]),
+                                    self._start_x)
         self._prev_ctrl = torch.where(mask[:, None], self._home, self._prev_ctrl)
         self._feedback = torch.where(mask[:, None, None], 0.0, self._feedback)
         self._features = self._initial_features(mask, self._features)
@@ -323,7 +308,7 @@ class A1Env(EnvBase):
         self._prev_ctrl = ctrl
         self._feedback = (ctrl.view(n, k, 3) - out.targets)[..., 1:3]
         force = self.scenario.force(self._steps * task.control_dt) if self._pushes else None
-        blown, any_blown = self._physics_step(ctrl, force)
+        blown, any_blown = self.physics.step(ctrl, force)
         self._steps = self._steps + 1
         if any_blown:  # rare: reset only those robots so every output stays finite
             self._blowups += blown.to(torch.float32)
@@ -346,13 +331,6 @@ class A1Env(EnvBase):
         seen["nonfinite"] = nonfinite
         return nonfinite
 
-    def _physics_step(self, ctrl: torch.Tensor, force: torch.Tensor | None):
-        """One control step of the physics: ([N] bool "unstable" on the env's device,
-        whether any robot is). ctrl [N,3k] rad, force [N,3] N or None."""
-        unstable = self.sim.step(ctrl.detach().cpu().numpy(),
-                                 None if force is None else force.cpu().numpy())
-        return torch.from_numpy(unstable).to(self.device), bool(unstable.any())
-
 
 def _set_friction(sim, friction: float) -> None:
     """Give every geom (ground, steps, feet, trunk) the task's sliding friction.
@@ -367,7 +345,3 @@ def _set_friction(sim, friction: float) -> None:
     per_robot = sim.per_robot_model_field("geom_friction")  # [N, ngeom, 3]
     per_robot[:, :, 0] = friction
 
-
-def _course_spec(task: TaskSpec):
-    """The simulator's stairs course for a stairs task, None for flat ground."""
-    return task.terrain.stairs if task.terrain.kind == "stairs" else None

@@ -19,7 +19,7 @@ REWARD_TERMS = ("speed", "torque", "fall")  # the order they are added in
 # The per-step arithmetic runs in numpy on the simulator's float64 arrays: on [N, <=3k]
 # arrays a numpy op costs about 1 us against 3-5 us for a torch op, and the results become
 # tensors once, at the end (measured: 63 us against 219 us for the whole read-out, N = 64).
-# The same functions take torch tensors: the warp backend's env (DeviceEnv) reads its
+# The same functions take torch tensors: the env on a device backend (warp) reads its
 # physics in torch on the device.
 def speed_reward(v_robot, v_target, v_max):
     """The PMTG speed term: v_max * exp(-(v_R - v_T)^2 / (2 v_max^2)) (m/s, [N])."""

@@ -155,7 +155,8 @@ class FSMExecutor:
     # (the prior step inside the env 5-21 % faster at N = 64, results/bench/env_breakdown.txt;
     # env steps/s before/after in results/bench/env.txt). Safe because the state is changed in
     # place only here, and what leaves the step reaches the policy's graph only through
-    # numpy copies (A1Env) or out-of-place torch ops (DeviceEnv), which give normal tensors.
+    # numpy copies (the mujoco backend) or out-of-place torch ops (a device backend), which
+    # give normal tensors.
     @torch.inference_mode()
     def step(self, rho: torch.Tensor, contacts: torch.Tensor, joint_pos: torch.Tensor,
              feedback: torch.Tensor | None = None) -> PriorOutput:

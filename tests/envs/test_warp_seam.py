@@ -1,6 +1,6 @@
-"""The physics backend seam, without MuJoCo Warp: the torch read-out (`DeviceEnv`, what the
-warp backend runs) against the default numpy one (`A1Env`) on the same CPU MuJoCo physics,
-and the errors a user sees for a bad or missing backend."""
+"""The physics backend seam, without MuJoCo Warp: the torch read-out (`DeviceBackend`, what
+the warp backend runs) against the default numpy one (`HostBackend`) on the same CPU MuJoCo
+physics, in the one env class, and the errors a user sees for a bad or missing backend."""
 from __future__ import annotations
 
 import sys
@@ -11,7 +11,6 @@ import torch
 
 from pmfsm.envs import load_task, make_env
 from pmfsm.envs.agents import agent_spec
-from pmfsm.envs.backends.device_env import DeviceEnv
 from pmfsm.envs.env import A1Env
 from pmfsm.errors import UserError
 
@@ -35,7 +34,8 @@ def test_torch_read_out_equals_numpy_read_out(task, agent):
     resets of fallen robots."""
     spec, n = load_task(task), 6
     numpy_env = A1Env(spec, agent_spec(agent), num_envs=n, seed=11, nthread=1)
-    torch_env = DeviceEnv(spec, agent_spec(agent), num_envs=n, seed=11, nthread=1, backend="mujoco")
+    torch_env = A1Env(spec, agent_spec(agent), num_envs=n, seed=11, nthread=1,
+                      backend="mujoco-torch")
     a = numpy_env.rollout(100, SeededActions(0), break_when_any_done=False)
     b = torch_env.rollout(100, SeededActions(0), break_when_any_done=False)
     assert a["next", "done"].any(), "the scenario should include resets"
@@ -49,7 +49,7 @@ def test_torch_read_out_equals_numpy_read_out(task, agent):
 
 
 def test_device_env_keeps_tensors_on_the_physics_device():
-    env = DeviceEnv(load_task("str"), agent_spec("pmfsm"), num_envs=2, backend="mujoco", nthread=1)
+    env = A1Env(load_task("str"), agent_spec("pmfsm"), num_envs=2, backend="mujoco-torch", nthread=1)
     td = env.rollout(3, break_when_any_done=False)
     assert td["next", "observation"].dtype == torch.float32
     assert env.sim.qpos.dtype == torch.float64  # zero-copy views of the float64 batch
