@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     priors = load_priors(args.priors) if args.priors else None
     command = "pmfsm " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["table"] else "pmfsm table"
     text = render_table(agg, args.episodes, str(args.sweep), command, ladder, priors,
-                  args.scenario_seeds)
+                        args.scenario_seeds, str(args.results))
     notes = args.results / "notes.md"
     if notes.is_file():
         text += "\n" + notes.read_text()
