@@ -1,4 +1,5 @@
-"""Cost of a stairs reset of every robot: `BatchedSim.reset(stairs=True)` and, inside it,
+"""Cost of a stairs reset of every robot: new courses drawn (`sample_courses`, as
+pmfsm.envs.randomization draws them) and `BatchedSim.reset` with them, and, inside it,
 `BatchedSim._write_boxes` (box poses, sizes and bounding volumes of the new courses).
 
     python benchmarks/bench_reset.py                 # N = 16, 64, 256 on the `str` course
@@ -40,7 +41,8 @@ def measure(num_envs: int, repeats: int) -> tuple[float, float]:
     everyone = np.ones(num_envs, dtype=bool)
     ids = np.arange(num_envs, dtype=np.int32)
     courses = sample_courses(course, num_envs, rng)
-    reset = best_ms(lambda: sim.reset(everyone, rng, stairs=True), repeats)
+    # a reset as the env does it: draw the courses (randomization.physics_draws), write them
+    reset = best_ms(lambda: sim.reset(everyone, sample_courses(course, num_envs, rng)), repeats)
     boxes = best_ms(lambda: sim._write_boxes(ids, courses), repeats)  # noqa: SLF001
     return reset, boxes
 

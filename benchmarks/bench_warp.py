@@ -33,6 +33,7 @@ from pmfsm.envs.physics_rate import gait_controls  # noqa: E402
 from pmfsm.envs.backends.warp_sim import WarpSim, import_warp  # noqa: E402
 from pmfsm.envs.sim import BatchedSim  # noqa: E402
 from pmfsm.envs.task import load_task  # noqa: E402
+from pmfsm.envs.terrain import sample_courses  # noqa: E402
 
 FRAMES = 2_000_000
 GPU_ENVS = (1024, 2048, 4096, 8192, 16384)
@@ -62,7 +63,7 @@ def warp_physics(n: int, stairs: bool, steps: int, device: torch.device) -> dict
     terrain = load_task("str").terrain.stairs if stairs else None
     t0 = time.perf_counter()
     sim = WarpSim(num_envs=n, terrain=terrain, leg_collisions=stairs, device=device)
-    sim.reset(np.ones(n, bool), np.random.default_rng(0), stairs=stairs)
+    sim.reset(np.ones(n, bool), sample_courses(terrain, n, np.random.default_rng(0)) if stairs else None)
     ctrl = torch.as_tensor(gait_controls(sim, steps + WARMUP), dtype=torch.float32, device=device)
     sim.step(ctrl[0])  # compiles (CPU) / captures the graph (CUDA)
     synchronize(device)
@@ -74,7 +75,7 @@ def warp_physics(n: int, stairs: bool, steps: int, device: torch.device) -> dict
 def mujoco_physics(n: int, stairs: bool, steps: int) -> dict:
     terrain = load_task("str").terrain.stairs if stairs else None
     sim = BatchedSim(num_envs=n, terrain=terrain, leg_collisions=stairs)
-    sim.reset(np.ones(n, bool), np.random.default_rng(0), stairs=stairs)
+    sim.reset(np.ones(n, bool), sample_courses(terrain, n, np.random.default_rng(0)) if stairs else None)
     ctrl = gait_controls(sim, steps + WARMUP)
     wall, cpu = physics_rate(sim, ctrl, torch.device("cpu"))
     return {"setup_s": 0.0, "rate": wall, "cpu_rate": cpu, "unstable": sim.blowups}

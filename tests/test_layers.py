@@ -155,3 +155,20 @@ def test_the_env_reaches_the_physics_through_its_backend_only():
     for cls in (HostBackend, DeviceBackend):
         missing = [m for m in sorted(members) if m not in ("name", "sim") and not hasattr(cls, m)]
         assert not missing, (cls.__name__, missing)
+
+
+def test_every_random_draw_of_an_episode_is_in_the_randomisation_module():
+    """The env and the physics draw no random numbers: no generator call (torch.rand*,
+    np.random, rng.*/gen.* draws) outside pmfsm/envs/randomization.py and the course
+    generator it calls (pmfsm/envs/terrain.py)."""
+    drawing = ("rand", "randn", "randint", "uniform", "normal", "integers", "random",
+               "default_rng", "bernoulli", "multinomial", "choice")
+    files = [ROOT / "envs" / "env.py", ROOT / "envs" / "sim.py"] + sorted(
+        (ROOT / "envs" / "backends").glob("*.py"))
+    found = []
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) \
+                    and node.func.attr in drawing:
+                found.append(f"{path.relative_to(ROOT.parent)}:{node.lineno}: {ast.unparse(node.func)}")
+    assert not found, "random draws outside pmfsm/envs/randomization.py:\n" + "\n".join(found)

@@ -8,6 +8,7 @@ robot of k legs (the A1: k = 4, an 11-number action, 12 joints):
     prior.step(rho, contacts, joint_pos)  -> targets [N,k,3]   (one call: FSM or TG)
     ActionMap.compose(targets, u_fb)      -> joint targets, clipped to the joint limits
     dropped control steps hold the previous targets; pushes from the episode's schedule
+    (both, and every other random draw of an episode: pmfsm.envs.randomization)
     physics.step(ctrl [N,3k], force [N,3]) -> substeps of MuJoCo on both cores
     observation, reward, fall and truncation as batched tensors
 
@@ -49,7 +50,7 @@ from pmfsm.envs.agents import AgentSpec, build_prior
 from pmfsm.envs.backends import make_backend
 from pmfsm.envs.robot import as_robot
 from pmfsm.envs.rewards import REWARD_TERMS, reward_terms, total_reward
-from pmfsm.envs.scenario import Scenario
+from pmfsm.envs.randomization import Randomization
 from pmfsm.envs.task import TaskSpec
 
 INFO_KEYS = ("forward_velocity", "target_velocity", "distance", "fell", "blowups", "reflex",
@@ -95,12 +96,13 @@ class A1Env(EnvBase):
         k = self.num_legs = self.sim.index.num_legs
         self.obs_dim = agent.obs_dim(k)
         self._feature_widths = agent.feature_widths(k)
-        _set_friction(self.sim, task.terrain.friction)
         self.kinematics = self.sim.kinematics.to(self.device)
         self.prior, self.action_map = build_prior(agent, num_envs, task.control_dt,
                                                   self.kinematics, self.device, run,
                                                   self.robot, task.leg_map)
-        self.scenario = Scenario(task, num_envs, self.device)
+        # every random draw (courses, CoM, friction, velocity profiles, pushes, drops)
+        self.randomization = Randomization(task, num_envs, self.physics, self.device)
+        self.scenario = self.randomization.scenario  # the episodes' schedule (eval, tools)
         n, dev = num_envs, self.device
         self._steps = torch.zeros(n, dtype=torch.long, device=dev)
         self._start_x = torch.zeros(n, device=dev)
@@ -112,9 +114,6 @@ class A1Env(EnvBase):
         self._feedback = torch.zeros(n, k, 2, device=dev)
         # the reflexes' ids in code order (the telemetry's keys); () without reflexes
         self.reflex_ids = self.prior.reflex_ids
-        self._drops = task.randomization.drop_probability > 0
-        self._pushes = task.pushes.count[1] > 0 and (task.pushes.f_xy_max > 0
-                                                      or task.pushes.f_z_max > 0)
         self._features = self._initial_features(torch.ones(n, dtype=torch.bool, device=dev), {})
         self.last_prior_output = None  # the prior's last PriorOutput (demo, eval)
         self._state = self._prior_inputs(self.physics.foot_contact)
@@ -149,11 +148,7 @@ class A1Env(EnvBase):
         return {"reflex_firings": per_id(), "reflex_steps": per_id()}
 
     def _set_seed(self, seed: int | None) -> None:
-        self._gen = torch.Generator(device=self.device)
-        self._gen.manual_seed(0 if seed is None else int(seed))
-        # the simulator's numpy generator is derived from the torch one (seeding only)
-        sim_seed = torch.randint(0, 2**62, (1,), generator=self._gen, device=self.device)
-        self._rng = np.random.default_rng(int(sim_seed.cpu()))
+        self.randomization.seed(seed)
 
     # ---- state read-out (arrays: the backend's numpy or torch) -------------------------
     @property
@@ -255,12 +250,8 @@ class A1Env(EnvBase):
     # ---- reset ------------------------------------------------------------------------
     def _reset_robots(self, mask: torch.Tensor) -> None:
         """Fresh episode for the masked robots ([N] bool); the others are untouched."""
-        task = self.task
-        mask_np = mask.cpu().numpy()
-        self.physics.reset(mask_np, self._rng, stairs=task.terrain.kind == "stairs",
-                           com_offset_max=task.randomization.com_offset_max)
+        self.randomization.reset(mask)  # new physics draws and episode schedule, applied
         self.prior.reset(mask)
-        self.scenario.sample(mask, self._gen)
         self._steps = torch.where(mask, 0, self._steps)
         self._start_x = torch.where(mask, self.physics.tensor(self.physics.qpos[:, 0]),
                                     self._start_x)
@@ -303,11 +294,11 @@ class A1Env(EnvBase):
             ctrl = self.action_map.compose(out.targets, u_fb).reshape(n, 3 * k)
         else:  # a bundle's own prior (pmfsm eval --bundle); ours runs beside it for telemetry
             ctrl = given.to(self.device, torch.float32).reshape(n, 3 * k)
-        if self._drops:  # dropped control steps: those robots keep their previous targets
-            ctrl = torch.where(self.scenario.dropped(self._gen)[:, None], self._prev_ctrl, ctrl)
+        # dropped control steps: those robots keep their previous targets
+        ctrl = self.randomization.hold_dropped(ctrl, self._prev_ctrl)
         self._prev_ctrl = ctrl
         self._feedback = (ctrl.view(n, k, 3) - out.targets)[..., 1:3]
-        force = self.scenario.force(self._steps * task.control_dt) if self._pushes else None
+        force = self.randomization.push_force(self._steps * task.control_dt)
         blown, any_blown = self.physics.step(ctrl, force)
         self._steps = self._steps + 1
         if any_blown:  # rare: reset only those robots so every output stays finite
@@ -330,18 +321,4 @@ class A1Env(EnvBase):
         seen["fell"] = seen["fell"] | nonfinite
         seen["nonfinite"] = nonfinite
         return nonfinite
-
-
-def _set_friction(sim, friction: float) -> None:
-    """Give every geom (ground, steps, feet, trunk) the task's sliding friction.
-
-    MuJoCo takes the larger of the two geoms' coefficients, so all of them are set. The
-    model's own value (0.8, the paper's) needs no write; another value is written into
-    every robot's copy of `geom_friction` (a per-robot model field of the batch).
-    """
-    model_friction = sim.model.geom_friction[:, 0]
-    if np.allclose(model_friction, friction):
-        return
-    per_robot = sim.per_robot_model_field("geom_friction")  # [N, ngeom, 3]
-    per_robot[:, :, 0] = friction
 

@@ -19,6 +19,7 @@ from mujoco import rollout as mjrollout
 
 from pmfsm.envs.sim import BatchedSim
 from pmfsm.envs.task import load_task
+from pmfsm.envs.terrain import sample_courses
 
 BACKENDS = ("rollout", "batch", "threads")
 GAIT_HZ = 3.0  # open-loop sinusoid frequency (Hz)
@@ -30,7 +31,7 @@ def make_workload(num_envs: int, stairs: bool, seed: int = 0, **sim_kwargs) -> B
     terrain = load_task("str").terrain.stairs if stairs else None  # the STR course
     sim = BatchedSim(num_envs=num_envs, terrain=terrain, **sim_kwargs)
     rng = np.random.default_rng(seed)
-    sim.reset(np.ones(num_envs, bool), rng, stairs=stairs)
+    sim.reset(np.ones(num_envs, bool), sample_courses(terrain, num_envs, rng) if stairs else None)
     if stairs:
         x = rng.uniform(terrain.flat_before, terrain.flat_before + terrain.zone_length, num_envs)
         sim.qpos[:, 0] = x

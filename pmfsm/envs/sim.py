@@ -29,7 +29,7 @@ from pmfsm import assets
 from pmfsm.envs.robot import RobotIndex, as_robot, leg_kinematics, load_model, stairs_width
 from pmfsm.envs.robot_spec import RobotSpec
 from pmfsm.envs.task import StairsSpec
-from pmfsm.envs.terrain import Courses, box_geometry, num_boxes, sample_courses
+from pmfsm.envs.terrain import Courses, box_geometry, num_boxes
 
 MAX_QVEL = 100.0  # m/s or rad/s: any generalised velocity above this is a runaway
 
@@ -99,34 +99,31 @@ class BatchedSim:
         self._renderer: mujoco.Renderer | None = None
         self._render_model: mujoco.MjModel | None = None
         self._render_data: mujoco.MjData | None = None
-        self.reset(np.ones(self.num_envs, dtype=bool), np.random.default_rng(0))
+        self.reset(np.ones(self.num_envs, dtype=bool))
 
     # ------------------------------------------------------------------ reset / step
-    def reset(
-        self,
-        mask: np.ndarray,
-        rng: np.random.Generator,
-        stairs: bool = False,
-        com_offset_max: float = 0.0,
-    ) -> None:
-        """Home pose, zero velocity and time, new course and CoM offset for masked robots."""
+    def reset(self, mask: np.ndarray, courses: Courses | None = None,
+              com_offset: np.ndarray | None = None) -> None:
+        """Home pose, zero velocity and time for the robots where mask [N] bool is set, on
+        the given courses (`Courses` of n = mask.sum() rows; None: flat) with the trunk's
+        centre of mass shifted by com_offset [n, 3] m (None: no shift). Draws nothing:
+        pmfsm.envs.randomization draws both (`physics_draws`)."""
         mask = np.asarray(mask, dtype=bool)
         ids = np.flatnonzero(mask).astype(np.int32)
         n = len(ids)
         if n == 0:
             return
-        if stairs and self.terrain is None:
-            raise ValueError("reset(stairs=True) needs BatchedSim(terrain=StairsSpec(...))")
+        if courses is not None and self.terrain is None:
+            raise ValueError("reset(courses=...) needs BatchedSim(terrain=StairsSpec(...))")
         b = self._batch
         b.reset(ids, keyframe=self._home_key, stage=mujoco.mjtStage.mjSTAGE_NONE)
         self._xfrc[ids] = 0.0
         # terrain: write the new (or flat) courses' boxes into these robots' models
         if len(self.index.step_geom_ids):
-            courses = sample_courses(self.terrain, n, rng) if stairs else Courses.flat(n, self.course.x0.shape[1])
+            courses = Courses.flat(n, self.course.x0.shape[1]) if courses is None else courses
             self.course.assign(mask, courses)
             self._write_boxes(ids, courses)
-        # centre of mass: uniform in a cube of half-width com_offset_max (m)
-        offset = rng.uniform(-com_offset_max, com_offset_max, size=(n, 3)) if com_offset_max > 0 else np.zeros((n, 3))
+        offset = np.zeros((n, 3)) if com_offset is None else np.asarray(com_offset, dtype=float)
         self.com_offset[ids] = offset
         self._body_ipos[ids, self.index.trunk_body_id] = self._trunk_ipos0 + offset
         b.set_const(ids)  # invweights follow the new inertia; cheap (~30 µs a robot)

@@ -5,7 +5,7 @@ import math
 
 import torch
 
-from pmfsm.envs.scenario import Scenario
+from pmfsm.envs.randomization import Scenario
 from pmfsm.envs.task import load_task
 
 

@@ -23,6 +23,7 @@ from pmfsm import assets  # noqa: E402
 from pmfsm.envs import load_task, make_env  # noqa: E402
 from pmfsm.envs.backends.warp_sim import WarpSim  # noqa: E402
 from pmfsm.envs.sim import BatchedSim  # noqa: E402
+from pmfsm.envs.terrain import sample_courses  # noqa: E402
 
 N, STEPS = 8, 60
 
@@ -95,7 +96,7 @@ def test_every_robot_stands_on_its_own_stairs():
     settle at the nominal height above it: the geometry is per robot, not robot 0's."""
     spec = load_task("str").terrain.stairs
     sim = WarpSim(num_envs=6, terrain=spec, leg_collisions=True)
-    sim.reset(np.ones(6, dtype=bool), np.random.default_rng(3), stairs=True)
+    sim.reset(np.ones(6, dtype=bool), sample_courses(spec, 6, np.random.default_rng(3)))
     course, rows = sim.course, np.arange(6)
     wide = course.active & (course.x1 - course.x0 > 0.6)
     step = np.argmax(np.where(wide, course.height, -1.0), axis=1)

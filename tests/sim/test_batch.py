@@ -6,6 +6,7 @@ import numpy as np
 from conftest import wiggle
 from pmfsm.envs.sim import BatchedSim
 from pmfsm.envs.task import StairsSpec
+from pmfsm.envs.terrain import sample_courses
 
 G = 9.81
 
@@ -21,7 +22,7 @@ def test_push_moves_the_trunk_as_f_equals_m_a(flat_sim):
     gravity; F_z = M·g makes it hover."""
     sim = flat_sim
     m = sim.index.total_mass
-    sim.reset(np.ones(4, bool), np.random.default_rng(0))
+    sim.reset(np.ones(4, bool))
     sim.qpos[:, 2] = 2.0
     sim.forward()
     force = np.array([[0.0, 0.0, 0.0], [30.0, 0.0, 0.0], [0.0, -20.0, 0.0], [0.0, 0.0, m * G]])
@@ -43,11 +44,13 @@ def test_reset_by_mask_leaves_other_robots_bit_identical():
     a = BatchedSim(num_envs=4, nthread=2, terrain=spec)
     b = BatchedSim(num_envs=4, nthread=2, terrain=spec)
     for sim in (a, b):
-        sim.reset(np.ones(4, bool), np.random.default_rng(1), stairs=True)
+        sim.reset(np.ones(4, bool), sample_courses(spec, 4, np.random.default_rng(1)))
         run(sim, range(10))
     keep = np.array([False, True, False, True])
     course_before = a.course.height.copy()
-    a.reset(~keep, np.random.default_rng(2), stairs=True, com_offset_max=0.02)
+    rng = np.random.default_rng(2)
+    n = int((~keep).sum())
+    a.reset(~keep, sample_courses(spec, n, rng), rng.uniform(-0.02, 0.02, (n, 3)))
     # reset robots: home pose, at rest, time 0, new course and CoM offset
     np.testing.assert_array_equal(a.qpos[~keep], np.tile(a.index.home_qpos, (2, 1)))
     assert not a.qvel[~keep].any() and not a.time[~keep].any()
@@ -64,7 +67,8 @@ def test_reset_by_mask_leaves_other_robots_bit_identical():
 def test_same_seed_same_rollout():
     def rollout(seed: int) -> tuple[np.ndarray, np.ndarray]:
         sim = BatchedSim(num_envs=3, nthread=2, terrain=StairsSpec())
-        sim.reset(np.ones(3, bool), np.random.default_rng(seed), stairs=True, com_offset_max=0.03)
+        rng = np.random.default_rng(seed)
+        sim.reset(np.ones(3, bool), sample_courses(sim.terrain, 3, rng), rng.uniform(-0.03, 0.03, (3, 3)))
         run(sim, range(20))
         return sim.state.copy(), sim.course.height.copy()
 
@@ -90,7 +94,7 @@ def test_nan_or_runaway_flags_only_that_robot(tmp_path, monkeypatch):
     assert a.blowups == 2
     np.testing.assert_array_equal(a.state[[1, 3]], b.state[[1, 3]])
     # the env resets them; they then run as fresh robots, the others undisturbed
-    a.reset(unstable, np.random.default_rng(0))
+    a.reset(unstable)
     assert not a.step(wiggle(a, 6)).any()
     b.step(wiggle(b, 6))
     np.testing.assert_array_equal(a.state[[1, 3]], b.state[[1, 3]])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from pmfsm.envs.sim import node_ranges
+from pmfsm.envs.terrain import sample_courses
 
 
 def masked_bounds(members: np.ndarray, lo: np.ndarray, hi: np.ndarray):
@@ -27,7 +28,7 @@ def test_node_ranges_reduce_to_the_masked_min_max():
 
 def test_reset_writes_the_union_of_each_nodes_boxes(stairs_sim):
     sim = stairs_sim
-    sim.reset(np.array([True, False, True, True]), np.random.default_rng(4), stairs=True)
+    sim.reset(np.array([True, False, True, True]), sample_courses(sim.terrain, 3, np.random.default_rng(4)))
     geoms, nodes = sim.index.step_geom_ids, sim.index.step_bvh_nodes
     centre = sim.per_robot_model_field("geom_pos")[:, geoms]  # [N, K, 3] m, world
     size = sim.per_robot_model_field("geom_size")[:, geoms]  # [N, K, 3] half-sizes

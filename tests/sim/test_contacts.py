@@ -13,7 +13,7 @@ G = 9.81
 
 def test_dropped_robot_reports_contact_on_exactly_its_four_feet(flat_sim):
     sim = flat_sim
-    sim.reset(np.ones(4, bool), np.random.default_rng(0))
+    sim.reset(np.ones(4, bool))
     sim.qpos[:, 2] = 0.30  # home pose, 3 cm higher: it falls onto its feet
     sim.forward()
     assert not sim.foot_contact.any()  # in the air
@@ -30,7 +30,7 @@ def test_robot_lifted_by_one_leg_reports_that_foot(flat_sim, leg):
     """Trunk held 5 cm up by 80 % of the weight; one knee straightened so that only that
     foot reaches the floor: only that foot's flag is set."""
     sim = flat_sim
-    sim.reset(np.ones(4, bool), np.random.default_rng(0))
+    sim.reset(np.ones(4, bool))
     z_base = 0.32
     depth = z_base - 0.02 + 0.002  # hip-to-foot-centre depth that presses the foot 2 mm in
     theta = 0.9
@@ -50,7 +50,7 @@ def test_robot_lifted_by_one_leg_reports_that_foot(flat_sim, leg):
 
 def test_home_pose_stands_and_feet_do_not_slip(flat_sim):
     sim = flat_sim
-    sim.reset(np.ones(4, bool), np.random.default_rng(0))
+    sim.reset(np.ones(4, bool))
     hold_home(sim, 0.25)
     feet0 = sim.foot_pos.copy()
     assert not hold_home(sim, 1.75).any()
@@ -75,8 +75,8 @@ def test_com_offset_shifts_the_weight_between_front_and_rear_feet(flat_sim):
     with the feet a wheelbase L apart, the front pair then carries m_t·g·dx/L more and the
     rear pair as much less (statics)."""
     sim = flat_sim
-    sim.reset(np.ones(4, bool), np.random.default_rng(4), com_offset_max=0.05)
-    sim.reset(np.array([True, False, False, False]), np.random.default_rng(0))  # baseline
+    sim.reset(np.ones(4, bool), com_offset=np.random.default_rng(4).uniform(-0.05, 0.05, (4, 3)))
+    sim.reset(np.array([True, False, False, False]))  # baseline
     dx = sim.com_offset[:, 0]
     assert dx[0] == 0 and np.abs(dx[1:]).max() > 0.02
     trunk = sim.index.trunk_body_id

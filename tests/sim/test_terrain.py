@@ -84,8 +84,8 @@ def test_robots_stand_on_their_own_steps(stairs_sim):
     its standing height; robots reset flat stand on the floor."""
     sim = stairs_sim
     rng = np.random.default_rng(5)
-    sim.reset(np.array([True, True, True, False]), rng, stairs=True)
-    sim.reset(np.array([False, False, False, True]), rng, stairs=False)
+    sim.reset(np.array([True, True, True, False]), sample_courses(sim.terrain, 3, rng))
+    sim.reset(np.array([False, False, False, True]))  # flat
     assert not sim.course.active[3].any()
     # middle of the highest step of robots 0-2 that the robot fits on (tread >= 0.6 m: the
     # feet are 0.37 m apart along x); the last robot: x = 6 m on flat ground

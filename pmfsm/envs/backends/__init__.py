@@ -46,9 +46,10 @@ class PhysicsBackend(Protocol):
     joint_torque: object  # array [N, 3k] N·m, servo output of the last substep
     foot_contact: object  # array [N, k] bool
 
-    def reset(self, mask: np.ndarray, rng: np.random.Generator, stairs: bool = False,
-              com_offset_max: float = 0.0) -> None:
-        """The engine's `reset` for the robots where mask [N] bool (numpy) is set."""
+    def reset(self, mask: np.ndarray, courses=None, com_offset: np.ndarray | None = None) -> None:
+        """The engine's `reset` for the robots where mask [N] bool (numpy) is set, with the
+        draws of pmfsm.envs.randomization: courses (n rows, None: flat), CoM offsets
+        [n, 3] m (None: none)."""
 
     def step(self, ctrl: torch.Tensor, force: torch.Tensor | None) -> tuple[torch.Tensor, bool]:
         """One control step: ctrl [N,3k] rad, force [N,3] N (world, on the trunk's CoM) or
@@ -88,11 +89,11 @@ class Physics(Protocol):
     index: object  # pmfsm.envs.robot.RobotIndex of that model
     course: object  # pmfsm.envs.terrain.Courses, host copy of every robot's stairs
 
-    def reset(self, mask: np.ndarray, rng: np.random.Generator, stairs: bool = False,
-              com_offset_max: float = 0.0) -> None:
-        """Home pose, zero velocity and time, a new course (random stairs when `stairs`,
-        else flat) and trunk CoM offset (uniform, half-width com_offset_max m) for the
-        robots where mask [N] bool; the others keep their state and read-outs."""
+    def reset(self, mask: np.ndarray, courses=None, com_offset: np.ndarray | None = None) -> None:
+        """Home pose, zero velocity and time for the robots where mask [N] bool is set, on
+        `courses` (a pmfsm.envs.terrain.Courses of n = mask.sum() rows; None: flat) with the
+        trunk's CoM shifted by com_offset [n, 3] m (None: none); the others keep their
+        state and read-outs. Draws nothing (pmfsm.envs.randomization does)."""
 
     def step(self, ctrl, force=None):
         """ctrl [N,3k] joint targets (rad, the robot's joint order), force [N,3] world-frame push on the trunk's

@@ -40,9 +40,8 @@ class DeviceBackend:
         return self.sim.foot_contact
 
     # ---- physics ---------------------------------------------------------------------
-    def reset(self, mask: np.ndarray, rng: np.random.Generator, stairs: bool = False,
-              com_offset_max: float = 0.0) -> None:
-        self.sim.reset(mask, rng, stairs=stairs, com_offset_max=com_offset_max)
+    def reset(self, mask: np.ndarray, courses=None, com_offset=None) -> None:
+        self.sim.reset(mask, courses, com_offset)
 
     def step(self, ctrl: torch.Tensor, force: torch.Tensor | None) -> tuple[torch.Tensor, bool]:
         unstable = self.sim.step(ctrl, force).to(self.device)

@@ -32,9 +32,8 @@ class MujocoPhysics(TorchReadout):
     def __getattr__(self, name):  # num_envs, model, index, course, kinematics, ...
         return getattr(self.sim, name)
 
-    def reset(self, mask: np.ndarray, rng: np.random.Generator, stairs: bool = False,
-              com_offset_max: float = 0.0) -> None:
-        self.sim.reset(mask, rng, stairs=stairs, com_offset_max=com_offset_max)
+    def reset(self, mask: np.ndarray, courses=None, com_offset=None) -> None:
+        self.sim.reset(mask, courses, com_offset)
         self._course = CourseTensors(self.sim.course, self.device, torch.float64)
 
     def step(self, ctrl: torch.Tensor, force: torch.Tensor | None = None) -> torch.Tensor:

@@ -32,7 +32,7 @@ from pmfsm.envs.backends.readout import TorchReadout
 from pmfsm.envs.robot import RobotIndex, as_robot, leg_kinematics, load_model, stairs_width
 from pmfsm.envs.sim import MAX_QVEL, num_terrain_boxes
 from pmfsm.envs.task import StairsSpec
-from pmfsm.envs.terrain import Courses, box_geometry, sample_courses
+from pmfsm.envs.terrain import Courses, box_geometry
 
 # per-robot model fields: the trunk's CoM and what set_const derives from it, friction
 BODY_FIELDS = ("body_ipos", "body_invweight0", "dof_invweight0", "actuator_acc0", "geom_friction")
@@ -97,7 +97,7 @@ class WarpSim(TorchReadout):
         self.com_offset = np.zeros((self.num_envs, 3))  # m, trunk CoM shift
         self._blowups = torch.zeros((), dtype=torch.long, device=self.device)
         self._kinematics = None
-        self.reset(np.ones(self.num_envs, dtype=bool), np.random.default_rng(0))
+        self.reset(np.ones(self.num_envs, dtype=bool))
 
     def _bind_views(self) -> None:
         """Torch views (shared memory) of the Warp arrays the env reads and writes."""
@@ -131,16 +131,16 @@ class WarpSim(TorchReadout):
         torch_stream.wait_stream(self._stream)
 
     # ------------------------------------------------------------------ reset / step
-    def reset(self, mask: np.ndarray, rng: np.random.Generator, stairs: bool = False,
-              com_offset_max: float = 0.0) -> None:
-        """Home pose, zero velocity and time, new course and CoM offset for masked robots
-        (random numbers drawn as `BatchedSim.reset` draws them: same rng, same courses)."""
+    def reset(self, mask: np.ndarray, courses: Courses | None = None,
+              com_offset: np.ndarray | None = None) -> None:
+        """Home pose, zero velocity and time for masked robots, on `courses` (n rows, None:
+        flat) with trunk CoM offsets com_offset [n, 3] m (None: none), as `BatchedSim.reset`."""
         mask = np.asarray(mask, dtype=bool)
         ids = np.flatnonzero(mask)
         if len(ids) == 0:
             return
-        if stairs and self.terrain is None:
-            raise ValueError("reset(stairs=True) needs WarpSim(terrain=StairsSpec(...))")
+        if courses is not None and self.terrain is None:
+            raise ValueError("reset(courses=...) needs WarpSim(terrain=StairsSpec(...))")
         dev = self.device
         ids_t, mask_t = torch.as_tensor(ids, device=dev), torch.as_tensor(mask, device=dev)
         kept = [t.clone() for t in self._readouts()]  # the other robots' outputs, restored below
@@ -150,13 +150,12 @@ class WarpSim(TorchReadout):
         self._xfrc[ids_t] = 0.0
         if self._has_boxes:
             n_box = len(self.index.step_geom_ids)
-            courses = sample_courses(self.terrain, len(ids), rng) if stairs else Courses.flat(len(ids), n_box)
+            courses = Courses.flat(len(ids), n_box) if courses is None else courses
             self.course.assign(mask, courses)
             self._course.assign(ids_t, courses)
             self._write_boxes(ids_t, courses)
-        offset = rng.uniform(-com_offset_max, com_offset_max, size=(len(ids), 3)) \
-            if com_offset_max > 0 else np.zeros((len(ids), 3))
-        refresh_const = com_offset_max > 0 or bool(self.com_offset[ids].any())
+        offset = np.zeros((len(ids), 3)) if com_offset is None else np.asarray(com_offset, dtype=float)
+        refresh_const = com_offset is not None or bool(self.com_offset[ids].any())
         self.com_offset[ids] = offset
         trunk = self.index.trunk_body_id
         self._fields["body_ipos"][ids_t, trunk] = self._trunk_ipos0 + torch.as_tensor(
