@@ -5,8 +5,9 @@ Each `step(sensors)` does what one control step of the training env does (pmfsm/
     observation [D] from the sensors and the prior's last features (manifest.observation)
     ONNX policy -> raw action [3 + 2L] in (-1, 1)
     raw -> ρ = (f, A, h) on their ranges, feedback = raw[3:] x feedback_scale (hip, knee)
-    the FSM (or TG) steps with ρ, the contacts, the joint angles and the last command's
-    feedback -> prior targets [L, 3]
+    the FSM (or TG) steps with ρ, the contacts, the joint angles, the last command's
+    feedback (and the trunk's roll and pitch, when the gait's poses read them) -> prior
+    targets [L, 3]
     joint targets = prior + feedback, clipped to the joint limits   [3L] rad, robot.joints order
 
 The robot is expected to send the returned targets to its position servos (manifest.robot.pd)
@@ -38,6 +39,15 @@ def body_z_axis(quat) -> np.ndarray:
     (float64, as the env computes it)."""
     w, x, y, z = (float(v) for v in quat)
     return np.array((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)))
+
+
+def body_roll_pitch(quat) -> np.ndarray:
+    """[2] rad: (roll, pitch), the ZYX Euler angles of a (w, x, y, z) body-to-world
+    quaternion (roll > 0 left side up, pitch > 0 nose down), as the training env reads
+    them (pmfsm.envs.env.body_roll_pitch)."""
+    w, x, y, z = (float(v) for v in quat)
+    return np.array([np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+                     np.arcsin(np.clip(2 * (w * y - x * z), -1.0, 1.0))])
 
 
 def _vector(sensors: Mapping, key: str, size: int, dtype=np.float64) -> np.ndarray:
@@ -97,6 +107,9 @@ class Controller:
         self._obs = np.zeros((1, self.obs_dim), f32)
         self._buf = np.zeros(8 + 3 * self.L)  # float64 readings (see _read)
         self._contacts = np.zeros(self.L, bool)
+        # the gait's poses read the trunk's (roll, pitch): sensors must give the orientation
+        self.uses_body = bool(getattr(self.prior, "uses_body", False))
+        self._body = np.zeros(2, f32)  # rad
         self._u_fb = np.zeros((self.L, 3), f32)  # abduction feedback stays 0
         self.reset()
 
@@ -129,10 +142,13 @@ class Controller:
             buf[7] = sensors["target_velocity"]
             buf[8:] = np.ravel(sensors["joint_pos"])
             self._contacts[:] = np.ravel(sensors["contacts"])
+            if self.uses_body:
+                self._body[:] = (np.ravel(sensors["roll_pitch"]) if "roll_pitch" in sensors
+                                 else body_roll_pitch(sensors["quaternion"]))
         except (KeyError, ValueError, TypeError):
             self._diagnose(sensors)
             raise
-        if not np.isfinite(buf).all():
+        if not np.isfinite(buf).all() or not np.isfinite(self._body).all():
             self._diagnose(sensors)
 
     def _diagnose(self, sensors: Mapping) -> None:
@@ -140,6 +156,13 @@ class Controller:
         if "body_z_axis" in sensors:
             _vector(sensors, "body_z_axis", 3)
         else:
+            _vector(sensors, "quaternion", 4)
+        if self.uses_body and "roll_pitch" in sensors:
+            _vector(sensors, "roll_pitch", 2)
+        elif self.uses_body:
+            if "quaternion" not in sensors:
+                raise SensorError("sensors lack 'quaternion': this bundle's gait reads the "
+                                  "trunk's roll and pitch (give 'quaternion' or 'roll_pitch')")
             _vector(sensors, "quaternion", 4)
         for key, size in (("forward_velocity", 1), ("angular_velocity", 3),
                           ("target_velocity", 1), ("joint_pos", 3 * self.L)):
@@ -170,7 +193,8 @@ class Controller:
         u_fb = self._u_fb
         u_fb[:, 1:3] = raw[3:].reshape(self.L, 2) * f32(self.feedback_scale)
         joint_pos = self._buf[8:].astype(f32).reshape(self.L, 3)
-        prior = self.prior.step(rho, self._contacts.copy(), joint_pos, self._feedback)
+        prior = self.prior.step(rho, self._contacts.copy(), joint_pos, self._feedback,
+                                self._body if self.uses_body else None)
         ctrl = np.minimum(np.maximum(prior + u_fb, self._lower), self._upper)
         self._feedback = (ctrl - prior)[:, 1:3]
         self.last_action, self.last_observation = raw, obs[0].copy()

@@ -3,7 +3,7 @@
 The twin of `pmfsm.runtime.expr.ExprBank` (same constant folding in float64, same affine
 fast path, float32 arithmetic), written for numpy so the robot side needs no torch.
 Expressions are the compiler's nested-list ASTs (pmfsm/dsl/compiled.py):
-["num", x], ["var", "f"|"A"|"h"], ["neg", x], [op, x, y] with op in add sub mul div pow,
+["num", x], ["var", "f"|"A"|"h"|"roll"|"pitch"], ["neg", x], [op, x, y] with op in add sub mul div pow,
 ["call", name, [args]] with name in min max abs clip sin cos sqrt.
 """
 from __future__ import annotations
@@ -17,7 +17,8 @@ import numpy as np
 from pmfsm.affine import affine as _shared_affine
 
 VARIABLES = ("f", "A", "h")  # columns of rho (Hz, rad, m)
-VAR_INDEX = {name: i for i, name in enumerate(VARIABLES)}
+BODY_VARIABLES = ("roll", "pitch")  # then the body's, rad, when a pose reads them
+VAR_INDEX = {name: i for i, name in enumerate((*VARIABLES, *BODY_VARIABLES))}
 FLOAT32_MAX = 3.4028234663852886e38
 
 _PY_BINARY = {"add": operator.add, "sub": operator.sub, "mul": operator.mul,
@@ -63,7 +64,7 @@ def normalize(expr) -> tuple:
         return ("num", float(expr[1]))
     if op == "var":
         if expr[1] not in VAR_INDEX:
-            raise ExprError(f"unknown variable {expr[1]!r:.20} (expected f, A or h)")
+            raise ExprError(f"unknown variable {expr[1]!r:.20} (expected f, A, h, roll or pitch)")
         return ("var", expr[1])
     if op == "neg":
         x = normalize(expr[1])
@@ -87,12 +88,13 @@ def normalize(expr) -> tuple:
 
 
 def affine(node) -> list[float] | None:
-    """[c0, c_f, c_A, c_h] if node == c0 + c_f·f + c_A·A + c_h·h, else None (pmfsm.affine)."""
+    """[c0, c_f, c_A, c_h, c_roll, c_pitch] if node is affine in them, else None (pmfsm.affine)."""
     return _shared_affine(node, VAR_INDEX)
 
 
 def _build(node: tuple) -> Callable[[np.ndarray], np.float32]:
-    """A closure evaluating a (non-affine) node at rho [3] float32, in float32."""
+    """A closure evaluating a (non-affine) node at x = rho [3] or (rho, body) [5] float32,
+    in float32."""
     kind = node[0]
     if kind == "num":
         value = np.float32(node[1])
@@ -124,22 +126,33 @@ def _build(node: tuple) -> Callable[[np.ndarray], np.float32]:
     return lambda rho: fn(a(rho), b(rho))
 
 
+def reads_body(node: tuple) -> bool:
+    if node[0] == "var":
+        return node[1] in BODY_VARIABLES
+    if node[0] == "num":
+        return False
+    return any(reads_body(a) for a in (node[2] if node[0] == "call" else node[1:]))
+
+
 class ExprBank:
-    """M expressions of (f, A, h): `bank(rho [3] float32) -> [M] float32`. Affine ones
-    (the usual poses, 0.9 - 0.5·A) as one product rho @ W + c, the others one by one."""
+    """M expressions of (f, A, h[, roll, pitch]): `bank(x) -> [M] float32`, x = rho [3]
+    float32, or (rho, body) [5] when `uses_body`. Affine ones (the usual poses,
+    0.9 - 0.5·A) as one product x @ W + c, the others one by one."""
 
     def __init__(self, exprs: list):
         self.size = len(exprs)
         rows, self._affine_index, self._others = [], [], []
-        for i, expr in enumerate(exprs):
-            node = normalize(expr)
+        nodes = [normalize(expr) for expr in exprs]
+        self.uses_body = any(reads_body(node) for node in nodes)
+        width = 1 + len(VAR_INDEX) if self.uses_body else 1 + len(VARIABLES)
+        for i, node in enumerate(nodes):
             coefficients = affine(node)
             if coefficients is None:
                 self._others.append((i, _build(node)))
             else:
                 self._affine_index.append(i)
-                rows.append(coefficients)
-        w = np.array(rows, dtype=np.float32).reshape(-1, 4).T  # [4, M_a]
+                rows.append(coefficients[:width])  # without body inputs: their 0 columns go
+        w = np.array(rows, dtype=np.float32).reshape(-1, width).T  # [4|6, M_a]
         self._bias, self._weight = w[0].copy(), np.ascontiguousarray(w[1:])
         self._all_affine = not self._others and self._affine_index == list(range(self.size))
 

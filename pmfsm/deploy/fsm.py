@@ -39,8 +39,9 @@ def gain(distance: np.ndarray, inv_n: np.ndarray, tolerance: float) -> np.ndarra
 
 
 class FSM:
-    """reset(), step(rho [3], contacts [L] bool, joint_pos [L, 3], feedback [L, 2]) ->
-    targets [L, 3] rad; `features()` -> leg_states [L], reflex [1] (observed)."""
+    """reset(), step(rho [3], contacts [L] bool, joint_pos [L, 3], feedback [L, 2],
+    body [2] rad (roll, pitch) or None) -> targets [L, 3] rad; `features()` -> leg_states
+    [L], reflex [1] (observed); `uses_body`: a pose reads the body's roll or pitch."""
 
     def __init__(self, fsm: dict, dt: float, thigh: float, calf: float, depth,
                  nominal: np.ndarray, lower: np.ndarray, upper: np.ndarray):
@@ -50,6 +51,7 @@ class FSM:
         self.reflexes = reflex_tables(fsm, self.dt)
         self.tables = state_tables(fsm, self.reflexes.match if self.reflexes else None)
         self.poses = PoseTable(fsm, thigh, calf, depth, lower, upper)
+        self.uses_body = self.poses.uses_body
         self.S = len(fsm["states"])
         self._quantities = np.zeros((4, self.L), f32)
         self._met = np.zeros((self.L, 3), bool)
@@ -80,7 +82,7 @@ class FSM:
     def targets(self) -> np.ndarray:
         return np.concatenate((self._abduction, self.prior), axis=1)  # [L, 3]
 
-    def step(self, rho, contacts, joint_pos, feedback) -> np.ndarray:
+    def step(self, rho, contacts, joint_pos, feedback, body=None) -> np.ndarray:
         t, tol, state = self.tables, self.tolerance, self.state
         # ---- "reached": hip and knee within δ of the last command ----
         commanded = self.last_target + feedback
@@ -116,9 +118,9 @@ class FSM:
         self.state, self.sub = new_state, new_sub
         # ---- targets and one step of the exponential interpolation ----
         if self.reflexes is None:
-            target = self.poses.targets(rho, new_sub)
+            target = self.poses.targets(rho, new_sub, body=body)
         else:
-            target = self._reflex_targets(rho, new_sub)
+            target = self._reflex_targets(rho, new_sub, body)
         n = np.maximum(np.floor(T * t.d_sub + f32(0.5)), f32(1.0))
         inv_n = np.reciprocal(n)[new_sub]  # [L]
         k = gain(np.abs(target - self.entry), inv_n[:, None], tol)
@@ -187,13 +189,13 @@ class FSM:
         first = int(np.argmax(fire))  # lowest code, then lowest leg
         return True, first, first
 
-    def _reflex_targets(self, rho, sub) -> np.ndarray:
+    def _reflex_targets(self, rho, sub, body=None) -> np.ndarray:
         rt, key = self.reflexes, self.reflex_key
         pose_index = np.where(rt.retract[key], SUB_CODE["retraction"], sub) \
             if rt.uses_retract else sub
         lift = self.carry_lift + rt.lift[key] if rt.uses_lift else None
         hip = self.carry_hip + rt.hip[key] if rt.uses_hip else None
-        target = self.poses.targets(rho, pose_index, lift, hip)
+        target = self.poses.targets(rho, pose_index, lift, hip, body)
         if rt.uses_hold:
             target = np.where(rt.hold[key][:, None], self.hold_target, target)
         return target

@@ -64,6 +64,7 @@ class PoseTable:
             is_lift.append(row)
         self.L = len(fsm["legs"])
         self.bank = ExprBank(hips + seconds)
+        self.uses_body = self.bank.uses_body  # some pose reads roll or pitch
         self.is_lift = np.array(is_lift, dtype=bool)  # [L, 3]
         self.all_lift = bool(self.is_lift.all())
         self.ratio, self.inv_calf = f32(thigh / calf), f32(1.0 / calf)
@@ -71,7 +72,11 @@ class PoseTable:
         self._legs = np.arange(self.L)
         self._out = np.empty((self.L, 2), f32)
 
-    def targets(self, rho, pose_index, lift_offset=None, hip_offset=None) -> np.ndarray:
+    def targets(self, rho, pose_index, lift_offset=None, hip_offset=None, body=None) -> np.ndarray:
+        """body [2] rad: the trunk's (roll, pitch), read only when a pose does (None: 0)."""
+        if self.uses_body:
+            body = np.zeros(2, f32) if body is None else np.asarray(body, f32)
+            rho = np.concatenate((np.asarray(rho, f32), body))  # [5]: the bank's input
         values = self.bank(rho).reshape(2, self.L, 3)
         hip0 = values[0, self._legs, pose_index]
         second = values[1, self._legs, pose_index]  # -z/l2 or the knee

@@ -62,7 +62,8 @@ class TG:
         targets = np.stack((self._abduction, hip, knee), axis=-1)
         return np.clip(targets, self._lower, self._upper)
 
-    def step(self, rho, contacts=None, joint_pos=None, feedback=None) -> np.ndarray:
+    def step(self, rho, contacts=None, joint_pos=None, feedback=None, body=None) -> np.ndarray:
+        """body (roll, pitch) is accepted for the shared call shape and not used."""
         rate = self._rate_stance if self.phase < PI else self._rate_swing
         self.phase = _remainder(self.phase + rate * rho[0] * f32(self.dt), TWO_PI)
         self._targets = self._joint_targets(self.phase, rho)

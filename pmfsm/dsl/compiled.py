@@ -16,10 +16,12 @@ Conventions
   kinematics with the hip fixed. Abduction is not part of a pose: it is held nominal.
 * Expressions are small ASTs as nested lists, with every named constant already folded in,
   so the runtime needs no parser. Variables are the modulation parameters ``f`` (Hz),
-  ``A`` (rad) and ``h`` (m)::
+  ``A`` (rad) and ``h`` (m), and the body inputs ``roll`` and ``pitch`` (rad, the trunk's
+  ZYX Euler angles: roll > 0 left side up, pitch > 0 nose down; `vocab.BODY_VARIABLES`).
+  The per-leg constants ``side`` and ``fore`` are folded in per leg, never left::
 
       ["num", 0.9]            a number
-      ["var", "A"]            one of f, A, h
+      ["var", "A"]            one of f, A, h, roll, pitch
       ["neg", x]              -x
       ["add"|"sub"|"mul"|"div"|"pow", x, y]
       ["call", "min"|"max"|"abs"|"clip"|"sin"|"cos"|"sqrt", [x, ...]]
@@ -31,7 +33,7 @@ from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from pmfsm.dsl.vocab import (  # noqa: F401  (SUB_STATE_CODE, VARIABLES: re-exported)
-    SUB_STATE_CODE, SUB_STATES, VARIABLES, ActionKind, ExitCondition, Resume, SelectorKind,
+    BODY_VARIABLES, SUB_STATE_CODE, SUB_STATES, VARIABLES, ActionKind, ExitCondition, Resume, SelectorKind,
     StepExit, SubState, TriggerEvent, TriggerWhen)
 
 Expr = list  # nested-list AST, see the module docstring

@@ -1,6 +1,7 @@
 """Pose expressions: text -> the nested-list AST of `compiled.py`, constants folded.
 
-Expressions use f (Hz), A (rad), h (m), named constants, numbers, `+ - * / ^` (or `**`),
+Expressions use f (Hz), A (rad), h (m), in poses also the body inputs roll and pitch (rad)
+and the per-leg constants side and fore (`pmfsm.dsl.vocab`), named constants, numbers, `+ - * / ^` (or `**`),
 parentheses and the calls of `pmfsm.dsl.operators` (min, max, abs, clip, sin, cos, sqrt).
 Every named constant is replaced by its value and every constant sub-expression is
 computed, so the runtime only sees numbers, variables and operations. The grammar is
@@ -24,6 +25,7 @@ from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
 from pmfsm.dsl.limits import FLOAT32_MAX, MAX_EXPRESSION_DEPTH, shown, unrepresentable
 from pmfsm.dsl.operators import BINARY, BY_SYMBOL, FUNCTIONS, compute
 from pmfsm.dsl.parse_fsm import describe_expected, parser, too_deep
+from pmfsm.dsl.vocab import BODY_RANGES
 
 LEFT_TO_RIGHT = 32  # terms of a sum or product computed left to right, as written
 INVERSE = {"add": "sub", "sub": "add", "mul": "div", "div": "mul"}
@@ -65,9 +67,17 @@ class _Fold(Transformer):
         if tok.value in ir.VARIABLES:
             self.fail("E123", f"{self.what} must be a constant, but uses the modulation "
                       f"parameter {tok.value}", tok)
-        known = [*self.variables, *self.constants]
+        if tok.value in ir.BODY_VARIABLES or tok.value in ir.LEG_CONSTANTS:
+            kind = "body input" if tok.value in ir.BODY_VARIABLES else "per-leg constant"
+            self.fail("E123", f"{self.what} must be a constant, but uses the {kind} "
+                      f"{tok.value}", tok, "only poses may read roll, pitch, side and fore")
+        # the hint names the modulation parameters and constants as it always did; the
+        # body inputs and per-leg constants a pose may also read come second
+        extra = [v for v in self.variables if v not in ir.VARIABLES]
+        known = [*(v for v in self.variables if v in ir.VARIABLES), *self.constants]
         self.fail("E009", f"unknown name '{tok.value}' in {self.what}", tok,
-                  did_you_mean(tok.value, known) or f"known names: {', '.join(known)}")
+                  did_you_mean(tok.value, known) or did_you_mean(tok.value, extra)
+                  or f"known names: {', '.join(known)}")
 
     def paren(self, children: list) -> list:
         return children[0]
@@ -235,14 +245,60 @@ def evaluate(ast: list, values: dict[str, float]) -> float:
     return evaluate_over(ast, [values])[0][0]
 
 
-def box_points(modulation: ir.Modulation) -> list[dict[str, float]]:
-    """The corners and the centre of the modulation box (f, A, h)."""
-    ranges = [getattr(modulation, name) for name in ir.VARIABLES]
+def box_points(modulation: ir.Modulation, body: bool = False) -> list[dict[str, float]]:
+    """The corners and the centre of the modulation box (f, A, h); with `body`, of the
+    box times the body inputs' ranges (roll, pitch: vocab.BODY_RANGES), 33 points."""
+    ranges = [(getattr(modulation, name).min, getattr(modulation, name).max)
+              for name in ir.VARIABLES]
+    names = list(ir.VARIABLES)
+    if body:
+        ranges += [BODY_RANGES[name] for name in ir.BODY_VARIABLES]
+        names += ir.BODY_VARIABLES
     points = [{}]
-    for name, rng in zip(ir.VARIABLES, ranges):
-        points = [{**p, name: v} for p in points for v in (rng.min, rng.max)]
-    points.append({name: (r.min + r.max) / 2 for name, r in zip(ir.VARIABLES, ranges)})
+    for name, (lo, hi) in zip(names, ranges):
+        points = [{**p, name: v} for p in points for v in (lo, hi)]
+    points.append({name: (lo + hi) / 2 for name, (lo, hi) in zip(names, ranges)})
     return points
+
+
+def names_in(ast: list) -> set[str]:
+    """The variables a folded AST reads."""
+    op = ast[0]
+    if op == "num":
+        return set()
+    if op == "var":
+        return {ast[1]}
+    if op == "neg":
+        return names_in(ast[1])
+    args = ast[1:] if op in BINARY else ast[2]
+    return set().union(*(names_in(a) for a in args))
+
+
+def substitute(ast: list, values: dict[str, float]) -> list:
+    """`ast` with the named variables replaced by numbers, constant subtrees folded again
+    (as the compiler folds them: a node whose value is not finite stays unfolded, so that
+    the finiteness check (E125) sees it). The per-leg constants side and fore go in so."""
+    op = ast[0]
+    if op == "num":
+        return ast
+    if op == "var":
+        return ["num", values[ast[1]]] if ast[1] in values else ast
+    if op == "neg":
+        inner = substitute(ast[1], values)
+        return ["num", -inner[1]] if inner[0] == "num" else ["neg", inner]
+    if op in BINARY:
+        a, b = substitute(ast[1], values), substitute(ast[2], values)
+        if a[0] == "num" and b[0] == "num":
+            value, why = compute(BINARY[op].python, a[1], b[1])
+            if why is None:
+                return ["num", value]
+        return [op, a, b]
+    args = [substitute(a, values) for a in ast[2]]
+    if all(a[0] == "num" for a in args):
+        value, why = compute(FUNCTIONS[ast[1]].python, *(a[1] for a in args))
+        if why is None:
+            return ["num", value]
+    return ["call", ast[1], args]
 
 
 def not_finite_at(ast: list, points: list[dict[str, float]]) -> tuple[dict, str] | None:

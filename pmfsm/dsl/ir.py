@@ -26,6 +26,9 @@ WHENS: tuple[str, ...] = get_args(vocab.TriggerWhen)
 STEP_EXITS: tuple[str, ...] = get_args(vocab.StepExit)
 RESUMES: tuple[str, ...] = get_args(vocab.Resume)
 VARIABLES: tuple[str, ...] = vocab.VARIABLES
+BODY_VARIABLES: tuple[str, ...] = vocab.BODY_VARIABLES
+LEG_CONSTANTS: tuple[str, ...] = tuple(vocab.LEG_CONSTANTS)
+POSE_VARIABLES = (*VARIABLES, *BODY_VARIABLES, *LEG_CONSTANTS)  # what a pose may read
 # actions that move a target by a distance (m) and so need `by`; `swing` takes rad
 AMOUNT_ACTIONS = ("lift", "extend", "bend", "lower_torso", "swing")
 

@@ -41,10 +41,13 @@ _RANGE = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems
 _POSITIVE = {"exclusiveMinimum": 0}
 _FRACTION = {"exclusiveMinimum": 0, "exclusiveMaximum": 1}
 _ROW = "^ *[ST]( +[ST])* *$"  # one S or T per leg, separated by spaces
+_READS = ("; an expression of f, A, h, the body's roll and pitch (rad), the leg's side "
+          "and fore (+1/-1) and named constants")
 _POSE = _obj({
-    "hip": {**_EXPR, "description": "hip target, rad"},
-    "knee": {**_EXPR, "description": "knee target, rad (or give lift)"},
-    "lift": {**_EXPR, "description": "foot height above the nominal stance, m (or give knee)"},
+    "hip": {**_EXPR, "description": "hip target, rad" + _READS},
+    "knee": {**_EXPR, "description": "knee target, rad (or give lift)" + _READS},
+    "lift": {**_EXPR, "description": "foot height above the nominal stance, m (or give knee)"
+             + _READS},
 })
 _POSES = _obj({state: _POSE for state in ir.SUB_STATES})
 

@@ -10,7 +10,8 @@ import math
 
 from pmfsm.dsl import ir
 from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
-from pmfsm.dsl.expr import box_points, not_finite_at, parse_expression
+from pmfsm.dsl.expr import box_points, names_in, parse_expression
+from pmfsm.dsl.pose_inputs import check_finite, fold_leg_constants
 
 DUTY_TOLERANCE = 0.1  # |declared support fraction - a leg's duty factor| that warns (W204)
 SYMBOLS = ("S", "T")
@@ -34,6 +35,11 @@ def constants(spec: ir.GaitSpec, out: Checker) -> dict[str, float]:
         if const.name in ir.VARIABLES:
             out.emit("E010", f"constant '{const.name}' would hide the modulation parameter "
                      f"{const.name}", const.span, "choose another name")
+            continue
+        if const.name in ir.BODY_VARIABLES or const.name in ir.LEG_CONSTANTS:
+            kind = "body input" if const.name in ir.BODY_VARIABLES else "per-leg constant"
+            out.emit("E010", f"constant '{const.name}' would hide the {kind} {const.name}",
+                     const.span, "choose another name")
             continue
         ast, diags = parse_expression(const.expr, values, out.file, variables=(),
                                       what=f"constant {const.name}")
@@ -88,21 +94,28 @@ def leg_poses(spec: ir.GaitSpec, consts: dict[str, float], known: dict[str, tupl
             expr = getattr(pose, name)
             if expr is None:
                 continue
-            ast, diags = parse_expression(expr, consts, out.file, what=f"the {state} {name}")
+            ast, diags = parse_expression(expr, consts, out.file, variables=ir.POSE_VARIABLES,
+                                          what=f"the {state} {name}")
             out.diagnostics.extend(diags)
             if ast is not None:
                 parsed[name] = ast
+                spans[id(ast)] = (f"the {state} {name}", expr.span or spec.at("modulation"))
+                if names_in(ast) & set(ir.LEG_CONSTANTS):
+                    continue  # checked per leg, once side and fore are known (below)
                 key = (repr(ast), expr.span)  # a default pose is checked once, not per use
                 if ast[0] != "num" and key not in box_checked:  # a number was checked folding
                     box_checked.add(key)
-                    _check_finite(ast, f"the {state} {name}",
-                                  expr.span or spec.at("modulation"), points, out)
+                    check_finite(ast, f"the {state} {name}", expr.span or spec.at("modulation"),
+                                  body_points if names_in(ast) & set(ir.BODY_VARIABLES)
+                                  else points, out)
         return parsed
 
-    points = box_points(spec.modulation) if all(
-        getattr(spec.modulation, v).min <= getattr(spec.modulation, v).max
-        for v in ir.VARIABLES) else []
+    box_ok = all(getattr(spec.modulation, v).min <= getattr(spec.modulation, v).max
+                 for v in ir.VARIABLES)
+    points = box_points(spec.modulation) if box_ok else []
+    body_points = box_points(spec.modulation, body=True) if box_ok else []
     box_checked: set[tuple] = set()
+    spans: dict[int, tuple[str, Span | None]] = {}  # id(ast) -> (what, where) of a parsed field
 
     def merge(base: dict[str, list], parsed: dict[str, list]) -> dict[str, list]:
         """`parsed` over `base`: a knee replaces a lift and vice versa."""
@@ -137,19 +150,9 @@ def leg_poses(spec: ir.GaitSpec, consts: dict[str, float], known: dict[str, tupl
         parsed = parse(over.pose, over.state)  # once per override, not once per member leg
         for leg in members:
             per_leg[leg][over.state] = merge(per_leg[leg][over.state], parsed)
+    fold_leg_constants(per_leg, known, spans, lambda ast: body_points if
+                        names_in(ast) & set(ir.BODY_VARIABLES) else points, out)
     return per_leg
-
-
-def _check_finite(ast: list, what: str, span: Span | None, points: list[dict],
-                  out: Checker) -> None:
-    """A pose must be a finite float32 over the whole modulation box (checked at its
-    corners and centre, `points`), or the runtime would hand NaN or inf to the physics."""
-    bad = not_finite_at(ast, points)
-    if bad is not None:
-        point, why = bad
-        where = ", ".join(f"{k} = {v:g}" for k, v in point.items())
-        out.emit("E125", f"{what} is not finite at {where}: {why}", span,
-                 "the modulation box is the ranges of f, A and h")
 
 
 # ---- gait checks -------------------------------------------------------------------------

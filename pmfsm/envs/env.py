@@ -5,7 +5,7 @@ One control step (40 Hz, or 20 Hz if the task says so) is, for all N robots at o
 robot of k legs (the A1: k = 4, an 11-number action, 12 joints):
 
     action [N,2k+3] in [-1,1] --ActionMap.split--> rho [N,3] (f, A, h), u_fb [N,k,3]
-    prior.step(rho, contacts, joint_pos)  -> targets [N,k,3]   (one call: FSM or TG)
+    prior.step(rho, contacts, joint_pos, feedback, body) -> targets [N,k,3]   (FSM or TG)
     ActionMap.compose(targets, u_fb)      -> joint targets, clipped to the joint limits
     dropped control steps hold the previous targets; pushes from the episode's schedule
     (both, and every other random draw of an episode: pmfsm.envs.randomization)
@@ -65,6 +65,18 @@ def body_z_axis(quat):
     w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
     stack = torch.stack if isinstance(quat, torch.Tensor) else np.stack
     return stack((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)), -1)
+
+
+def body_roll_pitch(quat):
+    """[N,2] rad: the trunk's (roll, pitch), ZYX Euler angles of (w,x,y,z) body -> world
+    quaternions [N,4] (numpy, or torch for a device backend): roll > 0 when the left side is up,
+    pitch > 0 when the nose is down (right-hand rule about the body's x / y axes, world z
+    up). They need no yaw: they are the world's up axis seen from the body."""
+    w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
+    lib = torch if isinstance(quat, torch.Tensor) else np
+    roll = lib.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = lib.arcsin(lib.clip(2 * (w * y - x * z), -1.0, 1.0))
+    return lib.stack((roll, pitch), -1)
 
 
 class A1Env(EnvBase):
@@ -157,10 +169,12 @@ class A1Env(EnvBase):
         return int(self._blowups.sum())
 
     def _prior_inputs(self, contacts) -> dict[str, torch.Tensor]:
-        """What the prior reads each step: contacts [N,k] bool, joint angles [N,k,3] rad."""
+        """What the prior reads each step: contacts [N,k] bool, joint angles [N,k,3] rad,
+        body [N,2] the trunk's (roll, pitch) rad."""
         ph = self.physics
         joint_pos = ph.tensor(ph.joint_pos).reshape(self.num_envs, self.num_legs, 3)
-        return {"contacts": ph.flags(contacts), "joint_pos": joint_pos}
+        return {"contacts": ph.flags(contacts), "joint_pos": joint_pos,
+                "body": ph.tensor(body_roll_pitch(ph.qpos[:, 3:7]))}
 
     def _observe(self, v_target: torch.Tensor, contacts=None) -> dict[str, torch.Tensor]:
         """What the step reports from the physics' current state (backend arrays, then
@@ -283,7 +297,7 @@ class A1Env(EnvBase):
         nonfinite = ~torch.isfinite(action).all(-1)  # [N]
         action = torch.where(nonfinite[:, None], 0.0, action)
         rho, u_fb = self.action_map.split(action)  # clamps the raw action to [-1, 1]
-        out = self.prior.step(rho, st["contacts"], st["joint_pos"], self._feedback)
+        out = self.prior.step(rho, st["contacts"], st["joint_pos"], self._feedback, st["body"])
         self.last_prior_output = out
         for name, _ in self.agent.features:
             if name != "contacts":

@@ -159,10 +159,12 @@ class FSMExecutor:
     # give normal tensors.
     @torch.inference_mode()
     def step(self, rho: torch.Tensor, contacts: torch.Tensor, joint_pos: torch.Tensor,
-             feedback: torch.Tensor | None = None) -> PriorOutput:
+             feedback: torch.Tensor | None = None, body: torch.Tensor | None = None) -> PriorOutput:
         """rho [N, 3] (f Hz, A rad, h m); contacts [N, L] bool; joint_pos [N, L, 3] rad;
         feedback [N, L, 2] rad: what was added to the last step's hip and knee targets
-        before they were sent (None: nothing), so "reached" is judged against the command."""
+        before they were sent (None: nothing), so "reached" is judged against the command;
+        body [N, 2] rad: the trunk's (roll, pitch), read by poses that name them (None:
+        level)."""
         if contacts.dtype != torch.bool:
             contacts = contacts > 0.5
         if rho.dtype != self.prior.dtype:
@@ -210,9 +212,9 @@ class FSMExecutor:
         self.state, self.sub = new_state, new_sub
         # ---- targets and interpolation ----
         if self.reflexes is None:
-            target = self.poses.targets(rho, new_sub)  # [N, L, 2]
+            target = self.poses.targets(rho, new_sub, body=body)  # [N, L, 2]
         else:
-            target = self._reflex_targets(rho, new_sub)
+            target = self._reflex_targets(rho, new_sub, body)
         inv_n = inverse_steps(T.unsqueeze(-1), tables.d_sub).gather(1, new_sub)  # [N, L]
         k = gain((target - self.entry).abs_(), inv_n.unsqueeze(-1), tol)
         self.prior = torch.addcmul(prior, k, target - prior)
@@ -299,7 +301,7 @@ class FSMExecutor:
         first = fire.to(torch.uint8).argmax(-1)
         return fired_now, first, torch.where(fired_now, first, self._nothing_fired)
 
-    def _reflex_targets(self, rho, sub):
+    def _reflex_targets(self, rho, sub, body=None):
         """Targets [N, L, 2] with the active reflex's modifiers (looked up by its key)."""
         tables, key = self.reflexes, self.reflex_key
         pose_index = sub
@@ -307,7 +309,7 @@ class FSMExecutor:
             pose_index = torch.where(tables.retract.index_select(0, key), self._retraction, sub)
         lift = self.carry_lift + tables.lift.index_select(0, key) if tables.uses_lift else None
         hip = self.carry_hip + tables.hip.index_select(0, key) if tables.uses_hip else None
-        target = self.poses.targets(rho, pose_index, lift, hip)
+        target = self.poses.targets(rho, pose_index, lift, hip, body)
         if tables.uses_hold:
             held = tables.hold.index_select(0, key).unsqueeze(-1)
             target = torch.where(held, self.hold_target, target)

@@ -1,11 +1,14 @@
 """Pose expressions -> one batched tensor evaluator, built once, never re-parsed.
 
 The compiler hands poses over as small nested-list ASTs of the modulation variables
-(f Hz, A rad, h m); see `pmfsm.dsl.compiled`. `ExprBank(exprs)` folds constant subtrees,
+(f Hz, A rad, h m) and the body inputs (roll, pitch rad); see `pmfsm.dsl.compiled`. `ExprBank(exprs)` folds constant subtrees,
 then groups the expressions by *skeleton* (the AST with its numbers blanked out): every
 group is evaluated once for the whole batch with its numbers as a [M_group] tensor, so a
 gait whose legs share one formula with different constants costs one formula's worth of
 tensor ops per step, however many legs and poses it has.
+
+The bank's input is rho [N, 3] when no expression reads the body (`uses_body` False: the
+stock gaits), else [N, 5] = (f, A, h, roll, pitch).
 """
 from __future__ import annotations
 
@@ -14,10 +17,11 @@ from typing import Callable
 import torch
 
 from pmfsm.affine import affine as _shared_affine
-from pmfsm.dsl.compiled import VARIABLES
+from pmfsm.dsl.compiled import BODY_VARIABLES, VARIABLES
 from pmfsm.dsl.operators import BINARY, FUNCTIONS, compute
 
-VAR_INDEX = {name: i for i, name in enumerate(VARIABLES)}  # column of rho [N, 3]
+# column of the bank's input: rho [N, 3], then the body inputs when a pose reads them
+VAR_INDEX = {name: i for i, name in enumerate((*VARIABLES, *BODY_VARIABLES))}
 
 # the operator table of the spec language, with each operator's torch function
 _BINARY = {name: getattr(torch, op.torch_name) for name, op in BINARY.items()}
@@ -25,7 +29,7 @@ _UNARY_CALLS = {name: getattr(torch, fn.torch_name) for name, fn in FUNCTIONS.it
                 if fn.torch_name is not None}
 
 Node = tuple  # internal, hashable form of an AST
-Evaluator = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # (rho [N,3], consts [K,M]) -> [N|1, M]
+Evaluator = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # (x [N,3|5], consts [K,M]) -> [N|1, M]
 
 
 def _normalize(expr) -> Node:
@@ -37,7 +41,7 @@ def _normalize(expr) -> Node:
         return ("num", float(expr[1]))
     if op == "var":
         if expr[1] not in VAR_INDEX:
-            raise ValueError(f"unknown variable {expr[1]!r} (expected one of {VARIABLES})")
+            raise ValueError(f"unknown variable {expr[1]!r} (expected one of {tuple(VAR_INDEX)})")
         return ("var", expr[1])
     if op == "neg":
         x = _normalize(expr[1])
@@ -62,7 +66,7 @@ def _normalize(expr) -> Node:
 
 
 def _affine(node) -> list[float] | None:
-    """[c0, c_f, c_A, c_h] if node == c0 + c_f·f + c_A·A + c_h·h, else None (pmfsm.affine)."""
+    """[c0, c_f, c_A, c_h, c_roll, c_pitch] if node is affine in them, else None (pmfsm.affine)."""
     return _shared_affine(node, VAR_INDEX)
 
 
@@ -117,19 +121,31 @@ def _build(skel: Node, counter: list[int]) -> Evaluator:
     return lambda rho, consts: fn(a(rho, consts), b(rho, consts))
 
 
+def _reads_body(node: Node) -> bool:
+    if node[0] == "var":
+        return node[1] in BODY_VARIABLES
+    if node[0] == "num":
+        return False
+    children = node[2] if node[0] == "call" else node[1:]
+    return any(_reads_body(child) for child in children)
+
+
 class ExprBank:
-    """M expressions of (f, A, h), evaluated together: `bank(rho [N,3]) -> [N, M]`.
+    """M expressions of (f, A, h[, roll, pitch]), evaluated together: `bank(x) -> [N, M]`,
+    x = rho [N, 3], or (rho, body) [N, 5] when `uses_body`.
 
     Affine expressions (the usual case: poses like 0.9 - 0.5·A) are evaluated all at once
-    as one matrix product rho @ W + c; the others per skeleton group."""
+    as one matrix product x @ W + c; the others per skeleton group."""
 
     def __init__(self, exprs: list, device: torch.device | str | None = None, dtype=torch.float32):
         self.size = len(exprs)
         affine_members: list[int] = []
         affine_rows: list[list[float]] = []
         groups: dict[Node, tuple[list[int], list[list[float]]]] = {}
+        self.uses_body = False
         for i, expr in enumerate(exprs):
             node = _normalize(expr)
+            self.uses_body |= _reads_body(node)
             coefficients = _affine(node)
             if coefficients is not None:
                 affine_members.append(i)
@@ -142,9 +158,11 @@ class ExprBank:
             table.append(consts)
         order: list[int] = list(affine_members)
         self._affine: tuple[torch.Tensor, torch.Tensor] | None = None
-        if affine_members:
-            w = torch.tensor(affine_rows, dtype=dtype, device=device).T.contiguous()  # [4, M_a]
-            self._affine = (w[0].contiguous(), w[1:].contiguous())  # bias [M_a], weight [3, M_a]
+        width = 1 + len(VAR_INDEX) if self.uses_body else 1 + len(VARIABLES)
+        if affine_members:  # (without body inputs their zero columns are dropped: [4, M_a])
+            rows = [row[:width] for row in affine_rows]
+            w = torch.tensor(rows, dtype=dtype, device=device).T.contiguous()  # [width, M_a]
+            self._affine = (w[0].contiguous(), w[1:].contiguous())  # bias [M_a], weight [3|5, M_a]
         self._groups: list[tuple[Evaluator, torch.Tensor]] = []
         for skel, (members, table) in groups.items():
             consts = torch.tensor(table, dtype=dtype, device=device).T.contiguous()  # [K, M_g]

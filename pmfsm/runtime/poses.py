@@ -1,7 +1,7 @@
 """Target poses of every leg in every sub-automaton state, for a batch, from the spec.
 
 `PoseTable(compiled, kinematics)` compiles the 2·L·3 pose expressions once into one
-`ExprBank`. `targets(rho, pose_index, lift_offset, hip_offset)` returns the (hip, knee)
+`ExprBank`. `targets(rho, pose_index, lift_offset, hip_offset, body)` returns the (hip, knee)
 target of every leg in the sub-state it is given, [N, L, 2] rad, clamped to the joint
 limits:
   * (hip, knee) poses are used as given; (hip, lift) poses solve the knee through the leg's
@@ -43,6 +43,7 @@ class PoseTable:
             is_lift.append(row)
         self.num_legs = len(legs)
         self.bank = ExprBank(hips + seconds, device=device)
+        self.uses_body = self.bank.uses_body  # some pose reads roll or pitch
         self.is_lift = torch.tensor(is_lift, dtype=torch.bool, device=device)  # [L, 3]
         self.all_lift = all(all(row) for row in is_lift)
         self.ratio = l1 / l2
@@ -51,12 +52,17 @@ class PoseTable:
         self.lower = self.kin.lower[:, HIP : KNEE + 1].reshape(1, -1, 2).contiguous()
         self.upper = self.kin.upper[:, HIP : KNEE + 1].reshape(1, -1, 2).contiguous()
 
-    def targets(self, rho: torch.Tensor, pose_index: torch.Tensor, lift_offset=None, hip_offset=None):
+    def targets(self, rho: torch.Tensor, pose_index: torch.Tensor, lift_offset=None, hip_offset=None,
+                body: torch.Tensor | None = None):
         """The (hip, knee) target of each leg in the sub-state `pose_index` [N, L] (long
         0/1/2) at ρ = rho [N, 3], [N, L, 2] rad, clamped to the joint limits. The sub-state
         is picked before the kinematics so that only L, not 3·L, knees are solved.
-        lift_offset (m) and hip_offset (rad): [N, L] reflex modifiers, or None."""
+        lift_offset (m) and hip_offset (rad): [N, L] reflex modifiers, or None.
+        body [N, 2] rad: (roll, pitch), read only when a pose does (None: level, 0)."""
         n, L = rho.shape[0], self.num_legs
+        if self.uses_body:
+            body = rho.new_zeros(n, 2) if body is None else body.to(rho.dtype)
+            rho = torch.cat((rho, body), dim=1)  # [N, 5]: the bank's input
         values = self.bank(rho).view(n, 2 * L, 3)  # (hip | lift-or-knee) per leg, sub-state
         # (a 3-D gather with a contiguous index: the 4-D one with an expanded index is ~3x
         # slower on the CPU)

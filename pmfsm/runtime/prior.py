@@ -33,9 +33,12 @@ class Prior(Protocol):
         """Reset the masked robots ([N] bool; None: all)."""
 
     def step(self, rho: torch.Tensor, contacts: torch.Tensor, joint_pos: torch.Tensor,
-             feedback: torch.Tensor | None = None) -> PriorOutput:
+             feedback: torch.Tensor | None = None, body: torch.Tensor | None = None
+             ) -> PriorOutput:
         """One control step: rho [N, 3] (f Hz, A, h m), contacts [N, L] bool, joint_pos
-        [N, L, 3] rad, feedback [N, L, 2] rad added to the last targets (or None)."""
+        [N, L, 3] rad, feedback [N, L, 2] rad added to the last targets (or None), body
+        [N, 2] rad the trunk's (roll, pitch) (ZYX Euler angles: roll > 0 left side up,
+        pitch > 0 nose down; None: level). The FSM's poses may read it; the TG ignores it."""
 
     def observe(self) -> PriorOutput:
         """The current targets and features, without stepping."""

@@ -104,10 +104,10 @@ class TrajectoryGenerator:
 
     @torch.inference_mode()  # as FSMExecutor.step: its outputs leave through copies
     def step(self, rho: torch.Tensor, contacts: torch.Tensor | None = None,
-             joint_pos: torch.Tensor | None = None, feedback: torch.Tensor | None = None
-             ) -> PriorOutput:
-        """rho [N, 3] = (f Hz, A, h); contacts, joint_pos and feedback are accepted for the
-        shared call shape and not used (the TG is open loop)."""
+             joint_pos: torch.Tensor | None = None, feedback: torch.Tensor | None = None,
+             body: torch.Tensor | None = None) -> PriorOutput:
+        """rho [N, 3] = (f Hz, A, h); contacts, joint_pos, feedback and body are accepted
+        for the shared call shape and not used (the TG is open loop)."""
         rho = rho.to(self.phase.dtype)
         rate = torch.where(self.phase < math.pi, self._rate_stance, self._rate_swing)
         self.phase = torch.remainder(self.phase + rate * rho[:, 0] * self.dt, TWO_PI)
