@@ -42,6 +42,12 @@ def main() -> int:
             "experiments/priors/variants.sh)", "", HEAD]
     for path in sorted((ROOT / "variants").glob("*.json")):
         out.append(row(path.stem, json.loads(path.read_text())["best"]))
+    out += ["", "## Issue 18 item 4 candidates (2 x 20 episodes, scenario seeds 10000 + 10001; "
+            "experiments/priors/levelling.sh)", "", HEAD[:-1] + " command |",
+            "|---|---|---|---|---|---|---|"]
+    for path in sorted((ROOT / "levelling").glob("*.json")):
+        data = json.loads(path.read_text())
+        out.append(row(path.stem, data["best"]) + f" `{data['command']}` |")
     print("\n".join(out))
     return 0
 

@@ -5,6 +5,7 @@ float32 tolerance at every step, on flat ground with pushes and on stairs with r
 firing, for PM-FSM-reflex and PMTG."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -85,3 +86,46 @@ def test_bundle_agrees_over_whole_episodes(bundles, checkpoints, agent, task):
     assert worst["targets"] <= TARGET_ATOL, worst
     if agent == "pmfsm-reflex" and task == "str":
         assert worst["firings"] >= 2, worst
+
+
+def test_a_gait_reading_the_body_agrees_in_lockstep(checkpoints, tmp_path):
+    """The levelling trot (gaits/trot_level.fsm: stance lifts from the trunk's roll and
+    pitch) under the committed reflex policy: the bundle's controller reads roll and pitch
+    from the quaternion as the env does, and every target agrees."""
+    pytest.importorskip("onnxruntime")
+    from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
+    from pmfsm.train.export import export
+
+    root = Path(__file__).resolve().parents[2]
+    ckpt = load_checkpoint(checkpoints["pmfsm-reflex"])
+    gait = root / "gaits" / "trot_level.fsm"
+    ckpt["specs"]["gait"] = {"path": str(gait), "name": "trot_level.fsm", "text": gait.read_text()}
+    path = save_checkpoint(tmp_path / "level.pt", ckpt)
+    export(path, tmp_path / "bundle")
+    worst = lockstep(path, tmp_path / "bundle", "str", 2, 160)
+    assert worst["targets"] <= TARGET_ATOL and worst["action"] <= ACTION_ATOL, worst
+
+
+def test_a_bundle_whose_gait_reads_the_body_needs_the_orientation(checkpoints, tmp_path):
+    pytest.importorskip("onnxruntime")
+    from pmfsm.deploy import Controller, SensorError
+    from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
+    from pmfsm.train.export import export
+
+    root = Path(__file__).resolve().parents[2]
+    ckpt = load_checkpoint(checkpoints["pmfsm-reflex"])
+    gait = root / "gaits" / "trot_level.fsm"
+    ckpt["specs"]["gait"] = {"path": str(gait), "name": "trot_level.fsm", "text": gait.read_text()}
+    export(save_checkpoint(tmp_path / "level.pt", ckpt), tmp_path / "bundle")
+    c = Controller.from_bundle(tmp_path / "bundle")
+    assert c.uses_body
+    sensors = {"body_z_axis": [0, 0, 1], "forward_velocity": 0.0, "angular_velocity": [0, 0, 0],
+               "target_velocity": 0.5, "joint_pos": [0.0, 0.9, -1.8] * 4, "contacts": [1] * 4}
+    with pytest.raises(SensorError, match="quaternion"):
+        c.step(sensors)
+    # roll_pitch given directly is the same as the quaternion it comes from
+    q = [math.cos(0.05), math.sin(0.05), 0.0, 0.0]  # roll 0.1 rad
+    a = c.step({**sensors, "quaternion": q})
+    c.reset()
+    b = c.step({**sensors, "roll_pitch": [0.1, 0.0]})
+    assert np.allclose(a, b, atol=1e-6)

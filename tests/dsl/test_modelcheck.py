@@ -51,7 +51,7 @@ def block(err: str, code: str) -> str:
 
 # gaits whose timeouts leave the stock DR no time to fire (a real mismatch the checker
 # finds: a 2-step retraction at f >= 3 Hz with timeout 1.0, DR's dwell is 3 steps)
-DR_NEVER_FIRES = {"gaits/trot_quick.fsm"}
+DR_NEVER_FIRES = {"gaits/trot_quick.fsm", "gaits/trot_level.fsm"}
 
 
 @pytest.mark.parametrize("gait", STOCK_GAITS)
@@ -197,3 +197,13 @@ def test_graph_highlight_draws_the_trace(capsys):
                    'before targets", color=red, penwidth=3];']
     assert main(["graph", "gaits/trot.fsm", "--highlight", "E401"]) == 2
     assert "reports no E401" in capsys.readouterr().err
+
+
+def test_poses_that_read_the_body_leave_the_abstraction_unchanged(capsys):
+    """The levelling trot is the quick trot plus stance lifts from roll and pitch: pose
+    values are no part of the checker's configurations, so both give the same search and
+    bounds (a proof holds for every roll and pitch)."""
+    _, level, _ = run(capsys, "gaits/trot_level.fsm", "--bounds", "--reflex", "upstairs")
+    _, quick, _ = run(capsys, "gaits/trot_quick.fsm", "--bounds", "--reflex", "upstairs")
+    assert "30 configurations" in level
+    assert level.replace("trot_level", "X") == quick.replace("trot_quick", "X")
