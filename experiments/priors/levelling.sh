@@ -23,4 +23,5 @@ trot_quick-ur-0_0_1 --agent pmfsm-reflex --gait gaits/trot_quick.fsm $UR $STR --
 trot_quick-ux-0_0_0 --agent pmfsm-reflex --gait gaits/trot_quick.fsm --reflex $V/ur-retract.fsm $STR --rho 0,0,0
 trot_level-rp10-ur-0_0_0 --agent pmfsm-reflex --gait $V/trot_level-rp10.fsm $UR $STR --rho 0,0,0
 trot_level-r15-ur-0_0_0 --agent pmfsm-reflex --gait $V/trot_level-r15.fsm $UR $STR --rho 0,0,0
+trot_level-r25-ur-0_0_0 --agent pmfsm-reflex --gait $V/trot_level-r25.fsm $UR $STR --rho 0,0,0
 LIST

@@ -43,7 +43,7 @@ def main() -> int:
     for path in sorted((ROOT / "variants").glob("*.json")):
         out.append(row(path.stem, json.loads(path.read_text())["best"]))
     out += ["", "## Issue 18 item 4 candidates (2 x 20 episodes, scenario seeds 10000 + 10001; "
-            "experiments/priors/levelling.sh)", "", HEAD[:-1] + " command |",
+            "experiments/priors/levelling.sh)", "", HEAD.splitlines()[0] + " command |",
             "|---|---|---|---|---|---|---|"]
     for path in sorted((ROOT / "levelling").glob("*.json")):
         data = json.loads(path.read_text())

@@ -94,7 +94,7 @@ def test_a_gait_reading_the_body_agrees_in_lockstep(checkpoints, tmp_path):
     from the quaternion as the env does, and every target agrees."""
     pytest.importorskip("onnxruntime")
     from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
-    from pmfsm.train.export import export
+    from pmfsm.export.bundle import export
 
     root = Path(__file__).resolve().parents[2]
     ckpt = load_checkpoint(checkpoints["pmfsm-reflex"])
@@ -110,7 +110,7 @@ def test_a_bundle_whose_gait_reads_the_body_needs_the_orientation(checkpoints, t
     pytest.importorskip("onnxruntime")
     from pmfsm.deploy import Controller, SensorError
     from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
-    from pmfsm.train.export import export
+    from pmfsm.export.bundle import export
 
     root = Path(__file__).resolve().parents[2]
     ckpt = load_checkpoint(checkpoints["pmfsm-reflex"])
