@@ -90,6 +90,7 @@ def test_wheel_installs_and_runs_from_an_empty_folder(tmp_path):
     check_installed(build_wheel(source, out), tmp_path)
 
 
+@pytest.mark.slow  # the wheel test above covers the installed package by default; this adds the sdist path
 def test_sdist_builds_a_wheel_that_installs_and_runs(tmp_path):
     # the PEP 517 hook, as `python -m build --sdist --no-isolation` calls it
     code = "import sys; from setuptools import build_meta; build_meta.build_sdist(sys.argv[1])"

@@ -22,6 +22,11 @@ RAY = {"backend": "ray", "ray": {"num_collectors": 2, "num_cpus_per_collector": 
 _make = partial(make_env, "train-flat", "pmfsm")
 
 
+# A local Ray cluster and two remote collectors: over a minute on the 2-core CI machine, so
+# `-m slow`; tests/train/test_resume_and_cluster.py keeps the ray config paths in the default run.
+pytestmark = pytest.mark.slow
+
+
 @pytest.fixture(scope="module", autouse=True)
 def local_ray():
     import os

@@ -19,6 +19,9 @@ def pmfsm(*args, timeout=300):
                           capture_output=True, text=True, timeout=timeout)
 
 
+# Each robot trains for real and evaluates through the CLI: ~50 s apiece on the 2-core CI machine,
+# so `-m slow`; tests/envs/test_robots.py (open-loop walks on each robot) stays in the default run.
+@pytest.mark.slow
 @pytest.mark.parametrize("robot, gait, act", [("go1", None, 11), ("hexapod", "hexapod_tripod", 15)])
 def test_train_and_eval_on_another_robot(tmp_path, robot, gait, act):
     out = tmp_path / robot
