@@ -77,3 +77,41 @@ def permutation_test(x: list[float], y: list[float], lower_is_better: bool) -> d
     hits = sum(_u(values, [i in c for i in range(n)], lower_is_better) >= observed - 1e-12
                for c in splits)
     return {"perm_p": hits / count, "perm_exact": exact}
+
+
+def paired_sign_flip_test(diffs: list[float]) -> dict:
+    """Two-sided exact permutation p for paired samples (e.g. two controllers on the same
+    scenarios): under "no difference" each pair's sign is exchangeable, so p is the fraction
+    of all 2^n sign flips of the differences whose |sum| is at least the observed |sum|.
+    Enumerated exactly up to n = 24 pairs (two halves of 2^(n/2) sums each, summed as a
+    grid), so 20 episodes give an exact p with 1 / 2^19 as its floor."""
+    import numpy as np
+
+    d = np.asarray(diffs, dtype=np.float64)
+    n = len(d)
+    if n == 0:
+        return {"perm_p": None, "perm_exact": None, "flips": 0}
+    if n > 24:
+        raise ValueError(f"{n} pairs: the exact sign-flip test enumerates at most 24")
+
+    def half_sums(part):  # [2^k] the sums of every sign pattern of `part`
+        signs = 1 - 2 * ((np.arange(2 ** len(part))[:, None] >> np.arange(len(part))) & 1)
+        return signs @ part
+
+    a, b = half_sums(d[: n // 2]), half_sums(d[n // 2:])
+    observed = abs(d.sum())
+    hits = int((np.abs(a[:, None] + b[None, :]) >= observed - 1e-9 * max(1.0, observed)).sum())
+    return {"perm_p": hits / 2 ** n, "perm_exact": True, "flips": 2 ** n}
+
+
+def mean_difference(diffs: list[float]) -> dict:
+    """The mean of paired differences with its 95 % percentile-bootstrap interval over the
+    pairs (`torchrl.collectors.bootstrap_estimate`, the module's resamples and generator)."""
+    import torch
+    from torchrl.collectors import bootstrap_estimate
+
+    gen = torch.Generator().manual_seed(SEED)
+    r = bootstrap_estimate(torch.tensor(diffs, dtype=torch.float64), statistic="mean",
+                           confidence=CONFIDENCE, num_resamples=RESAMPLES, generator=gen)
+    return {"mean": float(r["estimate"]), "ci_low": float(r["ci_low"]),
+            "ci_high": float(r["ci_high"])}
