@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.sweep.is_dir():
         raise UsageError(f"no sweep folder at {args.sweep}",
-                         hint="run results/sweeps/run_table1.sh (pmfsm sweep) first")
+                         hint="run experiments/sweeps/run_table1.sh (pmfsm sweep) first")
     if args.aggregate:
         from pmfsm.report.render import load_aggregate, render_markdown
 

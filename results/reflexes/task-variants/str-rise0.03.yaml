@@ -1,4 +1,4 @@
-# STR variant for results/reflexes/stairs_falls.py: lower rises (the stock str.yaml has max_rise 0.05)
+# STR variant for experiments/reflexes/stairs_falls.py: lower rises (the stock str.yaml has max_rise 0.05)
 # STR (paper section IV-A, Fig. testenv): accelerate on flat ground, a zone of random
 # steps up and down (rise <= 5 cm between neighbours, tread <= 1 m, full width), then
 # flat ground to a stop. No pushes. Metric: distance travelled, capped at the target

@@ -1,7 +1,7 @@
 """Why the untrained FSM falls on stairs and the untrained TG does not: the support pattern
 in the half second before each fall.
 
-    python results/reflexes/stairs_falls.py --tasks str,<variant.yaml> --json OUT.json
+    python experiments/reflexes/stairs_falls.py --tasks str,<variant.yaml> --json OUT.json
 
 For each (task, agent), 32 episodes of action 0 (the prior alone) on the eval scenario
 seed. Per fall (roll or pitch beyond the task's tilt, or the trunk too low) it reports the
@@ -111,7 +111,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", required=True)
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
-    out = {"command": "python results/reflexes/stairs_falls.py " + " ".join(sys.argv[1:])}
+    out = {"command": "python experiments/reflexes/stairs_falls.py " + " ".join(sys.argv[1:])}
     for task in args.tasks.split(","):
         for agent in args.agents.split(","):
             r = probe(task, agent, args.episodes, args.gait if agent.startswith("pmfsm") else None)

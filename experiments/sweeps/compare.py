@@ -2,7 +2,7 @@
 95 % bootstrap interval, falls and success, and P(B's agent better than A's) over seeds.
 Used for an ablation sweep against the Table I sweep, e.g.
 
-    python results/sweeps/compare.py results/sweeps/table1 results/sweeps/ablation-timeout1 \
+    python experiments/sweeps/compare.py results/sweeps/table1 results/sweeps/ablation-timeout1 \
         --test str --json results/sweeps/ablation-timeout1/compare.json
 
 Runs and cells are read as `pmfsm table` reads them (pmfsm.report.table): a run counts once
@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     a, b = cells(args.a, args.test), cells(args.b, args.test)
-    out = {"command": "python results/sweeps/compare.py " + " ".join(sys.argv[1:]),
+    out = {"command": "python experiments/sweeps/compare.py " + " ".join(sys.argv[1:]),
            "test": args.test, "a": str(args.a), "b": str(args.b), "agents": {}}
     for agent in sorted(set(a) & set(b)):
         ca, cb = a[agent], b[agent]

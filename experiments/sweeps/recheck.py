@@ -2,8 +2,8 @@
 eval JSONs, episode by episode: a change to the env, runtime or physics path that moves
 a learning result shows up here as a differing episode.
 
-    python results/sweeps/recheck.py RUN_DIR... [--tasks str vel per] [--json OUT]
-    python results/sweeps/recheck.py RUN_DIR... --train     # the training path instead
+    python experiments/sweeps/recheck.py RUN_DIR... [--tasks str vel per] [--json OUT]
+    python experiments/sweeps/recheck.py RUN_DIR... --train     # the training path instead
 
 --train retrains the first two batches of each run (its config and seed, budget cut to two
 batches, in a temporary folder) and compares with its committed progress.csv: the first

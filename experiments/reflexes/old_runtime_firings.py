@@ -3,9 +3,12 @@ counted as the executor's reflex row going 0 -> >0, falls and D, untrained (acti
 32 robots, 25 s, scenario seed 10000, on that commit's train-flat and str tasks.
 
     git worktree add /tmp/old a71e55d && cd /tmp/old && \
-        PYTHONPATH=. python /path/to/results/reflexes/old_runtime_firings.py train-flat,str old.json
+        PYTHONPATH=. python /path/to/experiments/reflexes/old_runtime_firings.py train-flat,str old.json
 """
-import sys, json, torch
+import sys, json
+if len(sys.argv) != 3 or sys.argv[1] in ("-h", "--help"):
+    sys.exit(__doc__ + "\nusage: old_runtime_firings.py TASK[,TASK] OUT.json")
+import torch
 from torchrl.envs.utils import step_mdp
 import pmfsm
 out = {}

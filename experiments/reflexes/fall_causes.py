@@ -1,7 +1,7 @@
 """How trained agents fall on STR: per fall, where (x, m), how (roll / pitch at the fall,
 deg; trunk height above the terrain, m) and what the terrain under the trunk was doing.
 
-    python results/reflexes/fall_causes.py CKPT... [--episodes 10] [--json out.json]
+    python experiments/reflexes/fall_causes.py CKPT... [--episodes 10] [--json out.json]
 
 Episodes, scenarios and actions are those of `pmfsm eval CKPT --task str` (scenario seed
 10 000, deterministic policy), so the falls are the ones the table counts.
@@ -70,7 +70,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
-    out = {"command": "python results/reflexes/fall_causes.py " + " ".join(sys.argv[1:]), "runs": []}
+    out = {"command": "python experiments/reflexes/fall_causes.py " + " ".join(sys.argv[1:]), "runs": []}
     for path in args.checkpoints:
         r = falls_of(path, args.episodes)
         out["runs"].append(r)

@@ -2,7 +2,7 @@
 runs of the sweep, the mean reward per step and falls per batch over the first and the last
 10 batches of each run (mean over seeds).
 
-    python results/sweeps/curve_stats.py [results/sweeps/table1]
+    python experiments/sweeps/curve_stats.py [results/sweeps/table1]
 """
 import csv
 import sys

@@ -1,9 +1,10 @@
 """The curves of the short training runs on the new robots: results/robots/curves.png.
 
-    python results/robots/plot.py            # after results/robots/run.sh
+    python experiments/robots/plot.py [DIR]      # after experiments/robots/run.sh
 
-Per run folder under results/robots/ (each written by `pmfsm train`, run.sh): reward per
-step and mean episode length (s) against frames, a running mean over 8 batches.
+Per run folder under DIR (default results/robots/; each written by `pmfsm train`, run.sh):
+reward per step and mean episode length (s) against frames, a running mean over 8 batches;
+written to DIR/curves.png.
 """
 from __future__ import annotations
 
@@ -11,8 +12,9 @@ import csv
 import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parents[1]))  # pmfsm from this checkout
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO))  # pmfsm from this checkout
+RESULTS = REPO / "results" / "robots"
 
 
 def rows(path: Path) -> dict[str, list[float]]:
@@ -23,6 +25,7 @@ def rows(path: Path) -> dict[str, list[float]]:
 
 
 def main() -> None:
+    folder = Path(sys.argv[1]) if len(sys.argv) > 1 else RESULTS
     import matplotlib
 
     matplotlib.use("Agg")
@@ -31,7 +34,7 @@ def main() -> None:
 
     from pmfsm import atomic
 
-    runs = sorted(p.parent for p in HERE.glob("*/progress.csv"))
+    runs = sorted(p.parent for p in folder.glob("*/progress.csv"))
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     for i, run in enumerate(runs):
         data = rows(run / "progress.csv")
@@ -48,7 +51,7 @@ def main() -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    out = HERE / "curves.png"
+    out = folder / "curves.png"
     atomic.write_bytes(out, _png(fig))
     print(f"wrote {out} ({len(runs)} runs)")
 

@@ -2,10 +2,10 @@
 capped distance, success and reflex firings, on STR and on flat ground with the training
 perturbations (train-flat: pushes, dropped steps, CoM offset), where every firing is false.
 
-    python results/reflexes/untrained.py                 # stock reflexes -> untrained.json
-    python results/reflexes/untrained.py --noise 0.37    # + Gaussian action noise (std)
-    python results/reflexes/untrained.py --reflex A.fsm --reflex B.fsm --tag variant
-    python results/reflexes/untrained.py --gait results/reflexes/gait-variants/X.fsm --tag X
+    python experiments/reflexes/untrained.py                 # stock -> results/reflexes/untrained-stock.json
+    python experiments/reflexes/untrained.py --noise 0.37    # + Gaussian action noise (std)
+    python experiments/reflexes/untrained.py --reflex A.fsm --reflex B.fsm --tag variant
+    python experiments/reflexes/untrained.py --gait results/reflexes/gait-variants/X.fsm --tag X
 
 Episodes: 32 per (task, agent), 25 s, scenario seed 10 000 (the eval seed set).
 """
@@ -20,6 +20,8 @@ import torch
 import pmfsm
 from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, run_episodes
 from pmfsm.evaluate.metrics import summarize
+
+RESULTS = Path(__file__).resolve().parents[2] / "results" / "reflexes"  # the outputs' folder
 
 
 class Noise:
@@ -50,9 +52,11 @@ def main(argv=None) -> int:
     ap.add_argument("--agents", default="pmfsm,pmfsm-reflex")
     ap.add_argument("--gait", help="FSM gait spec for the FSM agents (default: the stock trot)")
     ap.add_argument("--tag", default="stock")
+    ap.add_argument("--out-dir", type=Path, default=RESULTS,
+                    help="where untrained-<tag>[-noise...].json goes (default %(default)s)")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
-    out = {"command": "python results/reflexes/untrained.py " + " ".join(sys.argv[1:]),
+    out = {"command": "python experiments/reflexes/untrained.py " + " ".join(sys.argv[1:]),
            "episodes": args.episodes, "noise_std": args.noise, "noise_on": args.noise_on, "reflexes": args.reflex, "gait": args.gait}
     for task in args.tasks.split(","):
         for agent in args.agents.split(","):
@@ -73,7 +77,7 @@ def main(argv=None) -> int:
                   f"firings/ep {firings}  in-reflex {s['reflex_time_fraction_mean']:.3f}  "
                   f"({time.time() - t0:.0f} s)", flush=True)
     suffix = "" if args.noise == 0 else f"-noise{args.noise:g}-{args.noise_on}"
-    path = Path(__file__).with_name(f"untrained-{args.tag}{suffix}.json")
+    path = args.out_dir / f"untrained-{args.tag}{suffix}.json"
     path.write_text(json.dumps(out, indent=2) + "\n")
     return 0
 

@@ -1,0 +1,186 @@
+"""The experiment scripts (experiments/: they write under results/, which holds outputs only)
+still run against this checkout's pmfsm: each on a tiny hand-made input, or where a real run
+takes minutes (training, 25 s episodes) its command line through pmfsm's own parser or its
+argparse --help; the episode-running ones once on one short episode under `-m slow`."""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+EXP = REPO / "experiments"
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+
+
+def _py(script: str, *args, cwd=REPO, timeout=120) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(EXP / script), *map(str, args)], cwd=cwd,
+                          env=ENV, capture_output=True, text=True, timeout=timeout)
+
+
+def _sweep(root: Path, values: dict[str, list[float]], test="str", task="train-stairs") -> Path:
+    """A sweep folder as `pmfsm table` reads it: finished runs with one eval JSON each and a
+    progress.csv (reward rising, falls dropping)."""
+    for agent, ds in values.items():
+        for seed, d in enumerate(ds):
+            f = root / task / agent / f"s{seed}"
+            (f / "eval").mkdir(parents=True)
+            (f / "params.json").write_text(json.dumps(
+                {"agent": agent, "train_task": task, "seed": seed, "frames": 100}))
+            (f / "summary.json").write_text(json.dumps({"frames": 100}))
+            (f / "latest.pt").write_bytes(b"")
+            (f / "eval" / f"{test}.json").write_text(json.dumps({
+                "episodes": [{}] * 4, "summary": {
+                    "metric": "D", "value": d, "falls": 1, "success_rate": 0.5,
+                    "distance_mean": d, "velocity_error_mean": 0.1}}))
+            with (f / "progress.csv").open("w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(["frames", "reward_per_step", "falls", "episode_length"])
+                for i in range(20):
+                    w.writerow([100 * (i + 1), 0.1 * i, 20 - i, 10 + i])
+    return root
+
+
+def test_compare_two_sweeps(tmp_path):
+    a = _sweep(tmp_path / "a", {"pmfsm": [1.0, 2.0, 1.5]})
+    b = _sweep(tmp_path / "b", {"pmfsm": [4.0, 5.0, 6.0]})
+    r = _py("sweeps/compare.py", a, b, "--test", "str", "--json", tmp_path / "c.json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads((tmp_path / "c.json").read_text())
+    p = out["agents"]["pmfsm"]["p_b_better"]
+    assert p["p"] == 1.0 and (p["n_x"], p["n_y"]) == (3, 3)  # every B seed beats every A seed
+    assert out["agents"]["pmfsm"]["b"]["values"] == [4.0, 5.0, 6.0]
+    assert out["command"].startswith("python experiments/sweeps/compare.py ")
+    assert "P(B > A) 1.00" in r.stdout
+
+
+def test_curve_stats_and_sweep_status(tmp_path):
+    sweep = _sweep(tmp_path / "s", {"pmtg": [1.0, 2.0]})
+    r = _py("sweeps/curve_stats.py", sweep)
+    assert r.returncode == 0, r.stderr
+    # first 10 batches: reward 0.0..0.9 (mean 0.45), last 10: 1.0..1.9 (1.45); falls 15.5 -> 5.5
+    (line,) = [x for x in r.stdout.splitlines() if x.startswith("train-stairs")]
+    assert line.split()[:3] == ["train-stairs", "pmtg", "2"] and "0.450 -> 1.450" in line
+    assert "15.5 ->   5.5" in line
+
+
+def test_sweep_status_reads_each_run(tmp_path):
+    sweep = tmp_path / "s"
+    f = sweep / "train-stairs" / "pmtg" / "s0"
+    (f / "eval").mkdir(parents=True)
+    cols = [f"action/{d}/{s}" for d in ("f", "A", "h", "fb0") for s in ("abs", "std")]
+    (f / "progress.csv").write_text("frames,falls," + ",".join(cols) + "\n"
+                                    "2048,3," + ",".join(["0.5"] * len(cols)) + "\n")
+    (f / "eval" / "str.json").write_text(json.dumps({"episodes": [{}] * 20, "summary": {
+        "value": 6.06, "falls": 5, "success_rate": 0.15}}))
+    r = _py("sweeps/sweep_status.py", sweep)
+    assert r.returncode == 0, r.stderr
+    assert "s0: 2048 frames" in r.stdout and "D 6.06 m, falls 5, success 15%" in r.stdout
+
+
+def test_robots_plot_writes_the_curves(tmp_path):
+    _sweep(tmp_path / "runs", {"pmfsm": [1.0]})
+    run = tmp_path / "runs" / "train-stairs" / "pmfsm" / "s0"
+    (tmp_path / "robots" / "go1-pmfsm").mkdir(parents=True)
+    (tmp_path / "robots" / "go1-pmfsm" / "progress.csv").write_text((run / "progress.csv").read_text())
+    r = _py("robots/plot.py", tmp_path / "robots")
+    assert r.returncode == 0, r.stderr
+    png = tmp_path / "robots" / "curves.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "(1 runs)" in r.stdout
+
+
+def test_priors_summary_regenerates_the_committed_one():
+    r = _py("priors/summarize.py")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == (REPO / "results" / "priors" / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("script, option", [
+    ("reflexes/untrained.py", "--out-dir"), ("reflexes/stairs_falls.py", "--json"),
+    ("reflexes/fall_causes.py", "checkpoints"), ("sweeps/recheck.py", "--train"),
+])
+def test_episode_scripts_parse_their_options(script, option):
+    """These import pmfsm's evaluation at the top: --help fails on a moved import."""
+    r = _py(script, "--help")
+    assert r.returncode == 0, r.stderr
+    assert option in r.stdout
+
+
+def test_old_runtime_firings_says_how_to_run_it():
+    r = _py("reflexes/old_runtime_firings.py")
+    assert r.returncode == 1 and "usage: old_runtime_firings.py TASK[,TASK] OUT.json" in r.stderr
+    assert "git worktree add /tmp/old a71e55d" in r.stderr
+
+
+def _fake_pmfsm(tmp_path: Path) -> Path:
+    """A `pmfsm` for PATH that checks its command line with the real parser (exit 2 on a
+    bad one, as `pmfsm` does) and logs it, without running anything."""
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    fake = bin_dir / "pmfsm"
+    fake.write_text(f"#!{sys.executable}\n"
+                    "import sys\nfrom pmfsm.cli import build_parser\n"
+                    "build_parser().parse_args(sys.argv[1:])\n"
+                    f"open({str(tmp_path / 'calls.txt')!r}, 'a').write(' '.join(sys.argv[1:]) + '\\n')\n")
+    fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
+    # `nice -n 10 pmfsm ...` as the command itself: a niced check starves on a busy machine
+    nice = bin_dir / "nice"
+    nice.write_text('#!/usr/bin/env bash\n[ "$1" = -n ] && shift 2\nexec "$@"\n')
+    nice.chmod(nice.stat().st_mode | stat.S_IEXEC)
+    return bin_dir
+
+
+def _bash(script: str, tmp_path: Path, **env) -> tuple[subprocess.CompletedProcess, list[str]]:
+    bin_dir = _fake_pmfsm(tmp_path)
+    r = subprocess.run(["bash", str(EXP / script)], cwd=REPO, capture_output=True, text=True,
+                       timeout=120, env={**ENV, "PATH": f"{bin_dir}:{os.environ['PATH']}", **env})
+    calls = tmp_path / "calls.txt"
+    return r, calls.read_text().splitlines() if calls.is_file() else []
+
+
+def test_run_table1_runs_three_valid_sweep_waves(tmp_path):
+    r, calls = _bash("sweeps/run_table1.sh", tmp_path, OUT=str(tmp_path / "sweep"))
+    assert r.returncode == 0, r.stderr
+    assert len(calls) == 3 and all(c.startswith("sweep --agents pmtg,pmtg-contact,pmfsm,pmfsm-reflex")
+                                   for c in calls)
+    assert "--tasks train-stairs --seeds 0-2" in calls[0] and f"--out {tmp_path / 'sweep'}" in calls[2]
+
+
+def test_robots_run_trains_with_valid_commands_then_plots(tmp_path):
+    out = tmp_path / "robots"
+    r, calls = _bash("robots/run.sh", tmp_path, OUT=str(out))
+    assert r.returncode == 0, r.stderr
+    assert [c.split()[:7] for c in calls] == [
+        ["train", "--agent", "pmfsm", "--task", "train-flat", "--robot", "go1"],
+        ["train", "--agent", "pmfsm", "--task", "train-flat", "--robot", "hexapod"]]
+    assert (out / "curves.png").is_file() and "(0 runs)" in r.stdout  # nothing trained: empty plot
+
+
+def test_collector_bench_config_is_a_valid_ppo_config():
+    from pmfsm.train.config import load_config
+
+    text = (EXP / "bench" / "collector.sh").read_text()
+    assert "experiments/bench/collector-ray.yaml" in text
+    cfg = load_config(EXP / "bench" / "collector-ray.yaml")
+    assert cfg.collector.backend == "ray"
+
+
+@pytest.mark.parametrize("script", sorted(str(p.relative_to(EXP)) for p in EXP.rglob("*.sh")))
+def test_every_shell_script_parses(script):
+    r = subprocess.run(["bash", "-n", str(EXP / script)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.slow
+def test_untrained_runs_one_episode(tmp_path):
+    r = _py("reflexes/untrained.py", "--tasks", "vel", "--agents", "pmfsm", "--episodes", "1",
+            "--tag", "smoke", "--out-dir", tmp_path, timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = json.loads((tmp_path / "untrained-smoke.json").read_text())
+    assert out["episodes"] == 1 and out["vel/pmfsm"]["metric"] == "E_v"
