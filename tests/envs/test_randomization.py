@@ -1,4 +1,6 @@
-"""Episode draws: velocity profiles and pushes stay within what the task declares."""
+"""Episode draws (pmfsm.envs.randomization): velocity profiles and pushes stay within what the
+task declares; the physics draws come from the numpy stream in the order the committed
+evaluations used."""
 from __future__ import annotations
 
 import math
@@ -93,3 +95,26 @@ def test_dropped_steps_rate():
     rate = s.dropped(torch.Generator().manual_seed(0)).float().mean()
     assert 0.04 < rate < 0.06
     assert not Scenario(load_task("vel"), 100).dropped(torch.Generator()).any()
+
+
+def test_physics_draws_follow_the_stream_order_of_the_committed_evals():
+    """Courses first, then CoM offsets, from the numpy stream seeded off the torch one:
+    the order every committed evaluation drew its episodes in. A partial reset with an
+    empty mask draws nothing."""
+    import numpy as np
+
+    from pmfsm.envs import make_env
+    from pmfsm.envs.terrain import sample_courses
+
+    env = make_env("train-stairs", "pmfsm", num_envs=3, seed=4, nthread=1)
+    env.reset()
+    gen = torch.Generator().manual_seed(4)
+    rng = np.random.default_rng(int(torch.randint(0, 2**62, (1,), generator=gen)))
+    courses = sample_courses(env.task.terrain.stairs, 3, rng)
+    c = env.task.randomization.com_offset_max
+    assert c > 0
+    np.testing.assert_array_equal(env.sim.course.height, courses.height)
+    np.testing.assert_array_equal(env.sim.com_offset, rng.uniform(-c, c, (3, 3)))
+    state = env.randomization.rng.bit_generator.state
+    env.randomization.reset(torch.zeros(3, dtype=torch.bool))
+    assert env.randomization.rng.bit_generator.state == state
