@@ -19,7 +19,7 @@ from pmfsm.errors import UsageError
 from pmfsm.signals import handling
 from pmfsm.atomic import write_text
 from pmfsm.sweep import aggregate
-from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init
+from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init, ray_shutdown
 from pmfsm.sweep.progress import Progress
 from pmfsm.sweep.runs import CONFIG, Planned, eval_json, plan, prepare_folder, spec_files
 from pmfsm.sweep.spec import SweepSpec, grid
@@ -99,8 +99,6 @@ def run_sweep(spec: SweepSpec, out: Path) -> int:
         return 1 if failed else 0
     for p in todo:
         prepare_folder(p)
-    import ray
-
     stop_file(out).unlink(missing_ok=True)
     cpus = ray_init(spec.address, spec.cpus_per_run)
     progress.slots = max(1, int(cpus // spec.cpus_per_run))
@@ -108,7 +106,7 @@ def run_sweep(spec: SweepSpec, out: Path) -> int:
         with Interrupts().installed() as interrupts:
             outcome = _follow(todo, spec, out, planned, progress, interrupts)
     finally:
-        ray.shutdown()
+        ray_shutdown()
         stop_file(out).unlink(missing_ok=True)
     if outcome == "interrupted":
         print("sweep stopped: the interrupted runs checkpointed; run the same command again "

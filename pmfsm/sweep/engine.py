@@ -156,15 +156,22 @@ def ray_init(address: str | None, cpus_per_run: float) -> float:
 
     from pmfsm.errors import UserError
 
+    global _watchdog
     address = address or os.environ.get("RAY_ADDRESS") or None
     quiet = {"log_to_driver": False, "configure_logging": False}
     if address is None:
         # Ray's memory monitor kills workers when the *machine* is short of memory, whoever
         # uses it; a run's memory is its subprocess's, left to the kernel like any process
         os.environ.setdefault("RAY_memory_monitor_refresh_ms", "0")
+        # the local Ray is ours: a watchdog ends what of it outlives this process, even
+        # after a SIGKILL (pmfsm.sweep.reaper); a cluster's processes are never ours
+        from pmfsm.sweep import reaper
+
+        _watchdog = reaper.start()
         try:
             ray.init(num_cpus=os.cpu_count(), include_dashboard=False, **quiet)
         except Exception as exc:  # Ray raises a bare Exception when its node times out
+            ray_shutdown()
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
             raise UserError(f"could not start a local Ray: {first[:200]}",
                             hint="a busy machine can make Ray's start time out; run the "
@@ -177,7 +184,23 @@ def ray_init(address: str | None, cpus_per_run: float) -> float:
                             hint="start it with `ray start --head`; check --address / RAY_ADDRESS") from None
     cpus = float(ray.cluster_resources().get("CPU", 0))
     if cpus < cpus_per_run:
-        ray.shutdown()
+        ray_shutdown()
         raise UserError(f"a run takes {cpus_per_run:g} CPUs (--cpus-per-run) but the Ray "
                         f"cluster has {cpus:g}", hint="lower --cpus-per-run")
     return cpus
+
+
+_watchdog: int | None = None  # the write end of the local Ray's watchdog pipe
+
+
+def ray_shutdown() -> None:
+    """ray.shutdown(), then let the watchdog reap what of the local Ray is left and exit."""
+    import ray
+
+    global _watchdog
+    try:
+        ray.shutdown()
+    finally:
+        if _watchdog is not None:
+            os.close(_watchdog)
+            _watchdog = None
