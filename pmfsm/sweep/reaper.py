@@ -45,11 +45,11 @@ def _stat(pid: int) -> tuple[int, int] | None:
     return int(fields[1]), int(fields[19])
 
 
-def _cmdline(pid: int) -> str:
+def _argv(pid: int) -> list[str]:
     try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        return Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").split("\0")
     except OSError:
-        return ""
+        return []
 
 
 def descendants(root: int, skip: int | None = None, runs: bool = False) -> dict[int, int]:
@@ -66,7 +66,7 @@ def descendants(root: int, skip: int | None = None, runs: bool = False) -> dict[
     found, todo = {}, [root]
     while todo:
         for pid in children.get(todo.pop(), []):
-            if pid == skip or (not runs and OWN_FATE in _cmdline(pid)):
+            if pid == skip or (not runs and OWN_FATE in _argv(pid)):  # `-m pmfsm.cli.child`
                 continue
             found[pid] = starts[pid]
             todo.append(pid)

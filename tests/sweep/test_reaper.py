@@ -100,21 +100,21 @@ def test_nothing_of_a_real_sweeps_ray_outlives_a_sigkill_of_its_driver(tmp_path)
     tree: dict[int, int] = {}
     try:
         deadline = time.monotonic() + 300
-        while not any(reaper.OWN_FATE in reaper._cmdline(p) for p in tree):
+        while not any(reaper.OWN_FATE in " ".join(reaper._argv(p)) for p in tree):
             assert driver.poll() is None, (tmp_path / "sweep.log").read_text()[-2000:]
             assert time.monotonic() < deadline, "the run never started"
             time.sleep(0.5)
             tree = reaper.descendants(driver.pid, runs=True)
         time.sleep(2 * reaper.POLL_S + 1)
         tree = reaper.descendants(driver.pid, runs=True)
-        agents = [p for p in tree if "Agent" in reaper._cmdline(p)]
-        assert agents, {p: reaper._cmdline(p)[:60] for p in tree}  # Ray's agents were there
+        agents = [p for p in tree if "Agent" in " ".join(reaper._argv(p))]
+        assert agents, {p: " ".join(reaper._argv(p))[:60] for p in tree}  # Ray's agents were there
         driver.kill()
         driver.wait()
         deadline = time.monotonic() + 60  # the run's command checkpoints on its SIGTERM
         while reaper._alive(tree) and time.monotonic() < deadline:
             time.sleep(0.5)
-        assert reaper._alive(tree) == {}, {p: reaper._cmdline(p)[:60] for p in reaper._alive(tree)}
+        assert reaper._alive(tree) == {}, {p: " ".join(reaper._argv(p))[:60] for p in reaper._alive(tree)}
     finally:
         if driver.poll() is None:
             driver.kill()
