@@ -11,7 +11,9 @@ step (a fall, a blow-up or the end of the episode). Per episode:
   nonfinite          it ended on a non-finite action, observation or reward (a broken
                      policy; also counted as a fall)
   reached_end        alive at the end and |D - target_distance| <= the task's success margin
-  stalled            neither: alive at the end but short of the target (a stall, not a fall)
+  stalled            alive at the end but short of the target by more than the margin
+                     (a stall, not a fall)
+  overshot           alive at the end but past the target by more than the margin
   velocity_error     E_v on the instantaneous trunk velocity: mean |v_R - v_T| (m/s)
   velocity_error_stride  E_v on velocities averaged over the task's stride window (one
                      ideal gait cycle), which removes each stride's oscillation
@@ -130,6 +132,7 @@ class EpisodeScore:
         over = (self.distance - self.target_distance).clamp_min(0.0)
         near = (self.distance - self.target_distance).abs() <= self.margin
         reached = self.truncated_alive & ~self.fell & near
+        short = self.distance < self.target_distance  # where a non-success ended (outcome_counts)
         in_reflex = self.reflex_steps.sum(1) / self.steps.clamp_min(1)
         v_err, v_stride = self.velocity_error(), self.velocity_error_stride()
         out = []
@@ -139,7 +142,9 @@ class EpisodeScore:
                 "target_distance": float(self.target_distance[i]),
                 "overshoot": float(over[i]), "fell": bool(self.fell[i]),
                 "nonfinite": bool(self.nonfinite[i]),
-                "reached_end": bool(reached[i]), "stalled": bool(~self.fell[i] & ~reached[i]),
+                "reached_end": bool(reached[i]),
+                "stalled": bool(~self.fell[i] & ~reached[i] & short[i]),
+                "overshot": bool(~self.fell[i] & ~reached[i] & ~short[i]),
                 "steps": int(self.steps[i]), "standing_steps": int(self.standing[i]),
                 "velocity_error": float(v_err[i]), "velocity_error_stride": float(v_stride[i]),
                 "reflex_firings": {r: int(self.firings[i, j]) for j, r in enumerate(self.reflex_ids)},
@@ -149,6 +154,15 @@ class EpisodeScore:
                     for j, r in enumerate(self.reflex_ids)},
             })
         return out
+
+
+def outcome_counts(episodes: list[dict]) -> dict:
+    """Episodes neither fallen nor successful, split by the side of the target they ended on:
+    `stalls` short of it, `overshoots` past it. Counted from distance and target_distance,
+    which every eval JSON has, so older JSONs (whose "stalled" meant either) count alike."""
+    open_ended = [e for e in episodes if not e["fell"] and not e["reached_end"]]
+    return {"stalls": sum(e["distance"] < e["target_distance"] for e in open_ended),
+            "overshoots": sum(e["distance"] >= e["target_distance"] for e in open_ended)}
 
 
 # the per-episode value each metric kind's headline is the mean of
@@ -167,8 +181,7 @@ def summarize(episodes: list[dict], kind: str, reflex_ids=()) -> dict:
         "falls": sum(bool(e["fell"]) for e in episodes), "fall_rate": mean("fell"),
         "nonfinite": sum(bool(e.get("nonfinite")) for e in episodes),
         "success_rate": mean("reached_end"),
-        # older eval JSONs lack "stalled": neither a fall nor a success
-        "stalls": sum(not e["fell"] and not e["reached_end"] for e in episodes),
+        **outcome_counts(episodes),
         "velocity_error_mean": mean("velocity_error"),
         "velocity_error_stride_mean": mean("velocity_error_stride"),
         # how E_v treats an episode that ended early (the module doc); older JSONs lack it

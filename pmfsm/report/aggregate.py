@@ -56,23 +56,42 @@ def _episodes(path: Path) -> int:
     return len(eps) if isinstance(eps, list) else int(eps or 0)
 
 
+def _outcomes(path: Path, summary: dict) -> dict:
+    """Stalls and overshoots of one eval JSON, recounted from its episodes where it lists
+    them (pmfsm.evaluate.metrics.outcome_counts: older JSONs' "stalls" counted overshoots
+    too), else its summary's; None where neither says."""
+    from pmfsm.evaluate.metrics import outcome_counts
+
+    eps = read_json(path, DAMAGED_EVAL).get("episodes")
+    keys = ("fell", "reached_end", "distance", "target_distance")
+    if isinstance(eps, list) and eps and all(isinstance(e, dict) and all(k in e for k in keys)
+                                             for e in eps):
+        return outcome_counts(eps)
+    return {"stalls": summary.get("stalls"), "overshoots": summary.get("overshoots")}
+
+
 def pooled_summary(paths: list[Path]) -> dict:
     """One run's summary over the eval JSONs of several scenario seeds (Table I, strict: a
-    damaged file is a UserError naming it): episode-weighted means; falls, stalls and
-    episodes summed. Stalls (alive at the end, short of the target) are counted from older
-    JSONs that lack them as episodes - falls - successes."""
+    damaged file is a UserError naming it): episode-weighted means; falls, stalls,
+    overshoots and episodes summed. Stalls (alive at the end, short of the target) are
+    counted from JSONs that list neither them nor their episodes as episodes - falls -
+    successes."""
     parts = [(eval_summary(p), _episodes(p)) for p in paths]
+    outcomes = [_outcomes(p, s) for p, (s, _) in zip(paths, parts)]
     known = all(n for _, n in parts)  # hand-made or very old files may not list episodes
     weights = [n if known else 1 for _, n in parts]
     total = sum(weights)
     wmean = lambda key: sum(s[key] * w for (s, _), w in zip(parts, weights)) / total  # noqa: E731
-    if all("stalls" in s for s, _ in parts):
-        stalls = sum(s["stalls"] for s, _ in parts)
+    if all(o["stalls"] is not None for o in outcomes):
+        stalls = sum(o["stalls"] for o in outcomes)
     else:
         stalls = (sum(round(n * (1 - s["success_rate"])) - s["falls"] for s, n in parts)
                   if known else None)
+    overshoots = (sum(o["overshoots"] for o in outcomes)
+                  if all(o["overshoots"] is not None for o in outcomes) else None)
     return {"metric": parts[0][0]["metric"], "value": wmean("value"),
             "falls": sum(s["falls"] for s, _ in parts), "stalls": stalls,
+            "overshoots": overshoots,
             "success_rate": wmean("success_rate"), "distance_mean": wmean("distance_mean"),
             "velocity_error_mean": wmean("velocity_error_mean"),
             "episodes": total if known else None,
@@ -107,6 +126,7 @@ COLUMNS = {
     "values": lambda g: [r["value"] for r in g],
     "falls_per_run": lambda g: [r["falls"] for r in g],
     "stalls_per_run": lambda g: [r.get("stalls") for r in g],
+    "overshoots_per_run": lambda g: [r.get("overshoots") for r in g],
     "episodes_per_run": lambda g: [r.get("episodes") for r in g],
     "mean_falls": lambda g: _mean([r["falls"] for r in g]),
     "success_rate": lambda g: _mean([r["success_rate"] for r in g]),

@@ -29,6 +29,9 @@ def _cell(c: dict | None, test: str) -> str:
     eps = [v for v in c.get("episodes_per_run", []) if v]
     per = f"/{eps[0]}" if eps and len(set(eps)) == 1 else ""
     stall_text = f", stalls {sum(stalls) / len(stalls):.1f}{per}" if stalls else ""
+    over = [v for v in c.get("overshoots_per_run", []) if v is not None]
+    if over and sum(over):
+        stall_text += f", overshoots {sum(over) / len(over):.1f}{per}"
     return (f"{f(c['iqm'])} [{f(c['ci_low'])}, {f(c['ci_high'])}] (n={c['n']}, "
             f"falls {falls:.1f}{per}{stall_text}, success {c['success_rate']:.0%})")
 
@@ -115,7 +118,7 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
         f"seeds), n seeds, mean falls and stalls per run of {episodes} episodes per scenario "
         f"seed (scenario seeds {seeds}) and the success rate "
         "(alive at 25 s and within 0.5 m of the target distance; a stall is alive at the end "
-        "but short of it). VEL: E_v on the "
+        "but short of it, an overshoot past it; overshoots are shown where there are any). VEL: E_v on the "
         "stride-averaged velocity; PER, STR: D capped at the distance the target profile "
         "integrates to (about 10.5 m on average at v_max = 0.6 m/s). The paper's value in "
         "the last column of each test.", "",

@@ -89,7 +89,7 @@ def run_summaries(runs, scenario_seeds=(0,)) -> list[dict]:
 
 # Table I's cell, in table1.json's order (pmfsm.report.aggregate.COLUMNS)
 CELL = ("test", "agent", "metric", "n", "seeds", "values", ESTIMATE, "falls_per_run",
-        "stalls_per_run", "episodes_per_run", "success_rate", "distance_mean",
+        "stalls_per_run", "overshoots_per_run", "episodes_per_run", "success_rate", "distance_mean",
         "velocity_error_mean")
 
 

@@ -44,6 +44,17 @@ def test_distance_is_capped_at_the_target_and_success_needs_the_end_alive():
     assert s["success_rate"] == pytest.approx(1 / 3)
 
 
+def test_an_episode_alive_at_the_end_is_a_stall_short_of_the_target_an_overshoot_past_it():
+    score = EpisodeScore(4, dt=0.025, success_margin=0.5)
+    score.set_target_distance(torch.tensor([10.0, 10.0, 10.0, 10.0]))
+    _step(score, [0.6] * 4, [0.6] * 4, [12.0, 4.0, 9.8, 3.0], [0, 0, 0, 1], [True] * 4)
+    ep = score.episodes()
+    assert [e["stalled"] for e in ep] == [False, True, False, False]
+    assert [e["overshot"] for e in ep] == [True, False, False, False]
+    s = summarize(ep, "distance")
+    assert (s["falls"], s["stalls"], s["overshoots"]) == (1, 1, 1)
+
+
 def test_stride_averaged_error_removes_an_oscillation_around_the_target():
     # v_R alternates 0.4 / 0.8 around v_T = 0.6: instantaneous E_v 0.2, stride-averaged 0
     score = EpisodeScore(1, dt=0.25, stride_seconds=0.5)  # window of 2 steps

@@ -113,3 +113,21 @@ def test_runs_pool_their_scenario_seeds(tmp_path):
     s = pooled_summary(paths)
     assert s["value"] == pytest.approx(5.0) and s["episodes"] == 40
     assert (s["falls"], s["stalls"]) == (6, 8) and s["success_rate"] == pytest.approx(26 / 40)
+
+
+def test_a_run_recounts_stalls_from_its_episodes_where_an_old_summary_counted_overshoots(tmp_path):
+    """An older eval JSON's summary.stalls counted every non-success alive at the end; the
+    table recounts from the episodes: short of the target is a stall, past it an overshoot."""
+    import json as _json
+
+    from pmfsm.report.aggregate import pooled_summary
+
+    ep = lambda d, fell=False, ok=False: {"distance": d, "target_distance": 10.0,  # noqa: E731
+                                          "fell": fell, "reached_end": ok}
+    episodes = [ep(12.0), ep(4.0), ep(5.0), ep(9.9, ok=True), ep(2.0, fell=True)]
+    path = tmp_path / "str.json"
+    path.write_text(_json.dumps({"episodes": episodes, "summary": {
+        "metric": "D", "value": 6.0, "falls": 1, "stalls": 3, "success_rate": 0.2,
+        "distance_mean": 6.6, "velocity_error_mean": 0.1}}))
+    s = pooled_summary([path])
+    assert (s["falls"], s["stalls"], s["overshoots"]) == (1, 2, 1)
