@@ -104,6 +104,7 @@ def test_priors_summary_regenerates_the_committed_one():
 @pytest.mark.parametrize("script, option", [
     ("reflexes/untrained.py", "--out-dir"), ("reflexes/stairs_falls.py", "--json"),
     ("reflexes/fall_causes.py", "checkpoints"), ("sweeps/recheck.py", "--train"),
+    ("fair/stalls.py", "--tail"),
 ])
 def test_episode_scripts_parse_their_options(script, option):
     """These import pmfsm's evaluation at the top: --help fails on a moved import."""
@@ -184,3 +185,15 @@ def test_untrained_runs_one_episode(tmp_path):
     assert r.returncode == 0, r.stderr
     out = json.loads((tmp_path / "untrained-smoke.json").read_text())
     assert out["episodes"] == 1 and out["vel/pmfsm"]["metric"] == "E_v"
+
+
+@pytest.mark.slow
+def test_stalls_reads_a_committed_checkpoint(tmp_path):
+    ckpt = REPO / "results/sweeps/fair-stairs/train-stairs/pmfsm-reflex/s0/latest.pt"
+    r = _py("fair/stalls.py", ckpt, "--episodes", "2", "--json", tmp_path / "s.json", timeout=900)
+    assert r.returncode == 0, r.stderr
+    out = json.loads((tmp_path / "s.json").read_text())[0]
+    assert out["agent"] == "pmfsm-reflex" and out["stalled"] + out["fell"] <= 2
+    walking = out["walking"]
+    assert walking["robot_steps"] > 0 and 2.0 <= walking["rho_mean"][0] <= 4.0  # f in its range
+    assert set(walking["timeout_share"]) == {"extension", "retraction"}
