@@ -43,7 +43,10 @@ def _prior_cell(prior: dict | None, test: str) -> str:
     b = prior["best"]
     n = b.get("episodes", "?")
     rho = ", ".join(f"{v:+.1f}" for v in b["rho_raw"])
-    return (f"{b['value']:.{digits(b['metric'])}f} (falls {b['falls']}/{n}, stalls {b['stalls']}, "
+    # prior JSONs written before the stall/overshoot split count both as stalls
+    stalls = (f"stalls {b['stalls']}, overshoots {b['overshoots']}" if "overshoots" in b
+              else f"stalls or overshoots {b['stalls']}")
+    return (f"{b['value']:.{digits(b['metric'])}f} (falls {b['falls']}/{n}, {stalls}, "
             f"success {b['success_rate']:.0%}; raw rho {rho})")
 
 
