@@ -6,21 +6,53 @@ Used for an ablation sweep against the Table I sweep, e.g.
         --test str --json results/sweeps/ablation-timeout1/compare.json
 
 Runs and cells are read as `pmfsm table` reads them (pmfsm.report.table): a run counts once
-it finished training and its eval/<test>.json exists.
+it finished training and its eval/<test>.json exists; `--scenario-seeds 0,1` pools each
+run's eval JSONs of those scenario seeds as `pmfsm table --scenario-seeds` does. `--cross`
+also compares every agent of B with every agent of A (an arm against the other agents, e.g.
+the range-parity PMTG against the FSM agents), with one-sided exact permutation p-values
+in both directions:
+
+    python experiments/sweeps/compare.py results/sweeps/fair-stairs \
+        results/sweeps/fair-range-parity --test str --scenario-seeds 0,1 --cross \
+        --json results/fair/range-parity.json
 """
 import argparse
 import json
 import sys
 from pathlib import Path
 
-from pmfsm.report.stats import probability_of_improvement
+from pmfsm.report.stats import permutation_test, probability_of_improvement
 from pmfsm.report.table import aggregate, find_runs, run_summaries
 
 
-def cells(sweep: Path, test: str) -> dict[str, dict]:
-    """agent -> the table's cell for `test` (IQM, CI, values, falls, success)."""
-    table = aggregate(run_summaries(find_runs(sweep)), None)["cells"]
+def cells(sweep: Path, test: str, scenario_seeds=(0,)) -> dict[str, dict]:
+    """agent -> the table's cell for `test` (IQM, CI, values, falls, stalls, success)."""
+    table = aggregate(run_summaries(find_runs(sweep), scenario_seeds), None)["cells"]
     return {c["agent"]: c for c in table.values() if c["test"] == test}
+
+
+def _describe(c: dict) -> str:
+    return (f"{c['iqm']:5.2f} [{c['ci_low']:.2f}, {c['ci_high']:.2f}] n={c['n']} falls "
+            f"{c['falls_per_run']} stalls {c.get('stalls_per_run')} overshoots "
+            f"{c.get('overshoots_per_run')}")
+
+
+def cross(a: dict, b: dict) -> list[dict]:
+    """Every agent of B against every agent of A: P(B better) and exact permutation p."""
+    rows = []
+    for agent_b, cb in sorted(b.items()):
+        print(f"B {agent_b:13s} {_describe(cb)}")
+        for agent_a, ca in sorted(a.items()):
+            lower = ca["metric"] == "E_v"
+            p = probability_of_improvement(cb["values"], ca["values"], lower)
+            b_better = permutation_test(cb["values"], ca["values"], lower)["perm_p"]
+            a_better = permutation_test(ca["values"], cb["values"], lower)["perm_p"]
+            rows.append({"b": agent_b, "a": agent_a, "p_b_better": p,
+                         "perm_p_b_better": b_better, "perm_p_a_better": a_better,
+                         "n": [cb["n"], ca["n"]]})
+            print(f"  vs A {agent_a:13s} {_describe(ca)}  P(B > A) {p['p']:.2f}  "
+                  f"perm p: B better {b_better:.4f}, A better {a_better:.4f}")
+    return rows
 
 
 def main(argv=None) -> int:
@@ -28,9 +60,12 @@ def main(argv=None) -> int:
     ap.add_argument("a", type=Path, help="baseline sweep folder")
     ap.add_argument("b", type=Path, help="variant sweep folder")
     ap.add_argument("--test", default="str")
+    ap.add_argument("--scenario-seeds", default="0", help="pooled per run, e.g. 0,1")
+    ap.add_argument("--cross", action="store_true", help="every agent of B against every agent of A")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
-    a, b = cells(args.a, args.test), cells(args.b, args.test)
+    seeds = tuple(int(s) for s in args.scenario_seeds.split(","))
+    a, b = cells(args.a, args.test, seeds), cells(args.b, args.test, seeds)
     out = {"command": "python experiments/sweeps/compare.py " + " ".join(sys.argv[1:]),
            "test": args.test, "a": str(args.a), "b": str(args.b), "agents": {}}
     for agent in sorted(set(a) & set(b)):
@@ -41,6 +76,8 @@ def main(argv=None) -> int:
               f"falls {ca['falls_per_run']}   B {cb['iqm']:5.2f} [{cb['ci_low']:.2f}, "
               f"{cb['ci_high']:.2f}] n={cb['n']} falls {cb['falls_per_run']}   "
               f"P(B > A) {p['p']:.2f} [{p['ci_low']:.2f}, {p['ci_high']:.2f}]")
+    if args.cross:
+        out["cross"] = cross(a, b)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(out, indent=1) + "\n")

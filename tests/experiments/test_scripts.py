@@ -60,6 +60,18 @@ def test_compare_two_sweeps(tmp_path):
     assert "P(B > A) 1.00" in r.stdout
 
 
+def test_compare_crosses_an_arm_with_every_agent(tmp_path):
+    a = _sweep(tmp_path / "a", {"pmfsm": [1.0, 2.0, 1.5], "pmtg": [3.0, 3.5, 2.5]})
+    b = _sweep(tmp_path / "b", {"pmtg": [4.0, 5.0, 6.0]})
+    r = _py("sweeps/compare.py", a, b, "--test", "str", "--cross", "--json", tmp_path / "c.json")
+    assert r.returncode == 0, r.stderr
+    rows = {(x["b"], x["a"]): x for x in json.loads((tmp_path / "c.json").read_text())["cross"]}
+    assert set(rows) == {("pmtg", "pmfsm"), ("pmtg", "pmtg")}
+    # B's 3 seeds all above A's 3: the one-sided exact p is 1 / C(6, 3)
+    assert rows["pmtg", "pmfsm"]["perm_p_b_better"] == pytest.approx(1 / 20)
+    assert rows["pmtg", "pmfsm"]["perm_p_a_better"] == 1.0
+
+
 def test_curve_stats_and_sweep_status(tmp_path):
     sweep = _sweep(tmp_path / "s", {"pmtg": [1.0, 2.0]})
     r = _py("sweeps/curve_stats.py", sweep)
