@@ -37,7 +37,7 @@ class SensorError(ValueError):
 def body_z_axis(quat) -> np.ndarray:
     """The body z axis in world coordinates from a (w, x, y, z) body-to-world quaternion
     (float64, as the env computes it)."""
-    w, x, y, z = (float(v) for v in quat)
+    w, x, y, z = np.asarray(quat, dtype=np.float64).tolist()
     return np.array((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)))
 
 
@@ -45,7 +45,7 @@ def body_roll_pitch(quat) -> np.ndarray:
     """[2] rad: (roll, pitch), the ZYX Euler angles of a (w, x, y, z) body-to-world
     quaternion (roll > 0 left side up, pitch > 0 nose down), as the training env reads
     them (pmfsm.envs.env.body_roll_pitch)."""
-    w, x, y, z = (float(v) for v in quat)
+    w, x, y, z = np.asarray(quat, dtype=np.float64).tolist()
     return np.array([np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
                      np.arcsin(np.clip(2 * (w * y - x * z), -1.0, 1.0))])
 

@@ -71,20 +71,36 @@ class PoseTable:
         self.lower, self.upper = lower[:, 1:3], upper[:, 1:3]  # [L, 2]
         self._legs = np.arange(self.L)
         self._out = np.empty((self.L, 2), f32)
+        self._picks: dict[tuple, tuple] = {}  # pose index per leg -> flat indices into the bank
+
+    def _pick(self, pose_index: tuple) -> tuple:
+        """(hip indices [L], second indices [L], is_lift [L] or None) of the bank's [2·L·3]
+        values for these per-leg sub-states: built once per pattern (at most 3^L)."""
+        pick = self._picks.get(pose_index)
+        if pick is None:
+            index = self._legs * 3 + np.asarray(pose_index, np.int64)
+            is_lift = None if self.all_lift else self.is_lift[self._legs, list(pose_index)]
+            pick = self._picks[pose_index] = (index, index + 3 * self.L, is_lift)
+        return pick
 
     def targets(self, rho, pose_index, lift_offset=None, hip_offset=None, body=None) -> np.ndarray:
-        """body [2] rad: the trunk's (roll, pitch), read only when a pose does (None: 0)."""
+        """pose_index [L]: each leg's sub-state (0/1/2; a tuple is fastest); lift_offset,
+        hip_offset [L] (m, rad) or None; body [2] rad: the trunk's (roll, pitch), read only
+        when a pose does (None: 0). Each of these ops is the one the torch runtime does, in
+        float32, in its order; a step is ~20 numpy calls on [L] arrays."""
+        if not isinstance(pose_index, tuple):
+            pose_index = tuple(np.asarray(pose_index).tolist())
         if self.uses_body:
             body = np.zeros(2, f32) if body is None else np.asarray(body, f32)
             rho = np.concatenate((np.asarray(rho, f32), body))  # [5]: the bank's input
-        values = self.bank(rho).reshape(2, self.L, 3)
-        hip0 = values[0, self._legs, pose_index]
-        second = values[1, self._legs, pose_index]  # -z/l2 or the knee
+        values = self.bank(rho)  # [2·L·3]: (hip | -z/l2 or knee) x leg x sub-state
+        hip_index, second_index, is_lift = self._pick(pose_index)
+        hip0 = values.take(hip_index)
+        second = values.take(second_index)  # -z/l2 or the knee
         hip = hip0 if hip_offset is None else hip0 + hip_offset
         if self.all_lift:
             depth_term = second
         else:  # -z/l2 of a knee pose by forward kinematics
-            is_lift = self.is_lift[self._legs, pose_index]
             fk = np.cos(hip0 + second) + self.ratio * np.cos(hip0)
             depth_term = np.where(is_lift, second, fk)
         if lift_offset is not None:
