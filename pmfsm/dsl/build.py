@@ -162,7 +162,7 @@ class Builder:
             span = node.span
             if node.text_column:
                 span = Span(span.line, node.text_column, span.line, node.text_column + len(text))
-            return ir.Expression.of(text=text, span=span)
+            return ir.Expression.of(text=text, span=span, tree=node.tree)
         self.wrong(node, "an expression", what)
         return None
 

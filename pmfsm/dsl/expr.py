@@ -6,8 +6,10 @@ parentheses and the calls of `pmfsm.dsl.operators` (min, max, abs, clip, sin, co
 Every named constant is replaced by its value and every constant sub-expression is
 computed, so the runtime only sees numbers, variables and operations. The grammar is
 `expr_start` of grammar.lark, shared with `.fsm` files, so an expression reads the same in
-both syntaxes. `_Fold` has one method per grammar rule and only builds nodes; a problem
-(an unknown name, a constant that cannot be computed) is one located diagnostic.
+both syntaxes. An expression of a `.fsm` file arrives with lark's subtree of it from the
+file's one parse (`ir.Expression.tree`, positions in the file); a YAML value or a default
+pose is text, parsed here. `_Fold` has one method per grammar rule and folds that tree; a
+problem (an unknown name, a constant that cannot be computed) is one located diagnostic.
 
 Depth: nesting ((...), calls, unary signs, powers) is limited to MAX_EXPRESSION_DEPTH
 (E013); a sum or product of any length is one flat node of the grammar and becomes a
@@ -162,26 +164,24 @@ def parse_expression(
         end = base.column + end_column - 1 if line == 1 and end_column else 0
         return Span(base.line + line - 1, col, base.line + line - 1, end)
 
-    def span_of(where) -> Span:
+    def in_text(where) -> Span:  # positions in `text`, parsed here
         if isinstance(where, Token):
             return at(where.line, where.column + offset, (where.end_column or 0) + offset)
         if getattr(where, "empty", True):
             return base
         return at(where.line, where.column + offset, where.end_column + offset)
 
-    if not text:
+    if expr.tree is not None:  # `.fsm`: lark's subtree from the file's parse, kept
+        tree, span_of = expr.tree, _in_file(base)
+    elif not text:
         return None, [Diagnostic("E008", f"{what} is empty", file, base)]
-    try:
-        tree = _expression_tree(text)
-    except UnexpectedInput as err:
-        expected = getattr(err, "expected", None) or getattr(err, "allowed", None) or ()
-        hint = f"expected {describe_expected(set(expected))}" if expected else None
-        column = getattr(err, "column", 1)
-        if getattr(err, "token", None) is not None and err.token.type == "$END":
-            column = len(text) + 1
-        column = column if isinstance(column, int) and column > 0 else len(text) + 1
-        return None, [Diagnostic("E008", f"cannot read {what} '{text}'", file,
-                                 at(getattr(err, "line", 1) or 1, column + offset), hint)]
+    else:
+        span_of = in_text
+        try:
+            tree = _expression_tree(text)
+        except UnexpectedInput as err:
+            return None, [_unreadable(err, text, what, file, at(getattr(err, "line", 1) or 1,
+                                                                _column(err, text) + offset))]
     deep = too_deep(tree, text)
     if deep is not None:
         return None, [depth_diagnostic(what, file, span_of(deep.meta))]
@@ -193,11 +193,38 @@ def parse_expression(
         raise
 
 
+def _in_file(base: Span):
+    """span_of for a subtree kept from the file's parse: its positions are the file's (an
+    expression of a `.fsm` file is one line: it ends on the line it starts)."""
+    def span_of(where) -> Span:
+        if isinstance(where, Token):
+            return Span(where.line, where.column, where.line, where.end_column or 0)
+        if getattr(where, "empty", True):
+            return base
+        return Span(where.line, where.column, where.line, where.end_column)
+
+    return span_of
+
+
 @functools.lru_cache(maxsize=1024)
 def _expression_tree(text: str) -> Tree:
-    """lark's tree of one expression, cached by its text: the default poses recur in every
-    gait and every pass (validate, compile). Transforming never changes the tree."""
+    """lark's tree of one expression given as text (YAML, the default poses), cached by its
+    text: the default poses recur in every gait. Transforming never changes the tree."""
     return parser().parse(text, start="expr_start").children[0]
+
+
+def _column(err: UnexpectedInput, text: str) -> int:
+    """The column (in `text`) of a syntax error in an expression."""
+    column = getattr(err, "column", 1)
+    if getattr(err, "token", None) is not None and err.token.type == "$END":
+        column = len(text) + 1
+    return column if isinstance(column, int) and column > 0 else len(text) + 1
+
+
+def _unreadable(err: UnexpectedInput, text: str, what: str, file: str, span: Span) -> Diagnostic:
+    expected = getattr(err, "expected", None) or getattr(err, "allowed", None) or ()
+    hint = f"expected {describe_expected(set(expected))}" if expected else None
+    return Diagnostic("E008", f"cannot read {what} '{text}'", file, span, hint)
 
 
 def depth_diagnostic(what: str, file: str, span: Span) -> Diagnostic:

@@ -5,14 +5,15 @@ nodes, each with its source span; keys, types and meaning are checked later, by 
 `validate`, the same way as for YAML. Every statement becomes a `Placed` node (where it goes
 in the document); `start` gathers repeated statements (`const`, `pose`, `group`, `step`)
 into one collection each, so that the tree has the shape of the YAML form. An expression
-travels as its own source text (with its span), parsed later by `pmfsm.dsl.expr`.
+travels as its source text (with its span) and lark's own subtree of it (`Scalar.tree`):
+`pmfsm.dsl.expr` folds that subtree, so a `.fsm` expression is parsed once, with the file.
 """
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
 
-from lark import Token, Transformer, v_args
+from lark import Token, Transformer, Tree, v_args
 
 from pmfsm.dsl.diagnostics import Span
 from pmfsm.dsl.limits import integer
@@ -64,24 +65,21 @@ def with_unit(node: Scalar | Seq, unit: Token | None) -> Scalar | Seq:
 
 
 class ToDocument(Transformer):
-    """One method per rule of grammar.lark's statements; expressions are left as text."""
+    """One method per rule of grammar.lark's statements. The expression rules (sum,
+    product, neg, pos, pow, num, name, call, paren) have no method: lark's default rebuilds
+    their subtree as it is, with its positions, and `expression` keeps it."""
 
     def __init__(self, text: str):
         super().__init__(visit_tokens=False)
         self.text = text
 
-    def expression(self, part) -> Scalar:
-        """An expression as its source text; `part` is what `expression_part` gave."""
+    def expression(self, part: Tree | Token) -> Scalar:
+        """An expression: its source text, its span and lark's subtree (`part`)."""
         if isinstance(part, Token):
             return as_scalar(part)
-        source = self.text[part.start_pos:part.end_pos]
-        return Scalar(source, meta_span(part), source)
-
-    @v_args(meta=True)
-    def expression_part(self, meta, kids: list):
-        return meta  # only an expression's extent matters here: no nodes are built for it
-
-    sum = product = neg = pos = pow = num = name = call = paren = expression_part
+        meta = part.meta
+        source = self.text[meta.start_pos:meta.end_pos]
+        return Scalar(source, meta_span(meta), source, tree=part)
 
     # ---- values -----------------------------------------------------------------------
     def number(self, kids: list) -> Scalar:

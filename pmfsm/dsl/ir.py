@@ -9,7 +9,7 @@ paper (durations 0.34 / 0.16 / 0.50, Section III-F) and the project's settled re
 from __future__ import annotations
 
 import functools
-from typing import get_args
+from typing import Any, get_args
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -112,6 +112,9 @@ class Modulation(Node):
 
 class Expression(Node):
     text: str  # as written; parsed and folded by pmfsm.dsl.expr
+    # `.fsm`: lark's subtree of `text` from the file's one parse (positions in the file),
+    # folded as it is; None (YAML, defaults): pmfsm.dsl.expr parses `text`
+    tree: Any = Field(default=None, exclude=True, repr=False)
 
 
 class Pose(Node):

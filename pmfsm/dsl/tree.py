@@ -8,7 +8,7 @@ get the same diagnostics and the same IR.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
+from typing import Any, Union
 
 from pmfsm.dsl.diagnostics import Span
 
@@ -23,6 +23,7 @@ class Scalar:
     unit: str | None = None  # `.fsm` only: a unit written after a number ("0.1 rad")
     unit_span: Span | None = None
     text_column: int = 0  # column where `text` starts (after a quote), 0 = span.column
+    tree: Any = None  # `.fsm` only: an expression's lark subtree, positions in the file
 
 
 @dataclass
