@@ -90,7 +90,7 @@ for gait in sys.argv[1:]:
     times = []
     for _ in range(RUNS):
         t = time.perf_counter()
-        found, bounds = properties.check(compile_gait(checked.spec, checked.reflexes),
+        found, bounds = properties.check(compile_gait(checked.spec, checked.reflexes, checked.resolved),
                                          checked.spec, checked.reflexes)
         times.append(1e3 * (time.perf_counter() - t))
     out[gait] = (statistics.median(times), bounds.configurations, [d.code for d in found])

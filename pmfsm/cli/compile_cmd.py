@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     from pmfsm.dsl.compile import compile_gait
 
     for spec, checked in results:
-        fsm = compile_gait(checked.spec, checked.reflexes)
+        fsm = compile_gait(checked.spec, checked.reflexes, checked.resolved)
         if args.output:
             write_atomic(Path(args.output), fsm.to_json() + "\n")
             if args.format == "text":
@@ -125,7 +125,7 @@ def model_check(results, args) -> list[str]:
     for _, checked in results:
         if not checked.ok or not isinstance(checked.spec, ir.GaitSpec):
             continue
-        fsm = compile_gait(checked.spec, checked.reflexes)
+        fsm = compile_gait(checked.spec, checked.reflexes, checked.resolved)
         found, bounds = properties.check(fsm, checked.spec, checked.reflexes, hz, limit)
         checked.diagnostics += found
         if bounds is not None:

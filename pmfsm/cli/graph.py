@@ -47,7 +47,7 @@ def highlighted(args: argparse.Namespace) -> set[tuple[str, str]]:
     from pmfsm.errors import UsageError
 
     checked = loader.check(args.spec, tuple(args.reflex))
-    fsm = compile_gait(checked.spec, checked.reflexes)
+    fsm = compile_gait(checked.spec, checked.reflexes, checked.resolved)
     found, _ = properties.check(fsm, checked.spec, checked.reflexes)
     traced = [d for d in found if d.code == args.highlight.upper() and d.trace]
     if not traced:

@@ -1,8 +1,9 @@
 """The PM-FSM spec language: gait and reflex specs (`.fsm` or YAML) -> `CompiledFSM`.
 
 Pipeline, one module per stage: `parse_fsm` / `parse_yaml` (text -> positioned tree),
-`build` (tree -> IR of `ir`, keys from `schema`), `validate` (every check, as diagnostics),
-`expr` (pose expressions -> folded ASTs), `compile` (IR -> `compiled.CompiledFSM`).
+`build` (tree -> IR of `ir`, keys from `schema`), `validate` (every check, as diagnostics,
+and what `resolve` resolved: constants, groups, poses), `expr` (pose expressions -> folded
+ASTs), `compile` (IR + what validation resolved -> `compiled.CompiledFSM`).
 `loader` ties them together per file. Imports neither torch nor mujoco.
 
     >>> from pmfsm.dsl import compile_file
@@ -71,4 +72,4 @@ def compile_checked(checked, path: str | Path) -> CompiledFSM:
         diag = Diagnostic("E011", f"{file} is a reflex spec; compile a gait that includes "
                           "it (or pass it with --reflex)", file)
         raise SpecError([diag], checked.sources)
-    return compile_gait(checked.spec, checked.reflexes)
+    return compile_gait(checked.spec, checked.reflexes, checked.resolved)

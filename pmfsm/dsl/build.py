@@ -11,14 +11,13 @@ import re
 from pmfsm.dsl import ir
 from pmfsm.dsl.diagnostics import Diagnostic, Span, did_you_mean
 from pmfsm.dsl.limits import shown, unrepresentable
-from pmfsm.dsl.schema import KEYS
+from pmfsm.dsl.schema import GAIT_SCALARS, KEYS
 from pmfsm.dsl.tree import Entry, Map, Node, Scalar, Seq, kind_name
 
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 TRIGGER_UNITS = {"airborne": "s", "dwell": "steps", "within": "rad"}  # trigger guards
 START_HINT = "a gait spec starts with `gait NAME`; a reflex spec with `reflex ID`"
-UNITS = {"f": "Hz", "A": "rad", "h": "m", "tolerance": "rad", "feedback_scale": "rad",
-         "timeout": None}
+UNITS = {"f": "Hz", "A": "rad", "h": "m", **{k: key.unit for k, key in GAIT_SCALARS.items()}}
 
 
 class Builder:
@@ -186,7 +185,7 @@ class Builder:
             fields["durations"] = self.durations(v("durations"))
         if "modulation" in top:
             fields["modulation"] = self.modulation(v("modulation"))
-        for key in ("feedback_scale", "tolerance", "timeout"):
+        for key in GAIT_SCALARS:
             if key in top:
                 value = self.number(v(key), key, UNITS[key])
                 if value is not None:

@@ -4,13 +4,17 @@ Each gait row i becomes two FSM states (docs/spec-language.md, "Expansion"): `i.
 T legs in s1, the others in s3), exiting when every swing leg reaches its targets, and
 `i.retraction` (T legs in s2), exiting when every swing leg touches down; rows are cyclic
 and the start state is `0.extension`. Reflexes become `Reflex` records with their leg
-selectors resolved (groups -> leg lists). Call only on specs that passed validation.
+selectors resolved (groups -> leg lists). Call only on specs that passed validation: the
+constants, groups and poses come from what validation resolved (`resolve.Resolved`,
+`loader.Checked.resolved`), so nothing is checked or folded a second time.
 """
 from __future__ import annotations
 
 from pmfsm.dsl import compiled as c
 from pmfsm.dsl import ir
-from pmfsm.dsl.validate import Checker, assign_codes, constants, groups, leg_poses
+from pmfsm.dsl.resolve import Resolved
+from pmfsm.dsl.schema import GAIT_SCALARS
+from pmfsm.dsl.validate import assign_codes
 
 
 def states(spec: ir.GaitSpec) -> tuple[c.State, ...]:
@@ -64,14 +68,20 @@ def reflex(spec: ir.ReflexSpec, code: int, known: dict[str, tuple[str, ...]],
     )
 
 
-def compile_gait(spec: ir.GaitSpec, reflexes: list[ir.ReflexSpec] = ()) -> c.CompiledFSM:
-    scratch = Checker(spec.source)  # diagnostics were reported by validation already
+def compile_gait(spec: ir.GaitSpec, reflexes: list[ir.ReflexSpec] = (),
+                 resolved: Resolved | None = None) -> c.CompiledFSM:
+    """The table of a validated gait. `resolved`: what its validation resolved (the
+    loader's `Checked.resolved`); None, for an IR that did not come through the loader,
+    validates it here first."""
+    if resolved is None:
+        from pmfsm.dsl.validate import validate_gait
+
+        resolved = validate_gait(spec, spec.source)[0]
     legs = [leg.value for leg in spec.legs]
-    consts = constants(spec, scratch)
-    known = groups(spec, scratch)
+    known = resolved.groups
     poses = {
         leg: {state: c.Pose(**fields) for state, fields in by_state.items()}
-        for leg, by_state in leg_poses(spec, consts, known, scratch).items()
+        for leg, by_state in resolved.poses.items()
     }
     table = states(spec)
     codes = assign_codes(list(reflexes))
@@ -83,10 +93,8 @@ def compile_gait(spec: ir.GaitSpec, reflexes: list[ir.ReflexSpec] = ()) -> c.Com
         durations={s: getattr(spec.durations, s) for s in ir.SUB_STATES},  # type: ignore[misc]
         modulation={k: c.Range(getattr(spec.modulation, k).min, getattr(spec.modulation, k).max)
                     for k in ir.VARIABLES},
-        feedback_scale=spec.feedback_scale,
         poses=poses,  # type: ignore[arg-type]
-        tolerance=spec.tolerance,
-        timeout=spec.timeout,
+        **{name: getattr(spec, name) for name in GAIT_SCALARS},  # feedback_scale, ...
         groups=dict(known),
         reflexes=tuple(reflex(r, code, known, legs) for r, code in zip(reflexes, codes)),
         source=spec.source,

@@ -2,8 +2,9 @@
 
 This module is the contract between `pmfsm.dsl` (which builds it) and `pmfsm.runtime`
 (which runs it). It imports neither torch nor lark; it round-trips through JSON
-(`to_dict` / `from_dict`, `to_json` / `from_json`); `from_dict` validates the data once
-(pmfsm.dsl.decode), so the runtime trusts what it is given.
+(`to_dict` / `from_dict`, `to_json` / `from_json`); `from_dict` checks the data's
+integrity once (pmfsm.dsl.decode: version, types, consistency, well-formed poses), so the
+runtime trusts what it is given; a table compiled from a validated spec is trusted as built.
 
 Conventions
 -----------
@@ -178,16 +179,27 @@ class CompiledFSM:
         return json.dumps(self.to_dict(), indent=indent, sort_keys=False)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "CompiledFSM":
+    def from_dict(cls, data: dict[str, Any], source: str = "") -> "CompiledFSM":
         """Decode and validate (pmfsm.dsl.decode): a `CompiledFSMError` (a UserError)
         names every bad field or inconsistency."""
         from pmfsm.dsl.decode import decode
 
-        return decode(data, cls, FORMAT_VERSION)
+        return decode(data, cls, FORMAT_VERSION, source)
 
     @classmethod
-    def from_json(cls, text: str) -> "CompiledFSM":
-        return cls.from_dict(json.loads(text))
+    def from_json(cls, text: str, source: str = "") -> "CompiledFSM":
+        """`from_dict` of JSON text; a text that is no JSON (truncated, hand-edited) is a
+        `CompiledFSMError` naming where it stops being JSON. `source`: the file, for it."""
+        try:
+            data = json.loads(text)
+        except ValueError as err:  # json.JSONDecodeError, or a byte that is no text
+            from pmfsm.dsl.decode import CompiledFSMError
+
+            where = f"line {err.lineno}, column {err.colno}" if hasattr(err, "lineno") else "its text"
+            raise CompiledFSMError(f"{source or 'compiled FSM'}: not JSON at {where} "
+                                   f"({getattr(err, 'msg', err)}); truncated or edited?",
+                                   hint="recompile it with `pmfsm compile`") from None
+        return cls.from_dict(data, source)
 
     # ---- binding to a robot ----------------------------------------------------------
     def bound_to(self, robot_legs: tuple[str, ...],

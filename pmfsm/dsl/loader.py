@@ -15,6 +15,7 @@ from pmfsm.dsl import ir, parse_fsm, parse_yaml, validate
 from pmfsm.dsl.build import build
 from pmfsm.dsl.diagnostics import Diagnostic, Span, SpecError
 from pmfsm.dsl.limits import MAX_FILE_BYTES, too_large
+from pmfsm.dsl.resolve import Resolved
 from pmfsm.errors import UsageError
 from pmfsm.inputs import NotRegularFile, read_capped
 
@@ -28,6 +29,7 @@ class Checked:
     diagnostics: list[Diagnostic] = field(default_factory=list)
     sources: dict[str, str] = field(default_factory=dict)  # file -> text, for rendering
     included: dict[str, Ref] = field(default_factory=dict)  # include name -> what it found
+    resolved: Resolved | None = None  # a gait's constants, groups, poses: what compile uses
 
     @property
     def ok(self) -> bool:
@@ -180,9 +182,10 @@ def check_refs(gait: Ref, extras: list[Ref], include: Callable[[str], Ref | None
     if isinstance(spec, ir.ReflexSpec):
         result.diagnostics += validate.check_reflex(spec, file)
         return result
-    result.diagnostics += validate.check_gait(spec, file)
+    result.resolved, problems = validate.validate_gait(spec, file)
+    result.diagnostics += problems
     legs = [leg.value for leg in spec.legs]
-    known = validate.groups(spec, validate.Checker(file))
+    known = result.resolved.groups
     wanted: list[tuple[Ref, ir.Name | None]] = []
     for name in spec.reflexes:
         found = include(name.value)
@@ -240,7 +243,8 @@ def check_text(text: str, suffix: str = ".fsm", file: str = "<spec>") -> Checked
     spec, result.diagnostics = parse_text(text, file, suffix)
     result.spec = spec
     if isinstance(spec, ir.GaitSpec):
-        result.diagnostics += validate.check_gait(spec, file)
+        result.resolved, problems = validate.validate_gait(spec, file)
+        result.diagnostics += problems
     elif isinstance(spec, ir.ReflexSpec):
         result.diagnostics += validate.check_reflex(spec, file)
     return result

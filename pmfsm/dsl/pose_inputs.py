@@ -1,8 +1,8 @@
 """What a pose reads besides (f, A, h): the per-leg constants side and fore, folded into
-each leg's poses at compile time, and the body inputs roll and pitch, which stay variables
-(pmfsm.dsl.vocab). Shared by validation and compilation (through `validate.leg_poses`),
-so both read a spec the same way; `check_finite` is the pose finiteness check (E125) over
-the modulation box, and over the body inputs' ranges for a pose that reads them.
+each leg's poses while the gait is validated, and the body inputs roll and pitch, which
+stay variables (pmfsm.dsl.vocab). Used while validating (`resolve.leg_poses`), whose
+folded poses compilation takes as they are; `check_finite` is the pose finiteness check
+(E125) over the modulation box, and over the body inputs' ranges for a pose that reads them.
 """
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pmfsm.dsl import ir, vocab
 from pmfsm.dsl.diagnostics import Span
 from pmfsm.dsl.expr import names_in, not_finite_at, substitute
 
-# `out` below is a validate.Checker (its `emit`), passed in: this module imports no validate
+# `out` below is a resolve.Checker (its `emit`), passed in: this module imports no resolve
 
 
 def leg_constants(legs: list[str], known: dict[str, tuple[str, ...]]

@@ -7,6 +7,7 @@ compiler accepts cannot drift apart.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from typing import Any
 
 from pmfsm.dsl import ir
@@ -51,6 +52,26 @@ _POSE = _obj({
 })
 _POSES = _obj({state: _POSE for state in ir.SUB_STATES})
 
+
+@dataclass(frozen=True)
+class ScalarKey:
+    """A number of the gait spec that is a field of the same name of both `ir.GaitSpec`
+    and `compiled.CompiledFSM` (with its default in `ir`)."""
+
+    unit: str | None  # what a `.fsm` file may write after it (None: no unit)
+    strict: bool  # > 0 (True) or >= 0 (False), else E113
+    description: str
+
+
+# The scalar gait keys, in one place: `build` reads each one's unit, `validate` its bound,
+# `compile` copies it into the CompiledFSM, the schema below describes it. A new one is
+# an entry here, its field in ir.GaitSpec and its field in compiled.CompiledFSM.
+GAIT_SCALARS: dict[str, ScalarKey] = {
+    "feedback_scale": ScalarKey("rad", False, "rad per unit of feedback action"),
+    "tolerance": ScalarKey("rad", True, "target tolerance delta, rad"),
+    "timeout": ScalarKey(None, True, "a state times out after this many times its ideal steps"),
+}
+
 GAIT = _obj(
     {
         "gait": {**_NAME, "description": "the gait's name"},
@@ -76,10 +97,8 @@ GAIT = _obj(
             "A": {**_RANGE, "description": "amplitude range, rad"},
             "h": {**_RANGE, "description": "foot lift range, m"},
         }),
-        "feedback_scale": _num("rad per unit of feedback action", minimum=0),
-        "tolerance": _num("target tolerance delta, rad", **_POSITIVE),
-        "timeout": _num("a state times out after this many times its ideal steps",
-                        **_POSITIVE),
+        **{name: _num(key.description, **(_POSITIVE if key.strict else {"minimum": 0}))
+           for name, key in GAIT_SCALARS.items()},
         "constants": {"type": "object", "additionalProperties": _EXPR,
                       "propertyNames": _NAME},
         "poses": _POSES,

@@ -26,7 +26,6 @@ import torch
 from tensordict import TensorDict
 
 from pmfsm.dsl.compiled import SUB_STATE_CODE, CompiledFSM
-from pmfsm.dsl.decode import check_consistent
 from pmfsm.errors import UserError
 from pmfsm.runtime.interpolation import gain, ideal_cycle_steps, inverse_steps
 from pmfsm.runtime.kinematics import LegKinematics
@@ -49,7 +48,9 @@ def _check(compiled: CompiledFSM, kinematics: LegKinematics, num_envs: int, dt: 
         )
     if num_envs < 1 or dt <= 0:
         raise ValueError(f"need num_envs >= 1 and dt > 0, got {num_envs}, {dt}")
-    check_consistent(compiled)  # the one check of a CompiledFSM's consistency (pmfsm.dsl.decode)
+    # nothing of the FSM itself is checked here: a CompiledFSM is compiled from a validated
+    # spec (pmfsm.dsl.compile) or decoded from JSON by CompiledFSM.from_dict, which checks
+    # its integrity (pmfsm.dsl.decode); the executor trusts it
 
 
 class FSMExecutor:

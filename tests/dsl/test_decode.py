@@ -77,3 +77,38 @@ def test_check_builds_no_adapter():
             "import pmfsm.dsl.decode as d; print(d._adapter.cache_info().currsize)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.stdout.strip().splitlines()[-1] == "0", out.stderr
+
+
+@pytest.mark.parametrize("edit, what", [
+    (lambda d: d["poses"]["FL"]["support"].update(hip=["var", "speed"]),
+     "the support hip of leg FL: ['var', 'speed']: variables are f, A, h, roll, pitch"),
+    (lambda d: d["poses"]["RR"]["extension"].update(lift=["exp", ["num", 1.0]]),
+     "the extension lift of leg RR: ['exp', ['num', 1.0]]: unknown node 'exp'"),
+    (lambda d: d["poses"]["FR"]["retraction"].update(hip=["add", ["num", 1.0]]),
+     "the retraction hip of leg FR: ['add', ['num', 1.0]]: add takes 2 operand(s)"),
+    (lambda d: d["poses"]["FR"]["retraction"].update(hip=["num", "0.9"]),
+     "a num node holds one finite number"),
+    (lambda d: d["poses"]["RL"]["support"].update(hip=["call", "clip", [["var", "A"]]]),
+     "not a call of min, max, abs, clip, sin, cos, sqrt with its arguments"),
+    (lambda d: d["modulation"].update(h={"min": 0.2, "max": 0.1}),
+     "the modulation range of h is [0.2, 0.1]"),
+    (lambda d: d.update(legs=["FL", "FL", "RL", "RR"]), "a leg is listed twice"),
+])
+def test_hand_edited_tables_are_refused_at_load(good, edit, what):
+    """The integrity check of a table from disk: the runtime trusts what passes it."""
+    import copy
+
+    data = copy.deepcopy(good)
+    edit(data)
+    assert what in refused(data)
+
+
+def test_a_truncated_table_is_refused_with_where_it_stops(good):
+    import json
+
+    text = json.dumps(good, indent=2)
+    with pytest.raises(CompiledFSMError) as info:
+        CompiledFSM.from_json(text[: len(text) // 2], "runs/trot.json")
+    message = str(info.value)
+    assert message.startswith("runs/trot.json: not JSON at line ") and "truncated" in message
+    assert CompiledFSM.from_json(text).to_dict() == good
