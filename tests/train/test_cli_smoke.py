@@ -1,4 +1,6 @@
-"""`pmfsm train` / `pmfsm eval` end to end in subprocesses, on the real MuJoCo env, tiny budgets."""
+"""`pmfsm train` / `pmfsm eval` end to end in subprocesses, on the real MuJoCo env, tiny budgets;
+the refusals, which stop before any env is built, through `pmfsm.cli.main` in this process
+(the same code path without a fresh interpreter's torch import each)."""
 import csv
 import json
 import math
@@ -11,6 +13,8 @@ from pathlib import Path
 
 import pytest
 import torch
+
+from pmfsm.cli import main
 
 REPO = Path(__file__).resolve().parents[2]
 SMOKE = REPO / "configs" / "smoke.yaml"  # 4 robots x 32 steps per batch, 512 frames
@@ -25,6 +29,20 @@ def pmfsm(*args, timeout=240):
 def train(out, *extra):
     return pmfsm("train", "--agent", "pmfsm", "--task", "train-flat", "--config", SMOKE,
                  "--out", out, "--no-progress", *extra)
+
+
+def main_train(out, *extra) -> int:
+    return main(["train", "--agent", "pmfsm", "--task", "train-flat", "--config", str(SMOKE),
+                 "--out", str(out), "--no-progress", *map(str, extra)])
+
+
+def short_vel(tmp_path, seconds: int = 6) -> Path:
+    """The stock VEL task with shorter episodes (the eval contract does not need 25 s)."""
+    text = (REPO / "envs" / "vel.yaml").read_text()
+    assert "episode_seconds: 25" in text
+    path = tmp_path / "vel.yaml"
+    path.write_text(text.replace("episode_seconds: 25", f"episode_seconds: {seconds}"))
+    return path
 
 
 def rows(out):
@@ -77,7 +95,8 @@ def test_same_seed_same_run(run_dir, tmp_path):
 
 def test_eval_reads_the_checkpoint_and_writes_json(run_dir, tmp_path):
     out = tmp_path / "vel.json"
-    r = pmfsm("eval", run_dir / "latest.pt", "--task", "vel", "--episodes", "2", "--json", out)
+    r = pmfsm("eval", run_dir / "latest.pt", "--task", short_vel(tmp_path), "--episodes", "2",
+              "--json", out)
     assert r.returncode == 0, r.stderr
     assert "E_v =" in r.stdout
     res = json.loads(out.read_text())
@@ -90,37 +109,42 @@ def test_eval_reads_the_checkpoint_and_writes_json(run_dir, tmp_path):
     assert s["value"] == pytest.approx(sum(e["velocity_error_stride"] for e in episodes) / 2)
     assert all(e["velocity_error"] >= 0 and math.isfinite(e["velocity_error"]) for e in episodes)
     assert all(e["distance_capped"] <= e["target_distance"] + 1e-6 for e in episodes)
-    assert all(1 <= e["steps"] <= 1000 for e in episodes)
+    assert all(1 <= e["steps"] <= 240 for e in episodes)  # 6 s at 40 Hz
     assert s["nonfinite"] == 0 and not any(e["nonfinite"] for e in episodes)  # a sound policy
 
 
-def test_corrupt_checkpoint_is_refused_without_traceback(run_dir, tmp_path):
+def test_corrupt_checkpoint_is_refused_without_traceback(run_dir, tmp_path, capsys):
     bad = tmp_path / "bad"
     subprocess.run(["cp", "-r", str(run_dir), str(bad)], check=True)
     data = (bad / "latest.pt").read_bytes()
     (bad / "latest.pt").write_bytes(data[: len(data) // 2])
-    for r in (pmfsm("eval", bad / "latest.pt", "--task", "per"), train(bad, "--resume")):
-        assert r.returncode == 1
-        assert "not a readable checkpoint" in r.stderr
-        assert "Traceback" not in r.stderr
+    for argv in (["eval", str(bad / "latest.pt"), "--task", "per"], None):
+        assert (main(argv) if argv else main_train(bad, "--resume")) == 1
+        err = capsys.readouterr().err
+        assert "not a readable checkpoint" in err
+        assert "Traceback" not in err and "internal error" not in err
 
 
-def test_out_with_another_run_and_foreign_resume_are_refused(run_dir):
-    r = train(run_dir)  # no --resume: the folder holds a run
-    assert r.returncode == 1 and "already holds a run" in r.stderr
-    r = pmfsm("train", "--agent", "pmtg", "--task", "train-flat", "--out", run_dir, "--resume")
-    assert r.returncode == 1 and "trained for agent 'pmfsm', not 'pmtg'" in r.stderr
-    assert "Traceback" not in r.stderr
+def test_out_with_another_run_and_foreign_resume_are_refused(run_dir, capsys):
+    before = (run_dir / "latest.pt").read_bytes()
+    assert main_train(run_dir) == 1  # no --resume: the folder holds a run
+    assert "already holds a run" in capsys.readouterr().err
+    assert main(["train", "--agent", "pmtg", "--task", "train-flat", "--out", str(run_dir),
+                 "--resume"]) == 1
+    err = capsys.readouterr().err
+    assert "trained for agent 'pmfsm', not 'pmtg'" in err
+    assert "Traceback" not in err and "internal error" not in err
+    assert (run_dir / "latest.pt").read_bytes() == before  # the run is left as it was
 
 
-def test_unknown_config_key_is_refused(tmp_path):
+def test_unknown_config_key_is_refused(tmp_path, capsys):
     cfg = tmp_path / "bad.yaml"
     cfg.write_text("frames: 64\nnum_env: 4\n")
-    r = pmfsm("train", "--agent", "pmfsm", "--task", "train-flat", "--config", cfg,
-              "--out", tmp_path / "x")
-    assert r.returncode == 1
-    assert f"{cfg}:2:1: error[E003 unknown-key]: unknown key 'num_env'" in r.stderr
-    assert "did you mean 'num_envs'?" in r.stderr and "Traceback" not in r.stderr
+    assert main(["train", "--agent", "pmfsm", "--task", "train-flat", "--config", str(cfg),
+                 "--out", str(tmp_path / "x")]) == 1
+    err = capsys.readouterr().err
+    assert f"{cfg}:2:1: error[E003 unknown-key]: unknown key 'num_env'" in err
+    assert "did you mean 'num_envs'?" in err and "Traceback" not in err
     assert not (tmp_path / "x").exists()  # nothing half-written
 
 
