@@ -113,16 +113,37 @@ def test_priors_summary_regenerates_the_committed_one():
     assert r.stdout == (REPO / "results" / "priors" / "summary.md").read_text()
 
 
-@pytest.mark.parametrize("script, option", [
-    ("reflexes/untrained.py", "--out-dir"), ("reflexes/stairs_falls.py", "--json"),
-    ("reflexes/fall_causes.py", "checkpoints"), ("sweeps/recheck.py", "--train"),
-    ("fair/stalls.py", "--tail"),
-])
-def test_episode_scripts_parse_their_options(script, option):
-    """These import pmfsm's evaluation at the top: --help fails on a moved import."""
-    r = _py(script, "--help")
-    assert r.returncode == 0, r.stderr
-    assert option in r.stdout
+EPISODE_SCRIPTS = {"reflexes/untrained.py": "--out-dir", "reflexes/stairs_falls.py": "--json",
+                   "reflexes/fall_causes.py": "checkpoints", "sweeps/recheck.py": "--train",
+                   "fair/stalls.py": "--tail"}
+HELP_EACH = """
+import contextlib, io, json, runpy, sys
+out = {}
+for script in sys.argv[1:]:  # each as `python SCRIPT --help`, in one interpreter
+    sys.argv, text = [script, "--help"], io.StringIO()
+    with contextlib.redirect_stdout(text):
+        try:
+            runpy.run_path(script, run_name="__main__")
+            code = 0
+        except SystemExit as exit_:
+            code = exit_.code or 0
+    out[script] = [code, text.getvalue()]
+print(json.dumps(out))
+"""
+
+
+def test_episode_scripts_parse_their_options():
+    """These import pmfsm's evaluation at the top: --help fails on a moved import (an
+    ImportError is no SystemExit: the interpreter fails with its traceback). One interpreter
+    runs them all, so torch is imported once, not once per script."""
+    scripts = [str(EXP / name) for name in EPISODE_SCRIPTS]
+    r = subprocess.run([sys.executable, "-c", HELP_EACH, *scripts], cwd=REPO, env=ENV,
+                       capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-3000:]
+    got = json.loads(r.stdout.strip().splitlines()[-1])
+    for name, option in EPISODE_SCRIPTS.items():
+        code, text = got[str(EXP / name)]
+        assert code == 0 and option in text and "usage:" in text, (name, code, text[-500:])
 
 
 def test_old_runtime_firings_says_how_to_run_it():
