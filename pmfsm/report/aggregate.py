@@ -51,18 +51,17 @@ def eval_summary(path: Path) -> dict:
     return summary
 
 
-def _episodes(path: Path) -> int:
-    eps = read_json(path, DAMAGED_EVAL).get("episodes")
+def _episodes(eps) -> int:
+    """The number of episodes of an eval JSON's `episodes` (a list, or an older count)."""
     return len(eps) if isinstance(eps, list) else int(eps or 0)
 
 
-def _outcomes(path: Path, summary: dict) -> dict:
+def _outcomes(eps, summary: dict) -> dict:
     """Stalls and overshoots of one eval JSON, recounted from its episodes where it lists
     them (pmfsm.evaluate.metrics.outcome_counts: older JSONs' "stalls" counted overshoots
     too), else its summary's; None where neither says."""
     from pmfsm.evaluate.metrics import outcome_counts
 
-    eps = read_json(path, DAMAGED_EVAL).get("episodes")
     keys = ("fell", "reached_end", "distance", "target_distance")
     if isinstance(eps, list) and eps and all(isinstance(e, dict) and all(k in e for k in keys)
                                              for e in eps):
@@ -76,8 +75,9 @@ def pooled_summary(paths: list[Path]) -> dict:
     overshoots and episodes summed. Stalls (alive at the end, short of the target) are
     counted from JSONs that list neither them nor their episodes as episodes - falls -
     successes."""
-    parts = [(eval_summary(p), _episodes(p)) for p in paths]
-    outcomes = [_outcomes(p, s) for p, (s, _) in zip(paths, parts)]
+    episodes = [read_json(p, DAMAGED_EVAL).get("episodes") for p in paths]
+    parts = [(eval_summary(p), _episodes(e)) for p, e in zip(paths, episodes)]
+    outcomes = [_outcomes(e, s) for e, (s, _) in zip(episodes, parts)]
     known = all(n for _, n in parts)  # hand-made or very old files may not list episodes
     weights = [n if known else 1 for _, n in parts]
     total = sum(weights)
