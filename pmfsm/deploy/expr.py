@@ -25,7 +25,8 @@ _PY_BINARY = {"add": operator.add, "sub": operator.sub, "mul": operator.mul,
               "div": operator.truediv, "pow": operator.pow}
 _NP_BINARY = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide,
               "pow": np.power}
-_PY_CALLS = {"min": min, "max": max, "abs": abs, "sin": math.sin, "cos": math.cos,
+_PY_CALLS = {"min": lambda *xs: min(xs), "max": lambda *xs: max(xs),  # min(x) is x
+             "abs": abs, "sin": math.sin, "cos": math.cos,
              "sqrt": math.sqrt, "clip": lambda x, lo, hi: min(max(x, lo), hi)}
 _ARITY = {"min": (1, None), "max": (1, None), "abs": (1, 1), "sin": (1, 1), "cos": (1, 1),
           "sqrt": (1, 1), "clip": (3, 3)}

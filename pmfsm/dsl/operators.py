@@ -43,8 +43,8 @@ BINARY: dict[str, Binary] = {op.name: op for op in (
 BY_SYMBOL: dict[str, Binary] = {op.symbol: op for op in BINARY.values()} | {"**": BINARY["pow"]}
 
 FUNCTIONS: dict[str, Function] = {fn.name: fn for fn in (
-    Function("min", 1, None, min, None),
-    Function("max", 1, None, max, None),
+    Function("min", 1, None, lambda *xs: min(xs), None),  # min(x) is x
+    Function("max", 1, None, lambda *xs: max(xs), None),
     Function("abs", 1, 1, abs, "abs"),
     Function("clip", 3, 3, lambda x, lo, hi: min(max(x, lo), hi), None),
     Function("sin", 1, 1, math.sin, "sin"),
