@@ -24,8 +24,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "rewrites the committed table, with its notes.md)")
     parser.add_argument("--reevaluate", action="store_true",
                         help="evaluate every checkpoint again (else reuse its eval JSONs)")
+    parser.add_argument("--evaluate-missing", action="store_true",
+                        help="evaluate the checkpoints whose eval JSON is missing, with this "
+                        "checkout's code (else a missing one is an error: a table mixes no "
+                        "code into a protocol unasked)")
     parser.add_argument("--episodes", type=robots, default=10,
-                        help="episodes per evaluation with --reevaluate")
+                        help="episodes per evaluation with --reevaluate or --evaluate-missing "
+                        "(default %(default)s; the fair protocol uses 20)")
     parser.add_argument("--robustness", action="store_true",
                         help="run the push ladder on the train-flat checkpoints (else reuse "
                              "RESULTS/robustness.json if present)")
@@ -67,12 +72,21 @@ def run(args: argparse.Namespace) -> int:
     from pmfsm.report.curves import plot_curves
     from pmfsm.report.render import load_priors, render_table
     from pmfsm.report.table import aggregate, evaluate_runs, find_runs, run_summaries
-    from pmfsm.report.table import ladder_fall_rates, rates_from
+    from pmfsm.report.table import ladder_fall_rates, missing_evals, rates_from
 
     runs = find_runs(args.sweep)
     if not runs:
         raise UsageError(f"no finished runs in {args.sweep}")
-    evaluate_runs(runs, args.episodes, args.reevaluate, scenario_seeds=args.scenario_seeds)
+    missing = missing_evals(runs, args.scenario_seeds)
+    if missing and not (args.reevaluate or args.evaluate_missing):
+        more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
+        raise UsageError(
+            f"{len(missing)} eval JSON(s) missing, e.g. {missing[0]}{more}",
+            hint="score them with the protocol's evaluation commit (e.g. "
+            "experiments/sweeps/eval_seeds.sh SWEEP TEST SEED EPISODES), or pass "
+            "--evaluate-missing to score them with this checkout's code")
+    if missing or args.reevaluate:
+        evaluate_runs(runs, args.episodes, args.reevaluate, scenario_seeds=args.scenario_seeds)
     ladder_json = args.results / "robustness.json"
     if args.robustness:
         rates = ladder_fall_rates(runs, args.reps, args.results)

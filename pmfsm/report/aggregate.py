@@ -51,9 +51,12 @@ def eval_summary(path: Path) -> dict:
     return summary
 
 
-def _episodes(eps) -> int:
-    """The number of episodes of an eval JSON's `episodes` (a list, or an older count)."""
-    return len(eps) if isinstance(eps, list) else int(eps or 0)
+def episode_count(eps) -> int:
+    """The number of episodes of an eval JSON's `episodes`: a list of them, or (older
+    files) their number; 0 where it is neither (absent or damaged)."""
+    if isinstance(eps, list):
+        return len(eps)
+    return eps if isinstance(eps, int) and not isinstance(eps, bool) else 0
 
 
 def _outcomes(eps, summary: dict) -> dict:
@@ -76,7 +79,7 @@ def pooled_summary(paths: list[Path]) -> dict:
     counted from JSONs that list neither them nor their episodes as episodes - falls -
     successes."""
     episodes = [read_json(p, DAMAGED_EVAL).get("episodes") for p in paths]
-    parts = [(eval_summary(p), _episodes(e)) for p, e in zip(paths, episodes)]
+    parts = [(eval_summary(p), episode_count(e)) for p, e in zip(paths, episodes)]
     outcomes = [_outcomes(e, s) for e, (s, _) in zip(episodes, parts)]
     known = all(n for _, n in parts)  # hand-made or very old files may not list episodes
     weights = [n if known else 1 for _, n in parts]

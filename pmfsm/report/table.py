@@ -1,8 +1,8 @@
 """The paper's Table I over training seeds, from the checkpoints of a `pmfsm sweep`.
 
 Runs are the sweep's folders `SWEEP/<train task>/<agent>/s<seed>/` (latest.pt, params.json,
-progress.csv, eval/<test>.json). `pmfsm table` reads the eval JSONs (re-evaluating every
-checkpoint with `--reevaluate`), runs the push-robustness ladder on the train-flat
+progress.csv, eval/<test>.json). `pmfsm table` reads the eval JSONs (evaluating the
+missing ones with `--evaluate-missing`, every checkpoint again with `--reevaluate`), runs the push-robustness ladder on the train-flat
 checkpoints (`--robustness`), and writes `results/table1.md`, `results/table1.json`,
 `results/curves.png` and `results/robustness.{json,png}`. Per cell: the IQM over seeds of
 each run's headline value, with a 95 % bootstrap interval (`bootstrap_estimate`), mean falls
@@ -55,9 +55,15 @@ def eval_path(folder: Path, test: str, scenario_seed: int = 0) -> Path:
     return folder / "eval" / name
 
 
+def missing_evals(runs, scenario_seeds=(0,)) -> list[Path]:
+    """The eval JSONs of the runs' tests and scenario seeds that are not there yet."""
+    return [eval_path(r["folder"], test, seed) for r in runs for test in TESTS[r["train_task"]]
+            for seed in scenario_seeds if not eval_path(r["folder"], test, seed).is_file()]
+
+
 def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_seeds=(0,)) -> None:
-    """Make sure run/eval/<test>[.seed<S>].json exists for every test of every run and
-    every scenario seed S."""
+    """Write run/eval/<test>[.seed<S>].json with this checkout's code, for every test of
+    every run and scenario seed S: all of them (`reevaluate`), else the missing ones only."""
     from pmfsm.evaluate.episodes import evaluate
 
     for r in runs:

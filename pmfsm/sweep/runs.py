@@ -22,6 +22,7 @@ from pathlib import Path
 from pmfsm.atomic import write_text
 from pmfsm.errors import UsageError, UserError
 from pmfsm.inputs import json_object, read_capped
+from pmfsm.report.aggregate import episode_count
 from pmfsm.sweep.spec import FILE_KEYS, Run, SweepSpec
 from pmfsm.train.config import PPOConfig, load_config
 
@@ -139,16 +140,10 @@ def eval_json(folder: Path, test: str) -> Path:
     return folder / "eval" / f"{test}.json"
 
 
-def eval_episodes(result: dict) -> int | None:
-    """Episodes of an eval JSON: a list of episodes, or (older files) their number."""
-    eps = result.get("episodes")
-    return len(eps) if isinstance(eps, list) else eps
-
-
 def _evals_done(folder: Path, tests, episodes: int) -> bool:
     for test in tests:
         r = json_object(eval_json(folder, test))
-        if r is None or eval_episodes(r) != episodes:
+        if r is None or episode_count(r.get("episodes")) != episodes:
             return False
     return True
 

@@ -131,3 +131,20 @@ def test_a_run_recounts_stalls_from_its_episodes_where_an_old_summary_counted_ov
         "distance_mean": 6.6, "velocity_error_mean": 0.1}}))
     s = pooled_summary([path])
     assert (s["falls"], s["stalls"], s["overshoots"]) == (1, 2, 1)
+
+
+def test_a_missing_eval_json_is_an_error_not_a_silent_evaluation(tmp_path, capsys):
+    """`pmfsm table` never scores a checkpoint with this checkout's code unasked: a missing
+    scenario seed's eval JSON is named, with the frozen-commit script and the flag as the
+    hint, and nothing is written, neither into the runs nor to --out."""
+    from pmfsm.cli import main
+
+    _sweep(tmp_path / "sweep")
+    before = sorted(p for p in (tmp_path / "sweep").rglob("*"))
+    code = main(["table", "--sweep", str(tmp_path / "sweep"), "--scenario-seeds", "0,1",
+                 "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and "12 eval JSON(s) missing" in err and "str.seed1.json" in err
+    assert "eval_seeds.sh" in err and "--evaluate-missing" in err and "Traceback" not in err
+    assert sorted(p for p in (tmp_path / "sweep").rglob("*")) == before
+    assert not (tmp_path / "out").exists()
