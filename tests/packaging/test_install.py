@@ -62,11 +62,13 @@ def fresh_venv(folder: Path) -> Path:
 def check_installed(wheel: Path, tmp: Path) -> None:
     bin_dir = fresh_venv(tmp / "venv")
     python = bin_dir / "python"
-    run([python, "-m", "pip", "install", "-q", "--no-deps", "--no-index", wheel], cwd=tmp)
-    work = tmp / "empty"
-    work.mkdir()
+    # without the caller's PYTHONPATH, for pip too: a checkout on it (with its egg-info)
+    # reads as pmfsm already installed, and pip would skip the wheel
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
+    run([python, "-m", "pip", "install", "-q", "--no-deps", "--no-index", wheel], tmp, env)
+    work = tmp / "empty"
+    work.mkdir()
     # pmfsm and its data come from the new venv, not from the checkout
     where = run([python, "-c", "import pmfsm.assets as a; print(a.data_root())"], work, env)
     root = Path(where.stdout.strip())
