@@ -24,6 +24,19 @@ def _py(script: str, *args, cwd=REPO, timeout=120) -> subprocess.CompletedProces
                           env=ENV, capture_output=True, text=True, timeout=timeout)
 
 
+def _main(script: str, *args, monkeypatch) -> int:
+    """The script's main(argv) in this process (torch and torchrl, which its statistics
+    import, are loaded once per test process, not once per script run), argv as given."""
+    import importlib.util
+
+    argv = [str(a) for a in args]
+    monkeypatch.setattr(sys, "argv", [str(EXP / script), *argv])
+    spec = importlib.util.spec_from_file_location(f"exp_{Path(script).stem}", EXP / script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.main(argv)
+
+
 def _sweep(root: Path, values: dict[str, list[float]], test="str", task="train-stairs") -> Path:
     """A sweep folder as `pmfsm table` reads it: finished runs with one eval JSON each and a
     progress.csv (reward rising, falls dropping)."""
@@ -47,24 +60,26 @@ def _sweep(root: Path, values: dict[str, list[float]], test="str", task="train-s
     return root
 
 
-def test_compare_two_sweeps(tmp_path):
+def test_compare_two_sweeps(tmp_path, monkeypatch, capsys):
     a = _sweep(tmp_path / "a", {"pmfsm": [1.0, 2.0, 1.5]})
     b = _sweep(tmp_path / "b", {"pmfsm": [4.0, 5.0, 6.0]})
-    r = _py("sweeps/compare.py", a, b, "--test", "str", "--json", tmp_path / "c.json")
-    assert r.returncode == 0, r.stderr
+    code = _main("sweeps/compare.py", a, b, "--test", "str", "--json", tmp_path / "c.json",
+                 monkeypatch=monkeypatch)
+    assert code == 0
     out = json.loads((tmp_path / "c.json").read_text())
     p = out["agents"]["pmfsm"]["p_b_better"]
     assert p["p"] == 1.0 and (p["n_x"], p["n_y"]) == (3, 3)  # every B seed beats every A seed
     assert out["agents"]["pmfsm"]["b"]["values"] == [4.0, 5.0, 6.0]
     assert out["command"].startswith("python experiments/sweeps/compare.py ")
-    assert "P(B > A) 1.00" in r.stdout
+    assert "P(B > A) 1.00" in capsys.readouterr().out
 
 
-def test_compare_crosses_an_arm_with_every_agent(tmp_path):
+def test_compare_crosses_an_arm_with_every_agent(tmp_path, monkeypatch):
     a = _sweep(tmp_path / "a", {"pmfsm": [1.0, 2.0, 1.5], "pmtg": [3.0, 3.5, 2.5]})
     b = _sweep(tmp_path / "b", {"pmtg": [4.0, 5.0, 6.0]})
-    r = _py("sweeps/compare.py", a, b, "--test", "str", "--cross", "--json", tmp_path / "c.json")
-    assert r.returncode == 0, r.stderr
+    code = _main("sweeps/compare.py", a, b, "--test", "str", "--cross", "--json",
+                 tmp_path / "c.json", monkeypatch=monkeypatch)
+    assert code == 0
     rows = {(x["b"], x["a"]): x for x in json.loads((tmp_path / "c.json").read_text())["cross"]}
     assert set(rows) == {("pmtg", "pmfsm"), ("pmtg", "pmtg")}
     # B's 3 seeds all above A's 3: the one-sided exact p is 1 / C(6, 3)
