@@ -131,34 +131,20 @@ def test_priors_summary_regenerates_the_committed_one():
 EPISODE_SCRIPTS = {"reflexes/untrained.py": "--out-dir", "reflexes/stairs_falls.py": "--json",
                    "reflexes/fall_causes.py": "checkpoints", "sweeps/recheck.py": "--train",
                    "fair/stalls.py": "--tail"}
-HELP_EACH = """
-import contextlib, io, json, runpy, sys
-out = {}
-for script in sys.argv[1:]:  # each as `python SCRIPT --help`, in one interpreter
-    sys.argv, text = [script, "--help"], io.StringIO()
-    with contextlib.redirect_stdout(text):
-        try:
-            runpy.run_path(script, run_name="__main__")
-            code = 0
-        except SystemExit as exit_:
-            code = exit_.code or 0
-    out[script] = [code, text.getvalue()]
-print(json.dumps(out))
-"""
 
 
-def test_episode_scripts_parse_their_options():
-    """These import pmfsm's evaluation at the top: --help fails on a moved import (an
-    ImportError is no SystemExit: the interpreter fails with its traceback). One interpreter
-    runs them all, so torch is imported once, not once per script."""
-    scripts = [str(EXP / name) for name in EPISODE_SCRIPTS]
-    r = subprocess.run([sys.executable, "-c", HELP_EACH, *scripts], cwd=REPO, env=ENV,
-                       capture_output=True, text=True, timeout=240)
-    assert r.returncode == 0, r.stderr[-3000:]
-    got = json.loads(r.stdout.strip().splitlines()[-1])
-    for name, option in EPISODE_SCRIPTS.items():
-        code, text = got[str(EXP / name)]
-        assert code == 0 and option in text and "usage:" in text, (name, code, text[-500:])
+@pytest.mark.parametrize("name", EPISODE_SCRIPTS)
+def test_episode_scripts_parse_their_options(name, monkeypatch, capsys):
+    """These import pmfsm's evaluation at the top: `SCRIPT --help`, run in this process
+    (torch is imported once per test process, not once per script), fails on a moved import
+    with the ImportError itself (no SystemExit)."""
+    import runpy
+
+    monkeypatch.setattr(sys, "argv", [str(EXP / name), "--help"])
+    with pytest.raises(SystemExit) as exit_:
+        runpy.run_path(str(EXP / name), run_name="__main__")
+    text = capsys.readouterr().out
+    assert (exit_.value.code or 0) == 0 and EPISODE_SCRIPTS[name] in text and "usage:" in text
 
 
 def test_old_runtime_firings_says_how_to_run_it():
