@@ -1,5 +1,6 @@
 """Where a sweep's runs stand, from their own files: frames, the last batch's action usage
-(progress.csv), the STR eval when the run has finished.
+(progress.csv), and each test's eval on scenario seed 10000 (eval/<test>.json: STR for
+train-stairs runs, VEL and PER for train-flat ones) when the run has finished.
 
     python experiments/sweeps/sweep_status.py results/sweeps/fair-stairs > results/sweeps/fair-stairs/status.txt
 """
@@ -8,10 +9,12 @@ import json
 import sys
 from pathlib import Path
 
+TESTS = ("vel", "per", "str")  # eval/<test>.json, in Table I's order
+
 
 def main(sweep: str) -> int:
     root = Path(sweep)
-    print(f"{root}: each run's progress.csv, eval/str.json")
+    print(f"{root}: each run's progress.csv, eval/<test>.json")
     for folder in sorted(root.glob("*/*/s*")):
         if not (folder / "progress.csv").is_file():
             continue  # planned, not started
@@ -25,12 +28,14 @@ def main(sweep: str) -> int:
                 f"mean |deterministic action| rho {mean([f'action/{d}/abs' for d in 'fAh']):.3f}, "
                 f"feedback {mean(fb):.3f}; std on rho {mean([f'action/{d}/std' for d in 'fAh']):.3f}; "
                 f"falls {last['falls']}")
-        path = folder / "eval" / "str.json"
-        if path.is_file():
-            s = json.loads(path.read_text())["summary"]
-            line += (f"; STR ({len(json.loads(path.read_text())['episodes'])} episodes, scenario "
-                     f"seed 10000): D {s['value']:.2f} m, falls {s['falls']}, success {s['success_rate']:.0%}")
-        else:
+        evals = [p for test in TESTS if (p := folder / "eval" / f"{test}.json").is_file()]
+        for path in evals:
+            result = json.loads(path.read_text())
+            s, unit = result["summary"], "m/s" if path.stem == "vel" else "m"
+            line += (f"; {path.stem.upper()} ({len(result['episodes'])} episodes, scenario seed "
+                     f"10000): {s.get('metric', 'D')} {s['value']:.{3 if unit == 'm/s' else 2}f} "
+                     f"{unit}, falls {s['falls']}, success {s['success_rate']:.0%}")
+        if not evals:
             line += "; not finished (resumes from latest.pt)"
         print(line)
     return 0

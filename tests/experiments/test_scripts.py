@@ -108,7 +108,19 @@ def test_sweep_status_reads_each_run(tmp_path):
         "value": 6.06, "falls": 5, "success_rate": 0.15}}))
     r = _py("sweeps/sweep_status.py", sweep)
     assert r.returncode == 0, r.stderr
-    assert "s0: 2048 frames" in r.stdout and "D 6.06 m, falls 5, success 15%" in r.stdout
+    assert "s0: 2048 frames" in r.stdout and "STR (20 episodes" in r.stdout
+    assert "D 6.06 m, falls 5, success 15%" in r.stdout
+    f = sweep / "train-flat" / "pmtg" / "s0"  # a flat run: VEL and PER
+    (f / "eval").mkdir(parents=True)
+    (f / "progress.csv").write_text((sweep / "train-stairs" / "pmtg" / "s0" / "progress.csv").read_text())
+    (f / "eval" / "vel.json").write_text(json.dumps({"episodes": [{}] * 20, "summary": {
+        "metric": "E_v", "value": 0.0421, "falls": 0, "success_rate": 1.0}}))
+    (f / "eval" / "per.json").write_text(json.dumps({"episodes": [{}] * 20, "summary": {
+        "metric": "D", "value": 10.44, "falls": 1, "success_rate": 0.95}}))
+    flat = next(x for x in _py("sweeps/sweep_status.py", sweep).stdout.splitlines()
+                if "train-flat" not in x and "VEL" in x)
+    assert "VEL (20 episodes, scenario seed 10000): E_v 0.042 m/s, falls 0" in flat
+    assert "; PER (20 episodes, scenario seed 10000): D 10.44 m, falls 1, success 95%" in flat
 
 
 def test_robots_plot_writes_the_curves(tmp_path):
