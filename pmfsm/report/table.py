@@ -2,8 +2,9 @@
 
 Runs are the sweep's folders `SWEEP/<train task>/<agent>/s<seed>/` (latest.pt, params.json,
 progress.csv, eval/<test>.json). `pmfsm table` reads the eval JSONs (evaluating the
-missing ones with `--evaluate-missing`, every checkpoint again with `--reevaluate`), runs the push-robustness ladder on the train-flat
-checkpoints (`--robustness`), and writes `results/table1.md`, `results/table1.json`,
+missing ones with `--evaluate-missing`, every checkpoint again with `--reevaluate`; else a
+missing one is an error), runs the push-robustness ladder on the train-flat checkpoints
+(`--robustness`), and writes `results/table1.md`, `results/table1.json`,
 `results/curves.png` and `results/robustness.{json,png}`. Per cell: the IQM over seeds of
 each run's headline value, with a 95 % bootstrap interval (`bootstrap_estimate`), mean falls
 and success; pairwise probabilities of improvement between agents (the one aggregator,

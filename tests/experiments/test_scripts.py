@@ -112,7 +112,8 @@ def test_sweep_status_reads_each_run(tmp_path):
     assert "D 6.06 m, falls 5, success 15%" in r.stdout
     f = sweep / "train-flat" / "pmtg" / "s0"  # a flat run: VEL and PER
     (f / "eval").mkdir(parents=True)
-    (f / "progress.csv").write_text((sweep / "train-stairs" / "pmtg" / "s0" / "progress.csv").read_text())
+    stairs_csv = sweep / "train-stairs" / "pmtg" / "s0" / "progress.csv"
+    (f / "progress.csv").write_text(stairs_csv.read_text())
     (f / "eval" / "vel.json").write_text(json.dumps({"episodes": [{}] * 20, "summary": {
         "metric": "E_v", "value": 0.0421, "falls": 0, "success_rate": 1.0}}))
     (f / "eval" / "per.json").write_text(json.dumps({"episodes": [{}] * 20, "summary": {
