@@ -16,8 +16,10 @@ DEFAULT_OUT = Path("runs/table")  # runs/ is git-ignored: a table never lands in
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--sweep", type=Path, default=DEFAULT_SWEEP, metavar="DIR",
-                        help="the runs of `pmfsm sweep --out DIR` (default %(default)s)")
+    parser.add_argument("--sweep", type=Path, nargs="+", default=[DEFAULT_SWEEP], metavar="DIR",
+                        help="the runs of `pmfsm sweep --out DIR`; several folders make one "
+                        "table (say a stairs and a flat sweep; a run may be in one only) "
+                        f"(default {DEFAULT_SWEEP})")
     parser.add_argument("--out", "--results", dest="results", type=Path, default=DEFAULT_OUT,
                         metavar="DIR", help="where table1.md/json, curves.png, robustness.* go "
                         "(default %(default)s, outside the tracked tree; `--out results` "
@@ -47,23 +49,47 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --aggregate: the agent whose probability of improvement is shown")
 
 
+def _runs_of(sweeps: list[Path]) -> list[dict]:
+    """The finished runs of every sweep folder; a run (train task, agent, seed) found in two
+    folders is an error, not a cell counted twice."""
+    from pmfsm.errors import UsageError
+    from pmfsm.report.table import find_runs
+
+    runs, where = [], {}
+    for sweep in sweeps:
+        for r in find_runs(sweep):
+            key = (r["train_task"], r["agent"], r["seed"])
+            if key in where:
+                raise UsageError(f"run {'/'.join(map(str, key[:2]))}/s{key[2]} is in both "
+                                 f"{where[key]} and {sweep}", hint="give each run one folder")
+            where[key] = sweep
+            runs.append(r)
+    if not runs:
+        raise UsageError(f"no finished runs in {', '.join(map(str, sweeps))}")
+    return runs
+
+
 def run(args: argparse.Namespace) -> int:
     from pmfsm import atomic
     from pmfsm.cli.paths import check_output_dir
     from pmfsm.errors import UsageError
 
-    if not args.sweep.is_dir():
-        raise UsageError(f"no sweep folder at {args.sweep}",
-                         hint="run experiments/sweeps/run_table1.sh (pmfsm sweep) first")
+    for sweep in args.sweep:
+        if not sweep.is_dir():
+            raise UsageError(f"no sweep folder at {sweep}",
+                             hint="run experiments/sweeps/run_table1.sh (pmfsm sweep) first")
     if args.aggregate:
         from pmfsm.report.render import load_aggregate, render_markdown
 
-        agg = load_aggregate(args.sweep)
+        if len(args.sweep) > 1:
+            raise UsageError("--aggregate prints one sweep's own aggregate: give one --sweep")
+        (sweep,) = args.sweep
+        agg = load_aggregate(sweep)
         try:
             text = render_markdown(agg, reference=args.reference)
         except (KeyError, TypeError, ValueError, AttributeError, StopIteration) as exc:
             # a hand-edited or damaged aggregate.json: cells of the wrong shape
-            raise UsageError(f"{args.sweep / 'aggregate.json'} is damaged ({type(exc).__name__}: "
+            raise UsageError(f"{sweep / 'aggregate.json'} is damaged ({type(exc).__name__}: "
                              f"{str(exc)[:80]})", hint="rerun the sweep to rewrite it") from None
         print(text, end="")
         return 0
@@ -71,12 +97,10 @@ def run(args: argparse.Namespace) -> int:
     from pmfsm.report.aggregate import DAMAGED_LADDER, read_json
     from pmfsm.report.curves import plot_curves
     from pmfsm.report.render import load_priors, render_table
-    from pmfsm.report.table import aggregate, evaluate_runs, find_runs, run_summaries
+    from pmfsm.report.table import aggregate, evaluate_runs, run_summaries
     from pmfsm.report.table import ladder_fall_rates, missing_evals, rates_from
 
-    runs = find_runs(args.sweep)
-    if not runs:
-        raise UsageError(f"no finished runs in {args.sweep}")
+    runs = _runs_of(args.sweep)
     missing = missing_evals(runs, args.scenario_seeds)
     if missing and not (args.reevaluate or args.evaluate_missing):
         more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
@@ -97,7 +121,8 @@ def run(args: argparse.Namespace) -> int:
     agg = aggregate(run_summaries(runs, args.scenario_seeds), rates)
     priors = load_priors(args.priors) if args.priors else None
     command = "pmfsm " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["table"] else "pmfsm table"
-    text = render_table(agg, args.episodes, str(args.sweep), command, ladder, priors,
+    sweeps = ", ".join(map(str, args.sweep))
+    text = render_table(agg, args.episodes, sweeps, command, ladder, priors,
                         args.scenario_seeds, str(args.results))
     notes = args.results / "notes.md"
     if notes.is_file():

@@ -24,6 +24,8 @@ def _sweep(tmp_path, values=VALUES):
             (f / "eval" / "str.json").write_text(json.dumps({"summary": {
                 "metric": "D", "value": d, "falls": seed, "success_rate": 0.5,
                 "distance_mean": d + 1, "velocity_error_mean": 0.1}}))
+            (f / "progress.csv").write_text("frames,reward_per_step,falls,episode_length\n"
+                                            "50,0.1,3,10\n100,0.2,1,12\n")
     (tmp_path / "train-stairs" / "pmtg" / "s9").mkdir()  # a run without params: ignored
     return find_runs(tmp_path)
 
@@ -148,3 +150,31 @@ def test_a_missing_eval_json_is_an_error_not_a_silent_evaluation(tmp_path, capsy
     assert "eval_seeds.sh" in err and "--evaluate-missing" in err and "Traceback" not in err
     assert sorted(p for p in (tmp_path / "sweep").rglob("*")) == before
     assert not (tmp_path / "out").exists()
+
+
+def test_a_table_over_a_stairs_and_a_flat_sweep(tmp_path, capsys):
+    """Several --sweep folders make one table (STR from one, VEL and PER from the other);
+    a run found in two folders is an error, never a cell counted twice."""
+    from pmfsm.cli import main
+
+    _sweep(tmp_path / "stairs")
+    flat = tmp_path / "flat" / "train-flat" / "pmtg" / "s0"
+    (flat / "eval").mkdir(parents=True)
+    for name in ("params.json", "summary.json", "latest.pt", "progress.csv"):
+        (flat / name).write_bytes((tmp_path / "stairs" / "train-stairs" / "pmtg" / "s0" / name)
+                                  .read_bytes().replace(b"train-stairs", b"train-flat"))
+    for test, metric, value in (("vel", "E_v", 0.0421), ("per", "D", 10.44)):
+        (flat / "eval" / f"{test}.json").write_text(json.dumps({"summary": {
+            "metric": metric, "value": value, "falls": 0, "success_rate": 1.0,
+            "distance_mean": 10.0, "velocity_error_mean": 0.05}}))
+    out = tmp_path / "out"
+    assert main(["table", "--sweep", str(tmp_path / "stairs"), str(tmp_path / "flat"),
+                 "--out", str(out)]) == 0
+    row = next(x for x in (out / "table1.md").read_text().splitlines() if x.startswith("| PMTG |"))
+    assert "0.042 [" in row and "10.44 [" in row and "1.50 [" in row  # VEL, PER and STR
+    capsys.readouterr()
+    twice = main(["table", "--sweep", str(tmp_path / "stairs"), str(tmp_path / "stairs"),
+                  "--out", str(tmp_path / "out2")])
+    err = capsys.readouterr().err
+    assert twice == 2 and "run train-stairs/pmfsm/s0 is in both" in err
+    assert not (tmp_path / "out2").exists()
