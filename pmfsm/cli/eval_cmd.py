@@ -35,6 +35,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", metavar="NAME|PATH",
                         help="a robot file in place of the checkpoint's (same leg count)")
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
+    parser.add_argument("--stochastic", action="store_true",
+                        help="sample each action from the policy's Gaussian, as in training "
+                        "(seeded by the scenario seed), not its mean: a diagnostic; Table I "
+                        "scores the deterministic policy")
 
 
 def _check_gl_backend() -> None:
@@ -74,8 +78,9 @@ def _bundle_result(args: argparse.Namespace) -> dict:
 
     if args.checkpoint is not None:
         raise UsageError("pass a checkpoint or --bundle DIR, not both")
-    if args.video is not None or args.plot_feet is not None:
-        raise UsageError("--video and --plot-feet score a checkpoint; drop them with --bundle")
+    if args.video is not None or args.plot_feet is not None or args.stochastic:
+        raise UsageError("--video, --plot-feet and --stochastic score a checkpoint; drop them "
+                         "with --bundle (a bundle's policy is its deterministic action)")
     _check_outputs(args)
     from pmfsm.deploy import load_bundle
 
@@ -107,13 +112,14 @@ def run(args: argparse.Namespace) -> int:
 
         r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,
                      video=args.video, plot_feet=args.plot_feet, json_path=args.json,
-                     robot=args.robot)
+                     robot=args.robot, stochastic=args.stochastic)
     s, n = r["summary"], r["num_episodes"]
     what = f"bundle {r['bundle']} at {r['control_hz']} Hz" if "bundle" in r else \
         f"{r['trained_frames']} frames"
     print(f"{r['agent']} ({r['train_task']}, {what}) on {r['task']}, "
           f"robot {r.get('robot', 'a1')}, "
-          f"{n} episode{'s' if n != 1 else ''}, scenario seed {r['scenario_seed']}:")
+          f"{n} episode{'s' if n != 1 else ''}, scenario seed {r['scenario_seed']}"
+          f"{', stochastic policy' if r.get('policy') == 'stochastic' else ''}:")
     print(f"  {s['metric']} = {s['value']:.3f} {s['unit']}   falls {s['falls']}/{n}   "
           f"success {s['success_rate']:.0%}")
     print(f"  D {s['distance_mean']:.2f} m (capped {s['distance_capped_mean']:.2f} of "

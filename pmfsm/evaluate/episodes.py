@@ -1,7 +1,9 @@
 """Evaluate a checkpoint on a test task, a video, a foot plot (the quadrupeds' FR).
 
 Episodes run side by side (one robot per episode in one batched env) with the policy's
-deterministic action (tanh of the Gaussian mean). Scenarios come from the env seeded with
+deterministic action (tanh of the Gaussian mean), or, as a diagnostic (`stochastic`), with
+actions sampled from its Gaussian as in training (seeded by the scenario seed); Table I
+scores the deterministic policy. Scenarios come from the env seeded with
 SCENARIO_SEED_BASE + seed, never a training seed (training seeds are small integers).
 The task file declares its metric (`metric:` in the task YAML); the scores per episode
 (capped distance, falls, success, both E_v readings, reflex telemetry) are those of
@@ -119,7 +121,8 @@ def _recorders(env, video, plot_feet):
 
 def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed: int = 0,
              video: str | Path | None = None, plot_feet: str | Path | None = None,
-             json_path: str | Path | None = None, robot: str | Path | None = None) -> dict:
+             json_path: str | Path | None = None, robot: str | Path | None = None,
+             stochastic: bool = False) -> dict:
     """Score a checkpoint on a task (a stock name or a task YAML); see the module doc.
     The robot is the checkpoint's (its stored texts), or `robot` (--robot) in its place."""
     from tensordict.nn import InteractionType, set_interaction_type
@@ -140,8 +143,9 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         raise UserError(f"checkpoint expects {ckpt['obs_dim']} observations, the "
                         f"'{env.task.name}' env for agent {ckpt['agent']} gives {obs_dim}")
     frames, feet, on_step = _recorders(env, video, plot_feet)
-    torch.manual_seed(scenario_seed)
-    with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
+    torch.manual_seed(scenario_seed)  # the stochastic policy's samples too
+    interaction = InteractionType.RANDOM if stochastic else InteractionType.DETERMINISTIC
+    with torch.no_grad(), set_interaction_type(interaction):
         score = run_episodes(env, actor, on_step)
     per_episode = score.episodes()
     summary = summarize(per_episode, env.task.metric.kind, score.reflex_ids)
@@ -151,6 +155,7 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         "train_seed": ckpt["seed"], "task": env.task.name, "task_file": env.task.source,
         "robot": env.robot.name,
         "num_episodes": episodes, "seed": seed, "scenario_seed": scenario_seed,
+        "policy": "stochastic" if stochastic else "deterministic",
         "episodes": per_episode, "summary": summary,
         "action_usage": score.action_usage.summary(), "provenance": provenance(),
     }

@@ -113,6 +113,26 @@ def test_eval_reads_the_checkpoint_and_writes_json(run_dir, tmp_path):
     assert s["nonfinite"] == 0 and not any(e["nonfinite"] for e in episodes)  # a sound policy
 
 
+def test_stochastic_eval_samples_the_policy_and_says_so(run_dir, tmp_path, capsys):
+    """--stochastic samples actions (seeded by the scenario seed: the same run twice gives
+    the same episodes), differs from the deterministic policy, and is written down; a
+    bundle (a deterministic ONNX policy) refuses it. In-process: torch is imported once."""
+    from pmfsm.evaluate.episodes import evaluate
+
+    task, out = short_vel(tmp_path), tmp_path / "sampled.json"
+    assert main(["eval", str(run_dir / "latest.pt"), "--task", str(task), "--episodes", "2",
+                 "--json", str(out), "--stochastic"]) == 0
+    assert "scenario seed 10000, stochastic policy:" in capsys.readouterr().out
+    sampled = json.loads(out.read_text())
+    again = evaluate(run_dir / "latest.pt", task, episodes=2, stochastic=True)
+    mean = evaluate(run_dir / "latest.pt", task, episodes=2)
+    assert sampled["policy"] == "stochastic" and mean["policy"] == "deterministic"
+    assert again["episodes"] == sampled["episodes"]
+    assert mean["action_usage"]["per_dim"] != sampled["action_usage"]["per_dim"]
+    assert main(["eval", "--bundle", str(tmp_path), "--task", "vel", "--stochastic"]) == 2
+    assert "--stochastic score a checkpoint" in capsys.readouterr().err
+
+
 def test_corrupt_checkpoint_is_refused_without_traceback(run_dir, tmp_path, capsys):
     bad = tmp_path / "bad"
     subprocess.run(["cp", "-r", str(run_dir), str(bad)], check=True)
