@@ -49,26 +49,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --aggregate: the agent whose probability of improvement is shown")
 
 
-def _runs_of(sweeps: list[Path]) -> list[dict]:
-    """The finished runs of every sweep folder; a run (train task, agent, seed) found in two
-    folders is an error, not a cell counted twice."""
-    from pmfsm.errors import UsageError
-    from pmfsm.report.table import find_runs
-
-    runs, where = [], {}
-    for sweep in sweeps:
-        for r in find_runs(sweep):
-            key = (r["train_task"], r["agent"], r["seed"])
-            if key in where:
-                raise UsageError(f"run {'/'.join(map(str, key[:2]))}/s{key[2]} is in both "
-                                 f"{where[key]} and {sweep}", hint="give each run one folder")
-            where[key] = sweep
-            runs.append(r)
-    if not runs:
-        raise UsageError(f"no finished runs in {', '.join(map(str, sweeps))}")
-    return runs
-
-
 def run(args: argparse.Namespace) -> int:
     from pmfsm import atomic
     from pmfsm.cli.paths import check_output_dir
@@ -97,10 +77,10 @@ def run(args: argparse.Namespace) -> int:
     from pmfsm.report.aggregate import DAMAGED_LADDER, read_json
     from pmfsm.report.curves import plot_curves
     from pmfsm.report.render import load_priors, render_table
-    from pmfsm.report.table import aggregate, evaluate_runs, run_summaries
+    from pmfsm.report.table import aggregate, evaluate_runs, find_runs_in, run_summaries
     from pmfsm.report.table import ladder_fall_rates, missing_evals, rates_from
 
-    runs = _runs_of(args.sweep)
+    runs = find_runs_in(args.sweep)
     missing = missing_evals(runs, args.scenario_seeds)
     if missing and not (args.reevaluate or args.evaluate_missing):
         more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""

@@ -49,6 +49,25 @@ def find_runs(sweep: Path) -> list[dict]:
     return runs
 
 
+def find_runs_in(sweeps: list[Path]) -> list[dict]:
+    """The finished runs of every sweep folder; a run (train task, agent, seed) found in two
+    folders is an error, not a cell counted twice."""
+    from pmfsm.errors import UsageError
+
+    runs, where = [], {}
+    for sweep in sweeps:
+        for r in find_runs(sweep):
+            key = (r["train_task"], r["agent"], r["seed"])
+            if key in where:
+                raise UsageError(f"run {'/'.join(map(str, key[:2]))}/s{key[2]} is in both "
+                                 f"{where[key]} and {sweep}", hint="give each run one folder")
+            where[key] = sweep
+            runs.append(r)
+    if not runs:
+        raise UsageError(f"no finished runs in {', '.join(map(str, sweeps))}")
+    return runs
+
+
 def eval_path(folder: Path, test: str, scenario_seed: int = 0) -> Path:
     """run/eval/<test>.json for scenario seed 0 (what the sweep writes), else
     run/eval/<test>.seed<S>.json."""
@@ -58,8 +77,9 @@ def eval_path(folder: Path, test: str, scenario_seed: int = 0) -> Path:
 
 def missing_evals(runs, scenario_seeds=(0,)) -> list[Path]:
     """The eval JSONs of the runs' tests and scenario seeds that are not there yet."""
-    return [eval_path(r["folder"], test, seed) for r in runs for test in TESTS[r["train_task"]]
-            for seed in scenario_seeds if not eval_path(r["folder"], test, seed).is_file()]
+    paths = [eval_path(r["folder"], test, seed) for r in runs for test in TESTS[r["train_task"]]
+             for seed in scenario_seeds]
+    return [p for p in paths if not p.is_file()]
 
 
 def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_seeds=(0,)) -> None:
