@@ -39,6 +39,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="sample each action from the policy's Gaussian, as in training "
                         "(seeded by the scenario seed), not its mean: a diagnostic; Table I "
                         "scores the deterministic policy")
+    swap = parser.add_mutually_exclusive_group()
+    swap.add_argument("--reflex", action="append", dest="reflexes", metavar="FILE",
+                      help="run these reflex specs (repeat) in place of the ones the "
+                      "checkpoint trained with, compiled with its stored gait: an ablation "
+                      "(FSM agents; the JSON says reflexes_swapped), not a Table I figure")
+    swap.add_argument("--no-reflexes", action="store_const", const=[], dest="reflexes",
+                      help="run the checkpoint's FSM with no reflexes (an ablation, as --reflex)")
 
 
 def _check_gl_backend() -> None:
@@ -78,8 +85,10 @@ def _bundle_result(args: argparse.Namespace) -> dict:
 
     if args.checkpoint is not None:
         raise UsageError("pass a checkpoint or --bundle DIR, not both")
-    if args.video is not None or args.plot_feet is not None or args.stochastic:
-        raise UsageError("--video, --plot-feet and --stochastic score a checkpoint; drop them "
+    if (args.video is not None or args.plot_feet is not None or args.stochastic
+            or args.reflexes is not None):
+        raise UsageError("--video, --plot-feet, --stochastic, --reflex and --no-reflexes "
+                         "score a checkpoint; drop them "
                          "with --bundle (a bundle's policy is its deterministic action)")
     _check_outputs(args)
     from pmfsm.deploy import load_bundle
@@ -89,6 +98,12 @@ def _bundle_result(args: argparse.Namespace) -> dict:
 
     return evaluate_bundle(args.bundle, args.task, episodes=args.episodes, seed=args.seed,
                            json_path=args.json)
+
+
+def _swapped(r: dict) -> str:
+    if not r.get("reflexes_swapped"):
+        return ""
+    return f", reflexes swapped to {', '.join(r['reflexes']) or 'none'}"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -112,14 +127,15 @@ def run(args: argparse.Namespace) -> int:
 
         r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,
                      video=args.video, plot_feet=args.plot_feet, json_path=args.json,
-                     robot=args.robot, stochastic=args.stochastic)
+                     robot=args.robot, stochastic=args.stochastic, reflexes=args.reflexes)
     s, n = r["summary"], r["num_episodes"]
     what = f"bundle {r['bundle']} at {r['control_hz']} Hz" if "bundle" in r else \
         f"{r['trained_frames']} frames"
     print(f"{r['agent']} ({r['train_task']}, {what}) on {r['task']}, "
           f"robot {r.get('robot', 'a1')}, "
           f"{n} episode{'s' if n != 1 else ''}, scenario seed {r['scenario_seed']}"
-          f"{', stochastic policy' if r.get('policy') == 'stochastic' else ''}:")
+          f"{', stochastic policy' if r.get('policy') == 'stochastic' else ''}"
+          f"{_swapped(r)}:")
     print(f"  {s['metric']} = {s['value']:.3f} {s['unit']}   falls {s['falls']}/{n}   "
           f"success {s['success_rate']:.0%}")
     print(f"  D {s['distance_mean']:.2f} m (capped {s['distance_capped_mean']:.2f} of "

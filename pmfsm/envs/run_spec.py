@@ -25,7 +25,7 @@ the simulation stack is imported.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -299,6 +299,22 @@ def resolve_run(agent: str, task: str | Path | None, gait: str | Path | None = N
     reflex_paths = [assets.find(r, "reflex") for r in reflexes]
     return _checked_fsm_run(agent, task_text, gait_path, reflex_paths, config, gait_arg,
                             reflexes_arg, _robot(task_text, robot))
+
+
+def swap_reflexes(run: RunSpec, reflexes) -> RunSpec:
+    """The same run with `reflexes` (stock names or paths; () for none) in place of the
+    reflexes it was given: an ablation of a trained FSM agent (`pmfsm eval --reflex`,
+    `--no-reflexes`). The gait's own includes stay. Any FSM agent may take one: a `pmfsm`
+    policy does not observe the reflex state, a `pmfsm-reflex` one sees it stay 0 without
+    reflexes. The new set is checked with the stored gait here (a SpecError, located)."""
+    if not run.fsm:
+        raise UsageError(f"--reflex/--no-reflexes swap an FSM's reflexes; agent {run.agent} "
+                         "runs a trajectory generator")
+    texts = tuple(_read(assets.find(r, "reflex")) for r in reflexes)
+    swapped = replace(run, reflexes=texts, reflexes_arg=tuple(str(r) for r in reflexes),
+                      _compiled=None)
+    swapped.compiled()
+    return swapped
 
 
 def _robot(task: SpecText | None, robot: str | Path | None = None) -> dict:

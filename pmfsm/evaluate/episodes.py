@@ -122,19 +122,25 @@ def _recorders(env, video, plot_feet):
 def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed: int = 0,
              video: str | Path | None = None, plot_feet: str | Path | None = None,
              json_path: str | Path | None = None, robot: str | Path | None = None,
-             stochastic: bool = False) -> dict:
+             stochastic: bool = False, reflexes=None) -> dict:
     """Score a checkpoint on a task (a stock name or a task YAML); see the module doc.
-    The robot is the checkpoint's (its stored texts), or `robot` (--robot) in its place."""
+    The robot is the checkpoint's (its stored texts), or `robot` (--robot) in its place.
+    reflexes: None runs the reflexes the checkpoint trained with; a list of reflex spec
+    files (stock names or paths; [] for none) runs those instead, compiled with the stored
+    gait: an ablation (FSM agents only; the JSON says `reflexes_swapped`), never a Table I
+    figure."""
     from tensordict.nn import InteractionType, set_interaction_type
 
     from pmfsm.envs import make_env
-    from pmfsm.envs.run_spec import RunSpec, warn_if_task_changed
+    from pmfsm.envs.run_spec import RunSpec, swap_reflexes, warn_if_task_changed
 
     ckpt = load_checkpoint(checkpoint)
     torch.set_num_threads(ckpt["config"].get("torch_threads", 1))
     actor = load_policy(ckpt)
     scenario_seed = SCENARIO_SEED_BASE + seed
     run = RunSpec.restore(ckpt["specs"], ckpt["agent"])  # the stored texts, never files
+    if reflexes is not None:
+        run = swap_reflexes(run, reflexes)
     warn_if_task_changed(ckpt["specs"])
     env = make_env(task, ckpt["agent"], num_envs=episodes, seed=scenario_seed, run=run,
                    robot=run.robot_spec() if robot is None else robot)
@@ -156,6 +162,7 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         "robot": env.robot.name,
         "num_episodes": episodes, "seed": seed, "scenario_seed": scenario_seed,
         "policy": "stochastic" if stochastic else "deterministic",
+        "reflexes": [r.name for r in run.reflexes], "reflexes_swapped": reflexes is not None,
         "episodes": per_episode, "summary": summary,
         "action_usage": score.action_usage.summary(), "provenance": provenance(),
     }

@@ -72,13 +72,31 @@ def _outcomes(eps, summary: dict) -> dict:
     return {"stalls": summary.get("stalls"), "overshoots": summary.get("overshoots")}
 
 
+def refuse_diagnostic(path: Path, data: dict) -> None:
+    """A diagnostic eval (`pmfsm eval --stochastic`, `--reflex`, `--no-reflexes`) scores
+    another policy or prior than the one trained: a UserError if one sits where Table I
+    reads a run's score."""
+    from pmfsm.errors import UserError
+
+    what = [w for w, on in (("a stochastic policy", data.get("policy") == "stochastic"),
+                            ("swapped reflexes", bool(data.get("reflexes_swapped")))) if on]
+    if what:
+        raise UserError(f"{path} is a diagnostic eval ({' and '.join(what)}), not the "
+                        "trained agent's score",
+                        hint="write diagnostics outside the run's eval/ folder, and rescore "
+                        "this one with pmfsm eval CKPT --task T --json ...")
+
+
 def pooled_summary(paths: list[Path]) -> dict:
     """One run's summary over the eval JSONs of several scenario seeds (Table I, strict: a
     damaged file is a UserError naming it): episode-weighted means; falls, stalls,
     overshoots and episodes summed. Stalls (alive at the end, short of the target) are
     counted from JSONs that list neither them nor their episodes as episodes - falls -
     successes."""
-    episodes = [read_json(p, DAMAGED_EVAL).get("episodes") for p in paths]
+    data = [read_json(p, DAMAGED_EVAL) for p in paths]
+    for p, d in zip(paths, data):
+        refuse_diagnostic(p, d)
+    episodes = [d.get("episodes") for d in data]
     parts = [(eval_summary(p), episode_count(e)) for p, e in zip(paths, episodes)]
     outcomes = [_outcomes(e, s) for e, (s, _) in zip(episodes, parts)]
     known = all(n for _, n in parts)  # hand-made or very old files may not list episodes

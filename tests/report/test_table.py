@@ -152,6 +152,21 @@ def test_a_missing_eval_json_is_an_error_not_a_silent_evaluation(tmp_path, capsy
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("diagnostic", [{"policy": "stochastic"}, {"reflexes_swapped": True}])
+def test_a_diagnostic_eval_in_a_run_folder_is_refused(tmp_path, capsys, diagnostic):
+    """An eval of another policy (--stochastic) or prior (--reflex, --no-reflexes) written
+    where Table I reads the run's score is an error naming the file, not a cell."""
+    from pmfsm.cli import main
+
+    _sweep(tmp_path / "sweep")
+    bad = tmp_path / "sweep" / "train-stairs" / "pmfsm" / "s1" / "eval" / "str.json"
+    bad.write_text(json.dumps({**json.loads(bad.read_text()), **diagnostic}))
+    assert main(["table", "--sweep", str(tmp_path / "sweep"), "--out", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert f"{bad} is a diagnostic eval" in err and "Traceback" not in err
+    assert not (tmp_path / "out" / "table1.md").exists()
+
+
 def test_a_table_over_a_stairs_and_a_flat_sweep(tmp_path, capsys):
     """Several --sweep folders make one table (STR from one, VEL and PER from the other);
     a run found in two folders is an error, never a cell counted twice."""

@@ -130,7 +130,35 @@ def test_stochastic_eval_samples_the_policy_and_says_so(run_dir, tmp_path, capsy
     assert again["episodes"] == sampled["episodes"]
     assert mean["action_usage"]["per_dim"] != sampled["action_usage"]["per_dim"]
     assert main(["eval", "--bundle", str(tmp_path), "--task", "vel", "--stochastic"]) == 2
-    assert "--stochastic score a checkpoint" in capsys.readouterr().err
+    assert "--stochastic, --reflex and --no-reflexes score a checkpoint" in capsys.readouterr().err
+
+
+def test_reflexes_swapped_at_eval_are_an_ablation_and_say_so(run_dir, tmp_path, capsys):
+    """--reflex FILE runs those reflexes with the checkpoint's stored gait (a pmfsm policy
+    is blind to them); --no-reflexes on a reflex-free run changes nothing; a bad reflex
+    spec is its located error before any episode, and a bundle refuses the flags."""
+    from pmfsm.evaluate.episodes import evaluate
+
+    task, out = short_vel(tmp_path), tmp_path / "swapped.json"
+    assert main(["eval", str(run_dir / "latest.pt"), "--task", str(task), "--episodes", "2",
+                 "--json", str(out), "--reflex", "upstairs", "--reflex", "downstairs"]) == 0
+    assert "reflexes swapped to upstairs.fsm, downstairs.fsm:" in capsys.readouterr().out
+    swapped = json.loads(out.read_text())
+    assert swapped["reflexes"] == ["upstairs.fsm", "downstairs.fsm"] and swapped["reflexes_swapped"]
+    assert set(swapped["summary"]["reflex_firings_per_episode"]) == {"UR", "DR"}
+    plain = evaluate(run_dir / "latest.pt", task, episodes=2)
+    none = evaluate(run_dir / "latest.pt", task, episodes=2, reflexes=[])
+    assert not plain["reflexes_swapped"] and plain["reflexes"] == [] and none["reflexes_swapped"]
+    assert none["episodes"] == plain["episodes"]  # the run had no reflexes: the same episodes
+    bad = tmp_path / "bad.fsm"
+    bad.write_text("reflex UR\ncode 1\non contact during flying\nresume retry\n")
+    assert main(["eval", str(run_dir / "latest.pt"), "--task", str(task), "--episodes", "2",
+                 "--reflex", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert "bad.fsm:3:19: error[E302" in err and "nothing was compiled" in err
+    assert "Traceback" not in err
+    assert main(["eval", "--bundle", str(tmp_path), "--task", "vel", "--no-reflexes"]) == 2
+    assert "--no-reflexes score a checkpoint" in capsys.readouterr().err
 
 
 def test_corrupt_checkpoint_is_refused_without_traceback(run_dir, tmp_path, capsys):
