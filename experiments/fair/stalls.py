@@ -1,10 +1,10 @@
-"""Why trained agents stall on STR (alive at the horizon, short of the target): what the
-prior is doing in each stalled episode's last seconds, against the same figures over the
-episodes' walking time.
+"""Why trained agents stall (alive at the horizon, short of the target), on STR or another
+test task: what the prior is doing in each stalled episode's last seconds, against the same
+figures over the episodes' walking time.
 
-    python experiments/fair/stalls.py CKPT... [--episodes 20] [--seed 0] [--tail 5] [--json F]
+    python experiments/fair/stalls.py CKPT... [--task str] [--episodes 20] [--seed 0] [--tail 5] [--json F]
 
-Episodes, scenarios and actions are those of `pmfsm eval CKPT --task str --seed S`
+Episodes, scenarios and actions are those of `pmfsm eval CKPT --task T --seed S`
 (scenario seed 10 000 + S, deterministic policy), so the stalls are the ones the table
 counts. Per checkpoint it reports, over the last `--tail` seconds of each stalled episode
 ("stuck") and over every alive step of every episode before its last `--tail` seconds
@@ -137,10 +137,10 @@ def summarize(rows, mask_of, fsm: bool, dt: float) -> dict:
     return out
 
 
-def analyze(path: Path, episodes: int, seed: int, tail_s: float) -> dict:
+def analyze(path: Path, episodes: int, seed: int, tail_s: float, task: str = "str") -> dict:
     ckpt = load_checkpoint(path)
     actor = load_policy(ckpt)
-    env = pmfsm.make_env("str", ckpt["agent"], num_envs=episodes, seed=SCENARIO_SEED_BASE + seed,
+    env = pmfsm.make_env(task, ckpt["agent"], num_envs=episodes, seed=SCENARIO_SEED_BASE + seed,
                          run=RunSpec.restore(ckpt["specs"], ckpt["agent"]))
     rec = Recorder(env)
     torch.manual_seed(SCENARIO_SEED_BASE + seed)
@@ -170,7 +170,7 @@ def analyze(path: Path, episodes: int, seed: int, tail_s: float) -> dict:
         feet.append({"episode": int(i), "x_end_m": round(float(last["x"][i]), 2),
                      "progress_tail_m_per_s": round(float(last["x"][i] - x_tail) / tail_s, 3),
                      "front_feet": per_foot})
-    return {"checkpoint": str(path), "agent": ckpt["agent"], "episodes": episodes,
+    return {"checkpoint": str(path), "agent": ckpt["agent"], "task": task, "episodes": episodes,
             "scenario_seed": SCENARIO_SEED_BASE + seed, "stalled": int(stalled.sum()),
             "fell": int(score.fell.numpy().sum()), "tail_s": tail_s,
             "stuck": summarize(rec.rows, stuck, rec.fsm, dt),
@@ -182,12 +182,13 @@ def analyze(path: Path, episodes: int, seed: int, tail_s: float) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("checkpoints", nargs="+", type=Path)
+    ap.add_argument("--task", default="str", help="the test task, as pmfsm eval --task")
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0, help="scenario seed offset, as pmfsm eval --seed")
     ap.add_argument("--tail", type=float, default=5.0, help="seconds before a stalled episode's end")
     ap.add_argument("--json", type=Path, help="write the results here")
     args = ap.parse_args(argv)
-    results = [analyze(p, args.episodes, args.seed, args.tail) for p in args.checkpoints]
+    results = [analyze(p, args.episodes, args.seed, args.tail, args.task) for p in args.checkpoints]
     text = json.dumps(results, indent=1)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

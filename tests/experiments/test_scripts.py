@@ -143,7 +143,7 @@ def test_priors_summary_regenerates_the_committed_one():
 
 EPISODE_SCRIPTS = {"reflexes/untrained.py": "--out-dir", "reflexes/stairs_falls.py": "--json",
                    "reflexes/fall_causes.py": "checkpoints", "sweeps/recheck.py": "--train",
-                   "fair/stalls.py": "--tail"}
+                   "fair/stalls.py": "--tail", "fair/reflex_ablation.py": "--ablation"}
 
 
 @pytest.mark.parametrize("name", EPISODE_SCRIPTS)
