@@ -1,11 +1,12 @@
 """Training-curve figures the notes quote: per training task and agent, over the finished
-runs of the sweep, the mean reward per step and falls per batch over the first and the last
-10 batches of each run (mean over seeds).
+runs of the sweep, the mean reward per step and falls per batch over the first 10, the
+10 before the last 10, and the last 10 batches of each run (mean over seeds; "still
+rising at the end?" is the middle figure against the last).
 
-    python experiments/sweeps/curve_stats.py [results/sweeps/table1]
+    python experiments/sweeps/curve_stats.py [SWEEP] [--per-seed]   # SWEEP: results/sweeps/table1
 """
+import argparse
 import csv
-import sys
 from pathlib import Path
 
 from pmfsm.report.table import find_runs
@@ -16,21 +17,36 @@ def mean(values):
     return sum(values) / max(len(values), 1)
 
 
-def main() -> None:
-    sweep = Path(sys.argv[1] if len(sys.argv) > 1 else "results/sweeps/table1")
+def figures(rows: list[dict]) -> tuple[float, ...]:
+    """reward per step over batches 1-10, the 10 before the last 10, the last 10; falls
+    per batch over the first 10 and the last 10."""
+    col = lambda k, part: mean([float(x[k]) for x in part])  # noqa: E731
+    first, before, last = rows[:10], rows[-20:-10], rows[-10:]
+    return (col("reward_per_step", first), col("reward_per_step", before),
+            col("reward_per_step", last), col("falls", first), col("falls", last))
+
+
+def line(task: str, agent: str, seeds: str, m) -> str:
+    return (f"{task:13s} {agent:13s} {seeds:>5s}  {m[0]:.3f} -> {m[1]:.3f} -> {m[2]:.3f}"
+            f"    {m[3]:5.1f} -> {m[4]:5.1f}")
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("sweep", type=Path, nargs="?", default=Path("results/sweeps/table1"))
+    ap.add_argument("--per-seed", action="store_true", help="a line per run as well")
+    args = ap.parse_args(argv)
     cells = {}
-    for r in find_runs(sweep):
+    for r in find_runs(args.sweep):
         rows = list(csv.DictReader((r["folder"] / "progress.csv").open()))
-        col = lambda k, part: mean([float(x[k]) for x in part])  # noqa: E731
-        first, last = rows[:10], rows[-10:]
-        cells.setdefault((r["train_task"], r["agent"]), []).append(
-            (col("reward_per_step", first), col("reward_per_step", last),
-             col("falls", first), col("falls", last)))
-    print("task          agent          seeds  reward first10 -> last10   falls/batch first10 -> last10")
+        cells.setdefault((r["train_task"], r["agent"]), []).append((r["seed"], figures(rows)))
+    print("task          agent         seeds  reward first10 -> before-last10 -> last10"
+          "   falls/batch first10 -> last10")
     for (task, agent), runs in sorted(cells.items()):
-        m = [mean([run[i] for run in runs]) for i in range(4)]
-        print(f"{task:13s} {agent:13s} {len(runs):5d}  {m[0]:.3f} -> {m[1]:.3f}"
-              f"             {m[2]:5.1f} -> {m[3]:5.1f}")
+        print(line(task, agent, str(len(runs)), [mean([f[i] for _, f in runs]) for i in range(5)]))
+        if args.per_seed:
+            for seed, f in sorted(runs):
+                print(line("", "", f"s{seed}", f))
 
 
 if __name__ == "__main__":

@@ -31,7 +31,8 @@ def main(sweep: str) -> int:
         evals = [p for test in TESTS if (p := folder / "eval" / f"{test}.json").is_file()]
         for path in evals:
             result = json.loads(path.read_text())
-            s, unit = result["summary"], "m/s" if path.stem == "vel" else "m"
+            s = result["summary"]  # its unit as written (JSONs before `unit`: VEL's m/s, else m)
+            unit = s.get("unit") or ("m/s" if s.get("metric") == "E_v" or path.stem == "vel" else "m")
             line += (f"; {path.stem.upper()} ({len(result['episodes'])} episodes, scenario seed "
                      f"10000): {s.get('metric', 'D')} {s['value']:.{3 if unit == 'm/s' else 2}f} "
                      f"{unit}, falls {s['falls']}, success {s['success_rate']:.0%}")

@@ -91,10 +91,13 @@ def test_curve_stats_and_sweep_status(tmp_path):
     sweep = _sweep(tmp_path / "s", {"pmtg": [1.0, 2.0]})
     r = _py("sweeps/curve_stats.py", sweep)
     assert r.returncode == 0, r.stderr
-    # first 10 batches: reward 0.0..0.9 (mean 0.45), last 10: 1.0..1.9 (1.45); falls 15.5 -> 5.5
+    # first 10 batches: reward 0.0..0.9 (mean 0.45), last 10: 1.0..1.9 (1.45), the 10 before
+    # them are the first 10 again (20 batches); falls 15.5 -> 5.5
     (line,) = [x for x in r.stdout.splitlines() if x.startswith("train-stairs")]
-    assert line.split()[:3] == ["train-stairs", "pmtg", "2"] and "0.450 -> 1.450" in line
+    assert line.split()[:3] == ["train-stairs", "pmtg", "2"] and "0.450 -> 0.450 -> 1.450" in line
     assert "15.5 ->   5.5" in line
+    per_seed = _py("sweeps/curve_stats.py", sweep, "--per-seed").stdout.splitlines()
+    assert sum(x.split()[:1] in (["s0"], ["s1"]) for x in per_seed) == 2
 
 
 def test_sweep_status_reads_each_run(tmp_path):
@@ -115,9 +118,9 @@ def test_sweep_status_reads_each_run(tmp_path):
     stairs_csv = sweep / "train-stairs" / "pmtg" / "s0" / "progress.csv"
     (f / "progress.csv").write_text(stairs_csv.read_text())
     (f / "eval" / "vel.json").write_text(json.dumps({"episodes": [{}] * 20, "summary": {
-        "metric": "E_v", "value": 0.0421, "falls": 0, "success_rate": 1.0}}))
+        "metric": "E_v", "unit": "m/s", "value": 0.0421, "falls": 0, "success_rate": 1.0}}))
     (f / "eval" / "per.json").write_text(json.dumps({"episodes": [{}] * 20, "summary": {
-        "metric": "D", "value": 10.44, "falls": 1, "success_rate": 0.95}}))
+        "metric": "D", "unit": "m", "value": 10.44, "falls": 1, "success_rate": 0.95}}))
     flat = next(x for x in _py("sweeps/sweep_status.py", sweep).stdout.splitlines()
                 if "train-flat" not in x and "VEL" in x)
     assert "VEL (20 episodes, scenario seed 10000): E_v 0.042 m/s, falls 0" in flat
