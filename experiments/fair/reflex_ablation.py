@@ -15,6 +15,7 @@ import json
 import sys
 from pathlib import Path
 
+from pmfsm.evaluate.metrics import outcome_counts
 from pmfsm.report.stats import paired_sign_flip_test
 
 VARIANTS = {  # variant -> (trained agent, what it runs)
@@ -31,11 +32,11 @@ def episodes(path: Path) -> list[dict]:
 
 def row(base: list[dict], other: list[dict]) -> dict:
     diffs = [o["distance_capped"] - b["distance_capped"] for b, o in zip(base, other)]
-    count = lambda eps, key: sum(bool(e[key]) for e in eps)  # noqa: E731
+    falls = lambda eps: sum(bool(e["fell"]) for e in eps)  # noqa: E731
+    stalls = lambda eps: outcome_counts(eps)["stalls"]  # noqa: E731 (older JSONs list none)
     mean = lambda eps: sum(e["distance_capped"] for e in eps) / len(eps)  # noqa: E731
     return {"D_trained": round(mean(base), 3), "D_swapped": round(mean(other), 3),
-            "falls": [count(base, "fell"), count(other, "fell")],
-            "stalls": [count(base, "stalled"), count(other, "stalled")],
+            "falls": [falls(base), falls(other)], "stalls": [stalls(base), stalls(other)],
             "dD_mean": round(sum(diffs) / len(diffs), 3),
             "dD_p": paired_sign_flip_test(diffs)["perm_p"],
             "identical": all(abs(d) < 1e-9 for d in diffs)}
