@@ -1,7 +1,8 @@
 """Training-curve figures the notes quote: per training task and agent, over the finished
-runs of the sweep, the mean reward per step and falls per batch over the first 10, the
-10 before the last 10, and the last 10 batches of each run (mean over seeds; "still
-rising at the end?" is the middle figure against the last).
+runs of the sweep, the mean reward per step over the first 10 batches, the 10 around the
+middle of the run (1 M of 2 M frames), the 10 before the last 10 and the last 10 (mean over
+seeds; "still rising at the end?" is the last two), and falls per batch over the first and
+last 10.
 
     python experiments/sweeps/curve_stats.py [SWEEP] [--per-seed]   # SWEEP: results/sweeps/table1
 """
@@ -18,17 +19,18 @@ def mean(values):
 
 
 def figures(rows: list[dict]) -> tuple[float, ...]:
-    """reward per step over batches 1-10, the 10 before the last 10, the last 10; falls
-    per batch over the first 10 and the last 10."""
+    """reward per step over batches 1-10, the 10 around the middle, the 10 before the last
+    10, the last 10; falls per batch over the first 10 and the last 10."""
     col = lambda k, part: mean([float(x[k]) for x in part])  # noqa: E731
-    first, before, last = rows[:10], rows[-20:-10], rows[-10:]
-    return (col("reward_per_step", first), col("reward_per_step", before),
-            col("reward_per_step", last), col("falls", first), col("falls", last))
+    mid = len(rows) // 2
+    first, middle, before, last = rows[:10], rows[max(mid - 5, 0):mid + 5], rows[-20:-10], rows[-10:]
+    return tuple(col("reward_per_step", part) for part in (first, middle, before, last)) + (
+        col("falls", first), col("falls", last))
 
 
 def line(task: str, agent: str, seeds: str, m) -> str:
-    return (f"{task:13s} {agent:13s} {seeds:>5s}  {m[0]:.3f} -> {m[1]:.3f} -> {m[2]:.3f}"
-            f"    {m[3]:5.1f} -> {m[4]:5.1f}")
+    return (f"{task:13s} {agent:13s} {seeds:>5s}  {m[0]:.3f} -> {m[1]:.3f} -> {m[2]:.3f} -> "
+            f"{m[3]:.3f}    {m[4]:5.1f} -> {m[5]:5.1f}")
 
 
 def main(argv=None) -> None:
@@ -40,10 +42,10 @@ def main(argv=None) -> None:
     for r in find_runs(args.sweep):
         rows = list(csv.DictReader((r["folder"] / "progress.csv").open()))
         cells.setdefault((r["train_task"], r["agent"]), []).append((r["seed"], figures(rows)))
-    print("task          agent         seeds  reward first10 -> before-last10 -> last10"
-          "   falls/batch first10 -> last10")
+    print("task          agent         seeds  reward first10 -> mid10 -> before-last10 -> "
+          "last10   falls/batch first10 -> last10")
     for (task, agent), runs in sorted(cells.items()):
-        print(line(task, agent, str(len(runs)), [mean([f[i] for _, f in runs]) for i in range(5)]))
+        print(line(task, agent, str(len(runs)), [mean([f[i] for _, f in runs]) for i in range(6)]))
         if args.per_seed:
             for seed, f in sorted(runs):
                 print(line("", "", f"s{seed}", f))

@@ -91,10 +91,10 @@ def test_curve_stats_and_sweep_status(tmp_path):
     sweep = _sweep(tmp_path / "s", {"pmtg": [1.0, 2.0]})
     r = _py("sweeps/curve_stats.py", sweep)
     assert r.returncode == 0, r.stderr
-    # first 10 batches: reward 0.0..0.9 (mean 0.45), last 10: 1.0..1.9 (1.45), the 10 before
-    # them are the first 10 again (20 batches); falls 15.5 -> 5.5
+    # first 10 batches: reward 0.0..0.9 (mean 0.45), the middle 10: 0.5..1.4 (0.95), last 10:
+    # 1.0..1.9 (1.45), the 10 before them are the first 10 again (20 batches); falls 15.5 -> 5.5
     (line,) = [x for x in r.stdout.splitlines() if x.startswith("train-stairs")]
-    assert line.split()[:3] == ["train-stairs", "pmtg", "2"] and "0.450 -> 0.450 -> 1.450" in line
+    assert line.split()[:3] == ["train-stairs", "pmtg", "2"] and "0.450 -> 0.950 -> 0.450 -> 1.450" in line
     assert "15.5 ->   5.5" in line
     per_seed = _py("sweeps/curve_stats.py", sweep, "--per-seed").stdout.splitlines()
     assert sum(x.split()[:1] in (["s0"], ["s1"]) for x in per_seed) == 2
