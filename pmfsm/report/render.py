@@ -51,9 +51,9 @@ def _prior_cell(prior: dict | None, test: str) -> str:
 
 
 # the paper's ordering claims: (test, X, Y) with "X is better than Y"
-CLAIMS = [(t, x, y) for t in ("vel", "per", "str")
+CLAIMS = [(t, x, y) for t in ("vel", "per", "str")  # FSM over TG, and the reflexes help
           for x, y in (("pmfsm", "pmtg"), ("pmfsm", "pmtg-contact"), ("pmfsm-reflex", "pmtg"),
-                       ("pmfsm-reflex", "pmtg-contact"))] + [("str", "pmfsm-reflex", "pmfsm")]
+                       ("pmfsm-reflex", "pmtg-contact"), ("pmfsm-reflex", "pmfsm"))]
 ALPHA = 0.05
 
 
@@ -132,9 +132,14 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
         row = [f"{_cell(cells.get(f'{t}/{a}'), t)} | {PAPER[a][t]}" for t in ("vel", "per", "str")]
         lines.append(f"| {LABEL[a]} | " + " | ".join(row) + " |")
     for a in AGENTS:
-        if any((a, t) in priors for t in ("vel", "per", "str")):
-            row = [f"{_prior_cell(priors.get((a, t)), t)} | " for t in ("vel", "per", "str")]
-            lines.append(f"| {LABEL[a]}'s best open-loop prior | " + " | ".join(row) + " |")
+        own = {t: priors.get((a, t)) for t in ("vel", "per", "str")}
+        own = {t: p for t, p in own.items() if p is not None and "shared_from" not in p}
+        if own:
+            sharing = sorted({LABEL[b] for (b, t), p in priors.items()
+                              if p.get("shared_from") == a})
+            also = f" (also {', '.join(sharing)}'s: the same prior)" if sharing else ""
+            row = [f"{_prior_cell(own.get(t), t)} | " for t in ("vel", "per", "str")]
+            lines.append(f"| {LABEL[a]}'s best open-loop prior{also} | " + " | ".join(row) + " |")
     lines += ["", "## The paper's ordering claims", "",
               "P(X better than Y) over seeds (all seed pairs, ties half) with the bootstrap "
               "interval of resampling X's seeds, and one-sided exact permutation p-values "
@@ -160,13 +165,24 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
 
 
 def load_priors(folder: Path) -> dict:
-    """(agent, test) -> a `pmfsm prior --json` file named `<agent>-<test>.json` in folder."""
+    """(agent, test) -> a `pmfsm prior --json` file named `<agent>-<test>.json` in folder.
+    An agent without a file of its own shares the file of an agent that runs the same
+    prior (the same kind and reflexes, `pmfsm.envs.agents`): open-loop, no policy reads
+    the observations that tell them apart (PMTG-contact's contacts), so it is the same
+    prior. A shared entry says whose file it is (`"shared_from"`)."""
+    from pmfsm.envs.agents import agent_spec
+
     out = {}
     for path in sorted(Path(folder).glob("*.json")):
         for a in AGENTS:
             for t in ("vel", "per", "str"):
                 if path.name == f"{a}-{t}.json":
                     out[(a, t)] = json.loads(path.read_text())
+    same = lambda a: (agent_spec(a).prior, agent_spec(a).reflexes)  # noqa: E731
+    for (a, t), prior in list(out.items()):
+        for b in AGENTS:
+            if b != a and same(b) == same(a) and (b, t) not in out:
+                out[(b, t)] = {**prior, "shared_from": a}
     return out
 
 

@@ -193,3 +193,26 @@ def test_a_table_over_a_stairs_and_a_flat_sweep(tmp_path, capsys):
     err = capsys.readouterr().err
     assert twice == 2 and "run train-stairs/pmfsm/s0 is in both" in err
     assert not (tmp_path / "out2").exists()
+
+
+def test_each_agent_stands_beside_its_own_open_loop_prior(tmp_path):
+    """--priors: PMTG-contact runs PMTG's prior (open-loop, no policy reads its contacts),
+    so it is compared with PMTG's file; the reflex agent runs another prior than PM-FSM and
+    gets no row from PM-FSM's file."""
+    from pmfsm.report.render import load_priors
+
+    runs = _sweep(tmp_path / "sweep")
+    for agent, value in (("pmtg", 1.8), ("pmfsm", 2.2)):
+        (tmp_path / f"{agent}-str.json").write_text(json.dumps({"best": {
+            "metric": "D", "value": value, "falls": 3, "stalls": 1, "overshoots": 0,
+            "success_rate": 0.0, "episodes": 40, "rho_raw": [1.0, 0.0, -1.0]}}))
+    priors = load_priors(tmp_path)
+    assert priors[("pmtg-contact", "str")]["shared_from"] == "pmtg"
+    assert ("pmfsm-reflex", "str") not in priors
+    text = render_table(aggregate(run_summaries(runs), None), 10, "s", "pmfsm table", None, priors)
+    assert "| PMTG's best open-loop prior (also PMTG-contact's: the same prior) |" in text
+    assert "| PMTG-contact's best open-loop prior" not in text
+    rows = [x for x in text.splitlines() if x.startswith("| str | PMTG-contact | 1.800 |")]
+    assert rows == ["| str | PMTG-contact | 1.800 | 1.833 | 2/3 | 0.500 |"]  # 2.0, 2.5 beat 1.8
+    assert "| str | PM-FSM | 2.200 |" in text and "| str | PM-FSM-reflex |" not in text
+    assert "| str | PM-FSM-reflex > PM-FSM |" in text
