@@ -150,7 +150,7 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
         lines += ["", "## Each trained agent against its own open-loop prior", ""]
         lines += prior_comparison(agg, priors)
     if ladder:
-        lines += ["", "## Push robustness (`results/robustness.png`, `results/robustness.json`)",
+        lines += ["", f"## Push robustness (`{out}/robustness.png`, `{out}/robustness.json`)",
                   "", "Impulse (N·s) at which a logistic fit of the fall rate crosses 50 %, "
                   "train-flat checkpoints pooled per agent:", "",
                   "| Agent | horizontal | vertical | runs |", "|---|---|---|---|"]

@@ -247,3 +247,23 @@ def test_stalls_reads_a_committed_checkpoint(tmp_path):
     walking = out["walking"]
     assert walking["robot_steps"] > 0 and 2.0 <= walking["rho_mean"][0] <= 4.0  # f in its range
     assert set(walking["timeout_share"]) == {"extension", "retraction"}
+
+
+def test_merge_ladders_joins_agents_and_refuses_one_twice(tmp_path):
+    def part(agent, reps=3):
+        return {"reps": reps, "seed": 0, "command": f"pmfsm robustness {agent}",
+                "runs": [{"source": f"{agent}/s0/latest.pt", "agent": agent, "cells": []}],
+                "agents": {agent: {"cells": [], "half_impulse": {}, "runs": 1}}}
+    for name, data in (("a", part("pmtg")), ("b", part("pmfsm")), ("c", part("pmtg")),
+                       ("d", part("pmfsm-reflex", reps=6))):
+        (tmp_path / f"{name}.json").write_text(json.dumps(data))
+    out = tmp_path / "robustness.json"
+    r = _py("sweeps/merge_ladders.py", tmp_path / "a.json", tmp_path / "b.json", "--out", out)
+    assert r.returncode == 0, r.stderr
+    merged = json.loads(out.read_text())
+    assert list(merged["agents"]) == ["pmtg", "pmfsm"] and len(merged["runs"]) == 2
+    assert merged["reps"] == 3 and merged["parts"] == ["pmfsm robustness pmtg", "pmfsm robustness pmfsm"]
+    twice = _py("sweeps/merge_ladders.py", tmp_path / "a.json", tmp_path / "c.json", "--out", out)
+    assert twice.returncode != 0 and "agent pmtg is in an earlier file" in twice.stderr
+    reps = _py("sweeps/merge_ladders.py", tmp_path / "a.json", tmp_path / "d.json", "--out", out)
+    assert reps.returncode != 0 and "reps 6" in reps.stderr
