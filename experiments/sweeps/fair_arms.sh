@@ -3,18 +3,28 @@
 # and protocol as experiments/sweeps/fair_stairs.sh, seeds 0-4:
 #   range parity: PMTG with its foot-lift range cut to the FSM's (A in [0, 0.3] rad,
 #                 results/priors/variants/tg-trot-a0.3.yaml);
-#   quick trot:   PM-FSM and PM-FSM-reflex on gaits/trot_quick.fsm (f [3, 5] Hz, timeout 1.0).
+#   quick trot:   PM-FSM and PM-FSM-reflex on gaits/trot_quick.fsm (f [3, 5] Hz, timeout 1.0);
+#   level trot:   PM-FSM-reflex on gaits/trot_level.fsm (the quick trot + roll levelling of
+#                 the stance legs, the best open-loop FSM prior: results/priors/README.md)
+#                 with UR only (DR cannot fire with timeout 1.0: W401), one run at a time.
+#                 806441b has no body inputs in poses, so this arm trains from ea7b4a2,
+#                 whose training reproduces 806441b's to the last digit on the paper trot
+#                 (first two batches of pmfsm-reflex s0, every logged figure but timings).
 # The gait text each run used is stored in its checkpoint. Resumable.
-#   experiments/sweeps/fair_arms.sh [range|quick]   # both by default
+#   experiments/sweeps/fair_arms.sh [range|quick|level]   # range and quick by default
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
 COMMIT=806441bcfd60559901fac85c10cd58bb642867e9
 FROZEN=${FROZEN:-$REPO/../frozen-${COMMIT:0:7}}
 [ -d "$FROZEN" ] || git -C "$REPO" worktree add --detach "$FROZEN" "$COMMIT"
 [ "$(git -C "$FROZEN" rev-parse HEAD)" = "$COMMIT" ] || { echo "$FROZEN is not at $COMMIT" >&2; exit 1; }
-sweep() {  # OUT AGENTS GAIT
-    (cd "$FROZEN" && PYTHONPATH="$FROZEN" python -m pmfsm sweep --agents "$2" --tasks train-stairs \
-        --seeds "${SEEDS:-0-4}" --cpus-per-run 1 --episodes 20 --set "gait.file=$3" --out "$1")
+LEVEL_COMMIT=ea7b4a249efd2906dec2eeaf09ea1c2ab5462734
+sweep() {  # OUT AGENTS GAIT [more pmfsm sweep arguments]
+    local out=$1 agents=$2 gait=$3
+    shift 3
+    (cd "$FROZEN" && PYTHONPATH="$FROZEN" python -m pmfsm sweep --agents "$agents" \
+        --tasks train-stairs --seeds "${SEEDS:-0-4}" --cpus-per-run 1 --episodes 20 \
+        --set "gait.file=$gait" --out "$out" "$@")
 }
 for arm in "${@:-range quick}"; do
     for a in $arm; do case $a in
@@ -22,6 +32,13 @@ for arm in "${@:-range quick}"; do
                      "$REPO/results/priors/variants/tg-trot-a0.3.yaml" ;;
         quick) sweep "$REPO/results/sweeps/fair-trot-quick" pmfsm-reflex,pmfsm \
                      "$REPO/gaits/trot_quick.fsm" ;;
-        *) echo "unknown arm $a (range, quick)" >&2; exit 2 ;;
+        level) FROZEN=$REPO/../frozen-${LEVEL_COMMIT:0:7}
+               [ -d "$FROZEN" ] || git -C "$REPO" worktree add --detach "$FROZEN" "$LEVEL_COMMIT"
+               [ "$(git -C "$FROZEN" rev-parse HEAD)" = "$LEVEL_COMMIT" ] || {
+                   echo "$FROZEN is not at $LEVEL_COMMIT" >&2; exit 1; }
+               sweep "$REPO/results/sweeps/fair-trot-level" pmfsm-reflex \
+                     "$FROZEN/gaits/trot_level.fsm" --set "reflex.file=$FROZEN/reflexes/upstairs.fsm" \
+                     --cpus-per-run 2 ;;
+        *) echo "unknown arm $a (range, quick, level)" >&2; exit 2 ;;
     esac; done
 done
