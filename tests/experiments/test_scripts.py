@@ -267,3 +267,17 @@ def test_merge_ladders_joins_agents_and_refuses_one_twice(tmp_path):
     assert twice.returncode != 0 and "agent pmtg is in an earlier file" in twice.stderr
     reps = _py("sweeps/merge_ladders.py", tmp_path / "a.json", tmp_path / "d.json", "--out", out)
     assert reps.returncode != 0 and "reps 6" in reps.stderr
+
+
+def test_action_means_reads_the_applied_rho_and_feedback_per_joint(tmp_path):
+    sweep = _sweep(tmp_path / "s", {"pmfsm": [5.0]})
+    dims = {f"fb{i}": {"mean": i / 10 - 0.35} for i in range(8)}
+    (sweep / "train-stairs" / "pmfsm" / "s0" / "eval" / "str.seed1.json").write_text(json.dumps({
+        "summary": {"value": 5.5}, "action_usage": {
+            "rho_applied": {"f_hz": 3.1, "A_rad": 0.25, "h_m": 0.08}, "per_dim": dims}}))
+    r = _py("fair/action_means.py", sweep, "str")
+    assert r.returncode == 0, r.stderr
+    (row,) = [x for x in r.stdout.splitlines() if x.startswith("| pmfsm |")]
+    # hips are fb0, fb2, fb4, fb6 (FL FR RL RR), knees fb1, fb3, fb5, fb7
+    assert row == ("| pmfsm | s0 | 5.500 | 3.10 | 0.25 | 0.080 | -0.35 | -0.15 | +0.05 | +0.25 "
+                   "| -0.25 | -0.05 | +0.15 | +0.35 |")
