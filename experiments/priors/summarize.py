@@ -1,6 +1,6 @@
 """Markdown tables of the open-loop prior measurements in results/priors/ (the JSONs that
 `pmfsm prior --json` wrote): the grids' best and nominal points, the best points scored
-again on two scenario seeds, and the FSM gait variants.
+again on two scenario seeds, and the FSM gait variants; STR first, then VEL and PER.
 
     python experiments/priors/summarize.py > results/priors/summary.md
 """
@@ -16,7 +16,8 @@ def row(label: str, s: dict, episodes: int | None = None) -> str:
     rho = ", ".join(f"{v:+.0f}" for v in s["rho_raw"])
     ap = s.get("rho_applied") or {}
     phys = f"{ap.get('f_hz', 0):.2g} Hz, {ap.get('A_rad', 0):.2g} rad, {ap.get('h_m', 0):.2g}"
-    return (f"| {label} | ({rho}) = ({phys}) | {s['value']:.2f} | {s['falls']}/{s.get('episodes', episodes)} | "
+    value = f"{s['value']:.3f}" if s.get("metric") == "E_v" else f"{s['value']:.2f}"
+    return (f"| {label} | ({rho}) = ({phys}) | {value} | {s['falls']}/{s.get('episodes', episodes)} | "
             f"{s['stalls']} | {s['success_rate']:.0%} |")
 
 
@@ -48,6 +49,24 @@ def main() -> int:
     for path in sorted((ROOT / "levelling").glob("*.json")):
         data = json.loads(path.read_text())
         out.append(row(path.stem, data["best"]) + f" `{data['command']}` |")
+    for task, head in (("vel", "VEL E_v (m/s)"), ("per", "PER D (m)")):
+        grids = [(a, ROOT / f"{a}-{task}-grid.json") for a in ("pmtg", "pmfsm", "pmfsm-reflex")]
+        if not any(p.is_file() for _, p in grids):
+            continue
+        flat_head = HEAD.replace("STR D (m)", head)
+        out += ["", f"## {task.upper()}: grids (3x3x3, 10 episodes a point, scenario seed 10000; "
+                "`TASKS=\"vel per\" GRID_EPISODES=10 experiments/priors/best.sh`)", "", flat_head]
+        for agent, path in grids:
+            if path.is_file():
+                g = json.loads(path.read_text())
+                n = g["episodes_per_seed"] * len(g["scenario_seeds"])
+                out += [row(f"{agent} best", g["best"], n), row(f"{agent} nominal", g["nominal"], n)]
+        out += ["", f"## {task.upper()}: best grid points on scenario seeds 10000 + 10001 "
+                "(2 x 20 episodes)", "", flat_head]
+        for agent, _ in grids:
+            path = ROOT / f"{agent}-{task}.json"
+            if path.is_file():
+                out.append(row(agent, json.loads(path.read_text())["best"]))
     print("\n".join(out))
     return 0
 
