@@ -78,7 +78,8 @@ def run_ladder(policy, agent: str, reps: int = 6, seed: int = 0, run=None, robot
 
 def fit_half_impulse(impulse: torch.Tensor, fell: torch.Tensor) -> float | None:
     """Impulse (N·s) where a logistic fit of P(fall | impulse) crosses 0.5; None when the
-    data have no falls or only falls (the crossing is outside the ladder)."""
+    data have no falls or only falls, or when the fit crosses beyond the ladder's largest
+    impulse (an extrapolation the ladder cannot vouch for: "beyond the ladder")."""
     y = fell.double()
     if y.sum() == 0 or y.sum() == len(y):
         return None
@@ -92,7 +93,8 @@ def fit_half_impulse(impulse: torch.Tensor, fell: torch.Tensor) -> float | None:
         w = w + torch.linalg.solve(hess, grad)
     if w[1] <= 0:
         return None
-    return float(-w[0] / w[1] * impulse.max())
+    half = float(-w[0] / w[1] * impulse.max())
+    return None if half > float(impulse.max()) else half
 
 
 def summarize_ladder(rungs, before, after) -> dict:

@@ -51,7 +51,9 @@ def _prior_cell(prior: dict | None, test: str) -> str:
 
 
 # the paper's ordering claims: (test, X, Y) with "X is better than Y"
-CLAIMS = [(t, x, y) for t in ("vel", "per", "str")  # FSM over TG, and the reflexes help
+# FSM over TG, and the reflexes help, on each test and on the push ladder ("per-ladder":
+# the mean fall rate over its rungs, lower is better; PER's own D sits at its ceiling)
+CLAIMS = [(t, x, y) for t in ("vel", "per", "per-ladder", "str")
           for x, y in (("pmfsm", "pmtg"), ("pmfsm", "pmtg-contact"), ("pmfsm-reflex", "pmtg"),
                        ("pmfsm-reflex", "pmtg-contact"), ("pmfsm-reflex", "pmfsm"))]
 ALPHA = 0.05
@@ -144,7 +146,9 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
               "P(X better than Y) over seeds (all seed pairs, ties half) with the bootstrap "
               "interval of resampling X's seeds, and one-sided exact permutation p-values "
               "(Mann–Whitney U over every relabelling of the runs) for each direction. "
-              "\"holds\": X better at p < 0.05; \"reversed\": Y better at p < 0.05.", ""]
+              "\"holds\": X better at p < 0.05; \"reversed\": Y better at p < 0.05. "
+              "`per-ladder`: the push ladder's mean fall rate per train-flat run (lower is "
+              "better).", ""]
     lines += claims_table(agg)
     if priors:
         lines += ["", "## Each trained agent against its own open-loop prior", ""]

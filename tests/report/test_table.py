@@ -216,3 +216,18 @@ def test_each_agent_stands_beside_its_own_open_loop_prior(tmp_path):
     assert rows == ["| str | PMTG-contact | 1.800 | 1.833 | 2/3 | 0.500 |"]  # 2.0, 2.5 beat 1.8
     assert "| str | PM-FSM | 2.200 |" in text and "| str | PM-FSM-reflex |" not in text
     assert "| str | PM-FSM-reflex > PM-FSM |" in text
+
+
+def test_the_half_impulse_is_none_beyond_the_ladder():
+    """A logistic fit that crosses 50 % past the ladder's largest impulse is an
+    extrapolation: reported as beyond the ladder (None), not as a number."""
+    import torch
+
+    from pmfsm.evaluate.robustness import fit_half_impulse
+
+    impulse = torch.tensor([0.0, 10.0, 30.0, 60.0, 90.0] * 4)
+    inside = torch.tensor([0, 0, 0, 1, 1] * 4, dtype=torch.bool)
+    assert 30.0 < fit_half_impulse(impulse, inside) < 60.0
+    rare = torch.zeros(20, dtype=torch.bool)
+    rare[4] = True  # one fall at 90 N·s in 20 pushes: the fit crosses far beyond 90
+    assert fit_half_impulse(impulse, rare) is None
