@@ -160,7 +160,11 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
                   "| Agent | horizontal | vertical | runs |", "|---|---|---|---|"]
         for a, s in ladder["agents"].items():
             h = s["half_impulse"]
-            fmt = lambda v: "beyond the ladder" if v is None else f"{v:.1f}"  # noqa: E731
+            # a crossing past the largest push is an extrapolation (files written before
+            # fit_half_impulse said so themselves hold the number)
+            top = max((c["impulse"] for c in s.get("cells", [])), default=float("inf"))
+            fmt = lambda v: ("beyond the ladder" if v is None or v > top  # noqa: E731
+                             else f"{v:.1f}")
             lines.append(f"| {LABEL.get(a, a)} | {fmt(h['horizontal'])} | {fmt(h['vertical'])} | "
                          f"{s['runs']} |")
     lines += ["", "Learning curves (median and interquartile band over seeds): "
