@@ -7,10 +7,12 @@
 # last digit, eval/str.main-code.json), so that no later code on main mixes into a table.
 # Idempotent: runs already scored are skipped.
 #   experiments/sweeps/eval_seeds.sh results/sweeps/fair-stairs str [SEED] [EPISODES]
+#   EVAL_COMMIT=<sha> ...   # an arm trained from another frozen commit is scored by that
+#                           # commit (fair_arms.sh level: ea7b4a2, whose gait ecc0d9b cannot read)
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
 SWEEP=$(cd "$1" && pwd); TEST=$2; SEED=${3:-1}; EPISODES=${4:-20}
-COMMIT=ecc0d9b8e396df5364c6780a6aae9bda5d8db800
+COMMIT=${EVAL_COMMIT:-ecc0d9b8e396df5364c6780a6aae9bda5d8db800}
 FROZEN=${FROZEN:-$REPO/../frozen-${COMMIT:0:7}}
 [ "$(git -C "$FROZEN" rev-parse HEAD)" = "$COMMIT" ] || { echo "$FROZEN is not at $COMMIT" >&2; exit 1; }
 for run in "$SWEEP"/*/*/s*/; do
