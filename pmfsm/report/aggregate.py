@@ -39,11 +39,12 @@ def read_json(path: Path, hint: str) -> dict:
     return data
 
 
-def eval_summary(path: Path) -> dict:
-    """The `summary` of an eval JSON, with the keys Table I reads (else a UserError)."""
+def eval_summary(path: Path, data: dict | None = None) -> dict:
+    """The `summary` of an eval JSON, with the keys Table I reads (else a UserError).
+    data: the file's object, when the caller has read it already (else it is read)."""
     from pmfsm.errors import UserError
 
-    summary = read_json(path, DAMAGED_EVAL).get("summary")
+    summary = (read_json(path, DAMAGED_EVAL) if data is None else data).get("summary")
     missing = [k for k in SUMMARY_KEYS if not isinstance(summary, dict) or k not in summary]
     if missing:
         raise UserError(f"{path}: an eval JSON without summary.{', summary.'.join(missing)}",
@@ -97,7 +98,7 @@ def pooled_summary(paths: list[Path]) -> dict:
     for p, d in zip(paths, data):
         refuse_diagnostic(p, d)
     episodes = [d.get("episodes") for d in data]
-    parts = [(eval_summary(p), episode_count(e)) for p, e in zip(paths, episodes)]
+    parts = [(eval_summary(p, d), episode_count(e)) for p, d, e in zip(paths, data, episodes)]
     outcomes = [_outcomes(e, s) for e, (s, _) in zip(episodes, parts)]
     known = all(n for _, n in parts)  # hand-made or very old files may not list episodes
     weights = [n if known else 1 for _, n in parts]
