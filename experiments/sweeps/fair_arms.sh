@@ -6,12 +6,14 @@
 #   quick trot:   PM-FSM and PM-FSM-reflex on gaits/trot_quick.fsm (f [3, 5] Hz, timeout 1.0);
 #   level trot:   PM-FSM-reflex on gaits/trot_level.fsm (the quick trot + roll levelling of
 #                 the stance legs, the best open-loop FSM prior: results/priors/README.md)
-#                 with UR only (DR cannot fire with timeout 1.0: W401), one run at a time.
+#                 with UR only (DR cannot fire with timeout 1.0: W401), one run at a time;
+#   level-fsm:    PM-FSM (no reflexes) on the same gait, same commit and folder: the pair that
+#                 isolates the reflexes on the levelling trot.
 #                 806441b has no body inputs in poses, so this arm trains from ea7b4a2,
 #                 whose training reproduces 806441b's to the last digit on the paper trot
 #                 (first two batches of pmfsm-reflex s0, every logged figure but timings).
 # The gait text each run used is stored in its checkpoint. Resumable.
-#   experiments/sweeps/fair_arms.sh [range|quick|level]   # range and quick by default
+#   experiments/sweeps/fair_arms.sh [range|quick|level|level-fsm]   # range and quick by default
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
 COMMIT=806441bcfd60559901fac85c10cd58bb642867e9
@@ -32,13 +34,19 @@ for arm in "${@:-range quick}"; do
                      "$REPO/results/priors/variants/tg-trot-a0.3.yaml" ;;
         quick) sweep "$REPO/results/sweeps/fair-trot-quick" pmfsm-reflex,pmfsm \
                      "$REPO/gaits/trot_quick.fsm" ;;
-        level) FROZEN=$REPO/../frozen-${LEVEL_COMMIT:0:7}
+        level|level-fsm)
+               FROZEN=$REPO/../frozen-${LEVEL_COMMIT:0:7}
                [ -d "$FROZEN" ] || git -C "$REPO" worktree add --detach "$FROZEN" "$LEVEL_COMMIT"
                [ "$(git -C "$FROZEN" rev-parse HEAD)" = "$LEVEL_COMMIT" ] || {
                    echo "$FROZEN is not at $LEVEL_COMMIT" >&2; exit 1; }
-               sweep "$REPO/results/sweeps/fair-trot-level" pmfsm-reflex \
-                     "$FROZEN/gaits/trot_level.fsm" --set "reflex.file=$FROZEN/reflexes/upstairs.fsm" \
-                     --cpus-per-run 2 ;;
-        *) echo "unknown arm $a (range, quick, level)" >&2; exit 2 ;;
+               if [ "$a" = level ]; then
+                   sweep "$REPO/results/sweeps/fair-trot-level" pmfsm-reflex \
+                         "$FROZEN/gaits/trot_level.fsm" \
+                         --set "reflex.file=$FROZEN/reflexes/upstairs.fsm" --cpus-per-run 2
+               else
+                   sweep "$REPO/results/sweeps/fair-trot-level" pmfsm \
+                         "$FROZEN/gaits/trot_level.fsm" --cpus-per-run 2
+               fi ;;
+        *) echo "unknown arm $a (range, quick, level, level-fsm)" >&2; exit 2 ;;
     esac; done
 done
