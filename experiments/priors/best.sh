@@ -9,15 +9,24 @@
 #   TASKS="vel per" GRID_EPISODES=10 experiments/priors/best.sh
 #       # the flat-ground claims; a flat episode runs its full 25 s, so the selection grid uses
 #       # 10 episodes a point (~10 min a grid); the chosen point is still scored on 2 x 20
+#   DIR=results/priors/levelling AGENTS=pmfsm-reflex \
+#   EXTRA="--gait gaits/trot_level.fsm --reflex reflexes/upstairs.fsm" experiments/priors/best.sh
+#       # another prior (any `pmfsm prior` arguments in EXTRA) into its own folder
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+DIR=${DIR:-results/priors}
+mkdir -p "$DIR"
 for task in ${TASKS:-str}; do
-  for agent in pmtg pmfsm pmfsm-reflex; do
-    grid=results/priors/$agent-$task-grid.json
-    [ -f "$grid" ] || pmfsm prior --agent $agent --task $task --levels 3 --episodes ${GRID_EPISODES:-20} --json "$grid"
-    out=results/priors/$agent-$task.json
+  for agent in ${AGENTS:-pmtg pmfsm pmfsm-reflex}; do
+    grid=$DIR/$agent-$task-grid.json
+    # shellcheck disable=SC2086  # EXTRA is a list of arguments
+    [ -f "$grid" ] || pmfsm prior --agent $agent --task $task ${EXTRA:-} --levels 3 \
+        --episodes ${GRID_EPISODES:-20} --json "$grid"
+    out=$DIR/$agent-$task.json
     [ -f "$out" ] && continue
     rho=$(python -c "import json; print(','.join(str(v) for v in json.load(open('$grid'))['best']['rho_raw']))")
-    pmfsm prior --agent $agent --task $task --rho "$rho" --seeds 0,1 --episodes 20 --json "$out"
+    # shellcheck disable=SC2086
+    pmfsm prior --agent $agent --task $task ${EXTRA:-} --rho "$rho" --seeds 0,1 --episodes 20 \
+        --json "$out"
   done
 done
