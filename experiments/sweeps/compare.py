@@ -21,14 +21,25 @@ import json
 import sys
 from pathlib import Path
 
+from pmfsm.report import arms
 from pmfsm.report.stats import permutation_test, probability_of_improvement
 from pmfsm.report.table import aggregate, find_runs, run_summaries
 
 
 def cells(sweep: Path, test: str, scenario_seeds=(0,)) -> dict[str, dict]:
-    """agent -> the table's cell for `test` (IQM, CI, values, falls, stalls, success)."""
+    """agent -> the table's cell for `test` (IQM, CI, values, falls, stalls, success). The
+    table's cells are per arm (pmfsm.report.arms); an ablation folder holds one arm per
+    agent, named here by its agent so that the two folders pair up."""
     table = aggregate(run_summaries(find_runs(sweep), scenario_seeds), None)["cells"]
-    return {c["agent"]: c for c in table.values() if c["test"] == test}
+    out = {}
+    for c in table.values():
+        if c["test"] == test:
+            agent = arms.parts(c["agent"])[0]
+            if agent in out:
+                sys.exit(f"{sweep} holds two arms of {agent} ({out[agent]['agent']}, "
+                         f"{c['agent']}): give each its own folder")
+            out[agent] = c
+    return out
 
 
 def _describe(c: dict) -> str:

@@ -1,12 +1,12 @@
 """The learning curves of Table I's runs (results/curves.png): reward per step against
-frames, median and interquartile band over seeds, per agent and training task."""
+frames, median and interquartile band over seeds, per arm and training task."""
 from __future__ import annotations
 
 import csv
 from pathlib import Path
 
-from pmfsm.report.table import LABEL, TESTS
-from pmfsm.train.config import AGENTS
+from pmfsm.report import arms
+from pmfsm.report.table import TESTS
 
 
 def _rows(path: Path):
@@ -26,7 +26,7 @@ def _running_mean(y, window: int):
 
 
 def plot_curves(runs, out: Path, window: int = 8) -> Path | None:
-    """Reward per step against frames: per agent and training task, the median over seeds
+    """Reward per step against frames: per arm (pmfsm.report.arms) and training task, the median over seeds
     and the band between the 25th and 75th percentiles (running mean over `window`
     batches, one episode, which removes the velocity profile's phase)."""
     import matplotlib
@@ -39,16 +39,16 @@ def plot_curves(runs, out: Path, window: int = 8) -> Path | None:
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
     for ax, task in zip(axes, TESTS):
-        for i, agent in enumerate(AGENTS):
+        for i, arm in enumerate(arms.ordered(r["arm"] for r in runs)):
             curves = [_rows(r["folder"] / "progress.csv") for r in runs
-                      if r["agent"] == agent and r["train_task"] == task]
+                      if r["arm"] == arm and r["train_task"] == task]
             if not curves:
                 continue
             n = min(len(y) for _, y in curves)
             x = np.array(curves[0][0][:n])
             ys = np.array([_running_mean(np.array(y[:n]), window) for _, y in curves])
             lo, mid, hi = np.percentile(ys, [25, 50, 75], axis=0)
-            ax.plot(x, mid, color=f"C{i}", label=f"{LABEL[agent]} ({len(curves)} seeds)")
+            ax.plot(x, mid, color=f"C{i}", label=f"{arms.label(arm)} ({len(curves)} seeds)")
             ax.fill_between(x, lo, hi, color=f"C{i}", alpha=0.2)
         ax.set_title(task)
         ax.set_xlabel("frames")

@@ -7,7 +7,9 @@ import json
 from pathlib import Path
 
 from pmfsm.errors import UsageError
-from pmfsm.report.table import LABEL, PAPER
+from pmfsm.report import arms
+from pmfsm.report.arms import LABEL
+from pmfsm.report.table import PAPER
 from pmfsm.train.config import AGENTS
 
 HEAD = {"vel": "VEL E_v (m/s) ↓", "per": "PER D (m) ↑", "str": "STR D (m) ↑"}
@@ -59,6 +61,26 @@ CLAIMS = [(t, x, y) for t in ("vel", "per", "per-ladder", "str")
 ALPHA = 0.05
 
 
+def arm_claims(agg: dict) -> list[tuple[str, str, str]]:
+    """The claims of an arm trained with other specs (pmfsm.report.arms), by one rule: it
+    beats each of the four stock agents, and on its own specs an arm with reflexes beats
+    the reflex-free FSM arm (the reflexes help)."""
+    from pmfsm.envs.agents import agent_spec
+
+    present = {(c["test"], c["agent"]) for c in agg["cells"].values()}
+    out = []
+    for t in ("vel", "per", "str"):
+        here = arms.ordered(a for test, a in present if test == t)
+        for x in (a for a in here if a not in AGENTS):
+            out += [(t, x, y) for y in AGENTS if y in here]
+            agent, gait, _ = arms.parts(x)
+            if agent_spec(agent).reflexes:
+                out += [(t, x, y) for y in here if y not in AGENTS and y != x
+                        and arms.parts(y)[1] == gait and agent_spec(arms.parts(y)[0]).prior
+                        == agent_spec(agent).prior and not agent_spec(arms.parts(y)[0]).reflexes]
+    return out
+
+
 def verdict(forward: dict | None, backward: dict | None) -> str:
     """The ordering a one-sided exact permutation test supports at ALPHA, either way."""
     if forward is None or forward.get("perm_p") is None:
@@ -70,16 +92,17 @@ def verdict(forward: dict | None, backward: dict | None) -> str:
     return "no ordering"
 
 
-def claims_table(agg: dict) -> list[str]:
+def claims_table(agg: dict, claims: list[tuple[str, str, str]], head: str = "claim (paper)"
+                 ) -> list[str]:
     pairs = {(p["test"], p["x"], p["y"]): p for p in agg["improvement"]}
-    lines = ["| test | claim (paper) | P(X better) | 95 % interval | one-sided perm p, X better "
+    lines = [f"| test | {head} | P(X better) | 95 % interval | one-sided perm p, X better "
              "| perm p, Y better | seeds | verdict at p < 0.05 |", "|---|---|---|---|---|---|---|---|"]
-    for test, x, y in CLAIMS:
+    for test, x, y in claims:
         fwd, bwd = pairs.get((test, x, y)), pairs.get((test, y, x))
         if fwd is None:
             continue
         exact = "" if fwd.get("perm_exact", True) else " (MC)"
-        lines.append(f"| {test} | {LABEL[x]} > {LABEL[y]} | {fwd['p']:.2f} | "
+        lines.append(f"| {test} | {arms.label(x)} > {arms.label(y)} | {fwd['p']:.2f} | "
                      f"[{fwd['ci_low']:.2f}, {fwd['ci_high']:.2f}] | {fwd['perm_p']:.3f}{exact} | "
                      f"{bwd['perm_p']:.3f} | {fwd['n_x']} vs {fwd['n_y']} | {verdict(fwd, bwd)} |")
     return lines
@@ -93,8 +116,9 @@ def prior_comparison(agg: dict, priors: dict) -> list[str]:
 
     lines = ["| test | agent | prior's best | trained IQM | seeds better than the prior | "
              "sign-test p |", "|---|---|---|---|---|---|"]
+    every = arms.ordered([*AGENTS, *(c["agent"] for c in agg["cells"].values())])
     for test in ("vel", "per", "str"):
-        for a in AGENTS:
+        for a in every:
             c, pr = agg["cells"].get(f"{test}/{a}"), priors.get((a, test))
             if c is None or pr is None:
                 continue
@@ -102,7 +126,8 @@ def prior_comparison(agg: dict, priors: dict) -> list[str]:
             k = sum((v < ref) if lower else (v > ref) for v in c["values"])
             n = len(c["values"])
             p = sum(comb(n, i) for i in range(k, n + 1)) / 2 ** n
-            lines.append(f"| {test} | {LABEL[a]} | {ref:.3f} | {c['iqm']:.3f} | {k}/{n} | {p:.3f} |")
+            lines.append(f"| {test} | {arms.label(a)} | {ref:.3f} | {c['iqm']:.3f} | {k}/{n} | "
+                         f"{p:.3f} |")
     return lines
 
 
@@ -130,18 +155,21 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
         "| Agent | " + " | ".join(f"{HEAD[t]} | paper" for t in ("vel", "per", "str")) + " |",
         "|---|" + "---|---|" * 3,
     ]
-    for a in AGENTS:
-        row = [f"{_cell(cells.get(f'{t}/{a}'), t)} | {PAPER[a][t]}" for t in ("vel", "per", "str")]
-        lines.append(f"| {LABEL[a]} | " + " | ".join(row) + " |")
-    for a in AGENTS:
+    every = arms.ordered([*AGENTS, *(c["agent"] for c in cells.values())])
+    for a in every:  # an arm trained with other specs has no paper value (—)
+        row = [f"{_cell(cells.get(f'{t}/{a}'), t)} | {PAPER.get(a, {}).get(t, '—')}"
+               for t in ("vel", "per", "str")]
+        lines.append(f"| {arms.label(a)} | " + " | ".join(row) + " |")
+    for a in every:  # the priors of arms in this table
         own = {t: priors.get((a, t)) for t in ("vel", "per", "str")}
         own = {t: p for t, p in own.items() if p is not None and "shared_from" not in p}
         if own:
-            sharing = sorted({LABEL[b] for (b, t), p in priors.items()
+            sharing = sorted({arms.label(b) for (b, t), p in priors.items()
                               if p.get("shared_from") == a})
             also = f" (also {', '.join(sharing)}'s: the same prior)" if sharing else ""
             row = [f"{_prior_cell(own.get(t), t)} | " for t in ("vel", "per", "str")]
-            lines.append(f"| {LABEL[a]}'s best open-loop prior{also} | " + " | ".join(row) + " |")
+            lines.append(f"| {arms.label(a)}'s best open-loop prior{also} | " + " | ".join(row)
+                         + " |")
     lines += ["", "## The paper's ordering claims", "",
               "P(X better than Y) over seeds (all seed pairs, ties half) with the bootstrap "
               "interval of resampling X's seeds, and one-sided exact permutation p-values "
@@ -149,7 +177,13 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
               "\"holds\": X better at p < 0.05; \"reversed\": Y better at p < 0.05. "
               "`per-ladder`: the push ladder's mean fall rate per train-flat run (lower is "
               "better).", ""]
-    lines += claims_table(agg)
+    lines += claims_table(agg, CLAIMS)
+    if arm_claims(agg):
+        lines += ["", "## The arms trained with other gait or reflex specs", "",
+                  "By one rule: each arm against each of the four stock agents, and on its "
+                  "own specs the arm with reflexes against the reflex-free one (the "
+                  "reflexes help). Same statistics as above.", ""]
+        lines += claims_table(agg, arm_claims(agg), "claim")
     if priors:
         lines += ["", "## Each trained agent against its own open-loop prior", ""]
         lines += prior_comparison(agg, priors)
@@ -173,24 +207,34 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
 
 
 def load_priors(folder: Path) -> dict:
-    """(agent, test) -> a `pmfsm prior --json` file named `<agent>-<test>.json` in folder.
-    An agent without a file of its own shares the file of an agent that runs the same
-    prior (the same kind and reflexes, `pmfsm.envs.agents`): open-loop, no policy reads
-    the observations that tell them apart (PMTG-contact's contacts), so it is the same
-    prior. A shared entry says whose file it is (`"shared_from"`)."""
+    """(arm, test) -> a `pmfsm prior --json` file named `<agent>-<test>.json` in folder or
+    one folder below (say `trot_level/` for the priors of a gait's arms); its arm is what
+    its recorded command ran (pmfsm.report.arms.of_prior), wherever the file lies. Two
+    files of one arm and test are an error. An arm without a file of its own shares the
+    file of the arm whose agent runs the same prior (the same kind and reflexes,
+    `pmfsm.envs.agents`) on the same specs: open-loop, no policy reads the observations
+    that tell them apart (PMTG-contact's contacts), so it is the same prior. A shared
+    entry says whose file it is (`"shared_from"`)."""
     from pmfsm.envs.agents import agent_spec
 
-    out = {}
-    for path in sorted(Path(folder).glob("*.json")):
+    out, where = {}, {}
+    for path in sorted([*Path(folder).glob("*.json"), *Path(folder).glob("*/*.json")]):
         for a in AGENTS:
             for t in ("vel", "per", "str"):
                 if path.name == f"{a}-{t}.json":
-                    out[(a, t)] = json.loads(path.read_text())
+                    prior = json.loads(path.read_text())
+                    key = (arms.of_prior(a, prior), t)
+                    if key in out:
+                        raise UsageError(f"{where[key]} and {path} are both the {t} prior of "
+                                         f"{arms.label(key[0])}", hint="keep one of them")
+                    out[key], where[key] = prior, path
     same = lambda a: (agent_spec(a).prior, agent_spec(a).reflexes)  # noqa: E731
-    for (a, t), prior in list(out.items()):
+    for (arm, t), prior in list(out.items()):
+        a = arms.parts(arm)[0]
         for b in AGENTS:
-            if b != a and same(b) == same(a) and (b, t) not in out:
-                out[(b, t)] = {**prior, "shared_from": a}
+            other = arms.with_agent(arm, b)
+            if b != a and same(b) == same(a) and (other, t) not in out:
+                out[(other, t)] = {**prior, "shared_from": arm}
     return out
 
 

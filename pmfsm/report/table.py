@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from pmfsm.report import arms
 from pmfsm.report.aggregate import (DAMAGED_RUN, ESTIMATE, cells, improvement, pooled_summary,
                                     read_json)
 from pmfsm.train.config import AGENTS  # light: pydantic only
@@ -27,12 +28,11 @@ PAPER = {
     "pmfsm": {"vel": 0.055, "per": 8.35, "str": 1.71},
     "pmfsm-reflex": {"vel": 0.064, "per": 10.25, "str": 5.34},
 }
-LABEL = {"pmtg": "PMTG", "pmtg-contact": "PMTG-contact", "pmfsm": "PM-FSM",
-         "pmfsm-reflex": "PM-FSM-reflex"}
 
 
 def find_runs(sweep: Path) -> list[dict]:
-    """Every trained run of the sweep folder: agent, train task, seed, folder."""
+    """Every trained run of the sweep folder: agent, its arm (pmfsm.report.arms: the agent
+    with the gait and reflex files it trained with), train task, seed, folder."""
     runs = []
     for params in sorted(sweep.glob("*/*/s*/params.json")):
         folder = params.parent
@@ -44,20 +44,20 @@ def find_runs(sweep: Path) -> list[dict]:
         summary = read_json(folder / "summary.json", DAMAGED_RUN)
         if summary.get("frames", 0) < p.get("frames", 0):
             continue
-        runs.append({"agent": p["agent"], "train_task": p["train_task"], "seed": p["seed"],
-                     "frames": summary["frames"], "folder": folder})
+        runs.append({"agent": p["agent"], "arm": arms.of_params(p), "train_task": p["train_task"],
+                     "seed": p["seed"], "frames": summary["frames"], "folder": folder})
     return runs
 
 
 def find_runs_in(sweeps: list[Path]) -> list[dict]:
-    """The finished runs of every sweep folder; a run (train task, agent, seed) found in two
+    """The finished runs of every sweep folder; a run (train task, arm, seed) found in two
     folders is an error, not a cell counted twice."""
     from pmfsm.errors import UsageError
 
     runs, where = [], {}
     for sweep in sweeps:
         for r in find_runs(sweep):
-            key = (r["train_task"], r["agent"], r["seed"])
+            key = (r["train_task"], r["arm"], r["seed"])
             if key in where:
                 raise UsageError(f"run {'/'.join(map(str, key[:2]))}/s{key[2]} is in both "
                                  f"{where[key]} and {sweep}", hint="give each run one folder")
@@ -102,14 +102,15 @@ def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_see
 
 def run_summaries(runs, scenario_seeds=(0,)) -> list[dict]:
     """One record per run and test (pmfsm.report.aggregate): the run's summary pooled over
-    the scenario seeds' eval JSONs, in seed order; a test with no eval JSON is left out."""
+    the scenario seeds' eval JSONs, in seed order; a test with no eval JSON is left out.
+    A record's "agent" is the run's arm: the cells and claims are per arm."""
     records = []
     for r in sorted(runs, key=lambda r: r["seed"]):
         for test in TESTS[r["train_task"]]:
             paths = [eval_path(r["folder"], test, s) for s in scenario_seeds]
             paths = [p for p in paths if p.is_file()]
             if paths:
-                records.append({**pooled_summary(paths), "test": test, "agent": r["agent"],
+                records.append({**pooled_summary(paths), "test": test, "agent": r["arm"],
                                 "seed": r["seed"]})
     return records
 
@@ -121,14 +122,15 @@ CELL = ("test", "agent", "metric", "n", "seeds", "values", ESTIMATE, "falls_per_
 
 
 def aggregate(records: list[dict], robustness: dict | None) -> dict:
-    """IQM + CI, falls and success per cell (keyed `test/agent`); probabilities of
-    improvement per test, in Table I's order (test, then agent X, then Y), and over the
-    push ladder's per-run fall rates (`robustness`: agent -> rates) when given."""
+    """IQM + CI, falls and success per cell (keyed `test/arm`, the arm of a stock run being
+    its agent); probabilities of improvement per test, in Table I's order (test, then arm
+    X, then Y: pmfsm.report.arms.ordered), and over the push ladder's per-run fall rates
+    (`robustness`: agent -> rates) when given."""
     from pmfsm.report.stats import probability_of_improvement
 
     table = cells(records, ("test", "agent"), CELL)
     order = {(t, a): (i, j) for i, t in enumerate(("vel", "per", "str"))
-             for j, a in enumerate(AGENTS)}
+             for j, a in enumerate(arms.ordered(c["agent"] for c in table))}
     ranked = sorted((c for c in table if (c["test"], c["agent"]) in order),
                     key=lambda c: order[c["test"], c["agent"]])
     pairs = improvement(ranked, ("test",), ("test",))

@@ -1,0 +1,110 @@
+"""Arms of Table I: runs trained with other gait or reflex files get their own cells,
+claims and prior, never pooled with the stock agent's seeds (hand-made results)."""
+import json
+
+import pytest
+
+from pmfsm.report import arms
+from pmfsm.report.render import load_priors, render_table
+from pmfsm.report.table import aggregate, find_runs_in, run_summaries
+
+LEVEL = {"path": "/frozen/gaits/trot_level.fsm", "sha256": "ab"}
+UR = [{"path": "/frozen/reflexes/upstairs.fsm", "sha256": "cd"}]
+
+
+def _run(sweep, agent, seed, d, **specs):
+    f = sweep / "train-stairs" / agent / f"s{seed}"
+    (f / "eval").mkdir(parents=True)
+    (f / "params.json").write_text(json.dumps(
+        {"agent": agent, "train_task": "train-stairs", "seed": seed, "frames": 100, **specs}))
+    (f / "summary.json").write_text(json.dumps({"frames": 100}))
+    (f / "latest.pt").write_bytes(b"")
+    (f / "eval" / "str.json").write_text(json.dumps({"summary": {
+        "metric": "D", "value": d, "falls": 1, "success_rate": 0.25, "distance_mean": d,
+        "velocity_error_mean": 0.1}}))
+
+
+def _prior(path, agent, value, command):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"agent": agent, "task": "str", "command": command, "best": {
+        "metric": "D", "value": value, "falls": 2, "stalls": 1, "overshoots": 0,
+        "success_rate": 0.0, "episodes": 40, "rho_raw": [0.0, 0.0, 0.0]}}))
+
+
+def test_an_arm_is_named_by_the_files_it_ran():
+    assert arms.of_params({"agent": "pmfsm"}) == "pmfsm"
+    arm = arms.of_params({"agent": "pmfsm-reflex", "gait": LEVEL, "reflexes": UR})
+    assert arm == "pmfsm-reflex@trot_level+upstairs"
+    assert arms.parts(arm) == ("pmfsm-reflex", "trot_level", ["upstairs"])
+    assert arms.label(arm) == "PM-FSM-reflex on trot_level, reflexes upstairs"
+    assert arms.of_params({"agent": "pmfsm-reflex", "reflexes": UR}) == "pmfsm-reflex@stock+upstairs"
+    assert arms.label("pmfsm-reflex@stock+upstairs") == \
+        "PM-FSM-reflex on its stock gait, reflexes upstairs"
+    # a prior is the arm its command ran, wherever its file lies
+    assert arms.of_prior("pmfsm-reflex", {"command": "pmfsm prior --agent pmfsm-reflex --task str "
+                         "--gait gaits/trot_level.fsm --reflex reflexes/upstairs.fsm"}) == arm
+    assert arms.of_prior("pmtg", {"command": "pmfsm prior --agent pmtg --task str"}) == "pmtg"
+    assert arms.ordered([arm, "pmfsm@trot_level", "pmfsm-reflex", "pmtg"]) == \
+        ["pmtg", "pmfsm-reflex", "pmfsm@trot_level", arm]
+
+
+@pytest.fixture
+def table(tmp_path):
+    stock, level = tmp_path / "stock", tmp_path / "level"
+    for seed in range(3):
+        _run(stock, "pmtg", seed, 5.0 + seed / 10)
+        _run(stock, "pmfsm-reflex", seed, 3.0 + seed / 10)
+        # the same agent and seeds in another folder: another arm, not a duplicate run
+        _run(level, "pmfsm-reflex", seed, 8.0 + seed / 10, gait=LEVEL, reflexes=UR)
+        _run(level, "pmfsm", seed, 7.0 + seed / 10, gait=LEVEL)
+    return tmp_path, find_runs_in([stock, level])
+
+
+def test_an_arms_seeds_are_its_own_cell_beside_the_stock_agent(table):
+    _, runs = table
+    cells = aggregate(run_summaries(runs), None)["cells"]
+    assert cells["str/pmfsm-reflex"]["values"] == [3.0, 3.1, 3.2]
+    assert cells["str/pmfsm-reflex@trot_level+upstairs"]["values"] == [8.0, 8.1, 8.2]
+    assert cells["str/pmfsm@trot_level"]["n"] == 3
+
+
+def test_an_arm_gets_its_rows_its_claims_and_its_own_prior(table):
+    tmp_path, runs = table
+    priors = tmp_path / "priors"
+    _prior(priors / "pmfsm-reflex-str.json", "pmfsm-reflex", 2.5,
+           "pmfsm prior --agent pmfsm-reflex --task str --rho 1,0,0")
+    _prior(priors / "trot_level" / "pmfsm-reflex-str.json", "pmfsm-reflex", 7.5,
+           "pmfsm prior --agent pmfsm-reflex --gait gaits/trot_level.fsm "
+           "--reflex reflexes/upstairs.fsm --task str --rho 0,0,0")
+    _prior(priors / "trot_level" / "pmfsm-str.json", "pmfsm", 9.0,
+           "pmfsm prior --agent pmfsm --gait gaits/trot_level.fsm --task str --rho 0,0,0")
+    loaded = load_priors(priors)
+    assert loaded[("pmfsm-reflex@trot_level+upstairs", "str")]["best"]["value"] == 7.5
+    assert loaded[("pmfsm-reflex", "str")]["best"]["value"] == 2.5
+    text = render_table(aggregate(run_summaries(runs), None), 10, "s", "pmfsm table", None,
+                        loaded)
+    lines = text.splitlines()
+    row = next(x for x in lines if x.startswith("| PM-FSM-reflex on trot_level, reflexes upstairs |"))
+    assert "8.10 [" in row and row.endswith("| — |")  # no paper value for an arm
+    assert any(x.startswith("| PM-FSM-reflex on trot_level, reflexes upstairs's best open-loop "
+                            "prior | — |") and "7.50 (falls 2/40" in x for x in lines)
+    start = lines.index("## The arms trained with other gait or reflex specs")
+    arm_rows = lines[start:lines.index("## Each trained agent against its own open-loop prior")]
+    claims = [x.split(" | ")[1] for x in arm_rows if x.startswith("| str |")]
+    assert claims == ["PM-FSM on trot_level > PMTG", "PM-FSM on trot_level > PM-FSM-reflex",
+                      "PM-FSM-reflex on trot_level, reflexes upstairs > PMTG",
+                      "PM-FSM-reflex on trot_level, reflexes upstairs > PM-FSM-reflex",
+                      "PM-FSM-reflex on trot_level, reflexes upstairs > PM-FSM on trot_level"]
+    # each arm against its own prior: 8.0-8.2 beat 7.5; PM-FSM's 7.0-7.2 do not beat 9.0
+    assert "| str | PM-FSM-reflex on trot_level, reflexes upstairs | 7.500 | 8.100 | 3/3 | 0.125 |" in text
+    assert "| str | PM-FSM on trot_level | 9.000 | 7.100 | 0/3 | 1.000 |" in text
+
+
+def test_two_priors_of_one_arm_are_an_error(tmp_path):
+    from pmfsm.errors import UsageError
+
+    command = "pmfsm prior --agent pmfsm --gait gaits/trot_level.fsm --task str"
+    _prior(tmp_path / "a" / "pmfsm-str.json", "pmfsm", 1.0, command)
+    _prior(tmp_path / "b" / "pmfsm-str.json", "pmfsm", 2.0, command)
+    with pytest.raises(UsageError, match="are both the str prior of PM-FSM on trot_level"):
+        load_priors(tmp_path)
