@@ -26,11 +26,11 @@ HEAD = ("| prior | raw rho = (f, A, h) | STR D (m) | falls | stalls | success |\
         "|---|---|---|---|---|---|")
 
 
-def grid_rows(agents, task: str) -> list[str]:
+def grid_rows(agents, task: str, folder: Path = ROOT) -> list[str]:
     """The best and nominal point of each agent's `<agent>-<task>-grid.json` found."""
     out = []
     for agent in agents:
-        path = ROOT / f"{agent}-{task}-grid.json"
+        path = folder / f"{agent}-{task}-grid.json"
         if path.is_file():
             g = json.loads(path.read_text())
             n = g["episodes_per_seed"] * len(g["scenario_seeds"])
@@ -38,10 +38,10 @@ def grid_rows(agents, task: str) -> list[str]:
     return out
 
 
-def best_rows(agents, task: str) -> list[str]:
+def best_rows(agents, task: str, folder: Path = ROOT) -> list[str]:
     """Each agent's best point rescored on two seeds (`<agent>-<task>.json`) found."""
-    return [row(a, json.loads((ROOT / f"{a}-{task}.json").read_text())["best"])
-            for a in agents if (ROOT / f"{a}-{task}.json").is_file()]
+    return [row(a, json.loads((folder / f"{a}-{task}.json").read_text())["best"])
+            for a in agents if (folder / f"{a}-{task}.json").is_file()]
 
 
 def main() -> int:
@@ -60,6 +60,11 @@ def main() -> int:
     for path in sorted((ROOT / "levelling").glob("*.json")):
         data = json.loads(path.read_text())
         out.append(row(path.stem, data["best"]) + f" `{data['command']}` |")
+    for folder in sorted(p for p in ROOT.iterdir() if p.is_dir() and any(p.glob("*-str.json"))):
+        out += ["", f"## STR priors of an arm: `{folder.name}/` (the grid on scenario seed 10000, "
+                "its best point on 10000 + 10001; `DIR=results/priors/<gait> AGENTS=... "
+                "EXTRA=... experiments/priors/best.sh`)", "", HEAD]
+        out += grid_rows(FAMILIES, "str", folder) + best_rows(FAMILIES, "str", folder)
     for task, head in (("vel", "VEL E_v (m/s)"), ("per", "PER D (m)")):
         grids = grid_rows(FAMILIES, task)
         if not grids:
