@@ -165,7 +165,7 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
         own = {t: p for t, p in own.items() if p is not None and "shared_from" not in p}
         if own:
             sharing = sorted({arms.label(b) for (b, t), p in priors.items()
-                              if p.get("shared_from") == a})
+                              if p.get("shared_from") == a and b in every})
             also = f" (also {', '.join(sharing)}'s: the same prior)" if sharing else ""
             row = [f"{_prior_cell(own.get(t), t)} | " for t in ("vel", "per", "str")]
             lines.append(f"| {arms.label(a)}'s best open-loop prior{also} | " + " | ".join(row)
