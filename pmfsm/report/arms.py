@@ -40,17 +40,23 @@ def parts(arm: str) -> tuple[str, str | None, list[str]]:
 def of_params(params: dict) -> str:
     """The arm of a run from its params.json (`gait` and `reflexes`: the spec files the
     sweep set, absent or empty for the stock ones)."""
-    gait = params.get("gait")
-    gait = Path(gait["path"]).stem if isinstance(gait, dict) and "path" in gait else None
-    reflexes = [Path(r["path"]).stem for r in params.get("reflexes") or []
-                if isinstance(r, dict) and "path" in r]
+    def stem(entry) -> str | None:  # a damaged entry (no path string) names no file
+        path = entry.get("path") if isinstance(entry, dict) else None
+        return Path(path).stem if isinstance(path, str) and path else None
+
+    gait = stem(params.get("gait"))
+    listed = params.get("reflexes")
+    reflexes = [r for r in map(stem, listed if isinstance(listed, list) else []) if r]
     return arm_id(params["agent"], gait, reflexes)
 
 
 def of_prior(agent: str, prior: dict) -> str:
     """The arm a `pmfsm prior --json` file scored, from its recorded command (files
-    without one ran the stock specs)."""
-    words = shlex.split(prior.get("command") or "")
+    without one ran the stock specs); a ValueError if the command is not a command line."""
+    command = prior.get("command") or ""
+    if not isinstance(command, str):
+        raise ValueError(f"its command is a {type(command).__name__}, not a command line")
+    words = shlex.split(command)  # ValueError on an unclosed quote
     gait = [Path(v).stem for k, v in zip(words, words[1:]) if k == "--gait"]
     reflexes = [Path(v).stem for k, v in zip(words, words[1:]) if k == "--reflex"]
     return arm_id(agent, gait[-1] if gait else None, reflexes)

@@ -3,7 +3,6 @@ pmfsm.report.table.aggregate) and a sweep's aggregate (`render_markdown`, OUT/ag
 from pmfsm/sweep/aggregate.py; printed again by `pmfsm table --sweep OUT --aggregate`)."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from pmfsm.errors import UsageError
@@ -206,6 +205,29 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
     return "\n".join(lines)
 
 
+DAMAGED_PRIOR = "write it again with `pmfsm prior ... --json FILE`, or move it out of --priors"
+PRIOR_KEYS = ("metric", "value", "falls", "stalls", "success_rate", "rho_raw")  # what a row shows
+NAMES = {f"{a}-{t}.json": (a, t) for a in AGENTS for t in ("vel", "per", "str")}
+
+
+def _read_prior(path: Path, agent: str) -> tuple[str, dict]:
+    """(its arm, the prior) of one `pmfsm prior --json` file; a UsageError naming the file
+    if it is damaged (not JSON, a command that is not one, no best point to show)."""
+    from pmfsm.report.aggregate import read_json
+
+    prior = read_json(path, DAMAGED_PRIOR)
+    try:
+        arm = arms.of_prior(agent, prior)
+    except ValueError as exc:
+        raise UsageError(f"{path}: {exc}", hint=DAMAGED_PRIOR) from None
+    best = prior.get("best")
+    missing = [k for k in PRIOR_KEYS if not isinstance(best, dict) or k not in best]
+    if missing:
+        raise UsageError(f"{path}: a prior JSON without best.{', best.'.join(missing)}",
+                         hint=DAMAGED_PRIOR)
+    return arm, prior
+
+
 def load_priors(folder: Path) -> dict:
     """(arm, test) -> a `pmfsm prior --json` file named `<agent>-<test>.json` in folder or
     one folder below (say `trot_level/` for the priors of a gait's arms); its arm is what
@@ -219,15 +241,14 @@ def load_priors(folder: Path) -> dict:
 
     out, where = {}, {}
     for path in sorted([*Path(folder).glob("*.json"), *Path(folder).glob("*/*.json")]):
-        for a in AGENTS:
-            for t in ("vel", "per", "str"):
-                if path.name == f"{a}-{t}.json":
-                    prior = json.loads(path.read_text())
-                    key = (arms.of_prior(a, prior), t)
-                    if key in out:
-                        raise UsageError(f"{where[key]} and {path} are both the {t} prior of "
-                                         f"{arms.label(key[0])}", hint="keep one of them")
-                    out[key], where[key] = prior, path
+        if path.name not in NAMES:  # grids, candidates, other files
+            continue
+        agent, test = NAMES[path.name]
+        arm, prior = _read_prior(path, agent)
+        if (arm, test) in where:
+            raise UsageError(f"{where[arm, test]} and {path} are both the {test} prior of "
+                             f"{arms.label(arm)}", hint="keep one of them")
+        out[arm, test], where[arm, test] = prior, path
     same = lambda a: (agent_spec(a).prior, agent_spec(a).reflexes)  # noqa: E731
     for (arm, t), prior in list(out.items()):
         a = arms.parts(arm)[0]

@@ -108,3 +108,31 @@ def test_two_priors_of_one_arm_are_an_error(tmp_path):
     _prior(tmp_path / "b" / "pmfsm-str.json", "pmfsm", 2.0, command)
     with pytest.raises(UsageError, match="are both the str prior of PM-FSM on trot_level"):
         load_priors(tmp_path)
+
+
+@pytest.mark.parametrize("damage, message", [
+    ("{not json", "not a readable JSON file"),
+    ('{"command": 5, "best": {}}', "its command is a int, not a command line"),
+    ('{"command": "pmfsm prior --gait \'x", "best": {}}', "No closing quotation"),
+    ('{"command": "pmfsm prior --agent pmfsm"}', "a prior JSON without best.metric"),
+    ('{"best": {"metric": "D", "value": 1}}', "without best.falls, best.stalls"),
+])
+def test_a_damaged_prior_is_named_with_no_traceback_and_no_table(table, capsys, damage, message):
+    from pmfsm.cli import main
+
+    tmp_path, _ = table
+    bad = tmp_path / "priors" / "trot_level" / "pmfsm-str.json"
+    bad.parent.mkdir(parents=True)
+    bad.write_text(damage)
+    out = tmp_path / "out"
+    code = main(["table", "--sweep", str(tmp_path / "stock"), str(tmp_path / "level"),
+                 "--priors", str(tmp_path / "priors"), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code != 0 and str(bad) in err and message in err, err
+    assert "Traceback" not in err and not (out / "table1.md").exists()
+
+
+def test_a_damaged_spec_entry_in_params_names_no_file():
+    assert arms.of_params({"agent": "pmfsm", "gait": {"path": 5}, "reflexes": "x"}) == "pmfsm"
+    assert arms.of_params({"agent": "pmfsm", "reflexes": [{"path": "/a/ur.fsm"}, None]}) == \
+        "pmfsm@stock+ur"
