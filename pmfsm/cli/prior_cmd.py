@@ -23,6 +23,15 @@ def _rho(text: str) -> tuple[float, float, float]:
     return values
 
 
+def _spec_entry(given: str) -> dict:
+    """{path, sha256} of a spec file argument (sha256 None for a stock name, say "trot")."""
+    import hashlib
+
+    path = Path(given)
+    sha = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+    return {"path": given, "sha256": sha}
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--agent", required=True, choices=AGENTS,
                         help="whose prior: the PMTG agents run the TG, the PM-FSM agents the FSM")
@@ -44,6 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import json
+    import shlex
     import sys
 
     import torch
@@ -74,7 +84,11 @@ def run(args: argparse.Namespace) -> int:
         b, n = result["best"], result["nominal"]
         print(f"best    rho {openloop._fmt(b['rho_raw'])}  {openloop._line(b)}")
         print(f"nominal rho {openloop._fmt(n['rho_raw'])}  {openloop._line(n)}")
-    result["command"] = "pmfsm prior " + " ".join(sys.argv[2:])
+    result["command"] = "pmfsm prior " + shlex.join(sys.argv[2:])  # quoted: one word a path
+    # the spec files it ran, as a sweep's params.json records them: Table I matches a prior
+    # to its arm by them (pmfsm.report.arms.of_prior)
+    result["gait"] = None if args.gait is None else _spec_entry(args.gait)
+    result["reflexes"] = [_spec_entry(r) for r in args.reflexes or []]
     result["provenance"] = provenance()
     if args.json is not None:
         atomic.write_text(args.json, json.dumps(result, indent=2) + "\n")

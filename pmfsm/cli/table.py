@@ -106,9 +106,22 @@ def run(args: argparse.Namespace) -> int:
                         args.scenario_seeds, str(args.results))
     notes = args.results / "notes.md"
     if notes.is_file():
-        text += "\n" + notes.read_text()
+        try:
+            text += "\n" + notes.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise UsageError(f"{notes}: not a readable text file ({type(exc).__name__})",
+                             hint="the notes appended to the table are UTF-8 markdown") from None
+    # the curves first: a damaged training log stops the table before anything is written
+    plot_curves(runs, args.results / "curves.png")
     atomic.write_text(args.results / "table1.md", text)
     atomic.write_text(args.results / "table1.json", json.dumps(agg, indent=2) + "\n")
-    plot_curves(runs, args.results / "curves.png")
     print(f"{len(runs)} runs; wrote {args.results / 'table1.md'}, table1.json and curves.png")
+    shown = {c["agent"] for c in agg["cells"].values()} | set(AGENTS)
+    unused = sorted({arm for (arm, _), p in (priors or {}).items()
+                     if arm not in shown and "shared_from" not in p})
+    if unused:
+        from pmfsm.report.arms import label
+
+        print(f"not shown: the priors of {', '.join(map(label, unused))} (no run of theirs "
+              "is in this table)")
     return 0

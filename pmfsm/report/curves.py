@@ -10,9 +10,18 @@ from pmfsm.report.table import TESTS
 
 
 def _rows(path: Path):
-    with path.open() as f:
-        rows = list(csv.DictReader(f))
-    return [int(r["frames"]) for r in rows], [float(r["reward_per_step"]) for r in rows]
+    """(frames, reward per step) of a run's progress.csv; a UserError naming it if it is
+    missing or damaged."""
+    from pmfsm.errors import UserError
+
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+        return [int(r["frames"]) for r in rows], [float(r["reward_per_step"]) for r in rows]
+    except (OSError, UnicodeDecodeError, csv.Error, KeyError, TypeError, ValueError) as exc:
+        raise UserError(f"{path}: not a readable training log ({type(exc).__name__}: "
+                        f"{str(exc)[:80]})", hint="the run folder is damaged: move it aside, "
+                        "or rerun the sweep to redo that run") from None
 
 
 def _running_mean(y, window: int):

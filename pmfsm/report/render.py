@@ -3,6 +3,7 @@ pmfsm.report.table.aggregate) and a sweep's aggregate (`render_markdown`, OUT/ag
 from pmfsm/sweep/aggregate.py; printed again by `pmfsm table --sweep OUT --aggregate`)."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from pmfsm.errors import UsageError
@@ -210,13 +211,21 @@ PRIOR_KEYS = ("metric", "value", "falls", "stalls", "success_rate", "rho_raw")  
 NAMES = {f"{a}-{t}.json": (a, t) for a in AGENTS for t in ("vel", "per", "str")}
 
 
-def _read_prior(path: Path, agent: str) -> tuple[str, dict]:
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _read_prior(path: Path, agent: str, test: str) -> tuple[str, dict]:
     """(its arm, the prior) of one `pmfsm prior --json` file; a UsageError naming the file
-    if it is damaged (not JSON, a command that is not one, no best point to show)."""
+    if it is damaged (not JSON, another agent or test than its name says, a command that
+    is not one, no best point to show, a value that is not a finite number)."""
     from pmfsm.report.aggregate import read_json
 
     prior = read_json(path, DAMAGED_PRIOR)
+    prior.pop("shared_from", None)  # this module's own mark of a shared entry, never a file's
     try:
+        if prior.get("task", test) != test:
+            raise ValueError(f"it holds a prior on {prior.get('task')!r}, not {test}")
         arm = arms.of_prior(agent, prior)
     except ValueError as exc:
         raise UsageError(f"{path}: {exc}", hint=DAMAGED_PRIOR) from None
@@ -225,6 +234,14 @@ def _read_prior(path: Path, agent: str) -> tuple[str, dict]:
     if missing:
         raise UsageError(f"{path}: a prior JSON without best.{', best.'.join(missing)}",
                          hint=DAMAGED_PRIOR)
+    rho = best["rho_raw"]
+    bad = [k for k in ("value", "falls", "stalls", "success_rate") if not _number(best[k])]
+    if bad or best["metric"] not in ("D", "E_v") or not (
+            isinstance(rho, list) and len(rho) == 3 and all(map(_number, rho))):
+        what = ", ".join(f"best.{k} = {best[k]!r}" for k in bad) or \
+            f"best.metric = {best['metric']!r}, best.rho_raw = {str(rho)[:40]}"
+        raise UsageError(f"{path}: {what} (expected finite numbers, metric D or E_v, three "
+                         "raw rho)", hint=DAMAGED_PRIOR)
     return arm, prior
 
 
@@ -239,12 +256,15 @@ def load_priors(folder: Path) -> dict:
     entry says whose file it is (`"shared_from"`)."""
     from pmfsm.envs.agents import agent_spec
 
+    if not Path(folder).is_dir():
+        raise UsageError(f"--priors {folder}: no such folder",
+                         hint="the folder of `pmfsm prior --json` files, e.g. results/priors")
     out, where = {}, {}
     for path in sorted([*Path(folder).glob("*.json"), *Path(folder).glob("*/*.json")]):
         if path.name not in NAMES:  # grids, candidates, other files
             continue
         agent, test = NAMES[path.name]
-        arm, prior = _read_prior(path, agent)
+        arm, prior = _read_prior(path, agent, test)
         if (arm, test) in where:
             raise UsageError(f"{where[arm, test]} and {path} are both the {test} prior of "
                              f"{arms.label(arm)}", hint="keep one of them")

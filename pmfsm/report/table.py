@@ -33,6 +33,8 @@ PAPER = {
 def find_runs(sweep: Path) -> list[dict]:
     """Every trained run of the sweep folder: agent, its arm (pmfsm.report.arms: the agent
     with the gait and reflex files it trained with), train task, seed, folder."""
+    from pmfsm.errors import UserError
+
     runs = []
     for params in sorted(sweep.glob("*/*/s*/params.json")):
         folder = params.parent
@@ -42,26 +44,54 @@ def find_runs(sweep: Path) -> list[dict]:
         if not (folder / "latest.pt").is_file() or not (folder / "summary.json").is_file():
             continue  # still training (summary.json is written when a run ends)
         summary = read_json(folder / "summary.json", DAMAGED_RUN)
-        if summary.get("frames", 0) < p.get("frames", 0):
+        frames, wanted = summary.get("frames"), p.get("frames", 0)
+        if not all(_whole(v) for v in (p.get("seed"), frames, wanted)):
+            raise UserError(f"{folder}: its seed and frames (params.json, summary.json) are "
+                            f"not whole numbers ({p.get('seed')!r}, {frames!r}, {wanted!r})",
+                            hint=DAMAGED_RUN)
+        if frames < wanted:
             continue
-        runs.append({"agent": p["agent"], "arm": arms.of_params(p), "train_task": p["train_task"],
-                     "seed": p["seed"], "frames": summary["frames"], "folder": folder})
+        try:
+            arm, specs = arms.of_params(p), arms.recorded_specs(p)
+        except ValueError as exc:
+            raise UserError(f"{params}: {exc}", hint=DAMAGED_RUN) from None
+        runs.append({"agent": p["agent"], "arm": arm, "train_task": p["train_task"],
+                     "seed": p["seed"], "frames": frames, "folder": folder,
+                     "specs": specs})
     return runs
 
 
+def _whole(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _sha(entry: dict | None):
+    return None if entry is None else entry.get("sha256")
+
+
 def find_runs_in(sweeps: list[Path]) -> list[dict]:
-    """The finished runs of every sweep folder; a run (train task, arm, seed) found in two
-    folders is an error, not a cell counted twice."""
+    """The finished runs of every sweep folder; a run (train task, arm, seed) found twice is
+    an error, not a cell counted twice; so are two different spec files of one name in one
+    arm (their sha256 differ): an arm is named by its files' names (pmfsm.report.arms)."""
     from pmfsm.errors import UsageError
 
-    runs, where = [], {}
+    runs, where, files = [], {}, {}
     for sweep in sweeps:
         for r in find_runs(sweep):
             key = (r["train_task"], r["arm"], r["seed"])
             if key in where:
                 raise UsageError(f"run {'/'.join(map(str, key[:2]))}/s{key[2]} is in both "
-                                 f"{where[key]} and {sweep}", hint="give each run one folder")
-            where[key] = sweep
+                                 f"{where[key]} and {r['folder']}", hint="give each run one folder")
+            where[key] = r["folder"]
+            gait, reflexes = r.pop("specs")
+            for entry in ([gait] if gait else []) + reflexes:
+                name, sha = Path(entry["path"]).stem, _sha(entry)
+                seen = files.setdefault(name, (sha, r["folder"]))
+                if sha is not None and seen[0] is not None and seen[0] != sha:
+                    raise UsageError(f"{seen[1]} and {r['folder']} ran two different spec files "
+                                     f"named {name} (sha256 {str(seen[0])[:12]}..., "
+                                     f"{str(sha)[:12]}...)", hint="give the files different "
+                                     "names: an arm is named by its files' names")
             runs.append(r)
     if not runs:
         raise UsageError(f"no finished runs in {', '.join(map(str, sweeps))}")
