@@ -67,17 +67,18 @@ def arm_claims(agg: dict) -> list[tuple[str, str, str]]:
     the reflex-free FSM arm (the reflexes help)."""
     from pmfsm.envs.agents import agent_spec
 
+    def reflex_free_twin(x: str, y: str) -> bool:  # y: x's prior kind and gait, no reflexes
+        (ax, gx, _), (ay, gy, _) = arms.parts(x), arms.parts(y)
+        sx, sy = agent_spec(ax), agent_spec(ay)
+        return gx == gy and sx.reflexes and not sy.reflexes and sx.prior == sy.prior
+
     present = {(c["test"], c["agent"]) for c in agg["cells"].values()}
     out = []
     for t in ("vel", "per", "str"):
         here = arms.ordered(a for test, a in present if test == t)
         for x in (a for a in here if a not in AGENTS):
             out += [(t, x, y) for y in AGENTS if y in here]
-            agent, gait, _ = arms.parts(x)
-            if agent_spec(agent).reflexes:
-                out += [(t, x, y) for y in here if y not in AGENTS and y != x
-                        and arms.parts(y)[1] == gait and agent_spec(arms.parts(y)[0]).prior
-                        == agent_spec(agent).prior and not agent_spec(arms.parts(y)[0]).reflexes]
+            out += [(t, x, y) for y in here if y not in AGENTS and reflex_free_twin(x, y)]
     return out
 
 
