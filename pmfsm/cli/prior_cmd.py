@@ -24,12 +24,11 @@ def _rho(text: str) -> tuple[float, float, float]:
 
 
 def _spec_entry(given: str) -> dict:
-    """{path, sha256} of a spec file argument (sha256 None for a stock name, say "trot")."""
-    import hashlib
+    """{path, sha256} of a spec file argument, as a sweep's params.json records it (sha256
+    None for a stock name, say "trot")."""
+    from pmfsm.sweep.runs import sha256
 
-    path = Path(given)
-    sha = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
-    return {"path": given, "sha256": sha}
+    return {"path": given, "sha256": sha256(given) if Path(given).is_file() else None}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -49,14 +49,15 @@ def eval_summary(path: Path, data: dict | None = None) -> dict:
     if missing:
         raise UserError(f"{path}: an eval JSON without summary.{', summary.'.join(missing)}",
                         hint=DAMAGED_EVAL)
-    bad = [k for k in SUMMARY_KEYS[1:] if not _finite(summary[k])]
+    bad = [k for k in SUMMARY_KEYS[1:] if not finite_number(summary[k])]
     if bad:  # a NaN would make the table's cell "nan" and table1.json invalid JSON
         raise UserError(f"{path}: " + ", ".join(f"summary.{k} = {summary[k]!r}" for k in bad)
                         + " (expected a finite number)", hint=DAMAGED_EVAL)
     return summary
 
 
-def _finite(v) -> bool:
+def finite_number(v) -> bool:
+    """A JSON number that is neither a bool nor NaN/inf."""
     import math
 
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)

@@ -106,14 +106,13 @@ def of_prior(agent: str, prior: dict) -> str:
     (files written before they were recorded) its command's; a ValueError if damaged."""
     if prior.get("agent", agent) != agent:
         raise ValueError(f"it holds a prior of {prior.get('agent')!r}, not {agent}")
-    if "gait" in prior or "reflexes" in prior:
-        gait, reflexes = recorded_specs(prior)
-        gait, reflexes = (None if gait is None else gait["path"]), [r["path"] for r in reflexes]
-    else:
-        command = prior.get("command") or ""
-        if not isinstance(command, str):
-            raise ValueError(f"its command is a {type(command).__name__}, not a command line")
-        gait, reflexes = _command_specs(command, agent) if command else (None, [])
+    if "gait" in prior or "reflexes" in prior:  # recorded as a run's params.json records them
+        return of_params({"agent": agent, "gait": prior.get("gait"),
+                          "reflexes": prior.get("reflexes")})
+    command = prior.get("command") or ""
+    if not isinstance(command, str):
+        raise ValueError(f"its command is a {type(command).__name__}, not a command line")
+    gait, reflexes = _command_specs(command, agent) if command else (None, [])
     return arm_id(agent, None if gait is None else _stem(gait, "gait"),
                   [_stem(r, "reflex") for r in reflexes])
 

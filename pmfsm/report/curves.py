@@ -35,9 +35,9 @@ def _running_mean(y, window: int):
 
 
 def plot_curves(runs, out: Path, window: int = 8) -> Path | None:
-    """Reward per step against frames: per arm (pmfsm.report.arms) and training task, the median over seeds
-    and the band between the 25th and 75th percentiles (running mean over `window`
-    batches, one episode, which removes the velocity profile's phase)."""
+    """Reward per step against frames: per arm (pmfsm.report.arms) and training task, the
+    median over seeds and the band between the 25th and 75th percentiles (running mean
+    over `window` batches, one episode, which removes the velocity profile's phase)."""
     import matplotlib
 
     matplotlib.use("Agg")

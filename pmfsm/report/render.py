@@ -3,7 +3,6 @@ pmfsm.report.table.aggregate) and a sweep's aggregate (`render_markdown`, OUT/ag
 from pmfsm/sweep/aggregate.py; printed again by `pmfsm table --sweep OUT --aggregate`)."""
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from pmfsm.errors import UsageError
@@ -82,6 +81,11 @@ def arm_claims(agg: dict) -> list[tuple[str, str, str]]:
     return out
 
 
+def table_arms(cells: dict) -> list[str]:
+    """The four agents and every arm with a cell, in Table I's order."""
+    return arms.ordered([*AGENTS, *(c["agent"] for c in cells.values())])
+
+
 def verdict(forward: dict | None, backward: dict | None) -> str:
     """The ordering a one-sided exact permutation test supports at ALPHA, either way."""
     if forward is None or forward.get("perm_p") is None:
@@ -117,9 +121,8 @@ def prior_comparison(agg: dict, priors: dict) -> list[str]:
 
     lines = ["| test | agent | prior's best | trained IQM | seeds better than the prior | "
              "sign-test p |", "|---|---|---|---|---|---|"]
-    every = arms.ordered([*AGENTS, *(c["agent"] for c in agg["cells"].values())])
     for test in ("vel", "per", "str"):
-        for a in every:
+        for a in table_arms(agg["cells"]):
             c, pr = agg["cells"].get(f"{test}/{a}"), priors.get((a, test))
             if c is None or pr is None:
                 continue
@@ -156,7 +159,7 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
         "| Agent | " + " | ".join(f"{HEAD[t]} | paper" for t in ("vel", "per", "str")) + " |",
         "|---|" + "---|---|" * 3,
     ]
-    every = arms.ordered([*AGENTS, *(c["agent"] for c in cells.values())])
+    every = table_arms(cells)
     for a in every:  # an arm trained with other specs has no paper value (—)
         row = [f"{_cell(cells.get(f'{t}/{a}'), t)} | {PAPER.get(a, {}).get(t, '—')}"
                for t in ("vel", "per", "str")]
@@ -179,12 +182,13 @@ def render_table(agg: dict, episodes: int, sweep: str, command: str, ladder: dic
               "`per-ladder`: the push ladder's mean fall rate per train-flat run (lower is "
               "better).", ""]
     lines += claims_table(agg, CLAIMS)
-    if arm_claims(agg):
+    of_arms = arm_claims(agg)
+    if of_arms:
         lines += ["", "## The arms trained with other gait or reflex specs", "",
                   "By one rule: each arm against each of the four stock agents, and on its "
                   "own specs the arm with reflexes against the reflex-free one (the "
                   "reflexes help). Same statistics as above.", ""]
-        lines += claims_table(agg, arm_claims(agg), "claim")
+        lines += claims_table(agg, of_arms, "claim")
     if priors:
         lines += ["", "## Each trained agent against its own open-loop prior", ""]
         lines += prior_comparison(agg, priors)
@@ -212,15 +216,11 @@ PRIOR_KEYS = ("metric", "value", "falls", "stalls", "success_rate", "rho_raw")  
 NAMES = {f"{a}-{t}.json": (a, t) for a in AGENTS for t in ("vel", "per", "str")}
 
 
-def _number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def _read_prior(path: Path, agent: str, test: str) -> tuple[str, dict]:
     """(its arm, the prior) of one `pmfsm prior --json` file; a UsageError naming the file
     if it is damaged (not JSON, another agent or test than its name says, a command that
     is not one, no best point to show, a value that is not a finite number)."""
-    from pmfsm.report.aggregate import read_json
+    from pmfsm.report.aggregate import finite_number, read_json
 
     prior = read_json(path, DAMAGED_PRIOR)
     prior.pop("shared_from", None)  # this module's own mark of a shared entry, never a file's
@@ -236,9 +236,9 @@ def _read_prior(path: Path, agent: str, test: str) -> tuple[str, dict]:
         raise UsageError(f"{path}: a prior JSON without best.{', best.'.join(missing)}",
                          hint=DAMAGED_PRIOR)
     rho = best["rho_raw"]
-    bad = [k for k in ("value", "falls", "stalls", "success_rate") if not _number(best[k])]
+    bad = [k for k in ("value", "falls", "stalls", "success_rate") if not finite_number(best[k])]
     if bad or best["metric"] not in ("D", "E_v") or not (
-            isinstance(rho, list) and len(rho) == 3 and all(map(_number, rho))):
+            isinstance(rho, list) and len(rho) == 3 and all(map(finite_number, rho))):
         what = ", ".join(f"best.{k} = {best[k]!r}" for k in bad) or \
             f"best.metric = {best['metric']!r}, best.rho_raw = {str(rho)[:40]}"
         raise UsageError(f"{path}: {what} (expected finite numbers, metric D or E_v, three "
@@ -249,7 +249,8 @@ def _read_prior(path: Path, agent: str, test: str) -> tuple[str, dict]:
 def load_priors(folder: Path) -> dict:
     """(arm, test) -> a `pmfsm prior --json` file named `<agent>-<test>.json` in folder or
     one folder below (say `trot_level/` for the priors of a gait's arms); its arm is what
-    its recorded command ran (pmfsm.report.arms.of_prior), wherever the file lies. Two
+    it ran (its recorded spec files, else its command: pmfsm.report.arms.of_prior),
+    wherever the file lies. Two
     files of one arm and test are an error. An arm without a file of its own shares the
     file of the arm whose agent runs the same prior (the same kind and reflexes,
     `pmfsm.envs.agents`) on the same specs: open-loop, no policy reads the observations

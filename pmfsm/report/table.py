@@ -65,10 +65,6 @@ def _whole(v) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def _sha(entry: dict | None):
-    return None if entry is None else entry.get("sha256")
-
-
 def find_runs_in(sweeps: list[Path]) -> list[dict]:
     """The finished runs of every sweep folder; a run (train task, arm, seed) found twice is
     an error, not a cell counted twice; so are two different spec files of one name in one
@@ -85,7 +81,7 @@ def find_runs_in(sweeps: list[Path]) -> list[dict]:
             where[key] = r["folder"]
             gait, reflexes = r.pop("specs")
             for entry in ([gait] if gait else []) + reflexes:
-                name, sha = Path(entry["path"]).stem, _sha(entry)
+                name, sha = Path(entry["path"]).stem, entry.get("sha256")
                 seen = files.setdefault(name, (sha, r["folder"]))
                 if sha is not None and seen[0] is not None and seen[0] != sha:
                     raise UsageError(f"{seen[1]} and {r['folder']} ran two different spec files "
