@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -146,7 +147,8 @@ def test_priors_summary_regenerates_the_committed_one():
 
 EPISODE_SCRIPTS = {"reflexes/untrained.py": "--out-dir", "reflexes/stairs_falls.py": "--json",
                    "reflexes/fall_causes.py": "checkpoints", "sweeps/recheck.py": "--train",
-                   "fair/stalls.py": "--tail", "fair/reflex_ablation.py": "--ablation"}
+                   "fair/stalls.py": "--tail", "fair/reflex_ablation.py": "--ablation",
+                   "fair/overshoot.py": "--table"}
 
 
 @pytest.mark.parametrize("name", EPISODE_SCRIPTS)
@@ -281,3 +283,50 @@ def test_action_means_reads_the_applied_rho_and_feedback_per_joint(tmp_path):
     # hips are fb0, fb2, fb4, fb6 (FL FR RL RR), knees fb1, fb3, fb5, fb7
     assert row == ("| pmfsm | s0 | 5.500 | 3.10 | 0.25 | 0.080 | -0.35 | -0.15 | +0.05 | +0.25 "
                    "| -0.25 | -0.05 | +0.15 | +0.35 |")
+
+
+def _episodes(folder: Path, test: str, seed: int, ends: list[tuple[bool, float, float]]):
+    """eval/<test>[.seed<S>].json with episodes of (fell, distance, target distance)."""
+    name = f"{test}.json" if seed == 0 else f"{test}.seed{seed}.json"
+    eps = [{"fell": f, "nonfinite": False, "distance": d, "target_distance": t}
+           for f, d, t in ends]
+    (folder / "eval" / name).write_text(json.dumps({"episodes": eps, "summary": {}}))
+
+
+def test_success_margin_bins_each_episode_by_its_end_error(tmp_path):
+    sweep = _sweep(tmp_path / "s", {"pmfsm": [5.0, 5.0]})
+    runs = sweep / "train-stairs" / "pmfsm"
+    # e = distance - target: fell; -3 (far short); -1 (short); +0.4 (hit); +0.7 (past)
+    _episodes(runs / "s0", "str", 0, [(True, 2, 10), (False, 7, 10), (False, 9, 10),
+                                      (False, 10.4, 10)])
+    _episodes(runs / "s0", "str", 1, [(False, 10.7, 10)])
+    _episodes(runs / "s1", "str", 0, [(False, 10.0, 10), (False, 11.5, 10), (False, 8.5, 10)])
+    out = tmp_path / "m.md"
+    r = _py("fair/success_margin.py", sweep, "--out", out)
+    assert r.returncode == 0, r.stderr
+    (row,) = [x for x in out.read_text().splitlines() if x.startswith("| str |")]
+    # 8 episodes: fell 1, far short 1, short 2 (-1, -1.5), hit 2, past 2 (+0.7, +1.5);
+    # at 1 m: hit + 0.7 + (-1) = 4 of 8; at 2 m: all alive but -3, 6 of 8; runs: s0 1/5, s1 1/3
+    assert row == ("| str | PM-FSM | 8 | 12 % | 12 % | 25 % | 25 % | 25 % | 50 % | 50 % "
+                   "| 75 % | 20-33 % (2 runs) |")
+
+
+def test_overshoot_splits_the_end_error_by_phase_of_the_profile():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("exp_overshoot", EXP / "fair" / "overshoot.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    dt = 0.5
+    # target: ramp 0.25 (2 steps), hold 0.5 (4 steps), ramp 0.25 (2 steps), stop (4 steps)
+    v_t = np.array([0.25, 0.25, 0.5, 0.5, 0.5, 0.5, 0.25, 0.25, 0, 0, 0, 0])[:, None]
+    v_r = v_t + np.array([0, 0, 0.1, 0.1, 0.1, 0.1, 0, 0, 0.2, 0.2, 0.2, 0.2])[:, None]
+    x = np.cumsum(v_r * dt, axis=0)                     # [T, 1] m after each step
+    x = np.concatenate([x, x + 1.0], axis=1)            # a second robot, shifted start
+    after, stop_s, by_phase = module.phase_errors(x, np.repeat(v_t, 2, 1), dt)
+    # the first step's distance is not counted (x before it is unknown): ramp_up -0.125 m
+    assert np.allclose(by_phase["ramp_up"], -0.125)
+    assert np.allclose(by_phase["hold"], 0.4 * 0.5)     # 0.1 m/s too fast for 2 s
+    assert np.allclose(by_phase["ramp_down"], 0.0)
+    assert np.allclose(by_phase["after_stop"], 0.2 * 0.5 * 4)
+    assert np.allclose(stop_s, 2.0) and np.allclose(after, 0.2 * 0.5 * 4)

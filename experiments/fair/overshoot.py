@@ -1,0 +1,140 @@
+"""Where trained agents walk past the target distance: while the target profile still asks
+to walk, or after it has stopped (target speed 0 for the episode's last seconds).
+
+    python experiments/fair/overshoot.py CKPT... [--task str] [--episodes 20] [--seed 0] [--json F]
+    python experiments/fair/overshoot.py --table F.json...   # a markdown table of written results
+
+The test tasks' target profile ramps up, holds v_max, ramps down and then stays at 0 until
+the 25 s horizon (envs/<task>.yaml `velocity`: 14-26 s of walking, so on average about
+5 s of standing at the end). Episodes, scenarios and actions are those of
+`pmfsm eval CKPT --task T --seed S` (scenario seed 10 000 + S, deterministic policy), so
+the episodes are the ones the table scores. Per checkpoint, over the episodes alive at the
+end, it reports the mean of
+  e          m, distance - target distance (the table's overshoot when > 0.5)
+  e_walking  m, distance covered while the target speed is > 0, minus the target distance
+  after_stop m, distance covered after the target speed reached 0 (the prior kept stepping)
+  stop_s     s, time from the target's stop to the horizon
+  speed_after_stop  m/s, after_stop / stop_s over the episodes with stop_s >= 1
+so e = e_walking + after_stop: the share of the overshoot that is "cannot stand still".
+phase_error_*: m walked minus m the target profile walked in each phase (ramp up, hold at
+v_max, ramp down, after the stop), the mean over alive episodes and over those past the
+target by more than 0.5 m; their sum is e up to the first step's distance.
+"""
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+from tensordict.nn import InteractionType, set_interaction_type
+
+import pmfsm
+from pmfsm.envs.run_spec import RunSpec
+from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, load_policy, run_episodes
+from pmfsm.train.checkpoint import load_checkpoint
+
+sys.path.insert(0, str(Path(__file__).parent))
+from stalls import Recorder  # noqa: E402  (x, alive and target speed per control step)
+
+
+def phase_errors(x: np.ndarray, v_target: np.ndarray, dt: float):
+    """From x [T, E] (m, after each control step) and the target speed [T, E] (m/s): the
+    distance walked after the target's stop [E] (m), the time from the stop to the horizon
+    [E] (s), and per phase of the profile (ramp_up, hold at its top speed, ramp_down,
+    after_stop) the distance walked minus the distance the target walked [E] (m)."""
+    moving = v_target > 1e-6
+    T = len(x)
+    stop = np.where(moving.any(0), T - moving[::-1].argmax(0), 0)  # [E] first step of the stop
+    walking = np.arange(T)[:, None] < stop                   # [T, E] before the stop
+    after = x[-1] - x[np.maximum(stop - 1, 0), np.arange(x.shape[1])]  # x before the stop
+    stop_s = (T - stop) * dt
+    hold = v_target >= v_target.max(0) - 1e-6                # [T, E] at its top speed
+    first, last = hold.argmax(0), len(x) - 1 - hold[::-1].argmax(0)
+    t = np.arange(len(x))[:, None]
+    phases = {"ramp_up": t < first, "hold": (t >= first) & (t <= last),
+              "ramp_down": (t > last) & walking, "after_stop": ~walking}
+    dx = np.diff(x, axis=0, prepend=x[:1])                   # [T, E] m per step (first: 0)
+    by_phase = {k: (dx * m).sum(0) - (v_target * dt * m).sum(0) for k, m in phases.items()}
+    return after, stop_s, by_phase
+
+
+def analyze(path: Path, episodes: int, seed: int, task: str) -> dict:
+    ckpt = load_checkpoint(path)
+    actor = load_policy(ckpt)
+    env = pmfsm.make_env(task, ckpt["agent"], num_envs=episodes, seed=SCENARIO_SEED_BASE + seed,
+                         run=RunSpec.restore(ckpt["specs"], ckpt["agent"]))
+    rec = Recorder(env)
+    torch.manual_seed(SCENARIO_SEED_BASE + seed)
+    with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
+        score = run_episodes(env, actor, rec.on_step)
+    x = np.stack([r["x"] for r in rec.rows])              # [T, E] m
+    v_target = np.stack([r["v_target"] for r in rec.rows])  # [T, E] m/s
+    eps = score.episodes()
+    alive = np.array([not (e["fell"] or e["nonfinite"]) for e in eps])
+    target = np.array([e["target_distance"] for e in eps])
+    e = np.array([e["distance"] for e in eps]) - target
+    after, stop_s, by_phase = phase_errors(x, v_target, env.task.control_dt)
+    e_walking = e - after
+    a = alive
+    long_stop = a & (stop_s >= 1.0)
+    mean = lambda v, m: round(float(v[m].mean()), 3) if m.any() else None
+    past = a & (e > 0.5)
+    return {"checkpoint": str(path), "agent": ckpt["agent"], "task": task, "episodes": episodes,
+            "scenario_seed": SCENARIO_SEED_BASE + seed, "alive": int(a.sum()),
+            "past": int(past.sum()),
+            "alive_mean": {"e": mean(e, a), "e_walking": mean(e_walking, a),
+                           "after_stop": mean(after, a), "stop_s": mean(stop_s, a)},
+            "past_mean": {"e": mean(e, past), "e_walking": mean(e_walking, past),
+                          "after_stop": mean(after, past), "stop_s": mean(stop_s, past)},
+            "phase_error_alive": {k: mean(v, a) for k, v in by_phase.items()},
+            "phase_error_alive_std": {k: (round(float(v[a].std()), 3) if a.any() else None)
+                                      for k, v in by_phase.items()},
+            "phase_error_past": {k: mean(v, past) for k, v in by_phase.items()},
+            "speed_after_stop": round(float(after[long_stop].sum() / stop_s[long_stop].sum()), 3)
+            if long_stop.any() else None,
+            "past_if_standing_after_stop": int((a & (e_walking > 0.5)).sum())}
+
+
+def table(paths: list[Path]) -> str:
+    """One row per checkpoint of the written results: the end error by phase (m)."""
+    rows = ["| run | test | alive / past | hold: alive mean (sd) | after the stop: alive mean "
+            "| past the target: hold, after the stop | speed after the stop (m/s) |",
+            "|---|---|---|---|---|---|---|"]
+    for path in paths:
+        for r in json.loads(path.read_text()):
+            run = "/".join(Path(r["checkpoint"]).parts[-4:-1])
+            alive, past = r["phase_error_alive"], r["phase_error_past"]
+            num = lambda v: "-" if v is None else f"{v:+.2f}"
+            rows.append(f"| {run} | {r['task']} | {r['alive']} / {r['past']} | "
+                        f"{num(alive['hold'])} ({r['phase_error_alive_std']['hold']:.2f}) | "
+                        f"{num(alive['after_stop'])} | {num(past['hold'])}, "
+                        f"{num(past['after_stop'])} | {num(r['speed_after_stop'])} |")
+    return "\n".join(rows) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("checkpoints", nargs="*", type=Path)
+    ap.add_argument("--table", nargs="+", type=Path, help="print the written results as a table")
+    ap.add_argument("--task", default="str", help="the test task, as pmfsm eval --task")
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0, help="scenario seed offset, as pmfsm eval --seed")
+    ap.add_argument("--json", type=Path, help="write the results here")
+    args = ap.parse_args(argv)
+    if args.table:
+        print(table(args.table), end="")
+        return 0
+    if not args.checkpoints:
+        ap.error("give checkpoints, or --table F.json")
+    results = [analyze(p, args.episodes, args.seed, args.task) for p in args.checkpoints]
+    text = json.dumps(results, indent=1)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(text + "\n")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

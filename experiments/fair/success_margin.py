@@ -1,0 +1,99 @@
+"""What decides Table I's success rate: per arm and test task, every scored episode (both
+scenario seeds, all training seeds) split by how it ended against its target distance.
+
+    python experiments/fair/success_margin.py SWEEP... [--scenario-seeds 0,1] [--out F.md]
+
+Success (`pmfsm eval`, docs/training.md) is "alive at 25 s and within 0.5 m of the distance
+the target profile integrates to" (about 10.5 m): two-sided, so over a 25 s episode it asks
+for the mean forward speed within 0.5 / 25 = 0.02 m/s of the mean target speed. Each alive
+episode is put in one bin by its end error e = distance - target distance (m):
+  far short  e < -2        (by more than 2 m: stopped at a riser, or far too slow)
+  short      -2 <= e < -0.5  (a little too slow to reach the target)
+  hit        |e| <= 0.5    (the table's success)
+  past       e > 0.5       (walked past the target: too fast;
+                            experiments/fair/overshoot.py says in which phase)
+and the success rate is shown again at tolerances of 1 and 2 m, beside the share "alive and
+not short" (hit + past). Per-seed success rates give the seed spread (min-max over runs).
+Reads the runs' eval JSONs only (`pmfsm table`'s, from the same folders); runs nothing.
+"""
+import argparse
+import json
+from collections import defaultdict
+from pathlib import Path
+
+from pmfsm.report import arms
+from pmfsm.report.table import TESTS, eval_path, find_runs_in
+
+BINS = ("fell", "far short", "short", "hit", "past")
+EPISODE_S = 25.0  # s: the test tasks' horizon (1000 control steps at 40 Hz)
+
+
+def bin_of(ep: dict) -> str:
+    if ep["fell"] or ep.get("nonfinite"):
+        return "fell"
+    e = ep["distance"] - ep["target_distance"]
+    return "far short" if e < -2 else "short" if e < -0.5 else "hit" if e <= 0.5 else "past"
+
+
+def hits(eps: list[dict], tol: float) -> int:
+    return sum(not (ep["fell"] or ep.get("nonfinite"))
+               and abs(ep["distance"] - ep["target_distance"]) <= tol for ep in eps)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("sweeps", nargs="+", type=Path)
+    ap.add_argument("--scenario-seeds", default="0,1")
+    ap.add_argument("--out", type=Path)
+    a = ap.parse_args()
+    seeds = [int(s) for s in a.scenario_seeds.split(",")]
+    episodes = defaultdict(list)  # (test, arm) -> every episode
+    per_run = defaultdict(list)   # (test, arm) -> success rate of each training run
+    for r in find_runs_in(a.sweeps):
+        for test in TESTS[r["train_task"]]:
+            if test == "per-ladder":
+                continue
+            eps = []
+            for s in seeds:
+                path = eval_path(r["folder"], test, s)
+                if path.is_file():
+                    eps += json.loads(path.read_text())["episodes"]
+            if eps:
+                episodes[(test, r["arm"])] += eps
+                per_run[(test, r["arm"])].append(hits(eps, 0.5) / len(eps))
+    lines = ["# Success against the target distance, per arm (generated; do not edit)", "",
+             "Command: `python experiments/fair/success_margin.py "
+             + " ".join(map(str, a.sweeps)) + f" --scenario-seeds {a.scenario_seeds}"
+             + (f" --out {a.out}`" if a.out else "`"), "",
+             "Shares of every scored episode (n). Bins by the end error e = distance - target "
+             "distance of an alive episode: far short e < -2 m, short -2 <= e < -0.5, hit "
+             "|e| <= 0.5 (the table's success), past e > 0.5. Success at 1 m and 2 m widens "
+             f"the two-sided tolerance; 0.5 m over {EPISODE_S:.0f} s is a mean-speed error of "
+             f"{0.5 / EPISODE_S:.2f} m/s. Seed range: min-max of the runs' success at 0.5 m.", "",
+             "| test | arm | n | fell | far short | short | hit (success) | past | alive, not short "
+             "| success at 1 m | at 2 m | seed range |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    tests = {t: i for i, t in enumerate(("vel", "per", "str"))}
+    arm_order = {arm: i for i, arm in enumerate(arms.ordered({arm for _, arm in episodes}))}
+    for (test, arm) in sorted(episodes, key=lambda k: (tests.get(k[0], 9), arm_order[k[1]])):
+        eps = episodes[(test, arm)]
+        n = len(eps)
+        count = {b: 0 for b in BINS}
+        for ep in eps:
+            count[bin_of(ep)] += 1
+        pct = {b: 100 * count[b] / n for b in BINS}
+        runs = per_run[(test, arm)]
+        lines.append(
+            f"| {test} | {arms.label(arm)} | {n} | "
+            + " | ".join(f"{pct[b]:.0f} %" for b in BINS)
+            + f" | {pct['hit'] + pct['past']:.0f} % | {100 * hits(eps, 1.0) / n:.0f} % "
+            f"| {100 * hits(eps, 2.0) / n:.0f} % | {100 * min(runs):.0f}-{100 * max(runs):.0f} % "
+            f"({len(runs)} runs) |")
+    text = "\n".join(lines) + "\n"
+    if a.out:
+        a.out.write_text(text)
+    print(text, end="")
+
+
+if __name__ == "__main__":
+    main()
