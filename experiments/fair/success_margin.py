@@ -13,7 +13,10 @@ episode is put in one bin by its end error e = distance - target distance (m):
   past       e > 0.5       (walked past the target: too fast;
                             experiments/fair/overshoot.py says in which phase)
 and the success rate is shown again at tolerances of 1 and 2 m, beside the share "alive and
-not short" (hit + past). Per-seed success rates give the seed spread (min-max over runs).
+not short" (hit + past), and the mean and standard deviation of e over the alive episodes
+(m): success asks for both a small bias and a small spread (a normal e with mean 0 and
+sd 0.74 m lies within 0.5 m half the time). Per-seed success rates give the seed spread
+(min-max over runs).
 Reads the runs' eval JSONs only (`pmfsm table`'s, from the same folders); runs nothing.
 """
 import argparse
@@ -71,8 +74,8 @@ def main() -> None:
              f"the two-sided tolerance; 0.5 m over {EPISODE_S:.0f} s is a mean-speed error of "
              f"{0.5 / EPISODE_S:.2f} m/s. Seed range: min-max of the runs' success at 0.5 m.", "",
              "| test | arm | n | fell | far short | short | hit (success) | past | alive, not short "
-             "| success at 1 m | at 2 m | seed range |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| success at 1 m | at 2 m | alive: mean e (sd), m | seed range |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     tests = {t: i for i, t in enumerate(("vel", "per", "str"))}
     arm_order = {arm: i for i, arm in enumerate(arms.ordered({arm for _, arm in episodes}))}
     for (test, arm) in sorted(episodes, key=lambda k: (tests.get(k[0], 9), arm_order[k[1]])):
@@ -83,11 +86,16 @@ def main() -> None:
             count[bin_of(ep)] += 1
         pct = {b: 100 * count[b] / n for b in BINS}
         runs = per_run[(test, arm)]
+        e = [ep["distance"] - ep["target_distance"] for ep in eps
+             if not (ep["fell"] or ep.get("nonfinite"))]
+        mean = sum(e) / len(e) if e else float("nan")
+        sd = (sum((v - mean) ** 2 for v in e) / len(e)) ** 0.5 if e else float("nan")
         lines.append(
             f"| {test} | {arms.label(arm)} | {n} | "
             + " | ".join(f"{pct[b]:.0f} %" for b in BINS)
             + f" | {pct['hit'] + pct['past']:.0f} % | {100 * hits(eps, 1.0) / n:.0f} % "
-            f"| {100 * hits(eps, 2.0) / n:.0f} % | {100 * min(runs):.0f}-{100 * max(runs):.0f} % "
+            f"| {100 * hits(eps, 2.0) / n:.0f} % | {mean:+.2f} ({sd:.2f}) "
+            f"| {100 * min(runs):.0f}-{100 * max(runs):.0f} % "
             f"({len(runs)} runs) |")
     text = "\n".join(lines) + "\n"
     if a.out:

@@ -308,7 +308,7 @@ def test_success_margin_bins_each_episode_by_its_end_error(tmp_path):
     # 8 episodes: fell 1, far short 1, short 2 (-1, -1.5), hit 2, past 2 (+0.7, +1.5);
     # at 1 m: hit + 0.7 + (-1) = 4 of 8; at 2 m: all alive but -3, 6 of 8; runs: s0 1/5, s1 1/3
     assert row == ("| str | PM-FSM | 8 | 12 % | 12 % | 25 % | 25 % | 25 % | 50 % | 50 % "
-                   "| 75 % | 20-33 % (2 runs) |")
+                   "| 75 % | -0.41 (1.41) | 20-33 % (2 runs) |")
 
 
 def test_overshoot_splits_the_end_error_by_phase_of_the_profile():
