@@ -6,8 +6,6 @@
 #   experiments/sweeps/fair_stairs.sh            # OUT defaults to results/sweeps/fair-stairs
 #   AGENTS=pmfsm-reflex,pmtg experiments/sweeps/fair_stairs.sh   # a subset first (same runs, same folders)
 #   TASK=train-flat OUT=... experiments/sweeps/fair_stairs.sh      # another training task (fair_flat.sh)
-#   CPUS=2 SEEDS=6 ...   # one run at a time on both cores (MuJoCo threads only: the same
-#                        # training to the last digit, faster here than two runs side by side)
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
 COMMIT=806441bcfd60559901fac85c10cd58bb642867e9
@@ -17,4 +15,4 @@ OUT=${OUT:-$REPO/results/sweeps/fair-stairs}
 [ "$(git -C "$FROZEN" rev-parse HEAD)" = "$COMMIT" ] || { echo "$FROZEN is not at $COMMIT" >&2; exit 1; }
 cd "$FROZEN"
 PYTHONPATH="$FROZEN" python -m pmfsm sweep --agents "${AGENTS:-pmfsm-reflex,pmtg,pmfsm,pmtg-contact}" \
-    --tasks "${TASK:-train-stairs}" --seeds "${SEEDS:-0-4}" --cpus-per-run "${CPUS:-1}" --episodes 20 --out "$OUT"
+    --tasks "${TASK:-train-stairs}" --seeds "${SEEDS:-0-4}" --cpus-per-run 1 --episodes 20 --out "$OUT"
