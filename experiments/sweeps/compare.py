@@ -15,28 +15,38 @@ in both directions:
     python experiments/sweeps/compare.py results/sweeps/fair-stairs \
         results/sweeps/fair-range-parity --test str --scenario-seeds 0,1 --cross \
         --json results/fair/range-parity.json
+
+A side may be several folders joined by commas (`results/sweeps/fair-stairs,results/sweeps/fair-stairs-s5-9`):
+their runs are pooled as `pmfsm table` pools its `--sweep` folders, and a run found in two
+of them is an error.
 """
 import argparse
 import json
 import sys
 from pathlib import Path
 
+from pmfsm.errors import UserError
 from pmfsm.report import arms
 from pmfsm.report.stats import permutation_test, probability_of_improvement
-from pmfsm.report.table import aggregate, find_runs, run_summaries
+from pmfsm.report.table import aggregate, find_runs_in, run_summaries
 
 
-def cells(sweep: Path, test: str, scenario_seeds=(0,)) -> dict[str, dict]:
+def folders(text: str) -> list[Path]:
+    """A side of the comparison: one sweep folder, or several joined by commas."""
+    return [Path(part) for part in text.split(",") if part]
+
+
+def cells(sweeps: list[Path], test: str, scenario_seeds=(0,)) -> dict[str, dict]:
     """agent -> the table's cell for `test` (IQM, CI, values, falls, stalls, success). The
     table's cells are per arm (pmfsm.report.arms); an ablation folder holds one arm per
     agent, named here by its agent so that the two folders pair up."""
-    table = aggregate(run_summaries(find_runs(sweep), scenario_seeds), None)["cells"]
+    table = aggregate(run_summaries(find_runs_in(sweeps), scenario_seeds), None)["cells"]
     out = {}
     for c in table.values():
         if c["test"] == test:
             agent = arms.parts(c["agent"])[0]
             if agent in out:
-                sys.exit(f"{sweep} holds two arms of {agent} ({out[agent]['agent']}, "
+                sys.exit(f"{','.join(map(str, sweeps))} holds two arms of {agent} ({out[agent]['agent']}, "
                          f"{c['agent']}): give each its own folder")
             out[agent] = c
     return out
@@ -68,17 +78,21 @@ def cross(a: dict, b: dict) -> list[dict]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("a", type=Path, help="baseline sweep folder")
-    ap.add_argument("b", type=Path, help="variant sweep folder")
+    ap.add_argument("a", type=folders, help="baseline sweep folder (or several, comma-joined)")
+    ap.add_argument("b", type=folders, help="variant sweep folder (or several, comma-joined)")
     ap.add_argument("--test", default="str")
     ap.add_argument("--scenario-seeds", default="0", help="pooled per run, e.g. 0,1")
     ap.add_argument("--cross", action="store_true", help="every agent of B against every agent of A")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     seeds = tuple(int(s) for s in args.scenario_seeds.split(","))
-    a, b = cells(args.a, args.test, seeds), cells(args.b, args.test, seeds)
+    try:
+        a, b = cells(args.a, args.test, seeds), cells(args.b, args.test, seeds)
+    except UserError as exc:  # no runs, a run in two folders, a damaged file
+        sys.exit(exc.render())
     out = {"command": "python experiments/sweeps/compare.py " + " ".join(sys.argv[1:]),
-           "test": args.test, "a": str(args.a), "b": str(args.b), "agents": {}}
+           "test": args.test, "a": ",".join(map(str, args.a)), "b": ",".join(map(str, args.b)),
+           "agents": {}}
     for agent in sorted(set(a) & set(b)):
         ca, cb = a[agent], b[agent]
         p = probability_of_improvement(cb["values"], ca["values"], ca["metric"] == "E_v")

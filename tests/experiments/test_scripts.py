@@ -38,11 +38,12 @@ def _main(script: str, *args, monkeypatch) -> int:
     return module.main(argv)
 
 
-def _sweep(root: Path, values: dict[str, list[float]], test="str", task="train-stairs") -> Path:
+def _sweep(root: Path, values: dict[str, list[float]], test="str", task="train-stairs",
+           first_seed=0) -> Path:
     """A sweep folder as `pmfsm table` reads it: finished runs with one eval JSON each and a
     progress.csv (reward rising, falls dropping)."""
     for agent, ds in values.items():
-        for seed, d in enumerate(ds):
+        for seed, d in enumerate(ds, start=first_seed):
             f = root / task / agent / f"s{seed}"
             (f / "eval").mkdir(parents=True)
             (f / "params.json").write_text(json.dumps(
@@ -86,6 +87,22 @@ def test_compare_crosses_an_arm_with_every_agent(tmp_path, monkeypatch):
     # B's 3 seeds all above A's 3: the one-sided exact p is 1 / C(6, 3)
     assert rows["pmtg", "pmfsm"]["perm_p_b_better"] == pytest.approx(1 / 20)
     assert rows["pmtg", "pmfsm"]["perm_p_a_better"] == 1.0
+
+
+def test_compare_pools_comma_joined_folders_and_refuses_a_run_twice(tmp_path, monkeypatch):
+    a = _sweep(tmp_path / "a", {"pmfsm": [1.0, 2.0, 1.5]})
+    more = _sweep(tmp_path / "more", {"pmfsm": [2.5, 0.5]}, first_seed=3)
+    b = _sweep(tmp_path / "b", {"pmfsm": [4.0, 5.0]})
+    code = _main("sweeps/compare.py", f"{a},{more}", b, "--test", "str", "--cross", "--json",
+                 tmp_path / "c.json", monkeypatch=monkeypatch)
+    assert code == 0
+    out = json.loads((tmp_path / "c.json").read_text())
+    assert out["a"] == f"{a},{more}" and out["agents"]["pmfsm"]["a"]["n"] == 5
+    (row,) = out["cross"]
+    assert row["n"] == [2, 5] and row["perm_p_b_better"] == pytest.approx(1 / 21)  # C(7, 2)
+    again = _sweep(tmp_path / "again", {"pmfsm": [9.0]})  # s0 again: the same run twice
+    with pytest.raises(SystemExit, match="is in both"):
+        _main("sweeps/compare.py", f"{a},{again}", b, "--test", "str", monkeypatch=monkeypatch)
 
 
 def test_curve_stats_and_sweep_status(tmp_path):
