@@ -11,9 +11,9 @@ import sys
 from pathlib import Path
 
 
-def merge(parts: list[dict], sources: list[str]) -> dict:
+def merge(parts: list[dict], sources: list[str], command: str) -> dict:
     out = {"reps": parts[0]["reps"], "seed": parts[0]["seed"], "runs": [], "agents": {},
-           "command": "python experiments/sweeps/merge_ladders.py " + " ".join(sources),
+           "command": command,
            "parts": [p.get("command") for p in parts]}
     for part, src in zip(parts, sources):
         if (part["reps"], part["seed"]) != (out["reps"], out["seed"]):
@@ -33,7 +33,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--plot", type=Path, help="the fall-rate curves (pmfsm robustness --plot)")
     args = ap.parse_args(argv)
-    result = merge([json.loads(p.read_text()) for p in args.parts], [str(p) for p in args.parts])
+    command = "python experiments/sweeps/merge_ladders.py " + " ".join(argv or sys.argv[1:])
+    result = merge([json.loads(p.read_text()) for p in args.parts], [str(p) for p in args.parts],
+                   command)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     if args.plot:
         from pmfsm.evaluate.robustness_report import plot

@@ -282,6 +282,8 @@ def test_merge_ladders_joins_agents_and_refuses_one_twice(tmp_path):
     merged = json.loads(out.read_text())
     assert list(merged["agents"]) == ["pmtg", "pmfsm"] and len(merged["runs"]) == 2
     assert merged["reps"] == 3 and merged["parts"] == ["pmfsm robustness pmtg", "pmfsm robustness pmfsm"]
+    assert merged["command"] == (f"python experiments/sweeps/merge_ladders.py {tmp_path / 'a.json'} "
+                                 f"{tmp_path / 'b.json'} --out {out}")  # the whole command
     twice = _py("sweeps/merge_ladders.py", tmp_path / "a.json", tmp_path / "c.json", "--out", out)
     assert twice.returncode != 0 and "agent pmtg is in an earlier file" in twice.stderr
     reps = _py("sweeps/merge_ladders.py", tmp_path / "a.json", tmp_path / "d.json", "--out", out)
