@@ -11,7 +11,8 @@
 #                 isolates the reflexes on the levelling trot.
 #                 806441b has no body inputs in poses, so this arm trains from ea7b4a2,
 #                 whose training reproduces 806441b's to the last digit on the paper trot
-#                 (first two batches of pmfsm-reflex s0, every logged figure but timings).
+#                 (first three batches of pmfsm-reflex s0, every logged figure but timings:
+#                 results/fair/same-training.txt, experiments/fair/same_training.py).
 # The gait text each run used is stored in its checkpoint. Resumable.
 #   experiments/sweeps/fair_arms.sh [range|quick|level|level-fsm]   # range and quick by default
 set -euo pipefail

@@ -165,7 +165,7 @@ def test_priors_summary_regenerates_the_committed_one():
 EPISODE_SCRIPTS = {"reflexes/untrained.py": "--out-dir", "reflexes/stairs_falls.py": "--json",
                    "reflexes/fall_causes.py": "checkpoints", "sweeps/recheck.py": "--train",
                    "fair/stalls.py": "--tail", "fair/reflex_ablation.py": "--ablation",
-                   "fair/overshoot.py": "--table"}
+                   "fair/overshoot.py": "--table", "fair/same_training.py": "--frozen"}
 
 
 @pytest.mark.parametrize("name", EPISODE_SCRIPTS)
