@@ -97,6 +97,12 @@ def verdict(forward: dict | None, backward: dict | None) -> str:
     return "no ordering"
 
 
+def p_text(p: float) -> str:
+    """A p-value for the tables: 3 decimals, or 2 significant digits below 0.001 (an exact
+    permutation p is never 0: 5 vs 9 seeds can reach 1/2002 = 0.0005)."""
+    return f"{p:.3f}" if p >= 0.001 else f"{p:.2g}"
+
+
 def claims_table(agg: dict, claims: list[tuple[str, str, str]], head: str = "claim (paper)"
                  ) -> list[str]:
     pairs = {(p["test"], p["x"], p["y"]): p for p in agg["improvement"]}
@@ -108,8 +114,9 @@ def claims_table(agg: dict, claims: list[tuple[str, str, str]], head: str = "cla
             continue
         exact = "" if fwd.get("perm_exact", True) else " (MC)"
         lines.append(f"| {test} | {arms.label(x)} > {arms.label(y)} | {fwd['p']:.2f} | "
-                     f"[{fwd['ci_low']:.2f}, {fwd['ci_high']:.2f}] | {fwd['perm_p']:.3f}{exact} | "
-                     f"{bwd['perm_p']:.3f} | {fwd['n_x']} vs {fwd['n_y']} | {verdict(fwd, bwd)} |")
+                     f"[{fwd['ci_low']:.2f}, {fwd['ci_high']:.2f}] | "
+                     f"{p_text(fwd['perm_p'])}{exact} | {p_text(bwd['perm_p'])} | "
+                     f"{fwd['n_x']} vs {fwd['n_y']} | {verdict(fwd, bwd)} |")
     return lines
 
 
@@ -131,7 +138,7 @@ def prior_comparison(agg: dict, priors: dict) -> list[str]:
             n = len(c["values"])
             p = sum(comb(n, i) for i in range(k, n + 1)) / 2 ** n
             lines.append(f"| {test} | {arms.label(a)} | {ref:.3f} | {c['iqm']:.3f} | {k}/{n} | "
-                         f"{p:.3f} |")
+                         f"{p_text(p)} |")
     return lines
 
 
