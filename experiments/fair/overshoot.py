@@ -15,7 +15,9 @@ end, it reports the mean of
   after_stop m, distance covered after the target speed reached 0 (the prior kept stepping)
   stop_s     s, time from the target's stop to the horizon
   speed_after_stop  m/s, after_stop / stop_s over the episodes with stop_s >= 1
-so e = e_walking + after_stop: the share of the overshoot that is "cannot stand still".
+so e = e_walking + after_stop: the share of the overshoot that is "cannot stand still";
+past_if_standing_after_stop counts the alive episodes still past the target by more than
+0.5 m without the distance walked after the stop.
 phase_error_*: m walked minus m the target profile walked in each phase (ramp up, hold at
 v_max, ramp down, after the stop), the mean over alive episodes and over those past the
 target by more than 0.5 m; their sum is e up to the first step's distance.
@@ -26,16 +28,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import torch
-from tensordict.nn import InteractionType, set_interaction_type
 
-import pmfsm
-from pmfsm.envs.run_spec import RunSpec
-from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, load_policy, run_episodes
-from pmfsm.train.checkpoint import load_checkpoint
+from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE
 
 sys.path.insert(0, str(Path(__file__).parent))
-from stalls import Recorder  # noqa: E402  (x, alive and target speed per control step)
+from stalls import record, write_results  # noqa: E402  (x, alive, target speed per step)
 
 
 def phase_errors(x: np.ndarray, v_target: np.ndarray, dt: float):
@@ -60,14 +57,7 @@ def phase_errors(x: np.ndarray, v_target: np.ndarray, dt: float):
 
 
 def analyze(path: Path, episodes: int, seed: int, task: str) -> dict:
-    ckpt = load_checkpoint(path)
-    actor = load_policy(ckpt)
-    env = pmfsm.make_env(task, ckpt["agent"], num_envs=episodes, seed=SCENARIO_SEED_BASE + seed,
-                         run=RunSpec.restore(ckpt["specs"], ckpt["agent"]))
-    rec = Recorder(env)
-    torch.manual_seed(SCENARIO_SEED_BASE + seed)
-    with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
-        score = run_episodes(env, actor, rec.on_step)
+    ckpt, env, rec, score = record(path, episodes, seed, task)
     x = np.stack([r["x"] for r in rec.rows])              # [T, E] m
     v_target = np.stack([r["v_target"] for r in rec.rows])  # [T, E] m/s
     eps = score.episodes()
@@ -127,12 +117,8 @@ def main(argv=None) -> int:
         return 0
     if not args.checkpoints:
         ap.error("give checkpoints, or --table F.json")
-    results = [analyze(p, args.episodes, args.seed, args.task) for p in args.checkpoints]
-    text = json.dumps(results, indent=1)
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(text + "\n")
-    print(text)
+    write_results([analyze(p, args.episodes, args.seed, args.task) for p in args.checkpoints],
+                  args.json)
     return 0
 
 

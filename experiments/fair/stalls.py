@@ -137,7 +137,9 @@ def summarize(rows, mask_of, fsm: bool, dt: float) -> dict:
     return out
 
 
-def analyze(path: Path, episodes: int, seed: int, tail_s: float, task: str = "str") -> dict:
+def record(path: Path, episodes: int, seed: int, task: str):
+    """The episodes of `pmfsm eval CKPT --task T --seed S` (deterministic policy), recorded
+    step by step: (checkpoint, env, Recorder, EpisodeScore)."""
     ckpt = load_checkpoint(path)
     actor = load_policy(ckpt)
     env = pmfsm.make_env(task, ckpt["agent"], num_envs=episodes, seed=SCENARIO_SEED_BASE + seed,
@@ -146,6 +148,20 @@ def analyze(path: Path, episodes: int, seed: int, tail_s: float, task: str = "st
     torch.manual_seed(SCENARIO_SEED_BASE + seed)
     with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
         score = run_episodes(env, actor, rec.on_step)
+    return ckpt, env, rec, score
+
+
+def write_results(results: list[dict], path: Path | None) -> None:
+    """Print the results as JSON, and write them to `path` when given."""
+    text = json.dumps(results, indent=1)
+    if path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text + "\n")
+    print(text)
+
+
+def analyze(path: Path, episodes: int, seed: int, tail_s: float, task: str = "str") -> dict:
+    ckpt, env, rec, score = record(path, episodes, seed, task)
     dt, T = env.task.control_dt, len(rec.rows)
     tail = int(round(tail_s / dt))
     stalled = np.array([e["stalled"] for e in score.episodes()])
@@ -188,12 +204,8 @@ def main(argv=None) -> int:
     ap.add_argument("--tail", type=float, default=5.0, help="seconds before a stalled episode's end")
     ap.add_argument("--json", type=Path, help="write the results here")
     args = ap.parse_args(argv)
-    results = [analyze(p, args.episodes, args.seed, args.tail, args.task) for p in args.checkpoints]
-    text = json.dumps(results, indent=1)
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(text + "\n")
-    print(text)
+    write_results([analyze(p, args.episodes, args.seed, args.tail, args.task)
+                   for p in args.checkpoints], args.json)
     return 0
 
 
