@@ -15,6 +15,10 @@
 #                 results/fair/same-training.txt, experiments/fair/same_training.py).
 # The gait text each run used is stored in its checkpoint. Resumable.
 #   experiments/sweeps/fair_arms.sh [range|quick|level|level-fsm]   # range and quick by default
+#   TASK=train-flat LEVEL_CPUS=1 experiments/sweeps/fair_arms.sh level   # the flat-ground rows (VEL, PER)
+# Two sweeps side by side share one Ray (two runs at a time on this 2-core machine):
+#   ray start --head --num-cpus 2; export RAY_ADDRESS=127.0.0.1:6379
+#   TASK=train-flat LEVEL_CPUS=1 fair_arms.sh level & TASK=train-flat LEVEL_CPUS=1 fair_arms.sh level-fsm
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
 COMMIT=806441bcfd60559901fac85c10cd58bb642867e9
@@ -26,7 +30,7 @@ sweep() {  # OUT AGENTS GAIT [more pmfsm sweep arguments]
     local out=$1 agents=$2 gait=$3
     shift 3
     (cd "$FROZEN" && PYTHONPATH="$FROZEN" python -m pmfsm sweep --agents "$agents" \
-        --tasks train-stairs --seeds "${SEEDS:-0-4}" --cpus-per-run 1 --episodes 20 \
+        --tasks "${TASK:-train-stairs}" --seeds "${SEEDS:-0-4}" --cpus-per-run 1 --episodes 20 \
         --set "gait.file=$gait" --out "$out" "$@")
 }
 for arm in "${@:-range quick}"; do
@@ -43,10 +47,10 @@ for arm in "${@:-range quick}"; do
                if [ "$a" = level ]; then
                    sweep "$REPO/results/sweeps/fair-trot-level" pmfsm-reflex \
                          "$FROZEN/gaits/trot_level.fsm" \
-                         --set "reflex.file=$FROZEN/reflexes/upstairs.fsm" --cpus-per-run 2
+                         --set "reflex.file=$FROZEN/reflexes/upstairs.fsm" --cpus-per-run "${LEVEL_CPUS:-2}"
                else
                    sweep "$REPO/results/sweeps/fair-trot-level" pmfsm \
-                         "$FROZEN/gaits/trot_level.fsm" --cpus-per-run 2
+                         "$FROZEN/gaits/trot_level.fsm" --cpus-per-run "${LEVEL_CPUS:-2}"
                fi ;;
         *) echo "unknown arm $a (range, quick, level, level-fsm)" >&2; exit 2 ;;
     esac; done

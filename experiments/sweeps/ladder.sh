@@ -5,10 +5,12 @@
 # merge_ladders.py then joins the agents' files into the robustness.json `pmfsm table` reads
 # (their agents are disjoint, so the join is exact). Skips an agent whose file exists.
 #   experiments/sweeps/ladder.sh results/sweeps/fair-flat pmtg results/fair/ladder [REPS]
+#   EVAL_COMMIT=<sha> ...   # an arm trained from another frozen commit is scored by that commit
+#                           # (fair_arms.sh level: ea7b4a2, whose gait ecc0d9b cannot read)
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
 SWEEP=$(cd "$1" && pwd); AGENT=$2; OUT=$3; REPS=${4:-6}
-COMMIT=ecc0d9b8e396df5364c6780a6aae9bda5d8db800
+COMMIT=${EVAL_COMMIT:-ecc0d9b8e396df5364c6780a6aae9bda5d8db800}
 FROZEN=${FROZEN:-$REPO/../frozen-${COMMIT:0:7}}
 [ "$(git -C "$FROZEN" rev-parse HEAD)" = "$COMMIT" ] || { echo "$FROZEN is not at $COMMIT" >&2; exit 1; }
 mkdir -p "$OUT"; OUT=$(cd "$OUT" && pwd)

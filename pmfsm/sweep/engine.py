@@ -169,7 +169,9 @@ def ray_init(address: str | None, cpus_per_run: float) -> float:
 
         _watchdog = reaper.start()
         try:
-            ray.init(num_cpus=os.cpu_count(), include_dashboard=False, **quiet)
+            # address="local": a new Ray of our own even when `ray start` left one on this
+            # machine (a bare ray.init() would join it, and refuse num_cpus)
+            ray.init(address="local", num_cpus=os.cpu_count(), include_dashboard=False, **quiet)
         except Exception as exc:  # Ray raises a bare Exception when its node times out
             ray_shutdown()
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
