@@ -1,7 +1,10 @@
 """Join per-agent push-ladder files (experiments/sweeps/ladder.sh, `pmfsm robustness
 --json`) into one, as `pmfsm table` reads it (`--out DIR` reads DIR/robustness.json):
-the runs concatenated, the per-agent pools side by side. Exact because each file holds
-other agents; files with different reps or seeds, or one agent twice, are refused.
+the runs concatenated, each agent pooled over its runs in every file (seeds 0-4 in one
+file and 5-9 in another join into one agent of 10 runs). The pool is recomputed from the
+runs' rungs, and that is exact: a rung's robots differ only in fell or not, and the 50 %
+impulse's logistic fit reads nothing else. Files with different reps or seeds, or one
+checkpoint measured twice, are refused.
 
     python experiments/sweeps/merge_ladders.py results/fair/ladder/*.json --out results/robustness.json [--plot results/robustness.png]
 """
@@ -11,19 +14,42 @@ import sys
 from pathlib import Path
 
 
+def pool(runs: list[dict]) -> dict:
+    """An agent's ladder pooled over its runs (each a `pmfsm robustness` run entry), as
+    `pmfsm robustness` pools the checkpoints it measures: every robot of every rung, the
+    ones that fell before the push left out (a cell's n already leaves them out)."""
+    import torch
+
+    from pmfsm.evaluate.robustness import summarize_ladder
+
+    rungs, fell = [], []
+    for run in runs:
+        for cell in run["cells"]:
+            rungs += [cell] * cell["n"]
+            fell += [True] * cell["falls"] + [False] * (cell["n"] - cell["falls"])
+    pooled = summarize_ladder(rungs, torch.zeros(len(rungs), dtype=torch.bool),
+                              torch.tensor(fell, dtype=torch.bool))
+    pooled["fell_before_push"] = sum(run["fell_before_push"] for run in runs)
+    return {**pooled, "runs": len(runs)}
+
+
 def merge(parts: list[dict], sources: list[str], command: str) -> dict:
     out = {"reps": parts[0]["reps"], "seed": parts[0]["seed"], "runs": [], "agents": {},
            "command": command,
            "parts": [p.get("command") for p in parts]}
+    measured = {}  # checkpoint -> the file that measured it
     for part, src in zip(parts, sources):
         if (part["reps"], part["seed"]) != (out["reps"], out["seed"]):
             raise SystemExit(f"{src}: reps {part['reps']}, seed {part['seed']}; the first "
                              f"file has reps {out['reps']}, seed {out['seed']}")
-        for agent, pooled in part["agents"].items():
-            if agent in out["agents"]:
-                raise SystemExit(f"{src}: agent {agent} is in an earlier file too")
-            out["agents"][agent] = pooled
+        for run in part["runs"]:
+            if run["source"] in measured:
+                raise SystemExit(f"{src}: checkpoint {run['source']} is measured in "
+                                 f"{measured[run['source']]} too")
+            measured[run["source"]] = src
         out["runs"] += part["runs"]
+    for agent in dict.fromkeys(run["agent"] for run in out["runs"]):  # first-seen order
+        out["agents"][agent] = pool([run for run in out["runs"] if run["agent"] == agent])
     return out
 
 

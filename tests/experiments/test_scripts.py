@@ -268,24 +268,61 @@ def test_stalls_reads_a_committed_checkpoint(tmp_path):
     assert set(walking["timeout_share"]) == {"extension", "retraction"}
 
 
-def test_merge_ladders_joins_agents_and_refuses_one_twice(tmp_path):
-    def part(agent, reps=3):
-        return {"reps": reps, "seed": 0, "command": f"pmfsm robustness {agent}",
-                "runs": [{"source": f"{agent}/s0/latest.pt", "agent": agent, "cells": []}],
-                "agents": {agent: {"cells": [], "half_impulse": {}, "runs": 1}}}
-    for name, data in (("a", part("pmtg")), ("b", part("pmfsm")), ("c", part("pmtg")),
-                       ("d", part("pmfsm-reflex", reps=6))):
+def _ladder_run(source: str, agent: str, falls_at: list[float], fell_before: int = 0):
+    """A `pmfsm robustness` run entry: 4 robots a rung at impulses 0, 10, 20, 30 N·s per
+    direction, `fell_before` robots of each direction's first rung fallen before the push,
+    and one fall at each impulse listed in falls_at (both directions); returned with its
+    rungs and before/after tensors, for pooling by hand."""
+    import torch
+
+    from pmfsm.evaluate.robustness import summarize_ladder
+
+    rungs, before, after = [], [], []
+    for d in ("horizontal", "vertical"):
+        for force in (0.0, 10.0, 20.0, 30.0):
+            for i in range(4):
+                rungs.append({"direction": d, "force": force, "duration": 1.0, "impulse": force})
+                gone = force == 0.0 and i < fell_before
+                before.append(gone)
+                after.append(not gone and i == 0 and force in falls_at)
+    before, after = torch.tensor(before), torch.tensor(after)
+    entry = {"source": source, "agent": agent, **summarize_ladder(rungs, before, after)}
+    return entry, rungs, before, after
+
+
+def test_merge_ladders_pools_an_agent_over_files_and_refuses_a_checkpoint_twice(tmp_path):
+    import torch
+
+    from pmfsm.evaluate.robustness import summarize_ladder
+
+    a0, *raw0 = _ladder_run("pmtg/s0/latest.pt", "pmtg", [20.0, 30.0], fell_before=1)
+    a1, *raw1 = _ladder_run("pmtg/s5/latest.pt", "pmtg", [10.0, 20.0, 30.0])
+    b0, *_ = _ladder_run("pmfsm/s0/latest.pt", "pmfsm", [30.0])
+
+    def part(runs, reps=4):
+        return {"reps": reps, "seed": 0, "command": f"pmfsm robustness {runs[0]['source']}",
+                "runs": runs, "agents": {}}
+    files = {"a": part([a0, b0]), "b": part([a1]), "c": part([a1]), "d": part([b0], reps=6)}
+    for name, data in files.items():
         (tmp_path / f"{name}.json").write_text(json.dumps(data))
     out = tmp_path / "robustness.json"
     r = _py("sweeps/merge_ladders.py", tmp_path / "a.json", tmp_path / "b.json", "--out", out)
     assert r.returncode == 0, r.stderr
     merged = json.loads(out.read_text())
-    assert list(merged["agents"]) == ["pmtg", "pmfsm"] and len(merged["runs"]) == 2
-    assert merged["reps"] == 3 and merged["parts"] == ["pmfsm robustness pmtg", "pmfsm robustness pmfsm"]
+    assert list(merged["agents"]) == ["pmtg", "pmfsm"] and len(merged["runs"]) == 3
+    # pmtg pooled over both files equals the ladder summarized over both runs' robots at once
+    rungs, before, after = (raw0[0] + raw1[0], torch.cat((raw0[1], raw1[1])),
+                            torch.cat((raw0[2], raw1[2])))
+    want = {**summarize_ladder(rungs, before, after), "runs": 2}
+    got = merged["agents"]["pmtg"]
+    assert got["cells"] == want["cells"] and got["fell_before_push"] == want["fell_before_push"] == 2
+    assert got["runs"] == 2 and got["half_impulse"] == pytest.approx(want["half_impulse"])
+    assert merged["agents"]["pmfsm"]["runs"] == 1
+    assert merged["reps"] == 4 and len(merged["parts"]) == 2
     assert merged["command"] == (f"python experiments/sweeps/merge_ladders.py {tmp_path / 'a.json'} "
                                  f"{tmp_path / 'b.json'} --out {out}")  # the whole command
-    twice = _py("sweeps/merge_ladders.py", tmp_path / "a.json", tmp_path / "c.json", "--out", out)
-    assert twice.returncode != 0 and "agent pmtg is in an earlier file" in twice.stderr
+    twice = _py("sweeps/merge_ladders.py", tmp_path / "b.json", tmp_path / "c.json", "--out", out)
+    assert twice.returncode != 0 and "pmtg/s5/latest.pt is measured in" in twice.stderr
     reps = _py("sweeps/merge_ladders.py", tmp_path / "a.json", tmp_path / "d.json", "--out", out)
     assert reps.returncode != 0 and "reps 6" in reps.stderr
 
