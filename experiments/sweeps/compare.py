@@ -16,6 +16,14 @@ in both directions:
         results/sweeps/fair-range-parity --test str --scenario-seeds 0,1 --cross \
         --json results/fair/range-parity.json
 
+`--test per-ladder` compares the push ladder instead: each side is then a ladder file
+(`pmfsm robustness --json`, experiments/sweeps/ladder.sh, merge_ladders.py), each run's
+value its mean fall rate over the rungs (lower is better), read as `pmfsm table` reads
+robustness.json (pmfsm.report.table.rates_from):
+
+    python experiments/sweeps/compare.py results/robustness.json \
+        results/fair/ladder-trot-level/robustness.json --test per-ladder --cross
+
 A side may be several folders joined by commas (`results/sweeps/fair-stairs,results/sweeps/fair-stairs-s5-9`):
 their runs are pooled as `pmfsm table` pools its `--sweep` folders, and a run found in two
 of them is an error.
@@ -28,7 +36,9 @@ from pathlib import Path
 from pmfsm.errors import UserError
 from pmfsm.report import arms
 from pmfsm.report.stats import permutation_test, probability_of_improvement
-from pmfsm.report.table import aggregate, find_runs_in, run_summaries
+from pmfsm.report.table import aggregate, find_runs_in, rates_from, run_summaries
+
+LOWER_IS_BETTER = ("E_v", "fall_rate")
 
 
 def folders(text: str) -> list[Path]:
@@ -52,7 +62,22 @@ def cells(sweeps: list[Path], test: str, scenario_seeds=(0,)) -> dict[str, dict]
     return out
 
 
+def ladder_cells(path: Path) -> dict[str, dict]:
+    """agent -> a cell of the ladder file's per-run mean fall rates (IQM, CI, values)."""
+    from pmfsm.report.stats import estimate
+
+    try:
+        result = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        sys.exit(f"{path}: not a readable ladder file ({exc})")
+    return {agent: {"agent": agent, "test": "per-ladder", "metric": "fall_rate",
+                    "values": rates, "n": len(rates), **estimate(rates)}
+            for agent, rates in rates_from(result).items()}
+
+
 def _describe(c: dict) -> str:
+    if c["metric"] == "fall_rate":
+        return f"{c['iqm']:5.3f} [{c['ci_low']:.3f}, {c['ci_high']:.3f}] n={c['n']}"
     return (f"{c['iqm']:5.2f} [{c['ci_low']:.2f}, {c['ci_high']:.2f}] n={c['n']} falls "
             f"{c['falls_per_run']} stalls {c.get('stalls_per_run')} overshoots "
             f"{c.get('overshoots_per_run')}")
@@ -64,7 +89,7 @@ def cross(a: dict, b: dict) -> list[dict]:
     for agent_b, cb in sorted(b.items()):
         print(f"B {agent_b:13s} {_describe(cb)}")
         for agent_a, ca in sorted(a.items()):
-            lower = ca["metric"] == "E_v"
+            lower = ca["metric"] in LOWER_IS_BETTER
             p = probability_of_improvement(cb["values"], ca["values"], lower)
             b_better = permutation_test(cb["values"], ca["values"], lower)["perm_p"]
             a_better = permutation_test(ca["values"], cb["values"], lower)["perm_p"]
@@ -78,16 +103,23 @@ def cross(a: dict, b: dict) -> list[dict]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("a", type=folders, help="baseline sweep folder (or several, comma-joined)")
-    ap.add_argument("b", type=folders, help="variant sweep folder (or several, comma-joined)")
-    ap.add_argument("--test", default="str")
+    ap.add_argument("a", type=folders, help="baseline sweep folder (or several, comma-joined; "
+                    "a ladder file with --test per-ladder)")
+    ap.add_argument("b", type=folders, help="variant sweep folder (or several, comma-joined; "
+                    "a ladder file with --test per-ladder)")
+    ap.add_argument("--test", default="str", help="vel, per, str, or per-ladder")
     ap.add_argument("--scenario-seeds", default="0", help="pooled per run, e.g. 0,1")
     ap.add_argument("--cross", action="store_true", help="every agent of B against every agent of A")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     seeds = tuple(int(s) for s in args.scenario_seeds.split(","))
     try:
-        a, b = cells(args.a, args.test, seeds), cells(args.b, args.test, seeds)
+        if args.test == "per-ladder":
+            if len(args.a) != 1 or len(args.b) != 1:
+                sys.exit("--test per-ladder: each side is one ladder file (merge_ladders.py joins several)")
+            a, b = ladder_cells(args.a[0]), ladder_cells(args.b[0])
+        else:
+            a, b = cells(args.a, args.test, seeds), cells(args.b, args.test, seeds)
     except UserError as exc:  # no runs, a run in two folders, a damaged file
         sys.exit(exc.render())
     out = {"command": "python experiments/sweeps/compare.py " + " ".join(sys.argv[1:]),
@@ -95,11 +127,9 @@ def main(argv=None) -> int:
            "agents": {}}
     for agent in sorted(set(a) & set(b)):
         ca, cb = a[agent], b[agent]
-        p = probability_of_improvement(cb["values"], ca["values"], ca["metric"] == "E_v")
+        p = probability_of_improvement(cb["values"], ca["values"], ca["metric"] in LOWER_IS_BETTER)
         out["agents"][agent] = {"a": ca, "b": cb, "p_b_better": p}
-        print(f"{agent:13s} A {ca['iqm']:5.2f} [{ca['ci_low']:.2f}, {ca['ci_high']:.2f}] n={ca['n']} "
-              f"falls {ca['falls_per_run']}   B {cb['iqm']:5.2f} [{cb['ci_low']:.2f}, "
-              f"{cb['ci_high']:.2f}] n={cb['n']} falls {cb['falls_per_run']}   "
+        print(f"{agent:13s} A {_describe(ca)}   B {_describe(cb)}   "
               f"P(B > A) {p['p']:.2f} [{p['ci_low']:.2f}, {p['ci_high']:.2f}]")
     if args.cross:
         out["cross"] = cross(a, b)

@@ -105,6 +105,25 @@ def test_compare_pools_comma_joined_folders_and_refuses_a_run_twice(tmp_path, mo
         _main("sweeps/compare.py", f"{a},{again}", b, "--test", "str", monkeypatch=monkeypatch)
 
 
+def test_compare_per_ladder_reads_fall_rates_lower_is_better(tmp_path, monkeypatch):
+    def ladder(path, falls_per_run):  # one pmfsm run per entry, k falls on its ladder
+        runs = [_ladder_run(f"{path.stem}/s{i}/latest.pt", "pmfsm", [10.0, 20.0, 30.0][:k])[0]
+                for i, k in enumerate(falls_per_run)]
+        path.write_text(json.dumps({"reps": 4, "seed": 0, "runs": runs, "agents": {}}))
+        return path
+    a = ladder(tmp_path / "stock.json", [3, 3, 2])
+    b = ladder(tmp_path / "level.json", [0, 1, 0])  # falls less on every run: B is better
+    code = _main("sweeps/compare.py", a, b, "--test", "per-ladder", "--cross", "--json",
+                 tmp_path / "c.json", monkeypatch=monkeypatch)
+    assert code == 0
+    out = json.loads((tmp_path / "c.json").read_text())
+    # a run's value: its falls over its 32 robots (both directions, 4 rungs of 4 robots)
+    assert out["agents"]["pmfsm"]["b"]["values"] == [0.0, 2 / 32, 0.0]
+    assert out["agents"]["pmfsm"]["p_b_better"]["p"] == 1.0
+    (row,) = out["cross"]
+    assert row["perm_p_b_better"] == pytest.approx(1 / 20) and row["perm_p_a_better"] == 1.0
+
+
 def test_curve_stats_and_sweep_status(tmp_path):
     sweep = _sweep(tmp_path / "s", {"pmtg": [1.0, 2.0]})
     r = _py("sweeps/curve_stats.py", sweep)
