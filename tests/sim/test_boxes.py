@@ -34,6 +34,8 @@ def test_reset_writes_the_union_of_each_nodes_boxes(stairs_sim):
     size = sim.per_robot_model_field("geom_size")[:, geoms]  # [N, K, 3] half-sizes
     lo, hi = masked_bounds(sim.index.step_bvh_members, centre - size, centre + size)
     aabb = sim.per_robot_model_field("bvh_aabb")[:, nodes]  # [N, M, 6] centre, half-size
-    np.testing.assert_array_equal(aabb[..., :3], 0.5 * (lo + hi))
-    np.testing.assert_array_equal(aabb[..., 3:], 0.5 * (hi - lo))
+    # to the last bits: MuJoCo 4.2 leaves the half-sizes 1 ulp (~1e-15 m) off 0.5 (hi - lo),
+    # 4.1 left them exact; a box that missed a step would be off by centimetres
+    np.testing.assert_allclose(aabb[..., :3], 0.5 * (lo + hi), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(aabb[..., 3:], 0.5 * (hi - lo), rtol=0, atol=1e-12)
     assert len(nodes) > 1 and np.any(aabb[..., 3:] > 1.0)  # a real tree over a real course

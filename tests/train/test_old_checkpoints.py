@@ -32,7 +32,9 @@ def test_old_checkpoint_gives_the_recorded_actions():
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         td = actor(TensorDict({"observation": obs}, batch_size=[obs.shape[0]]))
     for key in ("action", "scale", "action_log_prob"):
-        torch.testing.assert_close(td[key], torch.tensor(expected[key]), rtol=0, atol=1e-7)
+        # float32 to a few ulps: another CPU's SIMD kernels round the matmuls differently
+        # (measured 1.8e-7 on a newer x86 host); a misloaded weight is off by far more
+        torch.testing.assert_close(td[key], torch.tensor(expected[key]), rtol=1e-6, atol=1e-6)
 
 
 def test_old_log_std_lands_in_the_scale_parameter():
