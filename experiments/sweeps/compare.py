@@ -67,12 +67,12 @@ def ladder_cells(path: Path) -> dict[str, dict]:
     from pmfsm.report.stats import estimate
 
     try:
-        result = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        sys.exit(f"{path}: not a readable ladder file ({exc})")
+        rates = rates_from(json.loads(path.read_text()))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        sys.exit(f"{path}: not a readable ladder file ({type(exc).__name__}: {exc})")
     return {agent: {"agent": agent, "test": "per-ladder", "metric": "fall_rate",
-                    "values": rates, "n": len(rates), **estimate(rates)}
-            for agent, rates in rates_from(result).items()}
+                    "values": values, "n": len(values), **estimate(values)}
+            for agent, values in rates.items()}
 
 
 def _describe(c: dict) -> str:

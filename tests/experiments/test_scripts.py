@@ -122,6 +122,10 @@ def test_compare_per_ladder_reads_fall_rates_lower_is_better(tmp_path, monkeypat
     assert out["agents"]["pmfsm"]["p_b_better"]["p"] == 1.0
     (row,) = out["cross"]
     assert row["perm_p_b_better"] == pytest.approx(1 / 20) and row["perm_p_a_better"] == 1.0
+    (tmp_path / "bad.json").write_text('{"runs": [{"agent": "pmfsm"}]}')  # no rungs
+    with pytest.raises(SystemExit, match="bad.json: not a readable ladder file"):
+        _main("sweeps/compare.py", a, tmp_path / "bad.json", "--test", "per-ladder",
+              monkeypatch=monkeypatch)
 
 
 def test_curve_stats_and_sweep_status(tmp_path):
