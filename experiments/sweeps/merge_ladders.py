@@ -3,8 +3,11 @@
 the runs concatenated, each agent pooled over its runs in every file (seeds 0-4 in one
 file and 5-9 in another join into one agent of 10 runs). The pool is recomputed from the
 runs' rungs, and that is exact: a rung's robots differ only in fell or not, and the 50 %
-impulse's logistic fit reads nothing else. Files with different reps or seeds, or one
-checkpoint measured twice, are refused.
+impulse's logistic fit reads nothing else. The fit is this checkout's: a 50 % impulse past
+the ladder's largest push is None ("beyond the ladder"), where ecc0d9b's files still hold
+the extrapolated number (PM-FSM's vertical 435 N·s in its 5-seed pool; `pmfsm table` shows
+both as beyond the ladder). Files with different reps or seeds, or one checkpoint measured
+twice, are refused.
 
     python experiments/sweeps/merge_ladders.py results/fair/ladder/*.json --out results/robustness.json [--plot results/robustness.png]
 """
