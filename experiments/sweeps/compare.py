@@ -35,10 +35,9 @@ from pathlib import Path
 
 from pmfsm.errors import UserError
 from pmfsm.report import arms
+from pmfsm.report.aggregate import LOWER_IS_BETTER
 from pmfsm.report.stats import permutation_test, probability_of_improvement
 from pmfsm.report.table import aggregate, find_runs_in, rates_from, run_summaries
-
-LOWER_IS_BETTER = ("E_v", "fall_rate")
 
 
 def folders(text: str) -> list[Path]:
@@ -89,7 +88,7 @@ def cross(a: dict, b: dict) -> list[dict]:
     for agent_b, cb in sorted(b.items()):
         print(f"B {agent_b:13s} {_describe(cb)}")
         for agent_a, ca in sorted(a.items()):
-            lower = ca["metric"] in LOWER_IS_BETTER
+            lower = LOWER_IS_BETTER.get(ca["metric"], False)
             p = probability_of_improvement(cb["values"], ca["values"], lower)
             b_better = permutation_test(cb["values"], ca["values"], lower)["perm_p"]
             a_better = permutation_test(ca["values"], cb["values"], lower)["perm_p"]
@@ -116,7 +115,8 @@ def main(argv=None) -> int:
     try:
         if args.test == "per-ladder":
             if len(args.a) != 1 or len(args.b) != 1:
-                sys.exit("--test per-ladder: each side is one ladder file (merge_ladders.py joins several)")
+                sys.exit("--test per-ladder: each side is one ladder file "
+                         "(merge_ladders.py joins several)")
             a, b = ladder_cells(args.a[0]), ladder_cells(args.b[0])
         else:
             a, b = cells(args.a, args.test, seeds), cells(args.b, args.test, seeds)
@@ -127,7 +127,8 @@ def main(argv=None) -> int:
            "agents": {}}
     for agent in sorted(set(a) & set(b)):
         ca, cb = a[agent], b[agent]
-        p = probability_of_improvement(cb["values"], ca["values"], ca["metric"] in LOWER_IS_BETTER)
+        lower = LOWER_IS_BETTER.get(ca["metric"], False)
+        p = probability_of_improvement(cb["values"], ca["values"], lower)
         out["agents"][agent] = {"a": ca, "b": cb, "p_b_better": p}
         print(f"{agent:13s} A {_describe(ca)}   B {_describe(cb)}   "
               f"P(B > A) {p['p']:.2f} [{p['ci_low']:.2f}, {p['ci_high']:.2f}]")

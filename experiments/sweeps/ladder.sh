@@ -3,7 +3,8 @@
 # from the frozen evaluation commit ecc0d9b (as eval_seeds.sh), so that no later code on main
 # mixes into a table. One agent per call, so agents can run side by side (one core each);
 # merge_ladders.py then joins the agents' files into the robustness.json `pmfsm table` reads
-# (their agents are disjoint, so the join is exact). Skips an agent whose file exists.
+# (an agent found in several files, e.g. seeds 0-4 and 5-9, is pooled over all its runs).
+# Skips an agent whose file exists.
 #   experiments/sweeps/ladder.sh results/sweeps/fair-flat pmtg results/fair/ladder [REPS]
 #   EVAL_COMMIT=<sha> ...   # an arm trained from another frozen commit is scored by that commit
 #                           # (fair_arms.sh level: ea7b4a2, whose gait ecc0d9b cannot read)

@@ -15,7 +15,8 @@ from pathlib import Path
 
 from pmfsm.report.stats import estimate, probability_of_improvement
 
-LOWER_IS_BETTER = {"E_v": True, "D": False}
+# per metric: E_v (VEL), D (PER, STR), fall_rate (the push ladder's mean per run)
+LOWER_IS_BETTER = {"E_v": True, "D": False, "fall_rate": True}
 
 # the keys of an eval JSON's summary that Table I reads
 SUMMARY_KEYS = ("metric", "value", "falls", "success_rate", "distance_mean", "velocity_error_mean")

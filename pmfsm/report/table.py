@@ -16,8 +16,8 @@ import json
 from pathlib import Path
 
 from pmfsm.report import arms
-from pmfsm.report.aggregate import (DAMAGED_RUN, ESTIMATE, cells, improvement, pooled_summary,
-                                    read_json)
+from pmfsm.report.aggregate import (DAMAGED_RUN, ESTIMATE, LOWER_IS_BETTER, cells, improvement,
+                                    pooled_summary, read_json)
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 TESTS = {"train-flat": ("vel", "per"), "train-stairs": ("str",)}
@@ -165,8 +165,9 @@ def aggregate(records: list[dict], robustness: dict | None) -> dict:
             for y in AGENTS:
                 rx, ry = robustness.get(x), robustness.get(y)
                 if x != y and rx and ry:  # lower mean fall rate over the ladder is better
+                    lower = LOWER_IS_BETTER["fall_rate"]
                     pairs.append({"test": "per-ladder", "x": x, "y": y,
-                                  **probability_of_improvement(rx, ry, True)})
+                                  **probability_of_improvement(rx, ry, lower)})
     return {"cells": {f"{c['test']}/{c['agent']}": c for c in table}, "improvement": pairs}
 
 
