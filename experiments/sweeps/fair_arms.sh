@@ -16,6 +16,7 @@
 # The gait text each run used is stored in its checkpoint. Resumable.
 #   experiments/sweeps/fair_arms.sh [range|quick|level|level-fsm]   # range and quick by default
 #   TASK=train-flat LEVEL_CPUS=1 experiments/sweeps/fair_arms.sh level   # the flat-ground rows (VEL, PER)
+#   SEEDS=5 SUFFIX=-s5-9 experiments/sweeps/fair_arms.sh range   # more seeds, into fair-range-parity-s5-9
 # Two sweeps side by side share one Ray (two runs at a time on this 2-core machine):
 #   ray start --head --num-cpus 2; export RAY_ADDRESS=127.0.0.1:6379
 #   TASK=train-flat LEVEL_CPUS=1 fair_arms.sh level & TASK=train-flat LEVEL_CPUS=1 fair_arms.sh level-fsm
@@ -26,8 +27,8 @@ FROZEN=${FROZEN:-$REPO/../frozen-${COMMIT:0:7}}
 [ -d "$FROZEN" ] || git -C "$REPO" worktree add --detach "$FROZEN" "$COMMIT"
 [ "$(git -C "$FROZEN" rev-parse HEAD)" = "$COMMIT" ] || { echo "$FROZEN is not at $COMMIT" >&2; exit 1; }
 LEVEL_COMMIT=ea7b4a249efd2906dec2eeaf09ea1c2ab5462734
-sweep() {  # OUT AGENTS GAIT [more pmfsm sweep arguments]
-    local out=$1 agents=$2 gait=$3
+sweep() {  # OUT AGENTS GAIT [more pmfsm sweep arguments]; OUT gets $SUFFIX appended
+    local out=$1${SUFFIX:-} agents=$2 gait=$3
     shift 3
     (cd "$FROZEN" && PYTHONPATH="$FROZEN" python -m pmfsm sweep --agents "$agents" \
         --tasks "${TASK:-train-stairs}" --seeds "${SEEDS:-0-4}" --cpus-per-run 1 --episodes 20 \

@@ -349,9 +349,14 @@ def render_markdown(agg: dict, reference: str = REFERENCE) -> str:
     cells = agg["cells"]
     runs = agg["runs"]
     done = sum(r["finished"] for r in runs)
+    earlier = sum(not r.get("planned", True) for r in runs)
+    origin = (f" ({earlier} from earlier sweeps into this folder)" if earlier else "") + (
+        f"; {agg['earlier_left_out']} other run folders left out (other parameters, or "
+        "not finished)" if agg.get("earlier_left_out") else "")
     lines = ["# Sweep aggregate (written by `pmfsm sweep`; "
              "render: `pmfsm table --sweep OUT --aggregate`)", "",
-             f"{done} of {len(runs)} runs finished ({agg['written']}). Per cell over seeds: "
+             f"{done} of {len(runs)} runs finished{origin} ({agg['written']}). "
+             "Per cell over seeds: "
              f"IQM [{100 * agg['confidence']:.0f} % percentile-bootstrap interval, "
              f"{agg['num_resamples']} resamples, torchrl.collectors.bootstrap_estimate] of each "
              "run's headline value (E_v in m/s for vel, lower is better; D in m for per and "

@@ -51,3 +51,49 @@ def test_aggregate_cells_and_markdown(tmp_path):
     md = render_markdown(agg, reference="pmfsm")  # not in this sweep: the first agent's, said so
     assert "(pmfsm has no finished run; shown for pmfsm-reflex.)" in md
     assert not list(tmp_path.glob(".*tmp*"))  # atomic writes leave no temporary file
+
+
+def _finish(p, value: float, frames: int = 1024) -> None:
+    """What a finished run leaves: params.json, latest.pt, summary.json, its eval JSON."""
+    p.folder.mkdir(parents=True, exist_ok=True)
+    (p.folder / "params.json").write_text(json.dumps(p.params))
+    (p.folder / "latest.pt").write_bytes(b"checkpoint")
+    (p.folder / "summary.json").write_text(json.dumps({"frames": frames}))
+    eval_json(p.folder, "per").parent.mkdir(parents=True, exist_ok=True)
+    eval_json(p.folder, "per").write_text(json.dumps(
+        {"task": "per", "episodes": [{"distance": value}] * 4,
+         "summary": {"metric": "D", "value": value, "falls": 0, "success_rate": 0.5}}))
+
+
+def test_aggregate_covers_earlier_sweeps_into_the_same_folder(tmp_path):
+    """Seeds 0-1 by one sweep, seeds 2-3 by a second into the same OUT: the second's
+    aggregate holds all four; a run trained with other parameters, one unfinished and one
+    with a damaged params.json are left out and counted."""
+    base = {"agents": ["pmtg"], "tasks": ["train-flat"], "frames": 1024, "episodes": 4,
+            "tests": {"train-flat": ["per"]}}
+    first = load_spec(None, {**base, "seeds": "0-1"})
+    for p in [plan(tmp_path, first, r, ("per",)) for r in grid(first)]:
+        _finish(p, 5.0 + p.run.seed)
+    other = load_spec(None, {**base, "seeds": "7", "frames": 2048})  # another budget
+    (p7,) = [plan(tmp_path, other, r, ("per",)) for r in grid(other)]
+    _finish(p7, 100.0, frames=2048)
+    unfinished = load_spec(None, {**base, "seeds": "8"})
+    (p8,) = [plan(tmp_path, unfinished, r, ("per",)) for r in grid(unfinished)]
+    p8.folder.mkdir(parents=True)
+    (p8.folder / "params.json").write_text(json.dumps(p8.params))
+    damaged = tmp_path / "train-flat" / "pmtg" / "s9"
+    damaged.mkdir()
+    (damaged / "params.json").write_text('{"agent": ["pmtg"], "seed": "x"')
+    second = load_spec(None, {**base, "seeds": "2-3"})
+    planned = [plan(tmp_path, second, r, ("per",)) for r in grid(second)]
+    for p in planned:
+        _finish(p, 5.0 + p.run.seed)
+    agg = aggregate.write(tmp_path, planned, second)
+    (cell,) = agg["cells"]
+    assert cell["n"] == 4 and sorted(cell["values"]) == [5.0, 6.0, 7.0, 8.0]
+    assert sorted((r["seed"], r["planned"]) for r in agg["runs"]) == [
+        (0, False), (1, False), (2, True), (3, True)]
+    assert agg["earlier_left_out"] == 3
+    md = (tmp_path / "aggregate.md").read_text()
+    assert "4 of 4 runs finished (2 from earlier sweeps into this folder); 3 other run " \
+           "folders left out" in md
