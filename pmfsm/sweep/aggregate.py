@@ -60,14 +60,18 @@ def earlier_runs(out: Path, planned: list, spec) -> tuple[list, int]:
         params = json_object(params_path) or {}
         tests = tuple(sorted(f.stem for f in (folder / "eval").glob("*.json")
                              if "." not in f.stem))  # <test>.json, not <test>.seed1.json
-        try:
-            run = Run(agent=str(params["agent"]), task=str(params["task"]),
-                      seed=int(params["seed"]), overrides=dict(params.get("overrides") or {}))
-            p = plan(Path(out), spec, run, tests)
-        except (KeyError, TypeError, ValueError, UserError):
+        agent, task, seed = params.get("agent"), params.get("task"), params.get("seed")
+        overrides = params.get("overrides", {})
+        if not (isinstance(agent, str) and isinstance(task, str) and type(seed) is int
+                and isinstance(overrides, dict)):  # not a params.json a sweep wrote
             left_out += 1
             continue
-        if p.folder.resolve() == folder.resolve() and p.todo == "done" and tests:
+        try:
+            p = plan(Path(out), spec, Run(agent, task, seed, overrides), tests)
+        except (UserError, ValueError, TypeError, OSError):
+            left_out += 1
+            continue
+        if p.folder == folder and p.todo == "done" and tests:  # not a name pointing elsewhere
             found.append(p)
         else:
             left_out += 1

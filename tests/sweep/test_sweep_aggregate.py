@@ -97,3 +97,28 @@ def test_aggregate_covers_earlier_sweeps_into_the_same_folder(tmp_path):
     md = (tmp_path / "aggregate.md").read_text()
     assert "4 of 4 runs finished (2 from earlier sweeps into this folder); 3 other run " \
            "folders left out" in md
+
+
+@pytest.mark.parametrize("params", [
+    '{"agent": "nosuch", "task": "train-flat", "seed": 1}',
+    '{"agent": "pmtg", "task": "train-flat", "seed": 1e400}',  # inf
+    '{"agent": "pmtg", "task": "train-flat", "seed": 1000000000000000000000000000000}',
+    '{"agent": "pmtg", "task": "train-flat", "seed": true}',
+    '{"agent": "pmtg", "task": "../../x", "seed": 5}',  # a name pointing elsewhere
+    '{"agent": "pmtg\\u0000", "task": "train-flat", "seed": 8}',
+    '{"agent": "pmtg", "task": "train-flat", "seed": 4, "overrides": [1, 2]}',
+    '{"agent": "pmtg", "task": "train-flat", "seed": 3, "overrides": {"gait.file": "/nonexist.fsm"}}',
+    '{"agent": "pmtg", "task": "train-flat", "seed": 9, "overrides": {"gait.file": "/dev/zero"}}',
+    '{"agent": "pmtg", "task": "train-flat", "seed": 7, "overrides": {"no.such.key": 1}}',
+    '[1, 2]', '\xff\xfe', ''])
+def test_aggregate_leaves_out_hostile_earlier_folders(tmp_path, params):
+    """A params.json no sweep of these parameters wrote is left out and counted, never a crash."""
+    spec = load_spec(None, {"agents": ["pmtg"], "tasks": ["train-flat"], "frames": 1024,
+                            "episodes": 4, "seeds": "0", "tests": {"train-flat": ["per"]}})
+    folder = tmp_path / "train-flat" / "pmtg" / "s10"
+    (folder / "eval").mkdir(parents=True)
+    (folder / "params.json").write_text(params, encoding="utf-8", errors="surrogateescape")
+    (folder / "eval" / "per.json").write_text("{}")
+    planned = [plan(tmp_path, spec, r, ("per",)) for r in grid(spec)]
+    agg = aggregate.write(tmp_path, planned, spec)
+    assert agg["earlier_left_out"] == 1 and len(agg["runs"]) == 1 and agg["cells"] == []
