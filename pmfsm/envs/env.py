@@ -203,7 +203,7 @@ class A1Env(EnvBase):
     def _reward_terms(self, v_fwd, v_t, fell) -> dict:
         rw, ph = self.task.reward, self.physics
         return reward_terms(v_fwd, v_t, ph.to_physics(self.scenario.v_max),
-                            ph.joint_torque, fell, rw.c_tau, rw.fall_penalty)
+                            ph.joint_torque, fell, rw.c_tau, rw.fall_penalty, rw.speed_sigma)
 
     def _observation(self, z_axis, v_fwd, v_t, contacts) -> torch.Tensor:
         """[N, D] float32: body z axis, forward and angular velocity, target velocity, then

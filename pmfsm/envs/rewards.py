@@ -1,7 +1,8 @@
 """The A1 env's reward, in named terms ([N] per robot: numpy float64, or torch tensors).
 
     r = speed + torque + fall
-    speed  = v_max * exp(-(v_R - v_T)^2 / (2 v_max^2))   (the PMTG speed term, m/s)
+    speed  = v_max * exp(-(v_R - v_T)^2 / (2 sigma^2))   (the PMTG speed term, m/s;
+                                                          sigma = v_max there, or the task's)
     torque = -c_tau * ||tau||^2                          (tau [N,3k] N*m)
     fall   = -fall_penalty * [fell]
 
@@ -21,17 +22,20 @@ REWARD_TERMS = ("speed", "torque", "fall")  # the order they are added in
 # tensors once, at the end (measured: 63 us against 219 us for the whole read-out, N = 64).
 # The same functions take torch tensors: the env on a device backend (warp) reads its
 # physics in torch on the device.
-def speed_reward(v_robot, v_target, v_max):
-    """The PMTG speed term: v_max * exp(-(v_R - v_T)^2 / (2 v_max^2)) (m/s, [N])."""
+def speed_reward(v_robot, v_target, v_max, sigma=None):
+    """The PMTG speed term: v_max * exp(-(v_R - v_T)^2 / (2 sigma^2)) (m/s, [N]); sigma
+    (m/s, scalar or [N]) is v_max where None, as in PMTG and the paper."""
     exp = torch.exp if isinstance(v_robot, torch.Tensor) else np.exp
-    return v_max * exp(-((v_robot - v_target) ** 2) / (2.0 * v_max**2))
+    sigma = v_max if sigma is None else sigma
+    return v_max * exp(-((v_robot - v_target) ** 2) / (2.0 * sigma**2))
 
 
 def reward_terms(v_robot, v_target, v_max, torque, fell, c_tau: float,
-                 fall_penalty: float) -> dict[str, np.ndarray]:
-    """The reward's named terms [N], signed as they are added (`REWARD_TERMS` order): speed,
-    torque = -c_tau * ||tau||^2 (torque [N,3k] N*m), fall = -fall_penalty * [fell]."""
-    return {"speed": speed_reward(v_robot, v_target, v_max),
+                 fall_penalty: float, speed_sigma: float | None = None) -> dict[str, np.ndarray]:
+    """The reward's named terms [N], signed as they are added (`REWARD_TERMS` order): speed
+    (width speed_sigma m/s, v_max where None), torque = -c_tau * ||tau||^2 (torque [N,3k]
+    N*m), fall = -fall_penalty * [fell]."""
+    return {"speed": speed_reward(v_robot, v_target, v_max, speed_sigma),
             "torque": -c_tau * (torque * torque).sum(-1),
             "fall": -fall_penalty * fell}
 

@@ -132,10 +132,14 @@ class PushSpec(Strict):
 
 
 class RewardSpec(Strict):
-    """r = v_max*exp(-(v_R - v_T)^2 / (2 v_max^2)) - c_tau*||tau||^2 - fall_penalty*[fell]."""
+    """r = v_max*exp(-(v_R - v_T)^2 / (2 sigma^2)) - c_tau*||tau||^2 - fall_penalty*[fell],
+    sigma = speed_sigma, or v_max (the paper's PMTG term) where it is left out."""
 
     c_tau: float = Field(ge=0)  # per (N*m)^2
     fall_penalty: float = Field(0.5, ge=0)
+    # m/s: the speed term's width. v_max = 0.6 makes a 0.09 m/s error cost about 1 % of it;
+    # a narrower one rewards holding the target speed (and so the target distance) closely.
+    speed_sigma: float | None = Field(None, gt=0, le=10)
 
 
 class FallOverride(Strict):

@@ -40,3 +40,31 @@ def test_env_reports_terms_that_sum_to_its_reward():
     td["action"] = torch.zeros(4, 11)
     out = env.step(td)["next"]
     assert out["terminated"][0, 0] and out["reward_terms", "fall"][0, 0] == -penalty
+
+
+def test_speed_sigma_narrows_the_speed_term(tmp_path):
+    """reward.speed_sigma (m/s) replaces v_max as the speed term's width, not its height:
+    the term is v_max * exp(-(v_R - v_T)^2 / (2 sigma^2)) on the env's own velocities, and
+    below the paper's (sigma = v_max) wherever the robot misses the target speed."""
+    from pathlib import Path
+
+    import pmfsm.envs
+
+    text = (Path(pmfsm.envs.__file__).parents[2] / "envs" / "train-flat.yaml").read_text()
+    task = tmp_path / "train-flat-sharp.yaml"
+    task.write_text(text.replace("reward:\n", "reward:\n  speed_sigma: 0.15\n", 1))
+    env = make_env(task, "pmfsm", num_envs=4, seed=2)
+    assert env.task.reward.speed_sigma == 0.15
+    td = env.reset()
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(10):
+        td["action"] = torch.rand(4, 11, generator=gen) * 2 - 1
+        out = env.step(td)["next"]
+        v, vt = out["info", "forward_velocity"].double(), out["info", "target_velocity"].double()
+        sharp = 0.6 * torch.exp(-((v - vt) ** 2) / (2 * 0.15**2))
+        torch.testing.assert_close(out["reward_terms", "speed"].double(), sharp,
+                                   rtol=0, atol=1e-6)
+        assert (sharp <= 0.6 * torch.exp(-((v - vt) ** 2) / (2 * 0.6**2)) + 1e-12).all()
+        td = out
+    # the paper's width where it is left out
+    assert make_env("train-flat", "pmfsm", num_envs=1).task.reward.speed_sigma is None
