@@ -9,6 +9,11 @@ Used for the levelling arms, which train from ea7b4a2 while the stock agents tra
 equal 806441b's rows. The budget is the run's own (`--frames`), since the learning rate
 anneals over it. Exit 0 when the shared columns are equal to the last digit, 1 when not;
 columns only one side logs are listed, not compared.
+
+Training is not bit-reproducible across hosts (another CPU rounds differently), so on a new
+machine compare two commits with each other here rather than with the committed rows:
+
+    python experiments/fair/same_training.py --frozen ../frozen-08ee8d6 --against ../frozen-ea7b4a2 RUN_DIR
 """
 import argparse
 import csv
@@ -63,6 +68,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frozen", type=Path, required=True, help="the worktree of the commit to check")
     ap.add_argument("--batches", type=int, default=3)
     ap.add_argument("--threads", type=int, help="PMFSM_SIM_THREADS for the retraining")
+    ap.add_argument("--against", type=Path, help="retrain from this worktree too, on this "
+                    "machine, and compare with that instead of the run's own progress.csv")
     args = ap.parse_args(argv)
     args.run = args.run.resolve()  # the retraining runs in the frozen worktree
     commit = subprocess.run(["git", "-C", str(args.frozen), "rev-parse", "--short", "HEAD"],
@@ -70,10 +77,18 @@ def main(argv=None) -> int:
     theirs = rows(args.run / "progress.csv")[:args.batches]
     with tempfile.TemporaryDirectory() as tmp:
         ours = train_batches(args.frozen, args.run, args.batches, args.threads, Path(tmp) / "run")
+        if args.against:
+            theirs = train_batches(args.against, args.run, args.batches, args.threads,
+                                   Path(tmp) / "against")
     shared = [k for k in theirs[0] if k in ours[0] and k not in TIMINGS]
     only = sorted(set(theirs[0]) ^ set(ours[0]))
     differ = [(i + 1, k, a[k], b[k]) for i, (a, b) in enumerate(zip(theirs, ours))
               for k in shared if a[k] != b[k]]
+    if args.against:
+        other = subprocess.run(["git", "-C", str(args.against), "rev-parse", "--short", "HEAD"],
+                               capture_output=True, text=True).stdout.strip() or "?"
+        print(f"compared with the same run retrained here from {args.against} (commit {other}),"
+              " not with its committed progress.csv")
     print(f"{args.run} retrained from {args.frozen} (commit {commit}"
           f"{f', {args.threads} MuJoCo threads' if args.threads else ''}), first {args.batches} "
           f"batches: {len(shared)} shared columns compared (timings {sorted(TIMINGS)} left out)")
