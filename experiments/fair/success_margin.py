@@ -25,7 +25,7 @@ from collections import defaultdict
 from pathlib import Path
 
 from pmfsm.report import arms
-from pmfsm.report.table import TESTS, eval_path, find_runs_in
+from pmfsm.report.table import eval_path, find_runs_in
 
 BINS = ("fell", "far short", "short", "hit", "past")
 EPISODE_S = 25.0  # s: the test tasks' horizon (1000 control steps at 40 Hz)
@@ -53,7 +53,7 @@ def main() -> None:
     episodes = defaultdict(list)  # (test, arm) -> every episode
     per_run = defaultdict(list)   # (test, arm) -> success rate of each training run
     for r in find_runs_in(a.sweeps):
-        for test in TESTS[r["train_task"]]:
+        for test in r["tests"]:
             if test == "per-ladder":
                 continue
             eps = []

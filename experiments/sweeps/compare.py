@@ -24,6 +24,12 @@ robustness.json (pmfsm.report.table.rates_from):
     python experiments/sweeps/compare.py results/robustness.json \
         results/fair/ladder-trot-level/robustness.json --test per-ladder --cross
 
+A training task Table I does not know (a task variant, e.g. the pilot's
+envs/variants/train-stairs-sharp.yaml) is read with `--tests TASK=TEST[,TEST]`:
+
+    python experiments/sweeps/compare.py results/sweeps/fair-stairs,results/sweeps/fair-stairs-s5-9 \
+        results/sweeps/fair-sharp --tests train-stairs-sharp=str --test str --cross
+
 A side may be several folders joined by commas (`results/sweeps/fair-stairs,results/sweeps/fair-stairs-s5-9`):
 their runs are pooled as `pmfsm table` pools its `--sweep` folders, and a run found in two
 of them is an error.
@@ -37,7 +43,7 @@ from pmfsm.errors import UserError
 from pmfsm.report import arms
 from pmfsm.report.aggregate import LOWER_IS_BETTER
 from pmfsm.report.stats import permutation_test, probability_of_improvement
-from pmfsm.report.table import aggregate, find_runs_in, rates_from, run_summaries
+from pmfsm.report.table import TESTS, aggregate, find_runs_in, rates_from, run_summaries
 
 
 def folders(text: str) -> list[Path]:
@@ -45,11 +51,24 @@ def folders(text: str) -> list[Path]:
     return [Path(part) for part in text.split(",") if part]
 
 
-def cells(sweeps: list[Path], test: str, scenario_seeds=(0,)) -> dict[str, dict]:
+def tests_of(texts: list[str]) -> dict:
+    """Table I's training tasks and their tests, with `--tests TASK=T1,T2` added."""
+    out = dict(TESTS)
+    for text in texts:
+        task, sep, tests = text.partition("=")
+        if not (sep and task and tests):
+            sys.exit(f"--tests {text!r}: give TRAIN_TASK=TEST[,TEST], e.g. train-stairs-sharp=str")
+        out[task] = tuple(t for t in tests.split(",") if t)
+    return out
+
+
+def cells(sweeps: list[Path], test: str, scenario_seeds=(0,), tests=None) -> dict[str, dict]:
     """agent -> the table's cell for `test` (IQM, CI, values, falls, stalls, success). The
     table's cells are per arm (pmfsm.report.arms); an ablation folder holds one arm per
-    agent, named here by its agent so that the two folders pair up."""
-    table = aggregate(run_summaries(find_runs_in(sweeps), scenario_seeds), None)["cells"]
+    agent, named here by its agent so that the two folders pair up. A training task
+    variant's runs are read where `tests` names it (train task -> tests)."""
+    runs = find_runs_in(sweeps, tests)
+    table = aggregate(run_summaries(runs, scenario_seeds), None)["cells"]
     out = {}
     for c in table.values():
         if c["test"] == test:
@@ -109,6 +128,8 @@ def main(argv=None) -> int:
     ap.add_argument("--test", default="str", help="vel, per, str, or per-ladder")
     ap.add_argument("--scenario-seeds", default="0", help="pooled per run, e.g. 0,1")
     ap.add_argument("--cross", action="store_true", help="every agent of B against every agent of A")
+    ap.add_argument("--tests", action="append", default=[], metavar="TASK=TEST[,TEST]",
+                    help="the tests of a training task Table I does not know (repeatable)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     seeds = tuple(int(s) for s in args.scenario_seeds.split(","))
@@ -119,7 +140,8 @@ def main(argv=None) -> int:
                          "(merge_ladders.py joins several)")
             a, b = ladder_cells(args.a[0]), ladder_cells(args.b[0])
         else:
-            a, b = cells(args.a, args.test, seeds), cells(args.b, args.test, seeds)
+            tests = tests_of(args.tests)
+            a, b = cells(args.a, args.test, seeds, tests), cells(args.b, args.test, seeds, tests)
     except UserError as exc:  # no runs, a run in two folders, a damaged file
         sys.exit(exc.render())
     out = {"command": "python experiments/sweeps/compare.py " + " ".join(sys.argv[1:]),

@@ -30,16 +30,20 @@ PAPER = {
 }
 
 
-def find_runs(sweep: Path) -> list[dict]:
+def find_runs(sweep: Path, tests: dict | None = None) -> list[dict]:
     """Every trained run of the sweep folder: agent, its arm (pmfsm.report.arms: the agent
-    with the gait and reflex files it trained with), train task, seed, folder."""
+    with the gait and reflex files it trained with), train task, seed, folder, and the test
+    tasks it is scored on. `tests` (train task -> test tasks; default TESTS, Table I's two
+    training tasks) names the training tasks read: a run of any other is left out."""
     from pmfsm.errors import UserError
 
+    tests = TESTS if tests is None else tests
     runs = []
     for params in sorted(sweep.glob("*/*/s*/params.json")):
         folder = params.parent
         p = read_json(params, DAMAGED_RUN)
-        if p.get("agent") not in AGENTS or p.get("train_task") not in TESTS:
+        if p.get("agent") not in AGENTS or not isinstance(p.get("train_task"), str) \
+                or p["train_task"] not in tests:
             continue
         if not (folder / "latest.pt").is_file() or not (folder / "summary.json").is_file():
             continue  # still training (summary.json is written when a run ends)
@@ -56,8 +60,8 @@ def find_runs(sweep: Path) -> list[dict]:
         except ValueError as exc:
             raise UserError(f"{params}: {exc}", hint=DAMAGED_RUN) from None
         runs.append({"agent": p["agent"], "arm": arm, "train_task": p["train_task"],
-                     "seed": p["seed"], "frames": frames, "folder": folder,
-                     "specs": specs})
+                     "tests": tuple(tests[p["train_task"]]), "seed": p["seed"],
+                     "frames": frames, "folder": folder, "specs": specs})
     return runs
 
 
@@ -65,7 +69,7 @@ def _whole(v) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def find_runs_in(sweeps: list[Path]) -> list[dict]:
+def find_runs_in(sweeps: list[Path], tests: dict | None = None) -> list[dict]:
     """The finished runs of every sweep folder; a run (train task, arm, seed) found twice is
     an error, not a cell counted twice; so are two different spec files of one name in one
     arm (their sha256 differ): an arm is named by its files' names (pmfsm.report.arms)."""
@@ -73,7 +77,7 @@ def find_runs_in(sweeps: list[Path]) -> list[dict]:
 
     runs, where, files = [], {}, {}
     for sweep in sweeps:
-        for r in find_runs(sweep):
+        for r in find_runs(sweep, tests):
             key = (r["train_task"], r["arm"], r["seed"])
             if key in where:
                 raise UsageError(f"run {'/'.join(map(str, key[:2]))}/s{key[2]} is in both "
@@ -103,7 +107,7 @@ def eval_path(folder: Path, test: str, scenario_seed: int = 0) -> Path:
 
 def missing_evals(runs, scenario_seeds=(0,)) -> list[Path]:
     """The eval JSONs of the runs' tests and scenario seeds that are not there yet."""
-    paths = [eval_path(r["folder"], test, seed) for r in runs for test in TESTS[r["train_task"]]
+    paths = [eval_path(r["folder"], test, seed) for r in runs for test in r["tests"]
              for seed in scenario_seeds]
     return [p for p in paths if not p.is_file()]
 
@@ -114,7 +118,7 @@ def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_see
     from pmfsm.evaluate.episodes import evaluate
 
     for r in runs:
-        for test in TESTS[r["train_task"]]:
+        for test in r["tests"]:
             for seed in scenario_seeds:
                 out = eval_path(r["folder"], test, seed)
                 if out.is_file() and not reevaluate:
@@ -132,7 +136,7 @@ def run_summaries(runs, scenario_seeds=(0,)) -> list[dict]:
     A record's "agent" is the run's arm: the cells and claims are per arm."""
     records = []
     for r in sorted(runs, key=lambda r: r["seed"]):
-        for test in TESTS[r["train_task"]]:
+        for test in r["tests"]:
             paths = [eval_path(r["folder"], test, s) for s in scenario_seeds]
             paths = [p for p in paths if p.is_file()]
             if paths:

@@ -89,6 +89,23 @@ def test_compare_crosses_an_arm_with_every_agent(tmp_path, monkeypatch):
     assert rows["pmtg", "pmfsm"]["perm_p_a_better"] == 1.0
 
 
+def test_compare_reads_a_training_task_variant_only_where_named(tmp_path, monkeypatch, capsys):
+    """A run of a task variant (train-stairs-sharp) is not Table I's: compare.py leaves it
+    out unless --tests names the variant's tests, and then scores it on them."""
+    a = _sweep(tmp_path / "a", {"pmtg": [1.0, 2.0, 1.5]})
+    b = _sweep(tmp_path / "b", {"pmtg": [4.0, 5.0]}, task="train-stairs-sharp")
+    with pytest.raises(SystemExit):  # no run in B without --tests
+        _main("sweeps/compare.py", a, b, "--test", "str", monkeypatch=monkeypatch)
+    code = _main("sweeps/compare.py", a, b, "--test", "str", "--tests", "train-stairs-sharp=str",
+                 "--cross", "--json", tmp_path / "c.json", monkeypatch=monkeypatch)
+    assert code == 0
+    out = json.loads((tmp_path / "c.json").read_text())
+    assert out["agents"]["pmtg"]["b"]["values"] == [4.0, 5.0]
+    assert out["cross"][0]["perm_p_b_better"] == pytest.approx(1 / 10)  # 1 / C(5, 2)
+    with pytest.raises(SystemExit, match="TRAIN_TASK=TEST"):
+        _main("sweeps/compare.py", a, b, "--tests", "train-stairs-sharp", monkeypatch=monkeypatch)
+
+
 def test_compare_pools_comma_joined_folders_and_refuses_a_run_twice(tmp_path, monkeypatch):
     a = _sweep(tmp_path / "a", {"pmfsm": [1.0, 2.0, 1.5]})
     more = _sweep(tmp_path / "more", {"pmfsm": [2.5, 0.5]}, first_seed=3)
