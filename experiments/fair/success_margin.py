@@ -2,6 +2,7 @@
 scenario seeds, all training seeds) split by how it ended against its target distance.
 
     python experiments/fair/success_margin.py SWEEP... [--scenario-seeds 0,1] [--out F.md]
+        [--tests TRAIN_TASK=TEST]   # a training task variant's runs (the sharp pilot)
 
 Success (`pmfsm eval`, docs/training.md) is "alive at 25 s and within 0.5 m of the distance
 the target profile integrates to" (about 10.5 m): two-sided, so over a 25 s episode it asks
@@ -25,7 +26,8 @@ from collections import defaultdict
 from pathlib import Path
 
 from pmfsm.report import arms
-from pmfsm.report.table import eval_path, find_runs_in
+from pmfsm.errors import UserError
+from pmfsm.report.table import eval_path, find_runs_in, tests_with
 
 BINS = ("fell", "far short", "short", "hit", "past")
 EPISODE_S = 25.0  # s: the test tasks' horizon (1000 control steps at 40 Hz)
@@ -48,11 +50,16 @@ def main() -> None:
     ap.add_argument("sweeps", nargs="+", type=Path)
     ap.add_argument("--scenario-seeds", default="0,1")
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--tests", action="append", default=[], metavar="TASK=TEST[,TEST]")
     a = ap.parse_args()
+    try:
+        runs = find_runs_in(a.sweeps, tests_with(a.tests))
+    except UserError as exc:
+        raise SystemExit(exc.render()) from None
     seeds = [int(s) for s in a.scenario_seeds.split(",")]
     episodes = defaultdict(list)  # (test, arm) -> every episode
     per_run = defaultdict(list)   # (test, arm) -> success rate of each training run
-    for r in find_runs_in(a.sweeps):
+    for r in runs:
         for test in r["tests"]:
             if test == "per-ladder":
                 continue
@@ -67,6 +74,7 @@ def main() -> None:
     lines = ["# Success against the target distance, per arm (generated; do not edit)", "",
              "Command: `python experiments/fair/success_margin.py "
              + " ".join(map(str, a.sweeps)) + f" --scenario-seeds {a.scenario_seeds}"
+             + "".join(f" --tests {t}" for t in a.tests)
              + (f" --out {a.out}`" if a.out else "`"), "",
              "Shares of every scored episode (n). Bins by the end error e = distance - target "
              "distance of an alive episode: far short e < -2 m, short -2 <= e < -0.5, hit "

@@ -43,23 +43,12 @@ from pmfsm.errors import UserError
 from pmfsm.report import arms
 from pmfsm.report.aggregate import LOWER_IS_BETTER
 from pmfsm.report.stats import permutation_test, probability_of_improvement
-from pmfsm.report.table import TESTS, aggregate, find_runs_in, rates_from, run_summaries
+from pmfsm.report.table import aggregate, find_runs_in, rates_from, run_summaries, tests_with
 
 
 def folders(text: str) -> list[Path]:
     """A side of the comparison: one sweep folder, or several joined by commas."""
     return [Path(part) for part in text.split(",") if part]
-
-
-def tests_of(texts: list[str]) -> dict:
-    """Table I's training tasks and their tests, with `--tests TASK=T1,T2` added."""
-    out = dict(TESTS)
-    for text in texts:
-        task, sep, tests = text.partition("=")
-        if not (sep and task and tests):
-            sys.exit(f"--tests {text!r}: give TRAIN_TASK=TEST[,TEST], e.g. train-stairs-sharp=str")
-        out[task] = tuple(t for t in tests.split(",") if t)
-    return out
 
 
 def cells(sweeps: list[Path], test: str, scenario_seeds=(0,), tests=None) -> dict[str, dict]:
@@ -140,7 +129,7 @@ def main(argv=None) -> int:
                          "(merge_ladders.py joins several)")
             a, b = ladder_cells(args.a[0]), ladder_cells(args.b[0])
         else:
-            tests = tests_of(args.tests)
+            tests = tests_with(args.tests)
             a, b = cells(args.a, args.test, seeds, tests), cells(args.b, args.test, seeds, tests)
     except UserError as exc:  # no runs, a run in two folders, a damaged file
         sys.exit(exc.render())

@@ -30,6 +30,23 @@ PAPER = {
 }
 
 
+def tests_with(extra: list[str]) -> dict:
+    """Table I's training tasks and their tests (TESTS), with 'TASK=TEST[,TEST]' entries
+    added: how a script reads the runs of a training task variant (a UsageError if one is
+    not of that form)."""
+    from pmfsm.errors import UsageError
+
+    out = dict(TESTS)
+    for text in extra:
+        task, sep, tests = text.partition("=")
+        tests = tuple(t for t in tests.split(",") if t)
+        if not (sep and task and tests):
+            raise UsageError(f"--tests {text!r}: give TRAIN_TASK=TEST[,TEST]",
+                             hint="e.g. --tests train-stairs-sharp=str")
+        out[task] = tests
+    return out
+
+
 def find_runs(sweep: Path, tests: dict | None = None) -> list[dict]:
     """Every trained run of the sweep folder: agent, its arm (pmfsm.report.arms: the agent
     with the gait and reflex files it trained with), train task, seed, folder, and the test
