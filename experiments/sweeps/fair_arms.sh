@@ -22,10 +22,8 @@
 #   TASK=train-flat LEVEL_CPUS=1 fair_arms.sh level & TASK=train-flat LEVEL_CPUS=1 fair_arms.sh level-fsm
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
-COMMIT=806441bcfd60559901fac85c10cd58bb642867e9
-FROZEN=${FROZEN:-$REPO/../frozen-${COMMIT:0:7}}
-[ -d "$FROZEN" ] || git -C "$REPO" worktree add --detach "$FROZEN" "$COMMIT"
-[ "$(git -C "$FROZEN" rev-parse HEAD)" = "$COMMIT" ] || { echo "$FROZEN is not at $COMMIT" >&2; exit 1; }
+. "$REPO/experiments/sweeps/frozen.sh"
+FROZEN=$(frozen_worktree 806441bcfd60559901fac85c10cd58bb642867e9)
 LEVEL_COMMIT=ea7b4a249efd2906dec2eeaf09ea1c2ab5462734
 sweep() {  # OUT AGENTS GAIT [more pmfsm sweep arguments]; OUT gets $SUFFIX appended
     local out=$1${SUFFIX:-} agents=$2 gait=$3
@@ -41,10 +39,7 @@ for arm in "${@:-range quick}"; do
         quick) sweep "$REPO/results/sweeps/fair-trot-quick" pmfsm-reflex,pmfsm \
                      "$REPO/gaits/trot_quick.fsm" ;;
         level|level-fsm)
-               FROZEN=$REPO/../frozen-${LEVEL_COMMIT:0:7}
-               [ -d "$FROZEN" ] || git -C "$REPO" worktree add --detach "$FROZEN" "$LEVEL_COMMIT"
-               [ "$(git -C "$FROZEN" rev-parse HEAD)" = "$LEVEL_COMMIT" ] || {
-                   echo "$FROZEN is not at $LEVEL_COMMIT" >&2; exit 1; }
+               FROZEN=$(FROZEN='' frozen_worktree "$LEVEL_COMMIT")
                if [ "$a" = level ]; then
                    sweep "$REPO/results/sweeps/fair-trot-level" pmfsm-reflex \
                          "$FROZEN/gaits/trot_level.fsm" \

@@ -13,10 +13,8 @@
 #   SEEDS=0 experiments/sweeps/fair_sharp.sh sharp-pmtg & SEEDS=0 experiments/sweeps/fair_sharp.sh sharp-level
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
-COMMIT=08ee8d6ab4cf09dc35e78ebf89200bab078fd024
-FROZEN=${FROZEN:-$REPO/../frozen-${COMMIT:0:7}}
-[ -d "$FROZEN" ] || git -C "$REPO" worktree add --detach "$FROZEN" "$COMMIT"
-[ "$(git -C "$FROZEN" rev-parse HEAD)" = "$COMMIT" ] || { echo "$FROZEN is not at $COMMIT" >&2; exit 1; }
+. "$REPO/experiments/sweeps/frozen.sh"
+FROZEN=$(frozen_worktree 08ee8d6ab4cf09dc35e78ebf89200bab078fd024)
 OUT=${OUT:-$REPO/results/sweeps/fair-sharp}
 sweep() {  # AGENTS [more pmfsm sweep arguments]
     local agents=$1
