@@ -62,6 +62,11 @@ def train_batches(frozen: Path, run: Path, batches: int, threads: int | None, ou
         proc.wait()
 
 
+def short_commit(worktree: Path) -> str:
+    return subprocess.run(["git", "-C", str(worktree), "rev-parse", "--short", "HEAD"],
+                          capture_output=True, text=True).stdout.strip() or "?"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run", type=Path, help="a finished run folder (run.json, config.yaml, progress.csv)")
@@ -72,8 +77,7 @@ def main(argv=None) -> int:
                     "machine, and compare with that instead of the run's own progress.csv")
     args = ap.parse_args(argv)
     args.run = args.run.resolve()  # the retraining runs in the frozen worktree
-    commit = subprocess.run(["git", "-C", str(args.frozen), "rev-parse", "--short", "HEAD"],
-                            capture_output=True, text=True).stdout.strip() or "?"
+    commit = short_commit(args.frozen)
     theirs = rows(args.run / "progress.csv")[:args.batches]
     with tempfile.TemporaryDirectory() as tmp:
         ours = train_batches(args.frozen, args.run, args.batches, args.threads, Path(tmp) / "run")
@@ -85,9 +89,8 @@ def main(argv=None) -> int:
     differ = [(i + 1, k, a[k], b[k]) for i, (a, b) in enumerate(zip(theirs, ours))
               for k in shared if a[k] != b[k]]
     if args.against:
-        other = subprocess.run(["git", "-C", str(args.against), "rev-parse", "--short", "HEAD"],
-                               capture_output=True, text=True).stdout.strip() or "?"
-        print(f"compared with the same run retrained here from {args.against} (commit {other}),"
+        print(f"compared with the same run retrained here from {args.against} "
+              f"(commit {short_commit(args.against)}),"
               " not with its committed progress.csv")
     print(f"{args.run} retrained from {args.frozen} (commit {commit}"
           f"{f', {args.threads} MuJoCo threads' if args.threads else ''}), first {args.batches} "

@@ -25,7 +25,7 @@ from pmfsm.inputs import json_object
 from pmfsm.report.aggregate import ESTIMATE, cells, headline, improvement
 from pmfsm.report.stats import CONFIDENCE, RESAMPLES
 from pmfsm.errors import UserError
-from pmfsm.sweep.runs import PARAMS, eval_json, plan
+from pmfsm.sweep.runs import PARAMS, eval_json, plan, tests_for
 from pmfsm.sweep.spec import Run
 
 # a cell of aggregate.json, in its order (pmfsm.report.aggregate.COLUMNS)
@@ -58,20 +58,19 @@ def earlier_runs(out: Path, planned: list, spec) -> tuple[list, int]:
         if folder.resolve() in mine:
             continue
         params = json_object(params_path) or {}
-        tests = tuple(sorted(f.stem for f in (folder / "eval").glob("*.json")
-                             if "." not in f.stem))  # <test>.json, not <test>.seed1.json
         agent, task, seed = params.get("agent"), params.get("task"), params.get("seed")
         overrides = params.get("overrides", {})
         if not (isinstance(agent, str) and isinstance(task, str) and type(seed) is int
                 and isinstance(overrides, dict)):  # not a params.json a sweep wrote
             left_out += 1
             continue
-        try:
-            p = plan(Path(out), spec, Run(agent, task, seed, overrides), tests)
+        try:  # planned as this sweep plans its own runs, with its tests
+            run = Run(agent, task, seed, overrides)
+            p = plan(Path(out), spec, run, tests_for(spec, run.train_task))
         except (UserError, ValueError, TypeError, OSError):
             left_out += 1
             continue
-        if p.folder == folder and p.todo == "done" and tests:  # not a name pointing elsewhere
+        if p.folder == folder and p.todo == "done":  # not a name pointing elsewhere
             found.append(p)
         else:
             left_out += 1

@@ -15,24 +15,13 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from pmfsm.envs.threads import SIM_THREADS_ENV
-from pmfsm.errors import UsageError
 from pmfsm.signals import handling
 from pmfsm.atomic import write_text
 from pmfsm.sweep import aggregate
 from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init, ray_shutdown
 from pmfsm.sweep.progress import Progress
-from pmfsm.sweep.runs import CONFIG, Planned, eval_json, plan, prepare_folder, spec_files
+from pmfsm.sweep.runs import CONFIG, Planned, eval_json, plan, prepare_folder, spec_files, tests_for
 from pmfsm.sweep.spec import SweepSpec, grid
-
-
-def tests_for(spec: SweepSpec, train_task: str) -> tuple[str, ...]:
-    from pmfsm.report.table import TESTS
-
-    tests = spec.tests.get(train_task) or TESTS.get(train_task)
-    if not tests:
-        raise UsageError(f"no test tasks are known for the training task '{train_task}'",
-                         hint=f"add `tests: {{{train_task}: [vel, per]}}` to the sweep file")
-    return tuple(tests)
 
 
 def job_for(p: Planned, spec: SweepSpec, out: Path) -> dict:

@@ -155,6 +155,17 @@ def trained(folder: Path, frames: int) -> bool:
     return (folder / "latest.pt").is_file() and isinstance(done, int) and done >= frames
 
 
+def tests_for(spec: SweepSpec, train_task: str) -> tuple[str, ...]:
+    """The test tasks a run of `train_task` is scored on: the sweep file's, else Table I's."""
+    from pmfsm.report.table import TESTS
+
+    tests = spec.tests.get(train_task) or TESTS.get(train_task)
+    if not tests:
+        raise UsageError(f"no test tasks are known for the training task '{train_task}'",
+                         hint=f"add `tests: {{{train_task}: [vel, per]}}` to the sweep file")
+    return tuple(tests)
+
+
 def plan(out: Path, spec: SweepSpec, run: Run, tests: tuple[str, ...]) -> Planned:
     folder = out / run.name
     params = params_for(spec, run)
