@@ -28,7 +28,8 @@ the action's and the joint tensors' order, the file's `text`).
 
 Keys (docs/architecture.md): "observation" [N,D] float32, "action" [N,2k+3], "reward" [N,1],
 "done"/"terminated"/"truncated" [N,1] bool, and under "info" ([N,1] float32 each):
-forward_velocity (m/s, world +x, the course direction), target_velocity (m/s), distance
+forward_velocity (m/s, world +x, the course direction), target_velocity (m/s: the command,
+the profile plus the task's distance feedback where it has one), distance
 (m along +x since reset), fell (0/1), blowups (robot's count since construction), reflex
 (the active reflex's code, 0 for none), nonfinite (1 on the step a non-finite action,
 observation or reward ended the episode: a broken policy, counted as a fall). With reflexes, also ("info", "reflex_firings", ID)
@@ -118,6 +119,7 @@ class A1Env(EnvBase):
         n, dev = num_envs, self.device
         self._steps = torch.zeros(n, dtype=torch.long, device=dev)
         self._start_x = torch.zeros(n, device=dev)
+        self._target_x = torch.zeros(n, device=dev)  # m: the profile's integral since reset
         self._blowups = torch.zeros(n, device=dev)
         self._home = self.kinematics.nominal.reshape(1, 3 * k).to(dev)  # rad
         self._prev_ctrl = self._home.expand(n, 3 * k).clone()  # [N,3k] last joint targets, rad
@@ -269,6 +271,7 @@ class A1Env(EnvBase):
         self._steps = torch.where(mask, 0, self._steps)
         self._start_x = torch.where(mask, self.physics.tensor(self.physics.qpos[:, 0]),
                                     self._start_x)
+        self._target_x = torch.where(mask, 0.0, self._target_x)
         self._prev_ctrl = torch.where(mask[:, None], self._home, self._prev_ctrl)
         self._feedback = torch.where(mask[:, None, None], 0.0, self._feedback)
         self._features = self._initial_features(mask, self._features)
@@ -280,7 +283,7 @@ class A1Env(EnvBase):
             mask = torch.ones(n, dtype=torch.bool, device=self.device)
         mask = mask.reshape(n).to(self.device)
         self._reset_robots(mask)
-        v_target = self.scenario.target_velocity(self._steps * self.task.control_dt)
+        v_target = self._command(self.scenario.target_velocity(self._steps * self.task.control_dt))
         seen = self._read_out(v_target)
         seen["fell"] = seen["fell"] & ~mask
         out = self._pack(seen, torch.zeros(n, dtype=torch.bool, device=self.device),
@@ -318,11 +321,26 @@ class A1Env(EnvBase):
         if any_blown:  # rare: reset only those robots so every output stays finite
             self._blowups += blown.to(torch.float32)
             self._reset_robots(blown)
-        seen = self._read_out(self.scenario.target_velocity(self._steps * task.control_dt))
+        v_profile = self.scenario.target_velocity(self._steps * task.control_dt)  # [N] m/s
+        # summed as pmfsm.evaluate.metrics.target_distances sums it: after each step
+        self._target_x = self._target_x + v_profile * task.control_dt
+        seen = self._read_out(self._command(v_profile))
         nonfinite = self._finite_or_failed(seen, nonfinite)
         terminated = (seen["fell"] & ~blown) | nonfinite
         truncated = ((self._steps >= task.max_steps) | blown) & ~nonfinite
         return self._pack(seen, terminated, truncated)
+
+    def _command(self, v_profile: torch.Tensor) -> torch.Tensor:
+        """[N] m/s: the target velocity the robot observes and the reward tracks: the
+        profile's v_profile [N], plus the task's distance feedback where it has one
+        (velocity.distance_feedback: gain * (profile's distance so far - distance walked),
+        clipped to [0, v_max + headroom])."""
+        feedback = self.task.velocity.distance_feedback
+        if feedback is None:
+            return v_profile
+        walked = self.physics.tensor(self.physics.qpos[:, 0]).to(v_profile) - self._start_x
+        command = v_profile + feedback.gain * (self._target_x - walked)
+        return torch.minimum(command.clamp_min(0.0), self.scenario.v_max + feedback.headroom)
 
     @staticmethod
     def _finite_or_failed(seen: dict, nonfinite: torch.Tensor) -> torch.Tensor:

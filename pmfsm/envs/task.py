@@ -73,6 +73,17 @@ class TerrainSpec(Strict):
         return self
 
 
+class DistanceFeedback(Strict):
+    """The command carries the distance error (off unless a task sets it; the paper's robot
+    is told the profile alone): v_cmd = clip(v_T + gain * (x_T - D), 0, v_max + headroom),
+    with x_T the distance the profile has integrated to so far and D the distance walked
+    (m). The robot observes v_cmd and the speed term rewards tracking it; the metrics still
+    score D and E_v against the profile itself."""
+
+    gain: float = Field(gt=0, le=10)  # 1/s: a 1 m deficit asks for `gain` m/s more
+    headroom: float = Field(0.2, ge=0, le=10)  # m/s: how far above v_max the command may go
+
+
 class VelocitySpec(Strict):
     """Target forward velocity: ramp 0 -> v_max, hold, ramp v_max -> 0, then 0 (m/s, s)."""
 
@@ -80,6 +91,7 @@ class VelocitySpec(Strict):
     ramp_up: Interval  # s
     hold: Interval  # s
     ramp_down: Interval  # s
+    distance_feedback: DistanceFeedback | None = None  # None: the command is the profile
 
     @model_validator(mode="after")
     def _positive(self) -> "VelocitySpec":

@@ -1,0 +1,5 @@
+# The distance-feedback pilot (experiments/sweeps/fair_tracking.sh): the sweep scores each
+# run on the unchanged STR test (the policy is told the profile alone there); the script
+# adds the STR test with the distance error in the command (envs/variants/str-tracking.yaml).
+tests:
+  train-stairs-tracking: [str]
