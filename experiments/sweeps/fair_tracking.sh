@@ -33,7 +33,7 @@ score() {  # the str-tracking evals, scenario seeds 0 and 1, of every finished r
         [ -f "$run/eval/str.json" ] || continue   # not finished
         for seed in 0 1; do
             out="$run/eval/str-tracking$([ "$seed" = 0 ] || echo ".seed$seed").json"
-            part="$run/eval/.str-tracking.seed$seed.partial.json"
+            part="$run/eval/.str-tracking.seed$seed.$$.partial.json"  # $$: two arms may score at once
             [ -f "$out" ] && continue
             echo "eval $run on str-tracking, scenario seed $seed" >&2
             (cd "$FROZEN" && PYTHONPATH="$FROZEN" python -m pmfsm eval "$run/latest.pt" \
