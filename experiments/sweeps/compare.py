@@ -30,6 +30,12 @@ envs/variants/train-stairs-sharp.yaml) is read with `--tests TASK=TEST[,TEST]`:
     python experiments/sweeps/compare.py results/sweeps/fair-stairs,results/sweeps/fair-stairs-s5-9 \
         results/sweeps/fair-sharp --tests train-stairs-sharp=str --test str --cross
 
+`--test-b` scores B on another test than A, a variant of A's on the same courses (the
+distance-feedback arms on str-tracking against the paper's task on str):
+
+    python experiments/sweeps/compare.py results/sweeps/fair-trot-level results/sweeps/fair-tracking \
+        --tests train-stairs-tracking=str-tracking --test str --test-b str-tracking --cross
+
 A side may be several folders joined by commas (`results/sweeps/fair-stairs,results/sweeps/fair-stairs-s5-9`):
 their runs are pooled as `pmfsm table` pools its `--sweep` folders, and a run found in two
 of them is an error.
@@ -115,6 +121,8 @@ def main(argv=None) -> int:
     ap.add_argument("b", type=folders, help="variant sweep folder (or several, comma-joined; "
                     "a ladder file with --test per-ladder)")
     ap.add_argument("--test", default="str", help="vel, per, str, or per-ladder")
+    ap.add_argument("--test-b", help="B's test where it differs from A's (a variant of it, "
+                    "e.g. str-tracking against str: the same courses, another command)")
     ap.add_argument("--scenario-seeds", default="0", help="pooled per run, e.g. 0,1")
     ap.add_argument("--cross", action="store_true", help="every agent of B against every agent of A")
     ap.add_argument("--tests", action="append", default=[], metavar="TASK=TEST[,TEST]",
@@ -130,11 +138,12 @@ def main(argv=None) -> int:
             a, b = ladder_cells(args.a[0]), ladder_cells(args.b[0])
         else:
             tests = tests_with(args.tests)
-            a, b = cells(args.a, args.test, seeds, tests), cells(args.b, args.test, seeds, tests)
+            a = cells(args.a, args.test, seeds, tests)
+            b = cells(args.b, args.test_b or args.test, seeds, tests)
     except UserError as exc:  # no runs, a run in two folders, a damaged file
         sys.exit(exc.render())
     out = {"command": "python experiments/sweeps/compare.py " + " ".join(sys.argv[1:]),
-           "test": args.test, "a": ",".join(map(str, args.a)), "b": ",".join(map(str, args.b)),
+           "test": args.test, "test_b": args.test_b or args.test, "a": ",".join(map(str, args.a)), "b": ",".join(map(str, args.b)),
            "agents": {}}
     for agent in sorted(set(a) & set(b)):
         ca, cb = a[agent], b[agent]

@@ -106,6 +106,25 @@ def test_compare_reads_a_training_task_variant_only_where_named(tmp_path, monkey
         _main("sweeps/compare.py", a, b, "--tests", "train-stairs-sharp", monkeypatch=monkeypatch)
 
 
+def test_compare_scores_b_on_its_own_test_variant(tmp_path, monkeypatch):
+    """--test-b: B's runs (the distance-feedback arms) are read on their variant test
+    (str-tracking) and A's on the paper's (str); without it B has no such cell."""
+    a = _sweep(tmp_path / "a", {"pmtg": [1.0, 2.0, 1.5]})
+    b = _sweep(tmp_path / "b", {"pmtg": [4.0, 5.0]}, test="str-tracking",
+               task="train-stairs-tracking")
+    tests = ("--tests", "train-stairs-tracking=str-tracking")
+    code = _main("sweeps/compare.py", a, b, "--test", "str", *tests, "--cross", "--json",
+                 tmp_path / "c.json", monkeypatch=monkeypatch)
+    assert code == 0 and json.loads((tmp_path / "c.json").read_text())["agents"] == {}
+    code = _main("sweeps/compare.py", a, b, "--test", "str", "--test-b", "str-tracking", *tests,
+                 "--cross", "--json", tmp_path / "c.json", monkeypatch=monkeypatch)
+    out = json.loads((tmp_path / "c.json").read_text())
+    assert code == 0 and out["test_b"] == "str-tracking"
+    assert out["agents"]["pmtg"]["b"]["values"] == [4.0, 5.0]
+    assert out["agents"]["pmtg"]["a"]["values"] == [1.0, 2.0, 1.5]
+    assert out["cross"][0]["perm_p_b_better"] == pytest.approx(1 / 10)
+
+
 def test_compare_pools_comma_joined_folders_and_refuses_a_run_twice(tmp_path, monkeypatch):
     a = _sweep(tmp_path / "a", {"pmfsm": [1.0, 2.0, 1.5]})
     more = _sweep(tmp_path / "more", {"pmfsm": [2.5, 0.5]}, first_seed=3)
