@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+import uuid
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -24,9 +25,9 @@ from pmfsm.sweep.runs import CONFIG, Planned, eval_json, plan, prepare_folder, s
 from pmfsm.sweep.spec import SweepSpec, grid
 
 
-def job_for(p: Planned, spec: SweepSpec, out: Path) -> dict:
+def job_for(p: Planned, spec: SweepSpec, stop: Path) -> dict:
     """What a Ray task needs to run p: the commands (after `python`), env and cwd of this
-    driver, so the runs execute the code this driver imports."""
+    driver, so the runs execute the code this driver imports, and this driver's stop file."""
     folder = p.folder.resolve()
     r = p.run
     gait, reflexes = spec_files(r)
@@ -45,12 +46,15 @@ def job_for(p: Planned, spec: SweepSpec, out: Path) -> dict:
             "eval_cmds": evals, "env": {**os.environ, "PYTHONUNBUFFERED": "1",
                                         SIM_THREADS_ENV: str(max(1, int(spec.cpus_per_run)))},
             "cwd": os.getcwd(), "python": sys.executable,
-            "stop_file": str(stop_file(out).resolve())}
+            "stop_file": str(stop.resolve())}
 
 
 def stop_file(out: Path) -> Path:
-    """Where the driver counts its stop requests for the tasks (engine.stop_requests)."""
-    return out / ".stop"
+    """Where a new driver counts its stop requests for its tasks (engine.stop_requests): one
+    file per driver, since two sweeps may share OUT (more seeds, another arm): a stop file
+    per folder made a Ctrl-C of one sweep interrupt the other's runs, and the first to exit
+    deleted it while the other's were still to start (seen on this project's sweeps)."""
+    return out / f".stop-{uuid.uuid4().hex[:12]}"
 
 
 class Interrupts:
@@ -88,15 +92,15 @@ def run_sweep(spec: SweepSpec, out: Path) -> int:
         return 1 if failed else 0
     for p in todo:
         prepare_folder(p)
-    stop_file(out).unlink(missing_ok=True)
+    stop = stop_file(out)
     cpus = ray_init(spec.address, spec.cpus_per_run)
     progress.slots = max(1, int(cpus // spec.cpus_per_run))
     try:
         with Interrupts().installed() as interrupts:
-            outcome = _follow(todo, spec, out, planned, progress, interrupts)
+            outcome = _follow(todo, spec, out, stop, planned, progress, interrupts)
     finally:
         ray_shutdown()
-        stop_file(out).unlink(missing_ok=True)
+        stop.unlink(missing_ok=True)
     if outcome == "interrupted":
         print("sweep stopped: the interrupted runs checkpointed; run the same command again "
               "to resume them", file=sys.stderr)
@@ -104,7 +108,8 @@ def run_sweep(spec: SweepSpec, out: Path) -> int:
     return 1 if failed or outcome == "failed" else 0
 
 
-def _follow(todo: list[Planned], spec, out, planned, progress: Progress, interrupts) -> str:
+def _follow(todo: list[Planned], spec, out, stop: Path, planned, progress: Progress,
+            interrupts) -> str:
     """Submit the runs, print their state changes, aggregate after each; the outcome is
     'ok', 'failed' or 'interrupted'."""
     import ray
@@ -113,7 +118,7 @@ def _follow(todo: list[Planned], spec, out, planned, progress: Progress, interru
     task = ray.remote(execute_run).options(num_cpus=spec.cpus_per_run, max_retries=0)
     refs = {}
     for p in todo:
-        refs[task.remote(job_for(p, spec, out), board)] = p
+        refs[task.remote(job_for(p, spec, stop), board)] = p
         progress.set(p.run.name, "queued", p.folder,
                      {"resume": "resumes its checkpoint", "eval": "trained; evaluates"}.get(p.todo, ""),
                      quiet=True)
@@ -126,7 +131,7 @@ def _follow(todo: list[Planned], spec, out, planned, progress: Progress, interru
         ready, _ = ray.wait(list(pending), num_returns=len(pending), timeout=POLL_S)
         if interrupts.count > stops:
             stops = interrupts.count
-            write_text(stop_file(out), str(stops))
+            write_text(stop, str(stops))
             print("stopping: running trainings checkpoint, then exit (Ctrl-C again: stop at "
                   "once, a third time: leave without waiting)" if stops == 1 else
                   "stopping at once", file=sys.stderr, flush=True)

@@ -6,7 +6,8 @@ early, so Tune's trial scheduler, searchers and result reporting add nothing tha
 with `num_cpus=cpus_per_run` does not already give, and a subprocess isolates crashes.
 
 A task never kills its training: the driver writes the number of stop requests to
-`OUT/.stop` (the sweep folder is shared by every node), each task forwards a first request
+its own `OUT/.stop-<token>` (the sweep folder is shared by every node; the token keeps two
+sweeps in one OUT apart), each task forwards a first request
 to its subprocess as SIGINT (the trainer then checkpoints and exits 130) and a second as a
 second SIGINT (the trainer stops at once). A task makes no blocking Ray call: Ray lends the
 CPUs of a task blocked in `ray.get` to other tasks, which would run more trainings side by
