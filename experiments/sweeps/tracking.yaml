@@ -3,3 +3,4 @@
 # adds the STR test with the distance error in the command (envs/variants/str-tracking.yaml).
 tests:
   train-stairs-tracking: [str]
+  train-stairs-tracking-back: [str]

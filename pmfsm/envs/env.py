@@ -334,13 +334,13 @@ class A1Env(EnvBase):
         """[N] m/s: the target velocity the robot observes and the reward tracks: the
         profile's v_profile [N], plus the task's distance feedback where it has one
         (velocity.distance_feedback: gain * (profile's distance so far - distance walked),
-        clipped to [0, v_max + headroom])."""
+        clipped to [floor, v_max + headroom])."""
         feedback = self.task.velocity.distance_feedback
         if feedback is None:
             return v_profile
         walked = self.physics.tensor(self.physics.qpos[:, 0]).to(v_profile) - self._start_x
         command = v_profile + feedback.gain * (self._target_x - walked)
-        return torch.minimum(command.clamp_min(0.0), self.scenario.v_max + feedback.headroom)
+        return torch.minimum(command.clamp_min(feedback.floor), self.scenario.v_max + feedback.headroom)
 
     @staticmethod
     def _finite_or_failed(seen: dict, nonfinite: torch.Tensor) -> torch.Tensor:

@@ -75,13 +75,16 @@ class TerrainSpec(Strict):
 
 class DistanceFeedback(Strict):
     """The command carries the distance error (off unless a task sets it; the paper's robot
-    is told the profile alone): v_cmd = clip(v_T + gain * (x_T - D), 0, v_max + headroom),
+    is told the profile alone): v_cmd = clip(v_T + gain * (x_T - D), floor, v_max + headroom),
     with x_T the distance the profile has integrated to so far and D the distance walked
     (m). The robot observes v_cmd and the speed term rewards tracking it; the metrics still
     score D and E_v against the profile itself."""
 
     gain: float = Field(gt=0, le=10)  # 1/s: a 1 m deficit asks for `gain` m/s more
     headroom: float = Field(0.2, ge=0, le=10)  # m/s: how far above v_max the command may go
+    # m/s: the lowest command. At 0 a robot past its target is asked to stand; below 0 to
+    # step back, so creeping on past it costs the speed term more
+    floor: float = Field(0.0, ge=-10, le=0)
 
 
 class VelocitySpec(Strict):

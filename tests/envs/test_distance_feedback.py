@@ -73,6 +73,15 @@ def test_a_deficit_raises_the_command_and_a_lead_lowers_it(tmp_path):
     assert env._command(torch.tensor([0.3, 0.3])).tolist() == pytest.approx([0.4, 0.2], abs=1e-4)
 
 
+def test_a_negative_floor_asks_a_robot_past_its_target_to_step_back(tmp_path):
+    block = "  distance_feedback: {gain: 0.5, headroom: 0.2, floor: -0.2}\n"
+    env = make_env(_with_feedback(tmp_path, block), "pmfsm", num_envs=3, seed=1)
+    env.reset()
+    env._target_x = torch.tensor([-5.0, -0.2, 5.0])  # 5 m and 0.2 m ahead, 5 m behind
+    assert env._command(torch.tensor([0.0, 0.0, 0.0])).tolist() == pytest.approx(
+        [-0.2, -0.1, 0.8], abs=1e-4)
+
+
 def test_off_it_is_the_papers_env_bit_for_bit(tmp_path):
     plain = make_env("train-flat", "pmfsm", num_envs=3, seed=5)
     assert plain.task.velocity.distance_feedback is None
@@ -106,6 +115,7 @@ def test_a_partial_reset_restarts_only_the_masked_robots_distance(tmp_path):
     ("  distance_feedback: {gain: 0.5, headrom: 0.1}\n", "unknown key 'headrom'"),
     ("  distance_feedback: {headroom: 0.1}\n", "gain"),
     ("  distance_feedback: 0.5\n", ""),
+    ("  distance_feedback: {gain: 0.5, floor: 0.1}\n", "less than or equal to 0"),
 ])
 def test_bad_feedback_is_located(tmp_path, block, message):
     path = _with_feedback(tmp_path, block)
