@@ -1,44 +1,57 @@
 #!/usr/bin/env bash
-# The distance-feedback arm of issue 18. The STR success rate (alive and within 0.5 m of the
+# The distance-feedback arms of issue 18. The STR success rate (alive and within 0.5 m of the
 # profile's distance) is held at 12-14 % by the end-error spread over the 12-18 s hold
 # (results/fair/success_margin.md), and nothing the paper's robot observes integrates that
 # error: it is told the target speed only. Here the command carries it
-# (velocity.distance_feedback, envs/variants/train-stairs-tracking.yaml): the robot observes,
-# and the paper's speed term rewards tracking, v_cmd = clip(v_T + 0.5/s (x_T - D), 0, v_max + 0.2).
-# The same rule for every arm; config, budget and network as the fair protocol's.
+# (velocity.distance_feedback): the robot observes, and the paper's speed term rewards
+# tracking, v_cmd = clip(v_T + 0.5/s (x_T - D), floor, v_max + 0.2). The same rule for every
+# arm; config, budget and network as the fair protocol's. Two commands (FEEDBACK=):
+#   stand (default): floor 0, a robot past its target is asked to stand
+#                    (envs/variants/train-stairs-tracking.yaml, str-tracking.yaml;
+#                    frozen commit 20df0c7, into results/sweeps/fair-tracking);
+#   back:            floor -0.2 m/s, it is asked to step back
+#                    (train-stairs-tracking-back.yaml, str-tracking-back.yaml;
+#                    frozen commit 7df0721, into results/sweeps/fair-tracking-back).
+# Arms:
 #   tracking-pmtg:         PMTG, stock TG (gaits/tg/trot.yaml), the paper's baseline;
 #   tracking-level-reflex: PM-FSM-reflex on gaits/trot_level.fsm with UR (the goal's agent);
 #   tracking-level:        PM-FSM on gaits/trot_level.fsm.
-# From the frozen commit 20df0c7 (the feedback's commit). Each run is scored by the sweep on
-# the unchanged STR test (eval/str.json) and here on envs/variants/str-tracking.yaml (the same
-# courses and profiles, the feedback in the command), scenario seeds 0 and 1
-# (eval/str-tracking.json, eval/str-tracking.seed1.json), 20 episodes each. Resumable.
+# Each run is scored by the sweep on the unchanged STR test (eval/str.json) and here on the
+# arm's own STR variant (the same courses and profiles, the feedback in the command),
+# scenario seeds 0 and 1 (eval/<test>.json, eval/<test>.seed1.json), 20 episodes each. Resumable.
 #   SEEDS=0-1 experiments/sweeps/fair_tracking.sh tracking-pmtg & SEEDS=0-1 experiments/sweeps/fair_tracking.sh tracking-level-reflex
-#   experiments/sweeps/fair_tracking.sh score   # the str-tracking evals of every finished run
+#   FEEDBACK=back SEEDS=0-2 experiments/sweeps/fair_tracking.sh tracking-level-reflex
+#   experiments/sweeps/fair_tracking.sh score   # the variant-test evals of every finished run
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
 . "$REPO/experiments/sweeps/frozen.sh"
-FROZEN=$(frozen_worktree 20df0c725396e4672006ff591f27bf90590f1a5e)
-OUT=${OUT:-$REPO/results/sweeps/fair-tracking}
+case ${FEEDBACK:-stand} in
+    stand) COMMIT=20df0c725396e4672006ff591f27bf90590f1a5e; SUFFIX=""; FOLDER=fair-tracking ;;
+    back)  COMMIT=7df072134828463e2b72a700f710fcf3dbdeb467; SUFFIX="-back"; FOLDER=fair-tracking-back ;;
+    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back)" >&2; exit 2 ;;
+esac
+FROZEN=$(frozen_worktree "$COMMIT")
+TRAIN=envs/variants/train-stairs-tracking$SUFFIX.yaml TEST=str-tracking$SUFFIX
+OUT=${OUT:-$REPO/results/sweeps/$FOLDER}
 sweep() {  # AGENTS [more pmfsm sweep arguments]
     local agents=$1
     shift
     (cd "$FROZEN" && PYTHONPATH="$FROZEN" python -m pmfsm sweep experiments/sweeps/tracking.yaml \
-        --agents "$agents" --tasks envs/variants/train-stairs-tracking.yaml --seeds "${SEEDS:-0-4}" \
+        --agents "$agents" --tasks "$TRAIN" --seeds "${SEEDS:-0-4}" \
         --cpus-per-run 1 --episodes 20 --out "$OUT" "$@")
 }
-score() {  # the str-tracking evals, scenario seeds 0 and 1, of every finished run in OUT
+score() {  # the variant-test evals, scenario seeds 0 and 1, of every finished run in OUT
     local run seed out part
     for run in "$OUT"/*/*/s*/; do
         [ -f "$run/eval/str.json" ] || continue   # not finished
         for seed in 0 1; do
-            out="$run/eval/str-tracking$([ "$seed" = 0 ] || echo ".seed$seed").json"
-            part="$run/eval/.str-tracking.seed$seed.$$.partial.json"  # $$: two arms may score at once
+            out="$run/eval/$TEST$([ "$seed" = 0 ] || echo ".seed$seed").json"
+            part="$run/eval/.$TEST.seed$seed.$$.partial.json"  # $$: two arms may score at once
             [ -f "$out" ] && continue
-            echo "eval $run on str-tracking, scenario seed $seed" >&2
+            echo "eval $run on $TEST, scenario seed $seed" >&2
             (cd "$FROZEN" && PYTHONPATH="$FROZEN" python -m pmfsm eval "$run/latest.pt" \
-                --task envs/variants/str-tracking.yaml --seed "$seed" --episodes 20 \
-                --json "$part" > "$run/eval/str-tracking.seed$seed.log" 2>&1) \
+                --task "envs/variants/$TEST.yaml" --seed "$seed" --episodes 20 \
+                --json "$part" > "$run/eval/$TEST.seed$seed.log" 2>&1) \
                 && mv "$part" "$out" || { echo "failed: $run (see its eval log)" >&2; rm -f "$part"; }
         done
     done
