@@ -114,6 +114,33 @@ def cross(a: dict, b: dict) -> list[dict]:
     return rows
 
 
+def against_priors(b: dict, given: list[str]) -> dict:
+    """B's agents against the open-loop priors named `AGENT=FILE`: each seed's value
+    against the prior's best point, with the one-sided sign-test p."""
+    from pmfsm.report.stats import sign_test
+
+    out = {}
+    for text in given:
+        agent, sep, path = text.partition("=")
+        if not (sep and agent and path):
+            sys.exit(f"--prior {text!r}: give AGENT=FILE")
+        if agent not in b:
+            sys.exit(f"--prior {text!r}: B has no runs of {agent} (it has {', '.join(sorted(b)) or 'none'})")
+        try:
+            best = json.loads(Path(path).read_text())["best"]
+            ref = float(best["value"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            sys.exit(f"{path}: not a `pmfsm prior --json` file ({type(exc).__name__}: {exc})")
+        c = b[agent]
+        t = sign_test(c["values"], ref, LOWER_IS_BETTER.get(c["metric"], False))
+        out[agent] = {"prior": path, "prior_value": ref, "prior_falls": best.get("falls"),
+                      "prior_success_rate": best.get("success_rate"), **t}
+        print(f"B {agent:13s} against its prior {path}: {ref:.3f} (falls {best.get('falls')}, "
+              f"success {best.get('success_rate')}); seeds better {t['better']}/{t['n']}, "
+              f"sign p {t['sign_p']:.4f}")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("a", type=folders, help="baseline sweep folder (or several, comma-joined; "
@@ -127,6 +154,9 @@ def main(argv=None) -> int:
     ap.add_argument("--cross", action="store_true", help="every agent of B against every agent of A")
     ap.add_argument("--tests", action="append", default=[], metavar="TASK=TEST[,TEST]",
                     help="the tests of a training task Table I does not know (repeatable)")
+    ap.add_argument("--prior", action="append", default=[], metavar="AGENT=FILE",
+                    help="B's AGENT against an open-loop prior (`pmfsm prior --json FILE`, its "
+                    "best point): seeds better and the sign-test p (repeatable)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     seeds = tuple(int(s) for s in args.scenario_seeds.split(","))
@@ -154,6 +184,8 @@ def main(argv=None) -> int:
               f"P(B > A) {p['p']:.2f} [{p['ci_low']:.2f}, {p['ci_high']:.2f}]")
     if args.cross:
         out["cross"] = cross(a, b)
+    if args.prior:
+        out["priors"] = against_priors(b, args.prior)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(out, indent=1) + "\n")

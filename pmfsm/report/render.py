@@ -122,9 +122,8 @@ def claims_table(agg: dict, claims: list[tuple[str, str, str]], head: str = "cla
 
 def prior_comparison(agg: dict, priors: dict) -> list[str]:
     """Each trained agent against its own best open-loop prior: seeds that beat it and the
-    one-sided sign-test p (under "training is no better", each seed beats it with
-    probability <= 1/2)."""
-    from math import comb
+    one-sided sign-test p (pmfsm.report.stats.sign_test)."""
+    from pmfsm.report.stats import sign_test
 
     lines = ["| test | agent | prior's best | trained IQM | seeds better than the prior | "
              "sign-test p |", "|---|---|---|---|---|---|"]
@@ -133,12 +132,10 @@ def prior_comparison(agg: dict, priors: dict) -> list[str]:
             c, pr = agg["cells"].get(f"{test}/{a}"), priors.get((a, test))
             if c is None or pr is None:
                 continue
-            ref, lower = pr["best"]["value"], c["metric"] == "E_v"
-            k = sum((v < ref) if lower else (v > ref) for v in c["values"])
-            n = len(c["values"])
-            p = sum(comb(n, i) for i in range(k, n + 1)) / 2 ** n
-            lines.append(f"| {test} | {arms.label(a)} | {ref:.3f} | {c['iqm']:.3f} | {k}/{n} | "
-                         f"{p_text(p)} |")
+            ref = pr["best"]["value"]
+            t = sign_test(c["values"], ref, c["metric"] == "E_v")
+            lines.append(f"| {test} | {arms.label(a)} | {ref:.3f} | {c['iqm']:.3f} | "
+                         f"{t['better']}/{t['n']} | {p_text(t['sign_p'])} |")
     return lines
 
 

@@ -115,3 +115,14 @@ def mean_difference(diffs: list[float]) -> dict:
                            confidence=CONFIDENCE, num_resamples=RESAMPLES, generator=gen)
     return {"mean": float(r["estimate"]), "ci_low": float(r["ci_low"]),
             "ci_high": float(r["ci_high"])}
+
+
+def sign_test(values: list[float], ref: float, lower_is_better: bool) -> dict:
+    """How many training seeds beat a fixed reference (an open-loop prior's best point), and
+    the one-sided sign-test p under "training is no better than the reference", where each
+    seed beats it with probability <= 1/2: P(X >= k), X ~ Binomial(n, 1/2)."""
+    from math import comb
+
+    k = sum((v < ref) if lower_is_better else (v > ref) for v in values)
+    n = len(values)
+    return {"better": k, "n": n, "sign_p": sum(comb(n, i) for i in range(k, n + 1)) / 2 ** n}

@@ -125,6 +125,22 @@ def test_compare_scores_b_on_its_own_test_variant(tmp_path, monkeypatch):
     assert out["cross"][0]["perm_p_b_better"] == pytest.approx(1 / 10)
 
 
+def test_compare_sets_b_beside_its_open_loop_prior(tmp_path, monkeypatch):
+    """--prior AGENT=FILE: each of B's seeds against the prior's best point, sign-test p."""
+    a = _sweep(tmp_path / "a", {"pmtg": [1.0, 2.0, 1.5]})
+    b = _sweep(tmp_path / "b", {"pmtg": [4.0, 5.0, 2.0]})
+    prior = tmp_path / "prior.json"
+    prior.write_text(json.dumps({"best": {"value": 3.0, "falls": 2, "success_rate": 0.1}}))
+    code = _main("sweeps/compare.py", a, b, "--test", "str", "--prior", f"pmtg={prior}",
+                 "--json", tmp_path / "c.json", monkeypatch=monkeypatch)
+    got = json.loads((tmp_path / "c.json").read_text())["priors"]["pmtg"]
+    assert code == 0 and (got["better"], got["n"]) == (2, 3)
+    assert got["sign_p"] == pytest.approx(4 / 8)  # P(X >= 2), X ~ Bin(3, 1/2)
+    for bad in (f"pmfsm={prior}", "pmtg", f"pmtg={tmp_path / 'missing.json'}"):
+        with pytest.raises(SystemExit):
+            _main("sweeps/compare.py", a, b, "--prior", bad, monkeypatch=monkeypatch)
+
+
 def test_compare_pools_comma_joined_folders_and_refuses_a_run_twice(tmp_path, monkeypatch):
     a = _sweep(tmp_path / "a", {"pmfsm": [1.0, 2.0, 1.5]})
     more = _sweep(tmp_path / "more", {"pmfsm": [2.5, 0.5]}, first_seed=3)
