@@ -4,3 +4,4 @@
 tests:
   train-stairs-tracking: [str]
   train-stairs-tracking-back: [str]
+  train-stairs-tracking-sharp: [str]
