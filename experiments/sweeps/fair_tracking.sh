@@ -5,13 +5,16 @@
 # error: it is told the target speed only. Here the command carries it
 # (velocity.distance_feedback): the robot observes, and the paper's speed term rewards
 # tracking, v_cmd = clip(v_T + 0.5/s (x_T - D), floor, v_max + 0.2). The same rule for every
-# arm; config, budget and network as the fair protocol's. Two commands (FEEDBACK=):
+# arm; config, budget and network as the fair protocol's. Three settings (FEEDBACK=):
 #   stand (default): floor 0, a robot past its target is asked to stand
-#                    (envs/variants/train-stairs-tracking.yaml, str-tracking.yaml;
+#                    (envs/variants/train-stairs-tracking.yaml, tested on str-tracking.yaml;
 #                    frozen commit 20df0c7, into results/sweeps/fair-tracking);
 #   back:            floor -0.2 m/s, it is asked to step back
 #                    (train-stairs-tracking-back.yaml, str-tracking-back.yaml;
-#                    frozen commit 7df0721, into results/sweeps/fair-tracking-back).
+#                    frozen commit 7df0721, into results/sweeps/fair-tracking-back);
+#   sharp:           back, with the speed term 0.2 m/s wide (reward.speed_sigma)
+#                    (train-stairs-tracking-sharp.yaml, str-tracking-back.yaml: the same
+#                    command; frozen commit 194ef5f, into results/sweeps/fair-tracking-sharp).
 # Arms:
 #   tracking-pmtg:         PMTG, stock TG (gaits/tg/trot.yaml), the paper's baseline;
 #   tracking-level-reflex: PM-FSM-reflex on gaits/trot_level.fsm with UR (the goal's agent);
@@ -25,19 +28,19 @@
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
 . "$REPO/experiments/sweeps/frozen.sh"
-case ${FEEDBACK:-stand} in
-    stand) COMMIT=20df0c725396e4672006ff591f27bf90590f1a5e; SUFFIX=""; FOLDER=fair-tracking ;;
-    back)  COMMIT=7df072134828463e2b72a700f710fcf3dbdeb467; SUFFIX="-back"; FOLDER=fair-tracking-back ;;
-    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back)" >&2; exit 2 ;;
+case ${FEEDBACK:-stand} in  # frozen commit, training task, test task (envs/variants/)
+    stand) COMMIT=20df0c725396e4672006ff591f27bf90590f1a5e; TRAIN=train-stairs-tracking; TEST=str-tracking ;;
+    back)  COMMIT=7df072134828463e2b72a700f710fcf3dbdeb467; TRAIN=train-stairs-tracking-back; TEST=str-tracking-back ;;
+    sharp) COMMIT=194ef5f5962c742ef1698111a8a4002e3dd64609; TRAIN=train-stairs-tracking-sharp; TEST=str-tracking-back ;;
+    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back, sharp)" >&2; exit 2 ;;
 esac
 FROZEN=$(frozen_worktree "$COMMIT")
-TRAIN=envs/variants/train-stairs-tracking$SUFFIX.yaml TEST=str-tracking$SUFFIX
-OUT=${OUT:-$REPO/results/sweeps/$FOLDER}
+OUT=${OUT:-$REPO/results/sweeps/fair-${TRAIN#train-stairs-}}  # fair-tracking, fair-tracking-back, ...
 sweep() {  # AGENTS [more pmfsm sweep arguments]
     local agents=$1
     shift
     (cd "$FROZEN" && PYTHONPATH="$FROZEN" python -m pmfsm sweep experiments/sweeps/tracking.yaml \
-        --agents "$agents" --tasks "$TRAIN" --seeds "${SEEDS:-0-4}" \
+        --agents "$agents" --tasks "envs/variants/$TRAIN.yaml" --seeds "${SEEDS:-0-4}" \
         --cpus-per-run 1 --episodes 20 --out "$OUT" "$@")
 }
 score() {  # the variant-test evals, scenario seeds 0 and 1, of every finished run in OUT
