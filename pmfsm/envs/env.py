@@ -195,7 +195,7 @@ class A1Env(EnvBase):
                 "reward": ph.tensor(total_reward(terms))[:, None],
                 "reward_terms": {k: ph.tensor(v)[:, None] for k, v in terms.items()},
                 "fell": ph.flags(fell), "v_fwd": ph.tensor(v_fwd),
-                "distance": ph.tensor(qpos[:, 0]) - self._start_x}
+                "distance": self._walked()}
 
     def _fallen(self, qpos, z_axis):
         """[N] bool: trunk below the fall test's height over the ground, or tilted too far."""
@@ -338,9 +338,13 @@ class A1Env(EnvBase):
         feedback = self.task.velocity.distance_feedback
         if feedback is None:
             return v_profile
-        walked = self.physics.tensor(self.physics.qpos[:, 0]).to(v_profile) - self._start_x
-        command = v_profile + feedback.gain * (self._target_x - walked)
-        return torch.minimum(command.clamp_min(feedback.floor), self.scenario.v_max + feedback.headroom)
+        command = v_profile + feedback.gain * (self._target_x - self._walked())
+        top = self.scenario.v_max + feedback.headroom  # [N] m/s
+        return torch.minimum(command.clamp_min(feedback.floor), top)
+
+    def _walked(self) -> torch.Tensor:
+        """[N] float32 m: the distance along +x each robot walked since its reset."""
+        return self.physics.tensor(self.physics.qpos[:, 0]) - self._start_x
 
     @staticmethod
     def _finite_or_failed(seen: dict, nonfinite: torch.Tensor) -> torch.Tensor:
