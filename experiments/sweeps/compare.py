@@ -116,7 +116,10 @@ def cross(a: dict, b: dict) -> list[dict]:
 
 def against_priors(b: dict, given: list[str]) -> dict:
     """B's agents against the open-loop priors named `AGENT=FILE`: each seed's value
-    against the prior's best point, with the one-sided sign-test p."""
+    against the prior's best point, with the one-sided sign-test p. A prior file is read
+    and checked as `pmfsm table --priors` reads it (pmfsm.report.render.read_prior), on
+    any task, and must be of the arm B's runs trained (the same gait and reflex files)."""
+    from pmfsm.report.render import read_prior
     from pmfsm.report.stats import sign_test
 
     out = {}
@@ -125,13 +128,18 @@ def against_priors(b: dict, given: list[str]) -> dict:
         if not (sep and agent and path):
             sys.exit(f"--prior {text!r}: give AGENT=FILE")
         if agent not in b:
-            sys.exit(f"--prior {text!r}: B has no runs of {agent} (it has {', '.join(sorted(b)) or 'none'})")
-        try:
-            best = json.loads(Path(path).read_text())["best"]
-            ref = float(best["value"])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            sys.exit(f"{path}: not a `pmfsm prior --json` file ({type(exc).__name__}: {exc})")
+            sys.exit(f"--prior {text!r}: B has no runs of {agent} "
+                     f"(it has {', '.join(sorted(b)) or 'none'})")
         c = b[agent]
+        try:
+            arm, prior = read_prior(Path(path), agent)
+        except UserError as exc:
+            sys.exit(exc.render())
+        if arm != c["agent"]:
+            sys.exit(f"--prior {text!r}: that file is the prior of {arm}, "
+                     f"B's runs are {c['agent']}")
+        best = prior["best"]
+        ref = float(best["value"])
         t = sign_test(c["values"], ref, LOWER_IS_BETTER.get(c["metric"], False))
         out[agent] = {"prior": path, "prior_value": ref, "prior_falls": best.get("falls"),
                       "prior_success_rate": best.get("success_rate"), **t}
@@ -173,7 +181,8 @@ def main(argv=None) -> int:
     except UserError as exc:  # no runs, a run in two folders, a damaged file
         sys.exit(exc.render())
     out = {"command": "python experiments/sweeps/compare.py " + " ".join(sys.argv[1:]),
-           "test": args.test, "test_b": args.test_b or args.test, "a": ",".join(map(str, args.a)), "b": ",".join(map(str, args.b)),
+           "test": args.test, "test_b": args.test_b or args.test,
+           "a": ",".join(map(str, args.a)), "b": ",".join(map(str, args.b)),
            "agents": {}}
     for agent in sorted(set(a) & set(b)):
         ca, cb = a[agent], b[agent]

@@ -220,16 +220,17 @@ PRIOR_KEYS = ("metric", "value", "falls", "stalls", "success_rate", "rho_raw")  
 NAMES = {f"{a}-{t}.json": (a, t) for a in AGENTS for t in ("vel", "per", "str")}
 
 
-def _read_prior(path: Path, agent: str, test: str) -> tuple[str, dict]:
+def read_prior(path: Path, agent: str, test: str | None = None) -> tuple[str, dict]:
     """(its arm, the prior) of one `pmfsm prior --json` file; a UsageError naming the file
     if it is damaged (not JSON, another agent or test than its name says, a command that
-    is not one, no best point to show, a value that is not a finite number)."""
+    is not one, no best point to show, a value that is not a finite number). test None:
+    a prior on any task (a variant's, say `envs/variants/str-tracking.yaml`)."""
     from pmfsm.report.aggregate import finite_number, read_json
 
     prior = read_json(path, DAMAGED_PRIOR)
     prior.pop("shared_from", None)  # this module's own mark of a shared entry, never a file's
     try:
-        if prior.get("task", test) != test:
+        if test is not None and prior.get("task", test) != test:
             raise ValueError(f"it holds a prior on {prior.get('task')!r}, not {test}")
         arm = arms.of_prior(agent, prior)
     except ValueError as exc:
@@ -270,7 +271,7 @@ def load_priors(folder: Path) -> dict:
         if path.name not in NAMES:  # grids, candidates, other files
             continue
         agent, test = NAMES[path.name]
-        arm, prior = _read_prior(path, agent, test)
+        arm, prior = read_prior(path, agent, test)
         if (arm, test) in where:
             raise UsageError(f"{where[arm, test]} and {path} are both the {test} prior of "
                              f"{arms.label(arm)}", hint="keep one of them")

@@ -129,14 +129,22 @@ def test_compare_sets_b_beside_its_open_loop_prior(tmp_path, monkeypatch):
     """--prior AGENT=FILE: each of B's seeds against the prior's best point, sign-test p."""
     a = _sweep(tmp_path / "a", {"pmtg": [1.0, 2.0, 1.5]})
     b = _sweep(tmp_path / "b", {"pmtg": [4.0, 5.0, 2.0]})
+    best = {"metric": "D", "value": 3.0, "falls": 2, "stalls": 5, "success_rate": 0.1,
+            "rho_raw": [1.0, 1.0, -1.0]}  # a `pmfsm prior --json` file's best point
     prior = tmp_path / "prior.json"
-    prior.write_text(json.dumps({"best": {"value": 3.0, "falls": 2, "success_rate": 0.1}}))
+    prior.write_text(json.dumps({"task": "envs/variants/str-tracking.yaml", "agent": "pmtg",
+                                 "gait": None, "reflexes": [], "best": best}))
+    other_arm = tmp_path / "other-arm.json"  # the range-parity TG's prior: not B's arm
+    other_arm.write_text(json.dumps({"task": "str", "agent": "pmtg", "reflexes": [],
+                                     "gait": "results/priors/variants/tg-trot-a0.3.yaml",
+                                     "best": best}))
     code = _main("sweeps/compare.py", a, b, "--test", "str", "--prior", f"pmtg={prior}",
                  "--json", tmp_path / "c.json", monkeypatch=monkeypatch)
     got = json.loads((tmp_path / "c.json").read_text())["priors"]["pmtg"]
     assert code == 0 and (got["better"], got["n"]) == (2, 3)
     assert got["sign_p"] == pytest.approx(4 / 8)  # P(X >= 2), X ~ Bin(3, 1/2)
-    for bad in (f"pmfsm={prior}", "pmtg", f"pmtg={tmp_path / 'missing.json'}"):
+    for bad in (f"pmfsm={prior}", "pmtg", f"pmtg={tmp_path / 'missing.json'}",
+                f"pmtg={other_arm}"):
         with pytest.raises(SystemExit):
             _main("sweeps/compare.py", a, b, "--prior", bad, monkeypatch=monkeypatch)
 
