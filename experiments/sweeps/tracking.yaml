@@ -5,3 +5,4 @@ tests:
   train-stairs-tracking: [str]
   train-stairs-tracking-back: [str]
   train-stairs-tracking-sharp: [str]
+  train-stairs-tracking-hold: [str]

@@ -35,7 +35,8 @@ the profile plus the task's distance feedback where it has one), distance
 observation or reward ended the episode: a broken policy, counted as a fall). With reflexes, also ("info", "reflex_firings", ID)
 and ("info", "reflex_steps", ID) [N,1]: firings of reflex ID and control steps spent in it
 since the robot's reset. The reward's named terms are ("reward_terms", name) [N,1] float32,
-name in REWARD_TERMS (speed, torque, fall: signed, they sum to "reward").
+name in the task's `reward.term_names()` (speed, distance where the task has it, torque,
+fall: signed, they sum to "reward").
 """
 from __future__ import annotations
 
@@ -50,7 +51,7 @@ from torchrl.envs import EnvBase
 from pmfsm.envs.agents import AgentSpec, build_prior
 from pmfsm.envs.backends import make_backend
 from pmfsm.envs.robot import as_robot
-from pmfsm.envs.rewards import REWARD_TERMS, reward_terms, total_reward
+from pmfsm.envs.rewards import reward_terms, total_reward
 from pmfsm.envs.randomization import Randomization
 from pmfsm.envs.task import TaskSpec
 
@@ -143,7 +144,7 @@ class A1Env(EnvBase):
             info=Composite({**{k: Unbounded(col, dtype=torch.float32, device=dev)
                                for k in INFO_KEYS}, **self._reflex_specs()}, shape=(n,), device=dev),
             reward_terms=Composite({k: Unbounded(col, dtype=torch.float32, device=dev)
-                                    for k in REWARD_TERMS}, shape=(n,), device=dev),
+                                    for k in self.task.reward.term_names()}, shape=(n,), device=dev),
             shape=(n,), device=dev)
         self.action_spec = Bounded(-1.0, 1.0, (n, self.action_map.action_dim),  # 2k + 3
                                    dtype=torch.float32, device=dev)
@@ -204,8 +205,11 @@ class A1Env(EnvBase):
 
     def _reward_terms(self, v_fwd, v_t, fell) -> dict:
         rw, ph = self.task.reward, self.physics
+        # m: how far the robot is behind the profile (only the distance term reads it)
+        error = None if rw.distance is None else ph.to_physics(self._target_x - self._walked())
         return reward_terms(v_fwd, v_t, ph.to_physics(self.scenario.v_max),
-                            ph.joint_torque, fell, rw.c_tau, rw.fall_penalty, rw.speed_sigma)
+                            ph.joint_torque, fell, rw.c_tau, rw.fall_penalty, rw.speed_sigma,
+                            error, rw.distance)
 
     def _observation(self, z_axis, v_fwd, v_t, contacts) -> torch.Tensor:
         """[N, D] float32: body z axis, forward and angular velocity, target velocity, then

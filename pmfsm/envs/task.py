@@ -22,6 +22,7 @@ from pmfsm.dsl.limits import (MAX_EPISODE_SECONDS, MAX_PUSHES, MAX_STAIR_STEPS, 
                               MIN_V_MAX)
 from pmfsm.errors import UserError
 from pmfsm.assets import STOCK_TASKS  # noqa: F401  (re-exported: pmfsm.envs.STOCK_TASKS)
+from pmfsm.envs.rewards import REWARD_TERMS
 from pmfsm.envs.robot_spec import FallSpec, robot_file
 from pmfsm.typed_yaml import Interval, Strict, TypedYAMLError, load_model, parse_model
 
@@ -146,15 +147,31 @@ class PushSpec(Strict):
         return value
 
 
+class DistanceTerm(Strict):
+    """A reward term for being where the profile is: weight * exp(-(x_T - D)^2 / (2 sigma^2))
+    per step, with x_T the distance the profile has integrated to so far and D the distance
+    walked (m). Unlike the speed term it charges an error that has built up: a robot that
+    creeps on after the profile stops loses more of it with every step."""
+
+    weight: float = Field(gt=0, le=10)  # per step, in the speed term's units (its height is v_max)
+    sigma: float = Field(gt=0, le=100)  # m: the error at which the term is down to 61 %
+
+
 class RewardSpec(Strict):
-    """r = v_max*exp(-(v_R - v_T)^2 / (2 sigma^2)) - c_tau*||tau||^2 - fall_penalty*[fell],
-    sigma = speed_sigma, or v_max (the paper's PMTG term) where it is left out."""
+    """r = v_max*exp(-(v_R - v_T)^2 / (2 sigma^2)) [+ distance] - c_tau*||tau||^2
+    - fall_penalty*[fell], sigma = speed_sigma, or v_max (the paper's PMTG term) where it is
+    left out; the distance term only where the task has one."""
 
     c_tau: float = Field(ge=0)  # per (N*m)^2
     fall_penalty: float = Field(0.5, ge=0)
     # m/s: the speed term's width. v_max = 0.6 makes a 0.09 m/s error cost about 1 % of it;
     # a narrower one rewards holding the target speed (and so the target distance) closely.
     speed_sigma: float | None = Field(None, gt=0, le=10)
+    distance: DistanceTerm | None = None  # None: the paper's reward, no distance term
+
+    def term_names(self) -> tuple[str, ...]:
+        """The reward's named terms for this task, in the order they are added."""
+        return tuple(n for n in REWARD_TERMS if n != "distance" or self.distance is not None)
 
 
 class FallOverride(Strict):

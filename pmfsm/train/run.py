@@ -137,12 +137,13 @@ def _run(spec, task, cfg, out, seed, specs, make_env, device, robot, sizes=None,
     """The Run of a resolved RunSpec. Its sizes (D, 2k + 3): a resumed run's from its
     checkpoint, a new one's from the agent and the robot's leg count (RunSpec.obs_dim,
     action_dim): no env is built to read them."""
-    from pmfsm.envs.rewards import REWARD_TERMS
+    from pmfsm.envs.task import load_task
 
     obs_dim, action_dim = sizes or (spec.obs_dim(), spec.action_dim())
+    terms = load_task(task).reward.term_names()  # the terms the env will report (logged)
     return Run(spec.agent, task, cfg, out, seed, specs,
                EnvFactory(make_env, task, spec, device, robot), resume_from=resume_from,
-               obs_dim=obs_dim, action_dim=action_dim, reward_terms=REWARD_TERMS, device=device)
+               obs_dim=obs_dim, action_dim=action_dim, reward_terms=terms, device=device)
 
 
 def no_stored_address(cfg: PPOConfig, path: Path) -> PPOConfig:

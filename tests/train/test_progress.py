@@ -7,7 +7,7 @@ import yaml
 from torchrl.collectors import Collector
 
 from pmfsm import make_env
-from pmfsm.envs.rewards import REWARD_TERMS
+from pmfsm.envs.task import load_task
 from pmfsm.train.progress import CSV_FIELDS, ProgressLog, batch_stats
 from pmfsm.train.run import EnvFactory
 
@@ -41,21 +41,25 @@ def test_episode_stats_match_a_step_by_step_count(tmp_path):
 
     make = EnvFactory(make_env, str(path), resolve_run("pmfsm", str(path)))
     policy = lambda td: td.set("action", torch.rand(td.shape + (11,)) * 2 - 1)  # noqa: E731
+    terms = load_task(path).reward.term_names()  # speed, torque, fall
     collector = Collector(make(3, 0), policy, frames_per_batch=3 * 70, total_frames=3 * 140)
     ep_return, ep_length = torch.zeros(3), torch.zeros(3, dtype=torch.long)
     try:
         for batch in collector:  # 40-step episodes in 70-step batches: some span two
-            stats = batch_stats(batch, REWARD_TERMS)
+            stats = batch_stats(batch, terms)
             expected = reference_stats(batch, ep_return, ep_length)
             assert expected["episodes"] >= 3
             assert {k: stats[k] for k in expected} == expected
-            for name in REWARD_TERMS:
+            for name in terms:
                 assert stats[f"reward/{name}"] == float(batch["next", "reward_terms", name].mean())
     finally:
         collector.shutdown()
 
 
 def test_csv_columns_are_the_fixed_ones_then_the_reward_terms():
-    fields = ProgressLog.fields_for(REWARD_TERMS)
+    fields = ProgressLog.fields_for(("speed", "torque", "fall"))
     assert fields[:len(CSV_FIELDS)] == CSV_FIELDS
     assert fields[len(CSV_FIELDS):] == ("reward/speed", "reward/torque", "reward/fall")
+    fields = ProgressLog.fields_for(("speed", "distance", "torque", "fall"))  # reward.distance
+    assert fields[len(CSV_FIELDS):] == ("reward/speed", "reward/distance", "reward/torque",
+                                        "reward/fall")
