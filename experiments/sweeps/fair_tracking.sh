@@ -14,7 +14,12 @@
 #                    frozen commit 7df0721, into results/sweeps/fair-tracking-back);
 #   sharp:           back, with the speed term 0.2 m/s wide (reward.speed_sigma)
 #                    (train-stairs-tracking-sharp.yaml, str-tracking-back.yaml: the same
-#                    command; frozen commit 194ef5f, into results/sweeps/fair-tracking-sharp).
+#                    command; frozen commit 194ef5f, into results/sweeps/fair-tracking-sharp);
+#   hold:            back, with a reward term for holding the profile's distance
+#                    (reward.distance: 0.6 exp(-(x_T - D)^2 / (2 0.5^2)) per step; the speed
+#                    term at the paper's width) (train-stairs-tracking-hold.yaml,
+#                    str-tracking-back.yaml; frozen commit d8cb0ec, into
+#                    results/sweeps/fair-tracking-hold).
 # Arms:
 #   tracking-pmtg:         PMTG, stock TG (gaits/tg/trot.yaml), the paper's baseline;
 #   tracking-level-reflex: PM-FSM-reflex on gaits/trot_level.fsm with UR (the goal's agent);
@@ -32,7 +37,8 @@ case ${FEEDBACK:-stand} in  # frozen commit, training task, test task (envs/vari
     stand) COMMIT=20df0c725396e4672006ff591f27bf90590f1a5e; TRAIN=train-stairs-tracking; TEST=str-tracking ;;
     back)  COMMIT=7df072134828463e2b72a700f710fcf3dbdeb467; TRAIN=train-stairs-tracking-back; TEST=str-tracking-back ;;
     sharp) COMMIT=194ef5f5962c742ef1698111a8a4002e3dd64609; TRAIN=train-stairs-tracking-sharp; TEST=str-tracking-back ;;
-    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back, sharp)" >&2; exit 2 ;;
+    hold)  COMMIT=d8cb0ec2efba3b05987dc8769ddd4bc5a94d6e82; TRAIN=train-stairs-tracking-hold; TEST=str-tracking-back ;;
+    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back, sharp, hold)" >&2; exit 2 ;;
 esac
 FROZEN=$(frozen_worktree "$COMMIT")
 OUT=${OUT:-$REPO/results/sweeps/fair-${TRAIN#train-stairs-}}  # fair-tracking, fair-tracking-back, ...
