@@ -26,6 +26,9 @@ for setting in "${@:-stand back sharp hold}"; do
         tests="--tests train-stairs-tracking$v=$test"
         priors="--prior pmfsm-reflex=$P/pmfsm-reflex-trot_level-str-tracking.json"
         [ "$name" = back ] || priors="$priors --prior pmtg=$P/pmtg-str-tracking.json"
+        if compgen -G "$runs/*/pmfsm/s*/eval/$test.seed1.json" > /dev/null; then  # PM-FSM's arm
+            priors="$priors --prior pmfsm=$P/pmfsm-trot_level-str-tracking.json"
+        fi
         python experiments/sweeps/compare.py "$runs" "$runs" $tests --test "$test" \
             --scenario-seeds 0,1 --cross $priors --json "$F/tracking$v-pair.json" > "$F/tracking$v-pair.txt"
         python experiments/sweeps/compare.py $S/fair-trot-level "$runs" $tests --test str \

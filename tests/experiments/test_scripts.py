@@ -248,7 +248,8 @@ def test_priors_summary_regenerates_the_committed_one():
 EPISODE_SCRIPTS = {"reflexes/untrained.py": "--out-dir", "reflexes/stairs_falls.py": "--json",
                    "reflexes/fall_causes.py": "checkpoints", "sweeps/recheck.py": "--train",
                    "fair/stalls.py": "--tail", "fair/reflex_ablation.py": "--ablation",
-                   "fair/overshoot.py": "--table", "fair/same_training.py": "--frozen"}
+                   "fair/overshoot.py": "--again", "fair/same_training.py": "--frozen",
+                   "fair/stand_at_stop.py": "--prior"}
 
 
 @pytest.mark.parametrize("name", EPISODE_SCRIPTS)
@@ -469,3 +470,62 @@ def test_overshoot_splits_the_end_error_by_phase_of_the_profile():
     assert np.allclose(by_phase["ramp_down"], 0.0)
     assert np.allclose(by_phase["after_stop"], 0.2 * 0.5 * 4)
     assert np.allclose(stop_s, 2.0) and np.allclose(after, 0.2 * 0.5 * 4)
+
+
+def _module(script: str):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"exp_{Path(script).stem}", EXP / script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_overshoot_averages_rho_by_phase_of_the_profile():
+    module = _module("fair/overshoot.py")
+    # 2 ramp-up steps, 2 at the top speed, 1 ramp-down, then 3 stopped; two robots
+    v_t = np.repeat(np.array([0.3, 0.3, 0.6, 0.6, 0.3, 0, 0, 0])[:, None], 2, 1)
+    stop, phases = module.profile_phases(v_t)
+    assert stop.tolist() == [5, 5] and phases["after_stop"][:, 0].tolist() == [0] * 5 + [1] * 3
+    assert phases["hold"][:, 0].tolist() == [0, 0, 1, 1, 0, 0, 0, 0]
+    rho = np.zeros((8, 2, 3))
+    rho[:, :, 1] = np.where(phases["after_stop"], 0.1, 0.3)  # A 0.3 rad walking, 0.1 stopped
+    rho[:, 1, 1] += 0.2                                      # robot 1 0.2 rad higher
+    cells = phases["after_stop"] & np.array([True, False])[None]
+    assert module.mean_rho(rho, cells) == [0.0, 0.1, 0.0]
+    assert module.mean_rho(rho, np.zeros((8, 2), bool)) is None
+    row = {"rho_low": [3.0, 0.0, 0.04], "rho_hold": {"past": [4, 0.3, 0.1], "near": None},
+           "rho_after_stop": {"past": [3.6, 0.1, 0.08], "near": [4.1, 0.31, 0.08]}}
+    assert module.amplitudes(row) == "0.30 → 0.10; 0.31; 0.00"
+    assert module.amplitudes({}) == "-"  # a result written before ρ was recorded
+
+
+def test_stand_at_stop_sets_only_the_amplitude_where_the_command_stops():
+    import torch
+    from tensordict import TensorDict
+
+    module = _module("fair/stand_at_stop.py")
+    raw = torch.tensor([[0.5, 0.2, -0.3, 0.1], [0.5, 0.2, -0.3, 0.1], [0.5, 0.2, -0.3, 0.1]])
+    actor = lambda td: td.set("action", raw.clone())  # noqa: E731
+    td = TensorDict({"info": {"target_velocity": torch.tensor([[0.3], [0.0], [-0.2]])}},
+                    batch_size=[3])
+    out = module.standing_at_stop(actor)(td)["action"]
+    assert out[0].tolist() == raw[0].tolist()               # told to walk: the policy's
+    for i in (1, 2):                                        # told to stop (0) or step back
+        assert out[i, 1] == -1.0 and torch.equal(out[i, [0, 2, 3]], raw[i, [0, 2, 3]])
+
+
+@pytest.mark.slow
+def test_stand_at_stop_scores_a_committed_checkpoint_as_eval_does(tmp_path):
+    run = REPO / "results/sweeps/fair-tracking-sharp/train-stairs-tracking-sharp/pmfsm-reflex/s3-13b04963"
+    r = _py("fair/stand_at_stop.py", run / "latest.pt", "--task",
+            REPO / "envs/variants/str-tracking-back.yaml", "--seeds", "0", "--json",
+            tmp_path / "s.json", timeout=900)
+    assert r.returncode == 0, r.stderr
+    out = json.loads((tmp_path / "s.json").read_text())[0]
+    summary = json.loads((run / "eval" / "str-tracking-back.json").read_text())["summary"]
+    trained = out["as_trained"]  # the eval's episodes exactly, all 20
+    assert trained["value"] == pytest.approx(summary["value"], abs=1e-6)
+    assert (trained["falls"], trained["stalls"], trained["overshoots"]) == (
+        summary["falls"], summary["stalls"], summary["overshoots"])
+    assert out["standing_at_stop"]["overshoots"] <= trained["overshoots"]
