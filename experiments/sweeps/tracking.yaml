@@ -6,3 +6,4 @@ tests:
   train-stairs-tracking-back: [str]
   train-stairs-tracking-sharp: [str]
   train-stairs-tracking-hold: [str]
+  train-stairs-tracking-stop: [str]

@@ -48,6 +48,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from pmfsm.dsl.vocab import VARIABLES
 from pmfsm.envs.agents import AgentSpec, build_prior
 from pmfsm.envs.backends import make_backend
 from pmfsm.envs.robot import as_robot
@@ -225,6 +226,7 @@ class A1Env(EnvBase):
         self._state = self._prior_inputs(contacts)
         seen = self._observe(v_target, contacts)
         seen["v_target"] = v_target
+        self._command_seen = v_target  # [N] m/s: what the next step's stand mode reads
         return seen
 
     def _initial_features(self, mask: torch.Tensor, old: dict) -> dict[str, torch.Tensor]:
@@ -304,6 +306,7 @@ class A1Env(EnvBase):
         nonfinite = ~torch.isfinite(action).all(-1)  # [N]
         action = torch.where(nonfinite[:, None], 0.0, action)
         rho, u_fb = self.action_map.split(action)  # clamps the raw action to [-1, 1]
+        rho = self._stand_when_told(rho)
         out = self.prior.step(rho, st["contacts"], st["joint_pos"], self._feedback, st["body"])
         self.last_prior_output = out
         for name, _ in self.agent.features:
@@ -345,6 +348,21 @@ class A1Env(EnvBase):
         command = v_profile + feedback.gain * (self._target_x - self._walked())
         top = self.scenario.v_max + feedback.headroom  # [N] m/s
         return torch.minimum(command.clamp_min(feedback.floor), top)
+
+    def applied_rho(self, action: torch.Tensor) -> torch.Tensor:
+        """[N,3] the ρ (f Hz, A rad, h m) the next step applies for the raw action [N, 2k+3]
+        (eval's action telemetry)."""
+        return self._stand_when_told(self.action_map.split(action.to(self.device))[0])
+
+    def _stand_when_told(self, rho: torch.Tensor) -> torch.Tensor:
+        """[N,3] ρ (f, A, h), with A at the low end of its range for the robots whose last
+        observed command is at or below the task's velocity.stand_below (m/s)."""
+        below = self.task.velocity.stand_below
+        if below is None:
+            return rho
+        amplitude = torch.arange(len(VARIABLES), device=rho.device) == VARIABLES.index("A")
+        stand = (self._command_seen <= below)[:, None] & amplitude  # [N, 3]
+        return torch.where(stand, self.action_map.low.to(rho.dtype), rho)
 
     def _walked(self) -> torch.Tensor:
         """[N] float32 m: the distance along +x each robot walked since its reset."""

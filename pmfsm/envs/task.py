@@ -96,6 +96,11 @@ class VelocitySpec(Strict):
     hold: Interval  # s
     ramp_down: Interval  # s
     distance_feedback: DistanceFeedback | None = None  # None: the command is the profile
+    # m/s: where the command the robot observed is at or below this, the prior's amplitude A
+    # is held at the low end of its range whatever the policy asks (an FSM steps in place, a
+    # TG at A = 0 stands): the stand mode of a walking controller, the same for every agent
+    # and prior. None: the policy alone sets A (the paper's).
+    stand_below: float | None = Field(None, ge=-10, le=10)
 
     @model_validator(mode="after")
     def _positive(self) -> "VelocitySpec":

@@ -77,7 +77,7 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeSco
     score = EpisodeScore(env.num_envs, task.control_dt, task.metric.stride_seconds,
                          task.metric.success_margin, ids)
     score.action_usage = usage = ActionUsage(env.action_spec.shape[-1],
-                                             getattr(env, "action_map", None))
+                                             getattr(env, "applied_rho", None))
     td = env.reset()
     if after_reset is not None:
         after_reset()

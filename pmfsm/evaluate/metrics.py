@@ -215,11 +215,12 @@ class ActionUsage:
     """Did the policy use its actions? Per action dimension over the counted steps of every
     episode: mean, mean |.| and std of the raw action (in [-1, 1] after the env's clip; 0 =
     the prior's nominal rho, no feedback), and the mean rho the prior actually applied in
-    physical units (f Hz, A rad, h m; ActionMap.split)."""
+    physical units (f Hz, A rad, h m). rho_of: action [E, A] -> the ρ [E, 3] the prior
+    applies (A1Env.applied_rho: ActionMap.split, then the task's stand mode)."""
 
-    def __init__(self, action_dim: int, action_map=None):
+    def __init__(self, action_dim: int, rho_of=None):
         self.names = action_names(action_dim)
-        self.action_map = action_map
+        self.rho_of = rho_of
         self.count = 0.0
         self.sum, self.abs, self.sq = (torch.zeros(action_dim, dtype=torch.float64) for _ in range(3))
         self.rho = torch.zeros(3, dtype=torch.float64)
@@ -232,8 +233,8 @@ class ActionUsage:
         self.sum += (a * w).sum(0)
         self.abs += (a.abs() * w).sum(0)
         self.sq += (a * a * w).sum(0)
-        if self.action_map is not None:
-            rho, _ = self.action_map.split(action.detach())
+        if self.rho_of is not None:
+            rho = self.rho_of(action.detach())
             self.rho += (rho.to("cpu", torch.float64) * w).sum(0)
 
     def summary(self) -> dict:
@@ -246,7 +247,7 @@ class ActionUsage:
                            for name, m, a, sd in zip(self.names, mean, self.abs / n, std)},
                "rho_abs_mean": round(float((self.abs / n)[:3].mean()), 5),
                "feedback_abs_mean": round(float((self.abs / n)[3:].mean()), 5)}
-        if self.action_map is not None:
+        if self.rho_of is not None:
             out["rho_applied"] = dict(zip(("f_hz", "A_rad", "h_m"),
                                           (round(float(v), 5) for v in self.rho / n)))
         return out
