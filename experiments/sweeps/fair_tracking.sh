@@ -19,7 +19,11 @@
 #                    (reward.distance: 0.6 exp(-(x_T - D)^2 / (2 0.5^2)) per step; the speed
 #                    term at the paper's width) (train-stairs-tracking-hold.yaml,
 #                    str-tracking-back.yaml; frozen commit d8cb0ec, into
-#                    results/sweeps/fair-tracking-hold).
+#                    results/sweeps/fair-tracking-hold);
+#   stop:            stand, with a stand mode (velocity.stand_below 0: at a command of 0 the
+#                    prior's amplitude is held at its range's low end, for every agent and
+#                    prior) (train-stairs-tracking-stop.yaml, str-tracking-stop.yaml; frozen
+#                    commit 1d54e2a, into results/sweeps/fair-tracking-stop).
 # Arms:
 #   tracking-pmtg:         PMTG, stock TG (gaits/tg/trot.yaml), the paper's baseline;
 #   tracking-level-reflex: PM-FSM-reflex on gaits/trot_level.fsm with UR (the goal's agent);
@@ -38,7 +42,8 @@ case ${FEEDBACK:-stand} in  # frozen commit, training task, test task (envs/vari
     back)  COMMIT=7df072134828463e2b72a700f710fcf3dbdeb467; TRAIN=train-stairs-tracking-back; TEST=str-tracking-back ;;
     sharp) COMMIT=194ef5f5962c742ef1698111a8a4002e3dd64609; TRAIN=train-stairs-tracking-sharp; TEST=str-tracking-back ;;
     hold)  COMMIT=d8cb0ec2efba3b05987dc8769ddd4bc5a94d6e82; TRAIN=train-stairs-tracking-hold; TEST=str-tracking-back ;;
-    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back, sharp, hold)" >&2; exit 2 ;;
+    stop)  COMMIT=1d54e2ad8c7d05849c2b72d90130404d8cbd0708; TRAIN=train-stairs-tracking-stop; TEST=str-tracking-stop ;;
+    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back, sharp, hold, stop)" >&2; exit 2 ;;
 esac
 FROZEN=$(frozen_worktree "$COMMIT")
 OUT=${OUT:-$REPO/results/sweeps/fair-${TRAIN#train-stairs-}}  # fair-tracking, fair-tracking-back, ...
