@@ -12,17 +12,20 @@
 #   DIR=results/priors/levelling AGENTS=pmfsm-reflex \
 #   EXTRA="--gait gaits/trot_level.fsm --reflex reflexes/upstairs.fsm" experiments/priors/best.sh
 #       # another prior (any `pmfsm prior` arguments in EXTRA) into its own folder
+#   DIR=results/priors/stop TASKS=envs/variants/str-tracking-stop.yaml AGENTS=pmtg experiments/priors/best.sh
+#       # a task file: its files are named after the file (pmtg-str-tracking-stop.json)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 DIR=${DIR:-results/priors}
 mkdir -p "$DIR"
 for task in ${TASKS:-str}; do
   for agent in ${AGENTS:-pmtg pmfsm pmfsm-reflex}; do
-    grid=$DIR/$agent-$task-grid.json
+    name=$(basename "$task" .yaml)  # a stock task's name, or a task file's
+    grid=$DIR/$agent-$name-grid.json
     # shellcheck disable=SC2086  # EXTRA is a list of arguments
     [ -f "$grid" ] || pmfsm prior --agent $agent --task $task ${EXTRA:-} --levels 3 \
         --episodes ${GRID_EPISODES:-20} --json "$grid"
-    out=$DIR/$agent-$task.json
+    out=$DIR/$agent-$name.json
     [ -f "$out" ] && continue
     rho=$(python -c "import json; print(','.join(str(v) for v in json.load(open('$grid'))['best']['rho_raw']))")
     # shellcheck disable=SC2086
