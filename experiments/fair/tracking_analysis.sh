@@ -24,11 +24,12 @@ for setting in "${@:-stand back sharp hold}"; do
         runs=$S/fair-tracking$v
         scored "$runs" "$test" || { echo "skip $name: no run in $runs is scored yet" >&2; continue; }
         tests="--tests train-stairs-tracking$v=$test"
-        priors="--prior pmfsm-reflex=$P/pmfsm-reflex-trot_level-str-tracking.json"
-        [ "$name" = back ] || priors="$priors --prior pmtg=$P/pmtg-str-tracking.json"
-        if compgen -G "$runs/*/pmfsm/s*/eval/$test.seed1.json" > /dev/null; then  # PM-FSM's arm
-            priors="$priors --prior pmfsm=$P/pmfsm-trot_level-str-tracking.json"
-        fi
+        priors=""  # each arm that has scored runs here, beside its open-loop prior
+        for arm in pmfsm-reflex=pmfsm-reflex-trot_level pmtg=pmtg pmfsm=pmfsm-trot_level; do
+            if compgen -G "$runs/*/${arm%%=*}/s*/eval/$test.seed1.json" > /dev/null; then
+                priors="$priors --prior ${arm%%=*}=$P/${arm#*=}-str-tracking.json"
+            fi
+        done
         python experiments/sweeps/compare.py "$runs" "$runs" $tests --test "$test" \
             --scenario-seeds 0,1 --cross $priors --json "$F/tracking$v-pair.json" > "$F/tracking$v-pair.txt"
         python experiments/sweeps/compare.py $S/fair-trot-level "$runs" $tests --test str \
