@@ -88,6 +88,11 @@ def _check_manifest(path: Path, data) -> None:
     hz = data["control"].get("hz")
     if not isinstance(hz, (int, float)) or not 0 < hz <= 1000:
         raise BundleError(f"{path}: control.hz must be a rate in Hz (0, 1000]")
+    stand = data["control"].get("stand_below")  # absent in bundles older than the stand mode
+    if stand is not None and (isinstance(stand, bool) or not isinstance(stand, (int, float))
+                              or not -10 <= stand <= 10):
+        raise BundleError(f"{path}: control.stand_below must be null or a speed in m/s "
+                          "[-10, 10]")
 
 
 def _check_files(folder: Path, data: dict) -> None:

@@ -90,6 +90,10 @@ class Controller:
         self._low = np.array([lo for lo, _ in ranges], f32)
         self._span = np.array([hi - lo for lo, hi in ranges], f32)
         self.feedback_scale = float(m["feedback_scale"])
+        # m/s: the stand mode (the task's velocity.stand_below): at a commanded speed at or
+        # below it, A is held at its range's low end, as the training env does; None: off
+        stand = m["control"].get("stand_below")
+        self.stand_below = None if stand is None else f32(stand)
         self._layout = [(row["name"], row["start"], row["size"]) for row in m["observation"]]
         if [row[0] for row in self._layout[:4]] != list(COMMON):
             raise BundleError(f"{bundle.folder / 'manifest.json'}: observation must begin with "
@@ -190,6 +194,8 @@ class Controller:
         raw = self._session.run(None, {"observation": obs})[0][0]
         raw = np.minimum(np.maximum(raw, f32(-1.0)), f32(1.0))
         rho = self._low + (raw[:3] + f32(1.0)) * f32(0.5) * self._span
+        if self.stand_below is not None and obs[0, 7] <= self.stand_below:  # the command seen
+            rho[1] = self._low[1]
         u_fb = self._u_fb
         u_fb[:, 1:3] = raw[3:].reshape(self.L, 2) * f32(self.feedback_scale)
         joint_pos = self._buf[8:].astype(f32).reshape(self.L, 3)

@@ -106,7 +106,9 @@ def manifest(ckpt: dict, env, checkpoint_sha: str, checkpoint_name: str, prior_f
                    "deterministic": "tanh of the Gaussian mean (what pmfsm eval runs)"},
         "robot": _robot(env),
         "control": {"hz": int(task.control_hz), "dt": float(task.control_dt),
-                    "physics_dt": float(task.physics_dt)},
+                    "physics_dt": float(task.physics_dt),
+                    # m/s: the task's stand mode (velocity.stand_below), None without one
+                    "stand_below": task.velocity.stand_below},
         "observation": _observation_layout(agent, env.robot.num_legs),
         "action": _action_layout(env.action_map, legs),
         "feedback_scale": float(env.action_map.feedback_scale),

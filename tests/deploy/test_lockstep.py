@@ -129,3 +129,39 @@ def test_a_bundle_whose_gait_reads_the_body_needs_the_orientation(checkpoints, t
     c.reset()
     b = c.step({**sensors, "roll_pitch": [0.1, 0.0]})
     assert np.allclose(a, b, atol=1e-6)
+
+
+@pytest.mark.parametrize("agent", ["pmfsm-reflex", "pmtg"])
+def test_a_stand_mode_bundle_agrees_in_lockstep(checkpoints, tmp_path, agent):
+    """A run whose task has a stand mode (velocity.stand_below): the manifest carries it and
+    the controller holds A low at a stopped command as the env does, past the profile's stop
+    (1.5 s here); a damaged figure is refused when the bundle is loaded."""
+    pytest.importorskip("onnxruntime")
+    import json
+
+    from pmfsm.deploy import BundleError, Controller
+    from pmfsm.export.bundle import export
+    from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
+
+    root = Path(__file__).resolve().parents[2]
+    text = (root / "envs" / "per.yaml").read_text()  # no dropped steps: the env's alone
+    start, end = text.index("velocity:\n"), text.index("pushes:\n")
+    text = text[:start] + ("velocity:\n  stand_below: 0.0\n  v_max: {min: 0.6, max: 0.6}\n"
+                           "  ramp_up: {min: 0.5, max: 0.5}\n  hold: {min: 0.5, max: 0.5}\n"
+                           "  ramp_down: {min: 0.5, max: 0.5}\n") + text[end:]
+    task = tmp_path / "per-stand.yaml"
+    task.write_text(text.replace("robot: a1", f"robot: {root / 'envs' / 'robots' / 'a1.yaml'}", 1))
+    ckpt = load_checkpoint(checkpoints[agent])
+    ckpt["task"] = str(task)
+    ckpt["specs"]["task"] = {"path": str(task), "name": task.name, "text": task.read_text()}
+    path = save_checkpoint(tmp_path / "stand.pt", ckpt)
+    export(path, tmp_path / "bundle")
+    manifest = json.loads((tmp_path / "bundle" / "manifest.json").read_text())
+    assert manifest["control"]["stand_below"] == 0.0
+    assert Controller.from_bundle(tmp_path / "bundle").stand_below == 0.0
+    worst = lockstep(path, tmp_path / "bundle", str(task), 2, 120)  # 60 steps past the stop
+    assert worst["steps"] > 60 and worst["targets"] <= TARGET_ATOL, worst
+    manifest["control"]["stand_below"] = "slow"
+    (tmp_path / "bundle" / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(BundleError, match="stand_below"):
+        Controller.from_bundle(tmp_path / "bundle")
