@@ -8,7 +8,6 @@ import torch
 
 import pmfsm.envs
 from pmfsm import make_env
-from pmfsm.envs.task import TaskError, parse_task
 from pmfsm.evaluate.metrics import target_distances
 
 TASKS = Path(pmfsm.envs.__file__).parents[2] / "envs"
@@ -117,11 +116,5 @@ def test_a_partial_reset_restarts_only_the_masked_robots_distance(tmp_path):
     ("  distance_feedback: 0.5\n", ""),
     ("  distance_feedback: {gain: 0.5, floor: 0.1}\n", "less than or equal to 0"),
 ])
-def test_bad_feedback_is_located(tmp_path, block, message):
-    path = _with_feedback(tmp_path, block)
-    with pytest.raises(TaskError) as info:
-        parse_task(path.read_text(), str(path))
-    (line, col, text), *_ = info.value.problems
-    assert line == 14 and col >= 3  # the line after `velocity:` (train-flat.yaml)
-    assert message in text
-    assert f"{path}:{line}:{col}" in info.value.render()
+def test_bad_feedback_is_located(tmp_path, block, message, assert_located):
+    assert_located(_with_feedback(tmp_path, block), "distance_feedback", message)

@@ -11,7 +11,7 @@ import pmfsm.envs
 
 from pmfsm import make_env
 from pmfsm.envs.rewards import reward_terms, total_reward
-from pmfsm.envs.task import DistanceTerm, TaskError, parse_task
+from pmfsm.envs.task import DistanceTerm
 
 TASKS = Path(pmfsm.envs.__file__).parents[2] / "envs"
 
@@ -148,11 +148,5 @@ def test_the_env_rewards_being_where_the_profile_is(tmp_path):
     ("  distance: {weight: 0.6, sigma: 0.5, sigmaa: 1}\n", "unknown key 'sigmaa'"),
     ("  distance: 0.6\n", ""),
 ])
-def test_a_bad_distance_term_is_located(tmp_path, block, message):
-    path = _with_distance_term(tmp_path, block)
-    with pytest.raises(TaskError) as info:
-        parse_task(path.read_text(), str(path))
-    (line, col, text), *_ = info.value.problems
-    assert text and message in text
-    assert f"{path}:{line}:{col}" in info.value.render()
-    assert path.read_text().splitlines()[line - 1].lstrip().startswith("distance")
+def test_a_bad_distance_term_is_located(tmp_path, block, message, assert_located):
+    assert_located(_with_distance_term(tmp_path, block), "distance", message)

@@ -8,7 +8,6 @@ import torch
 
 import pmfsm.envs
 from pmfsm import make_env
-from pmfsm.envs.task import TaskError, parse_task
 from pmfsm.evaluate.episodes import run_episodes
 
 TASKS = Path(pmfsm.envs.__file__).parents[2] / "envs"
@@ -92,11 +91,6 @@ def test_eval_reports_the_amplitude_applied(tmp_path):
 
 @pytest.mark.parametrize("value, message", [
     ("-11", "greater than or equal to -10"), ("fast", "valid number"), (".nan", "")])
-def test_a_bad_stand_below_is_located(tmp_path, value, message):
-    path = _task(tmp_path, SHORT.replace("stand_below: 0.0", f"stand_below: {value}"))
-    with pytest.raises(TaskError) as info:
-        parse_task(path.read_text(), str(path))
-    (line, col, text), *_ = info.value.problems
-    assert message in text and path.read_text().splitlines()[line - 1].lstrip().startswith(
-        "stand_below")
-    assert f"{path}:{line}:{col}" in info.value.render()
+def test_a_bad_stand_below_is_located(tmp_path, value, message, assert_located):
+    assert_located(_task(tmp_path, SHORT.replace("stand_below: 0.0", f"stand_below: {value}")),
+                   "stand_below", message)
