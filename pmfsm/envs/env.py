@@ -123,6 +123,8 @@ class A1Env(EnvBase):
         self._start_x = torch.zeros(n, device=dev)
         self._target_x = torch.zeros(n, device=dev)  # m: the profile's integral since reset
         self._blowups = torch.zeros(n, device=dev)
+        # [3] bool: ρ's amplitude column, the one a stand mode holds (velocity.stand_below)
+        self._amplitude = torch.arange(len(VARIABLES), device=dev) == VARIABLES.index("A")
         self._home = self.kinematics.nominal.reshape(1, 3 * k).to(dev)  # rad
         self._prev_ctrl = self._home.expand(n, 3 * k).clone()  # [N,3k] last joint targets, rad
         # [N,k,2] rad: what the last command added to the prior's hip/knee targets (feedback,
@@ -192,22 +194,23 @@ class A1Env(EnvBase):
         v_fwd = qvel[:, 0]  # m/s, world +x (the course direction)
         v_t = ph.to_physics(v_target)
         fell = self._fallen(qpos, z_axis)
-        terms = self._reward_terms(v_fwd, v_t, fell)
+        walked = self._walked()  # [N] m: read by the observation's info and the distance term
+        terms = self._reward_terms(v_fwd, v_t, fell, walked)
         return {"observation": self._observation(z_axis, v_fwd, v_t, contacts),
                 "reward": ph.tensor(total_reward(terms))[:, None],
                 "reward_terms": {k: ph.tensor(v)[:, None] for k, v in terms.items()},
                 "fell": ph.flags(fell), "v_fwd": ph.tensor(v_fwd),
-                "distance": self._walked()}
+                "distance": walked}
 
     def _fallen(self, qpos, z_axis):
         """[N] bool: trunk below the fall test's height over the ground, or tilted too far."""
         height = qpos[:, 2] - self.physics.ground_height(qpos[:, 0])
         return (height < self.fall.min_height) | (z_axis[:, 2] < self._max_tilt_cos)
 
-    def _reward_terms(self, v_fwd, v_t, fell) -> dict:
+    def _reward_terms(self, v_fwd, v_t, fell, walked) -> dict:
         rw, ph = self.task.reward, self.physics
         # m: how far the robot is behind the profile (only the distance term reads it)
-        error = None if rw.distance is None else ph.to_physics(self._target_x - self._walked())
+        error = None if rw.distance is None else ph.to_physics(self._target_x - walked)
         return reward_terms(v_fwd, v_t, ph.to_physics(self.scenario.v_max),
                             ph.joint_torque, fell, rw.c_tau, rw.fall_penalty, rw.speed_sigma,
                             error, rw.distance)
@@ -360,8 +363,7 @@ class A1Env(EnvBase):
         below = self.task.velocity.stand_below
         if below is None:
             return rho
-        amplitude = torch.arange(len(VARIABLES), device=rho.device) == VARIABLES.index("A")
-        stand = (self._command_seen <= below)[:, None] & amplitude  # [N, 3]
+        stand = (self._command_seen <= below)[:, None] & self._amplitude  # [N, 3]
         return torch.where(stand, self.action_map.low.to(rho.dtype), rho)
 
     def _walked(self) -> torch.Tensor:
