@@ -62,8 +62,9 @@ def actor_of(path: Path, prior: bool):
     return agent, spec, ConstantRho(data["best"]["rho_raw"], spec.action_dim())
 
 
-def score(path: Path, task: str, episodes: int, seed: int, stand: bool, prior: bool) -> dict:
-    agent, spec, actor = actor_of(path, prior)
+def score(run, task: str, episodes: int, seed: int, stand: bool) -> dict:
+    """run: actor_of's (agent, RunSpec, actor); one scenario seed, as trained or standing."""
+    agent, spec, actor = run
     env = pmfsm.make_env(task, agent, num_envs=episodes, seed=SCENARIO_SEED_BASE + seed, run=spec)
     torch.manual_seed(SCENARIO_SEED_BASE + seed)
     with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
@@ -88,8 +89,9 @@ def main(argv=None) -> int:
     for path in args.checkpoints:
         row = {"checkpoint": str(path), "task": args.task, "episodes": args.episodes,
                "scenario_seeds": [SCENARIO_SEED_BASE + s for s in seeds]}
+        run = actor_of(path, args.prior)  # read once: each episode batch resets the env
         for arm, stand in (("as_trained", False), ("standing_at_stop", True)):
-            per_seed = [score(path, args.task, args.episodes, s, stand, args.prior) for s in seeds]
+            per_seed = [score(run, args.task, args.episodes, s, stand) for s in seeds]
             total = {k: sum(p[k] for p in per_seed) for k in per_seed[0]}  # counts: summed
             row[arm] = {**total, **{k: total[k] / len(seeds) for k in ("value", "success_rate")}}
         results.append(row)
