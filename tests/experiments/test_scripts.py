@@ -249,7 +249,7 @@ EPISODE_SCRIPTS = {"reflexes/untrained.py": "--out-dir", "reflexes/stairs_falls.
                    "reflexes/fall_causes.py": "checkpoints", "sweeps/recheck.py": "--train",
                    "fair/stalls.py": "--tail", "fair/reflex_ablation.py": "--ablation",
                    "fair/overshoot.py": "--again", "fair/same_training.py": "--frozen",
-                   "fair/stand_at_stop.py": "--prior"}
+                   "fair/stand_at_stop.py": "--prior", "fair/same_rollout.py": "--compare"}
 
 
 @pytest.mark.parametrize("name", EPISODE_SCRIPTS)
