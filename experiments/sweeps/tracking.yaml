@@ -7,3 +7,4 @@ tests:
   train-stairs-tracking-sharp: [str]
   train-stairs-tracking-hold: [str]
   train-stairs-tracking-stop: [str]
+  train-stairs-tracking-still: [str]

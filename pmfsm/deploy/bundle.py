@@ -93,6 +93,12 @@ def _check_manifest(path: Path, data) -> None:
                               or not -10 <= stand <= 10):
         raise BundleError(f"{path}: control.stand_below must be null or a speed in m/s "
                           "[-10, 10]")
+    holds = data["control"].get("stand_holds", ["amplitude"])  # absent: older bundles
+    if (not isinstance(holds, list) or not holds or len(set(map(str, holds))) != len(holds)
+            or not set(map(str, holds)) <= {"amplitude", "feedback"}
+            or not all(isinstance(h, str) for h in holds)):
+        raise BundleError(f"{path}: control.stand_holds must list amplitude and/or feedback, "
+                          "each once")
 
 
 def _check_files(folder: Path, data: dict) -> None:

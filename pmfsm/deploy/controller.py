@@ -94,6 +94,8 @@ class Controller:
         # below it, A is held at its range's low end, as the training env does; None: off
         stand = m["control"].get("stand_below")
         self.stand_below = None if stand is None else f32(stand)
+        # what the stand mode holds there: A at its low end, and/or the feedback at 0
+        self.stand_holds = frozenset(m["control"].get("stand_holds", ["amplitude"]))
         self._layout = [(row["name"], row["start"], row["size"]) for row in m["observation"]]
         if [row[0] for row in self._layout[:4]] != list(COMMON):
             raise BundleError(f"{bundle.folder / 'manifest.json'}: observation must begin with "
@@ -194,10 +196,13 @@ class Controller:
         raw = self._session.run(None, {"observation": obs})[0][0]
         raw = np.minimum(np.maximum(raw, f32(-1.0)), f32(1.0))
         rho = self._low + (raw[:3] + f32(1.0)) * f32(0.5) * self._span
-        if self.stand_below is not None and obs[0, 7] <= self.stand_below:  # the command seen
+        standing = self.stand_below is not None and obs[0, 7] <= self.stand_below  # command seen
+        if standing and "amplitude" in self.stand_holds:
             rho[1] = self._low[1]
         u_fb = self._u_fb
         u_fb[:, 1:3] = raw[3:].reshape(self.L, 2) * f32(self.feedback_scale)
+        if standing and "feedback" in self.stand_holds:
+            u_fb[:, 1:3] = f32(0.0)
         joint_pos = self._buf[8:].astype(f32).reshape(self.L, 3)
         prior = self.prior.step(rho, self._contacts.copy(), joint_pos, self._feedback,
                                 self._body if self.uses_body else None)

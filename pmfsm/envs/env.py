@@ -310,6 +310,7 @@ class A1Env(EnvBase):
         action = torch.where(nonfinite[:, None], 0.0, action)
         rho, u_fb = self.action_map.split(action)  # clamps the raw action to [-1, 1]
         rho = self._stand_when_told(rho)
+        u_fb = self._feedback_when_told(u_fb)
         out = self.prior.step(rho, st["contacts"], st["joint_pos"], self._feedback, st["body"])
         self.last_prior_output = out
         for name, _ in self.agent.features:
@@ -360,11 +361,21 @@ class A1Env(EnvBase):
     def _stand_when_told(self, rho: torch.Tensor) -> torch.Tensor:
         """[N,3] ρ (f, A, h), with A at the low end of its range for the robots whose last
         observed command is at or below the task's velocity.stand_below (m/s)."""
-        below = self.task.velocity.stand_below
-        if below is None:
+        velocity = self.task.velocity
+        if velocity.stand_below is None or "amplitude" not in velocity.stand_holds:
             return rho
-        stand = (self._command_seen <= below)[:, None] & self._amplitude  # [N, 3]
+        stand = (self._command_seen <= velocity.stand_below)[:, None] & self._amplitude  # [N,3]
         return torch.where(stand, self.action_map.low.to(rho.dtype), rho)
+
+    def _feedback_when_told(self, u_fb: torch.Tensor) -> torch.Tensor:
+        """[N,L,3] rad: the policy's joint feedback, 0 for the robots whose last observed
+        command is at or below velocity.stand_below where the stand mode holds the feedback
+        (velocity.stand_holds); the prior's own targets are untouched."""
+        velocity = self.task.velocity
+        if velocity.stand_below is None or "feedback" not in velocity.stand_holds:
+            return u_fb
+        stand = self._command_seen <= velocity.stand_below  # [N]
+        return torch.where(stand[:, None, None], 0.0, u_fb)
 
     def _walked(self) -> torch.Tensor:
         """[N] float32 m: the distance along +x each robot walked since its reset."""

@@ -101,6 +101,18 @@ class VelocitySpec(Strict):
     # TG at A = 0 stands): the stand mode of a walking controller, the same for every agent
     # and prior. None: the policy alone sets A (the paper's).
     stand_below: float | None = Field(None, ge=-10, le=10)
+    # what the stand mode holds: "amplitude" (A at its range's low end) and/or "feedback"
+    # (the policy's joint feedback at 0, so a standing robot cannot walk on residuals alone)
+    stand_holds: tuple[Literal["amplitude", "feedback"], ...] = ("amplitude",)
+
+    @field_validator("stand_holds")
+    @classmethod
+    def _each_once(cls, holds: tuple[str, ...], info: ValidationInfo) -> tuple[str, ...]:
+        if not holds or len(set(holds)) != len(holds):
+            raise ValueError("must name amplitude and/or feedback, each once")
+        if info.data.get("stand_below", 0.0) is None:  # given only; absent: stand_below is bad
+            raise ValueError("needs stand_below (the speed at which the robot stands)")
+        return holds
 
     @model_validator(mode="after")
     def _positive(self) -> "VelocitySpec":

@@ -108,7 +108,9 @@ def manifest(ckpt: dict, env, checkpoint_sha: str, checkpoint_name: str, prior_f
         "control": {"hz": int(task.control_hz), "dt": float(task.control_dt),
                     "physics_dt": float(task.physics_dt),
                     # m/s: the task's stand mode (velocity.stand_below), None without one
-                    "stand_below": task.velocity.stand_below},
+                    "stand_below": task.velocity.stand_below,
+                    # what it holds at that speed (velocity.stand_holds): amplitude, feedback
+                    "stand_holds": list(task.velocity.stand_holds)},
         "observation": _observation_layout(agent, env.robot.num_legs),
         "action": _action_layout(env.action_map, legs),
         "feedback_scale": float(env.action_map.feedback_scale),

@@ -27,7 +27,8 @@ def test_bundle_layout_and_manifest(bundles, checkpoints):
     assert robot["legs"] == ["FL", "FR", "RL", "RR"]  # from the env's robot model
     assert robot["joints"][:3] == ["FL_hip_joint", "FL_thigh_joint", "FL_calf_joint"]
     assert robot["pd"]["kp"] == [100.0] * 12 and len(robot["pd"]["kd"]) == 12
-    assert m["control"] == {"hz": 40, "dt": 0.025, "physics_dt": 0.005, "stand_below": None}
+    assert m["control"] == {"hz": 40, "dt": 0.025, "physics_dt": 0.005, "stand_below": None,
+                            "stand_holds": ["amplitude"]}
     assert [(o["name"], o["start"], o["size"]) for o in m["observation"]] == [
         ("body_z_axis", 0, 3), ("forward_velocity", 3, 1), ("angular_velocity", 4, 3),
         ("target_velocity", 7, 1), ("leg_states", 8, 4), ("reflex", 12, 1)]

@@ -131,11 +131,13 @@ def test_a_bundle_whose_gait_reads_the_body_needs_the_orientation(checkpoints, t
     assert np.allclose(a, b, atol=1e-6)
 
 
-@pytest.mark.parametrize("agent", ["pmfsm-reflex", "pmtg"])
-def test_a_stand_mode_bundle_agrees_in_lockstep(checkpoints, tmp_path, agent):
-    """A run whose task has a stand mode (velocity.stand_below): the manifest carries it and
-    the controller holds A low at a stopped command as the env does, past the profile's stop
-    (1.5 s here); a damaged figure is refused when the bundle is loaded."""
+@pytest.mark.parametrize("agent, holds", [("pmfsm-reflex", ["amplitude", "feedback"]),
+                                          ("pmtg", ["amplitude"])])
+def test_a_stand_mode_bundle_agrees_in_lockstep(checkpoints, tmp_path, agent, holds):
+    """A run whose task has a stand mode (velocity.stand_below, stand_holds): the manifest
+    carries it and the controller holds A low (and the feedback at 0) at a stopped command as
+    the env does, past the profile's stop (1.5 s here); a damaged figure is refused when the
+    bundle is loaded."""
     pytest.importorskip("onnxruntime")
     import json
 
@@ -146,7 +148,8 @@ def test_a_stand_mode_bundle_agrees_in_lockstep(checkpoints, tmp_path, agent):
     root = Path(__file__).resolve().parents[2]
     text = (root / "envs" / "per.yaml").read_text()  # no dropped steps: the env's alone
     start, end = text.index("velocity:\n"), text.index("pushes:\n")
-    text = text[:start] + ("velocity:\n  stand_below: 0.0\n  v_max: {min: 0.6, max: 0.6}\n"
+    text = text[:start] + (f"velocity:\n  stand_below: 0.0\n  stand_holds: {holds}\n"
+                           "  v_max: {min: 0.6, max: 0.6}\n"
                            "  ramp_up: {min: 0.5, max: 0.5}\n  hold: {min: 0.5, max: 0.5}\n"
                            "  ramp_down: {min: 0.5, max: 0.5}\n") + text[end:]
     task = tmp_path / "per-stand.yaml"
@@ -157,11 +160,16 @@ def test_a_stand_mode_bundle_agrees_in_lockstep(checkpoints, tmp_path, agent):
     path = save_checkpoint(tmp_path / "stand.pt", ckpt)
     export(path, tmp_path / "bundle")
     manifest = json.loads((tmp_path / "bundle" / "manifest.json").read_text())
-    assert manifest["control"]["stand_below"] == 0.0
-    assert Controller.from_bundle(tmp_path / "bundle").stand_below == 0.0
+    assert manifest["control"]["stand_below"] == 0.0 and manifest["control"]["stand_holds"] == holds
+    controller = Controller.from_bundle(tmp_path / "bundle")
+    assert controller.stand_below == 0.0 and controller.stand_holds == set(holds)
     worst = lockstep(path, tmp_path / "bundle", str(task), 2, 120)  # 60 steps past the stop
     assert worst["steps"] > 60 and worst["targets"] <= TARGET_ATOL, worst
     manifest["control"]["stand_below"] = "slow"
     (tmp_path / "bundle" / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(BundleError, match="stand_below"):
+        Controller.from_bundle(tmp_path / "bundle")
+    manifest["control"].update(stand_below=0.0, stand_holds=["feedback", "frequency"])
+    (tmp_path / "bundle" / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(BundleError, match="stand_holds"):
         Controller.from_bundle(tmp_path / "bundle")

@@ -1,6 +1,7 @@
 """velocity.stand_below: where the command the robot observed is at or below it, the prior's
-amplitude A is held at the low end of its range whatever the policy asks; f, h and the
-feedback stay the policy's, and the eval's action telemetry reports the A applied."""
+amplitude A is held at the low end of its range whatever the policy asks; f and h stay the
+policy's, the feedback too unless velocity.stand_holds names it, and the eval's action
+telemetry reports the A applied."""
 from pathlib import Path
 
 import pytest
@@ -60,6 +61,40 @@ def test_a_stopped_command_holds_the_amplitude_low(tmp_path, agent):
     assert stood >= 3 * 30 and walked >= 3 * 50  # both cases were exercised
 
 
+def _recording_feedback(env):
+    """Wrap the action map's compose to record the feedback u_fb [N, L, 3] it is given."""
+    seen, compose = [], env.action_map.compose
+
+    def record(targets, u_fb):
+        seen.append(u_fb.clone())
+        return compose(targets, u_fb)
+    env.action_map.compose = record
+    return seen
+
+
+@pytest.mark.parametrize("holds", [["amplitude", "feedback"], ["feedback"]])
+def test_a_stand_mode_that_holds_the_feedback_zeroes_it_at_a_stopped_command(tmp_path, holds):
+    block = SHORT.replace("  stand_below: 0.0\n", f"  stand_below: 0.0\n  stand_holds: {holds}\n")
+    env = make_env(_task(tmp_path, block), "pmfsm-reflex", num_envs=3, seed=2)
+    rhos, feedbacks = _recording(env), _recording_feedback(env)
+    td = env.reset()
+    gen = torch.Generator().manual_seed(1)
+    stood = walked = 0
+    for _ in range(100):  # the profile stops at 1.5 s
+        command = td["info", "target_velocity"][:, 0].clone()
+        td["action"] = torch.rand(3, env.action_spec.shape[-1], generator=gen) * 2 - 1
+        asked_rho, asked_fb = env.action_map.split(td["action"])
+        td = env.step(td)["next"]
+        stop = command <= 0.0
+        assert (feedbacks[-1][stop] == 0).all()  # asked for non-zero feedback, given none
+        assert torch.equal(feedbacks[-1][~stop], asked_fb[~stop])
+        held = "amplitude" in holds
+        want_a = torch.where(stop & held, env.action_map.low[1], asked_rho[:, 1])
+        assert torch.equal(rhos[-1][:, 1], want_a)
+        stood, walked = stood + int(stop.sum()), walked + int((~stop).sum())
+    assert stood >= 3 * 30 and walked >= 3 * 50
+
+
 def test_off_the_policy_sets_the_amplitude(tmp_path):
     env = make_env(_task(tmp_path, SHORT.replace("  stand_below: 0.0\n", "")), "pmfsm",
                    num_envs=2, seed=1)
@@ -94,3 +129,16 @@ def test_eval_reports_the_amplitude_applied(tmp_path):
 def test_a_bad_stand_below_is_located(tmp_path, value, message, assert_located):
     assert_located(_task(tmp_path, SHORT.replace("stand_below: 0.0", f"stand_below: {value}")),
                    "stand_below", message)
+
+
+@pytest.mark.parametrize("holds, message", [
+    ("[]", "amplitude and/or feedback"), ("[feedback, feedback]", "each once"),
+    ("[frequency]", "amplitude"), ("feedback", "valid tuple")])
+def test_a_bad_stand_holds_is_located(tmp_path, holds, message, assert_located):
+    block = SHORT.replace("  stand_below: 0.0\n", f"  stand_below: 0.0\n  stand_holds: {holds}\n")
+    assert_located(_task(tmp_path, block), "stand_holds", message)
+
+
+def test_stand_holds_without_stand_below_is_refused(tmp_path, assert_located):
+    block = SHORT.replace("  stand_below: 0.0\n", "") + "  stand_holds: [feedback]\n"
+    assert_located(_task(tmp_path, block), "stand_holds", "needs stand_below")
