@@ -23,7 +23,12 @@
 #   stop:            stand, with a stand mode (velocity.stand_below 0: at a command of 0 the
 #                    prior's amplitude is held at its range's low end, for every agent and
 #                    prior) (train-stairs-tracking-stop.yaml, str-tracking-stop.yaml; frozen
-#                    commit 1d54e2a, into results/sweeps/fair-tracking-stop).
+#                    commit 1d54e2a, into results/sweeps/fair-tracking-stop);
+#   still:           stop, with the stand mode holding the policy's joint feedback at 0 too
+#                    (velocity.stand_holds: [amplitude, feedback]; two stop seeds walked on
+#                    past the target on the feedback) (train-stairs-tracking-still.yaml,
+#                    str-tracking-still.yaml; frozen commit 2f01732, into
+#                    results/sweeps/fair-tracking-still).
 # Arms:
 #   tracking-pmtg:         PMTG, stock TG (gaits/tg/trot.yaml), the paper's baseline;
 #   tracking-level-reflex: PM-FSM-reflex on gaits/trot_level.fsm with UR (the goal's agent);
@@ -43,7 +48,8 @@ case ${FEEDBACK:-stand} in  # frozen commit, training task, test task (envs/vari
     sharp) COMMIT=194ef5f5962c742ef1698111a8a4002e3dd64609; TRAIN=train-stairs-tracking-sharp; TEST=str-tracking-back ;;
     hold)  COMMIT=d8cb0ec2efba3b05987dc8769ddd4bc5a94d6e82; TRAIN=train-stairs-tracking-hold; TEST=str-tracking-back ;;
     stop)  COMMIT=1d54e2ad8c7d05849c2b72d90130404d8cbd0708; TRAIN=train-stairs-tracking-stop; TEST=str-tracking-stop ;;
-    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back, sharp, hold, stop)" >&2; exit 2 ;;
+    still) COMMIT=2f01732be5ba98fdb670326cc3b59f678a55621f; TRAIN=train-stairs-tracking-still; TEST=str-tracking-still ;;
+    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back, sharp, hold, stop, still)" >&2; exit 2 ;;
 esac
 FROZEN=$(frozen_worktree "$COMMIT")
 OUT=${OUT:-$REPO/results/sweeps/fair-${TRAIN#train-stairs-}}  # fair-tracking, fair-tracking-back, ...
