@@ -4,7 +4,7 @@
 # experiments/sweeps/fair_tracking.sh) the pair with its priors, the arms against the paper's
 # command on plain STR, success by margin, learning curves and the sweep's status; then the
 # settings against each other. Run from the repository root with the project installed:
-#   experiments/fair/tracking_analysis.sh [stand back sharp hold stop]
+#   experiments/fair/tracking_analysis.sh [stand back sharp hold stop still]
 # (overshoot.py reads the checkpoints and takes minutes; its calls are in the README.)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -14,21 +14,21 @@ F=results/fair
 scored() {  # RUNS TEST: has any run in RUNS its evals on TEST?
     compgen -G "$1/*/*/s*/eval/$2.seed1.json" > /dev/null
 }
-for setting in "${@:-stand back sharp hold stop}"; do
+for setting in "${@:-stand back sharp hold stop still}"; do
     for name in $setting; do
         case $name in  # the suffix of train-stairs-tracking*, and the test twin
             stand) v=""; test=str-tracking ;;
             back|sharp|hold) v="-$name"; test=str-tracking-back ;;
-            stop) v="-stop"; test=str-tracking-stop ;;
-            *) echo "unknown setting $name (stand, back, sharp, hold, stop)" >&2; exit 2 ;;
+            stop|still) v="-$name"; test=str-tracking-$name ;;
+            *) echo "unknown setting $name (stand, back, sharp, hold, stop, still)" >&2; exit 2 ;;
         esac
         runs=$S/fair-tracking$v
         scored "$runs" "$test" || { echo "skip $name: no run in $runs is scored yet" >&2; continue; }
         tests="--tests train-stairs-tracking$v=$test"
         priors=""  # each arm that has scored runs here, beside its open-loop prior
         # the priors on the test (the stand mode acts on a prior too: its own, searched again)
-        if [ "$name" = stop ]; then
-            files="pmfsm-reflex=$P/../stop/trot_level/pmfsm-reflex-$test.json pmtg=$P/../stop/pmtg-$test.json"
+        if [ "$name" = stop ] || [ "$name" = still ]; then
+            files="pmfsm-reflex=$P/../$name/trot_level/pmfsm-reflex-$test.json pmtg=$P/../$name/pmtg-$test.json"
         else
             files="pmfsm-reflex=$P/pmfsm-reflex-trot_level-str-tracking.json pmtg=$P/pmtg-str-tracking.json"
             files="$files pmfsm=$P/pmfsm-trot_level-str-tracking.json"
@@ -67,4 +67,7 @@ if scored $S/fair-tracking-hold str-tracking-back; then
 fi
 if scored $S/fair-tracking-stop str-tracking-stop; then  # the same command, with the stand mode
     versus "" -stop str-tracking str-tracking-stop
+fi
+if scored $S/fair-tracking-still str-tracking-still; then  # the stand mode holding the feedback too
+    versus -stop -still str-tracking-stop str-tracking-still
 fi
