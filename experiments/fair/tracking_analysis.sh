@@ -71,3 +71,12 @@ fi
 if scored $S/fair-tracking-still str-tracking-still; then  # the stand mode holding the feedback too
     versus -stop -still str-tracking-stop str-tracking-still
 fi
+if scored $S/fair-tracking-stop str-tracking-still; then  # stop's checkpoints, the feedback held too
+    python experiments/sweeps/compare.py $S/fair-tracking-stop $S/fair-tracking-stop \
+        --tests train-stairs-tracking-stop=str-tracking-stop,str-tracking-still \
+        --test str-tracking-stop --test-b str-tracking-still --scenario-seeds 0,1 \
+        --json "$F/tracking-stop-on-still.json" > "$F/tracking-stop-on-still.txt"
+    python experiments/fair/success_margin.py $S/fair-tracking-stop \
+        --tests train-stairs-tracking-stop=str-tracking-still --scenario-seeds 0,1 \
+        --out "$F/tracking-stop-on-still-success.md" > /dev/null
+fi

@@ -39,20 +39,32 @@
 #   SEEDS=0-1 experiments/sweeps/fair_tracking.sh tracking-pmtg & SEEDS=0-1 experiments/sweeps/fair_tracking.sh tracking-level-reflex
 #   FEEDBACK=back SEEDS=0-2 experiments/sweeps/fair_tracking.sh tracking-level-reflex
 #   experiments/sweeps/fair_tracking.sh score   # the variant-test evals of every finished run
+#   FEEDBACK=stop SCORE_ON=still experiments/sweeps/fair_tracking.sh score
+#       # setting stop's checkpoints on setting still's test, from its frozen commit (a
+#       # diagnostic: the feedback held at a stopped command without retraining)
 set -euo pipefail
 REPO=$(cd "$(dirname "$0")/../.." && pwd)
 . "$REPO/experiments/sweeps/frozen.sh"
-case ${FEEDBACK:-stand} in  # frozen commit, training task, test task (envs/variants/)
-    stand) COMMIT=20df0c725396e4672006ff591f27bf90590f1a5e; TRAIN=train-stairs-tracking; TEST=str-tracking ;;
-    back)  COMMIT=7df072134828463e2b72a700f710fcf3dbdeb467; TRAIN=train-stairs-tracking-back; TEST=str-tracking-back ;;
-    sharp) COMMIT=194ef5f5962c742ef1698111a8a4002e3dd64609; TRAIN=train-stairs-tracking-sharp; TEST=str-tracking-back ;;
-    hold)  COMMIT=d8cb0ec2efba3b05987dc8769ddd4bc5a94d6e82; TRAIN=train-stairs-tracking-hold; TEST=str-tracking-back ;;
-    stop)  COMMIT=1d54e2ad8c7d05849c2b72d90130404d8cbd0708; TRAIN=train-stairs-tracking-stop; TEST=str-tracking-stop ;;
-    still) COMMIT=2f01732be5ba98fdb670326cc3b59f678a55621f; TRAIN=train-stairs-tracking-still; TEST=str-tracking-still ;;
-    *) echo "unknown FEEDBACK=$FEEDBACK (stand, back, sharp, hold, stop, still)" >&2; exit 2 ;;
-esac
-FROZEN=$(frozen_worktree "$COMMIT")
+setting() {  # NAME -> its frozen commit, training task, test task (envs/variants/)
+    case $1 in
+        stand) echo 20df0c725396e4672006ff591f27bf90590f1a5e train-stairs-tracking str-tracking ;;
+        back)  echo 7df072134828463e2b72a700f710fcf3dbdeb467 train-stairs-tracking-back str-tracking-back ;;
+        sharp) echo 194ef5f5962c742ef1698111a8a4002e3dd64609 train-stairs-tracking-sharp str-tracking-back ;;
+        hold)  echo d8cb0ec2efba3b05987dc8769ddd4bc5a94d6e82 train-stairs-tracking-hold str-tracking-back ;;
+        stop)  echo 1d54e2ad8c7d05849c2b72d90130404d8cbd0708 train-stairs-tracking-stop str-tracking-stop ;;
+        still) echo 2f01732be5ba98fdb670326cc3b59f678a55621f train-stairs-tracking-still str-tracking-still ;;
+        *) echo "unknown setting $1 (stand, back, sharp, hold, stop, still)" >&2; return 2 ;;
+    esac
+}
+spec=$(setting "${FEEDBACK:-stand}")
+read -r COMMIT TRAIN TEST <<< "$spec"
 OUT=${OUT:-$REPO/results/sweeps/fair-${TRAIN#train-stairs-}}  # fair-tracking, fair-tracking-back, ...
+if [ -n "${SCORE_ON:-}" ]; then  # score: these runs on another setting's test, with its code
+    [ "$*" = score ] || { echo "SCORE_ON scores finished runs: its only arm is score" >&2; exit 2; }
+    spec=$(setting "$SCORE_ON")
+    read -r COMMIT _ TEST <<< "$spec"
+fi
+FROZEN=$(frozen_worktree "$COMMIT")
 sweep() {  # AGENTS [more pmfsm sweep arguments]
     local agents=$1
     shift
