@@ -29,6 +29,7 @@ for setting in "${@:-stand back sharp hold stop still}"; do
         # the priors on the test (the stand mode acts on a prior too: its own, searched again)
         if [ "$name" = stop ] || [ "$name" = still ]; then
             files="pmfsm-reflex=$P/../$name/trot_level/pmfsm-reflex-$test.json pmtg=$P/../$name/pmtg-$test.json"
+            files="$files pmfsm=$P/../$name/trot_level/pmfsm-$test.json"  # (still only)
         else
             files="pmfsm-reflex=$P/pmfsm-reflex-trot_level-str-tracking.json pmtg=$P/pmtg-str-tracking.json"
             files="$files pmfsm=$P/pmfsm-trot_level-str-tracking.json"
