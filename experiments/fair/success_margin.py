@@ -45,20 +45,10 @@ def hits(eps: list[dict], tol: float) -> int:
                and abs(ep["distance"] - ep["target_distance"]) <= tol for ep in eps)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("sweeps", nargs="+", type=Path)
-    ap.add_argument("--scenario-seeds", default="0,1")
-    ap.add_argument("--out", type=Path)
-    ap.add_argument("--tests", action="append", default=[], metavar="TASK=TEST[,TEST]")
-    a = ap.parse_args()
-    try:
-        runs = find_runs_in(a.sweeps, tests_with(a.tests))
-    except UserError as exc:
-        raise SystemExit(exc.render()) from None
-    seeds = [int(s) for s in a.scenario_seeds.split(",")]
-    episodes = defaultdict(list)  # (test, arm) -> every episode
-    per_run = defaultdict(list)   # (test, arm) -> success rate of each training run
+def scored_episodes(runs: list[dict], seeds: list[int]) -> tuple[dict, dict]:
+    """(test, arm) -> every scored episode of the runs on those scenario seeds, and
+    (test, arm) -> each run's success rate at 0.5 m (the push ladder left out)."""
+    episodes, per_run = defaultdict(list), defaultdict(list)
     for r in runs:
         for test in r["tests"]:
             if test == "per-ladder":
@@ -71,6 +61,21 @@ def main() -> None:
             if eps:
                 episodes[(test, r["arm"])] += eps
                 per_run[(test, r["arm"])].append(hits(eps, 0.5) / len(eps))
+    return episodes, per_run
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("sweeps", nargs="+", type=Path)
+    ap.add_argument("--scenario-seeds", default="0,1")
+    ap.add_argument("--out", type=Path)
+    ap.add_argument("--tests", action="append", default=[], metavar="TASK=TEST[,TEST]")
+    a = ap.parse_args()
+    try:
+        runs = find_runs_in(a.sweeps, tests_with(a.tests))
+    except UserError as exc:
+        raise SystemExit(exc.render()) from None
+    episodes, per_run = scored_episodes(runs, [int(s) for s in a.scenario_seeds.split(",")])
     lines = ["# Success against the target distance, per arm (generated; do not edit)", "",
              "Command: `python experiments/fair/success_margin.py "
              + " ".join(map(str, a.sweeps)) + f" --scenario-seeds {a.scenario_seeds}"

@@ -50,6 +50,10 @@ for setting in "${@:-stand back sharp hold stop still}"; do
         python experiments/fair/success_margin.py "$runs" $tests --scenario-seeds 0,1 \
             --out "$F/tracking$v-success.md" > /dev/null
         python experiments/sweeps/curve_stats.py "$runs" --per-seed $tests > "$F/curves-tracking$v.txt"
+        if [ "$name" = still ]; then  # where the falls are, now that the overshoots are gone
+            python experiments/fair/falls_where.py "$runs" $tests --scenario-seeds 0,1 \
+                --out "$F/falls-where-tracking$v.md" > /dev/null
+        fi
         python experiments/sweeps/sweep_status.py "$runs" > "$runs/status.txt"
     done
 done
@@ -80,4 +84,7 @@ if scored $S/fair-tracking-stop str-tracking-still; then  # stop's checkpoints, 
     python experiments/fair/success_margin.py $S/fair-tracking-stop \
         --tests train-stairs-tracking-stop=str-tracking-still --scenario-seeds 0,1 \
         --out "$F/tracking-stop-on-still-success.md" > /dev/null
+    python experiments/fair/falls_where.py $S/fair-tracking-stop \
+        --tests train-stairs-tracking-stop=str-tracking-stop,str-tracking-still --scenario-seeds 0,1 \
+        --out "$F/falls-where-tracking-stop-on-still.md" > /dev/null
 fi

@@ -451,6 +451,24 @@ def test_success_margin_bins_each_episode_by_its_end_error(tmp_path):
                    "| 75 % | -0.41 (1.41) | 20-33 % (2 runs) |")
 
 
+def test_falls_where_counts_the_falls_by_time_distance_and_target(tmp_path):
+    sweep = _sweep(tmp_path / "s", {"pmfsm": [5.0]})
+    run = sweep / "train-stairs" / "pmfsm" / "s0"
+    # (fell, distance, target, steps): falls at 2 s / 1 m, 12 s / 6.5 m, 21 s / 9.6 m (0.4 m
+    # short of its target: at the stop), 24.9 s / 11 m (past); one alive episode
+    eps = [(True, 1.0, 10.0, 80), (True, 6.5, 10.0, 480), (True, 9.6, 10.0, 840),
+           (True, 11.0, 10.0, 996), (False, 10.0, 10.0, 1000)]
+    (run / "eval" / "str.json").write_text(json.dumps({"summary": {}, "episodes": [
+        {"fell": f, "nonfinite": False, "distance": d, "target_distance": t, "steps": n}
+        for f, d, t, n in eps]}))
+    out = tmp_path / "f.md"
+    r = _py("fair/falls_where.py", sweep, "--out", out)
+    assert r.returncode == 0, r.stderr
+    (row,) = [x for x in out.read_text().splitlines() if x.startswith("| str |")]
+    assert row == ("| str | PM-FSM | 5 | 4 | 1 | 0 | 1 | 0 | 2 "
+                   "| 0-2: 1, 6-8: 1, 8-10: 1, 10-12: 1 | 2 |")
+
+
 def test_overshoot_splits_the_end_error_by_phase_of_the_profile():
     import importlib.util
 
