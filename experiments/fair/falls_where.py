@@ -8,15 +8,11 @@ walked when it fell (m, 2 m bins; STR's stairs zone is 0.5-10.5 m) and how many 
 
 Reads the runs' eval JSONs only, as success_margin.py does; runs nothing.
 """
-import argparse
 from collections import Counter
-from pathlib import Path
 
-from success_margin import scored_episodes
+from success_margin import command_line, scored_episodes, sweeps_from_args
 
-from pmfsm.errors import UserError
 from pmfsm.report import arms
-from pmfsm.report.table import find_runs_in, tests_with
 
 CONTROL_DT = 0.025  # s: the test tasks' control step (40 Hz)
 TIME_BINS = (0, 5, 10, 15, 20, 25)  # s
@@ -24,23 +20,11 @@ DISTANCE_BIN = 2.0  # m
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("sweeps", nargs="+", type=Path)
-    ap.add_argument("--scenario-seeds", default="0,1")
-    ap.add_argument("--out", type=Path)
-    ap.add_argument("--tests", action="append", default=[], metavar="TASK=TEST[,TEST]")
-    a = ap.parse_args()
-    try:
-        runs = find_runs_in(a.sweeps, tests_with(a.tests))
-    except UserError as exc:
-        raise SystemExit(exc.render()) from None
+    a, runs = sweeps_from_args(__doc__)
     episodes, _ = scored_episodes(runs, [int(s) for s in a.scenario_seeds.split(",")])
     spans = list(zip(TIME_BINS, TIME_BINS[1:]))
     lines = ["# Where and when the episodes fall, per arm (generated; do not edit)", "",
-             "Command: `python experiments/fair/falls_where.py "
-             + " ".join(map(str, a.sweeps)) + f" --scenario-seeds {a.scenario_seeds}"
-             + "".join(f" --tests {t}" for t in a.tests)
-             + (f" --out {a.out}`" if a.out else "`"), "",
+             command_line("falls_where.py", a), "",
              "Falls of every scored episode (n), by the time of the fall, by the distance "
              "walked when it fell (2 m bins), and those within 1 m of the target distance "
              "or past it.", "",

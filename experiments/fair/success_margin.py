@@ -64,23 +64,33 @@ def scored_episodes(runs: list[dict], seeds: list[int]) -> tuple[dict, dict]:
     return episodes, per_run
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def sweeps_from_args(doc: str) -> tuple[argparse.Namespace, list[dict]]:
+    """The command line SWEEP... [--scenario-seeds] [--out] [--tests] of this script and
+    falls_where.py, and the runs it names (a bad sweep folder: its message, exit 1)."""
+    ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
     ap.add_argument("sweeps", nargs="+", type=Path)
     ap.add_argument("--scenario-seeds", default="0,1")
     ap.add_argument("--out", type=Path)
     ap.add_argument("--tests", action="append", default=[], metavar="TASK=TEST[,TEST]")
     a = ap.parse_args()
     try:
-        runs = find_runs_in(a.sweeps, tests_with(a.tests))
+        return a, find_runs_in(a.sweeps, tests_with(a.tests))
     except UserError as exc:
         raise SystemExit(exc.render()) from None
+
+
+def command_line(script: str, a: argparse.Namespace) -> str:
+    """The markdown line that says which command wrote the file."""
+    return (f"Command: `python experiments/fair/{script} " + " ".join(map(str, a.sweeps))
+            + f" --scenario-seeds {a.scenario_seeds}" + "".join(f" --tests {t}" for t in a.tests)
+            + (f" --out {a.out}`" if a.out else "`"))
+
+
+def main() -> None:
+    a, runs = sweeps_from_args(__doc__)
     episodes, per_run = scored_episodes(runs, [int(s) for s in a.scenario_seeds.split(",")])
     lines = ["# Success against the target distance, per arm (generated; do not edit)", "",
-             "Command: `python experiments/fair/success_margin.py "
-             + " ".join(map(str, a.sweeps)) + f" --scenario-seeds {a.scenario_seeds}"
-             + "".join(f" --tests {t}" for t in a.tests)
-             + (f" --out {a.out}`" if a.out else "`"), "",
+             command_line("success_margin.py", a), "",
              "Shares of every scored episode (n). Bins by the end error e = distance - target "
              "distance of an alive episode: far short e < -2 m, short -2 <= e < -0.5, hit "
              "|e| <= 0.5 (the table's success), past e > 0.5. Success at 1 m and 2 m widens "

@@ -425,12 +425,21 @@ def test_action_means_reads_the_applied_rho_and_feedback_per_joint(tmp_path):
                    "| -0.25 | -0.05 | +0.15 | +0.35 |")
 
 
-def _episodes(folder: Path, test: str, seed: int, ends: list[tuple[bool, float, float]]):
-    """eval/<test>[.seed<S>].json with episodes of (fell, distance, target distance)."""
+def _episodes(folder: Path, test: str, seed: int, ends: list[tuple]):
+    """eval/<test>[.seed<S>].json with episodes of (fell, distance, target distance[, steps])."""
     name = f"{test}.json" if seed == 0 else f"{test}.seed{seed}.json"
-    eps = [{"fell": f, "nonfinite": False, "distance": d, "target_distance": t}
-           for f, d, t in ends]
+    keys = ("fell", "distance", "target_distance", "steps")
+    eps = [{"nonfinite": False, **dict(zip(keys, end))} for end in ends]
     (folder / "eval" / name).write_text(json.dumps({"episodes": eps, "summary": {}}))
+
+
+def _str_row(script: str, sweep: Path, tmp_path: Path) -> str:
+    """Run a sweep-reading report script with --out; its one STR row, as written."""
+    out = tmp_path / "report.md"
+    r = _py(script, sweep, "--out", out)
+    assert r.returncode == 0, r.stderr
+    (row,) = [x for x in out.read_text().splitlines() if x.startswith("| str |")]
+    return row
 
 
 def test_success_margin_bins_each_episode_by_its_end_error(tmp_path):
@@ -441,10 +450,7 @@ def test_success_margin_bins_each_episode_by_its_end_error(tmp_path):
                                       (False, 10.4, 10)])
     _episodes(runs / "s0", "str", 1, [(False, 10.7, 10)])
     _episodes(runs / "s1", "str", 0, [(False, 10.0, 10), (False, 11.5, 10), (False, 8.5, 10)])
-    out = tmp_path / "m.md"
-    r = _py("fair/success_margin.py", sweep, "--out", out)
-    assert r.returncode == 0, r.stderr
-    (row,) = [x for x in out.read_text().splitlines() if x.startswith("| str |")]
+    row = _str_row("fair/success_margin.py", sweep, tmp_path)
     # 8 episodes: fell 1, far short 1, short 2 (-1, -1.5), hit 2, past 2 (+0.7, +1.5);
     # at 1 m: hit + 0.7 + (-1) = 4 of 8; at 2 m: all alive but -3, 6 of 8; runs: s0 1/5, s1 1/3
     assert row == ("| str | PM-FSM | 8 | 12 % | 12 % | 25 % | 25 % | 25 % | 50 % | 50 % "
@@ -453,18 +459,12 @@ def test_success_margin_bins_each_episode_by_its_end_error(tmp_path):
 
 def test_falls_where_counts_the_falls_by_time_distance_and_target(tmp_path):
     sweep = _sweep(tmp_path / "s", {"pmfsm": [5.0]})
-    run = sweep / "train-stairs" / "pmfsm" / "s0"
     # (fell, distance, target, steps): falls at 2 s / 1 m, 12 s / 6.5 m, 21 s / 9.6 m (0.4 m
     # short of its target: at the stop), 24.9 s / 11 m (past); one alive episode
-    eps = [(True, 1.0, 10.0, 80), (True, 6.5, 10.0, 480), (True, 9.6, 10.0, 840),
-           (True, 11.0, 10.0, 996), (False, 10.0, 10.0, 1000)]
-    (run / "eval" / "str.json").write_text(json.dumps({"summary": {}, "episodes": [
-        {"fell": f, "nonfinite": False, "distance": d, "target_distance": t, "steps": n}
-        for f, d, t, n in eps]}))
-    out = tmp_path / "f.md"
-    r = _py("fair/falls_where.py", sweep, "--out", out)
-    assert r.returncode == 0, r.stderr
-    (row,) = [x for x in out.read_text().splitlines() if x.startswith("| str |")]
+    _episodes(sweep / "train-stairs" / "pmfsm" / "s0", "str", 0, [
+        (True, 1.0, 10.0, 80), (True, 6.5, 10.0, 480), (True, 9.6, 10.0, 840),
+        (True, 11.0, 10.0, 996), (False, 10.0, 10.0, 1000)])
+    row = _str_row("fair/falls_where.py", sweep, tmp_path)
     assert row == ("| str | PM-FSM | 5 | 4 | 1 | 0 | 1 | 0 | 2 "
                    "| 0-2: 1, 6-8: 1, 8-10: 1, 10-12: 1 | 2 |")
 
