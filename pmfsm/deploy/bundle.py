@@ -94,9 +94,8 @@ def _check_manifest(path: Path, data) -> None:
         raise BundleError(f"{path}: control.stand_below must be null or a speed in m/s "
                           "[-10, 10]")
     holds = data["control"].get("stand_holds", ["amplitude"])  # absent: older bundles
-    if (not isinstance(holds, list) or not holds or len(set(map(str, holds))) != len(holds)
-            or not set(map(str, holds)) <= {"amplitude", "feedback"}
-            or not all(isinstance(h, str) for h in holds)):
+    if (not isinstance(holds, list) or not holds or not all(isinstance(h, str) for h in holds)
+            or len(set(holds)) != len(holds) or not set(holds) <= {"amplitude", "feedback"}):
         raise BundleError(f"{path}: control.stand_holds must list amplitude and/or feedback, "
                           "each once")
 

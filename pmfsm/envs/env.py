@@ -360,7 +360,8 @@ class A1Env(EnvBase):
 
     def _stand_when_told(self, rho: torch.Tensor) -> torch.Tensor:
         """[N,3] ρ (f, A, h), with A at the low end of its range for the robots whose last
-        observed command is at or below the task's velocity.stand_below (m/s)."""
+        observed command is at or below the task's velocity.stand_below (m/s), where the
+        stand mode holds the amplitude (velocity.stand_holds)."""
         velocity = self.task.velocity
         if velocity.stand_below is None or "amplitude" not in velocity.stand_holds:
             return rho

@@ -141,3 +141,19 @@ def test_sensor_errors_name_the_reading(bundles):
         c.step({k: v for k, v in good.items() if k != "angular_velocity"})
     with pytest.raises(SensorError, match="not finite"):
         c.step({**good, "forward_velocity": float("nan")})
+
+
+@pytest.mark.parametrize("holds", ["feedback", [], ["feedback", "feedback"], ["frequency"],
+                                   [1], [["amplitude"]], None])
+def test_a_damaged_stand_holds_is_refused(bundles, tmp_path, holds):
+    """manifest.control.stand_holds (what the stand mode holds) must list amplitude and/or
+    feedback, each once; anything else is refused when the bundle is loaded."""
+    from pmfsm.deploy import BundleError, Controller
+
+    copy = tmp_path / "b"
+    shutil.copytree(bundles["pmtg"], copy)
+    manifest = json.loads((copy / "manifest.json").read_text())
+    manifest["control"]["stand_holds"] = holds
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(BundleError, match="control.stand_holds must list amplitude and/or"):
+        Controller.from_bundle(copy)
