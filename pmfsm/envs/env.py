@@ -309,8 +309,7 @@ class A1Env(EnvBase):
         nonfinite = ~torch.isfinite(action).all(-1)  # [N]
         action = torch.where(nonfinite[:, None], 0.0, action)
         rho, u_fb = self.action_map.split(action)  # clamps the raw action to [-1, 1]
-        rho = self._stand_when_told(rho)
-        u_fb = self._feedback_when_told(u_fb)
+        rho, u_fb = self._stand_when_told(rho, u_fb)
         out = self.prior.step(rho, st["contacts"], st["joint_pos"], self._feedback, st["body"])
         self.last_prior_output = out
         for name, _ in self.agent.features:
@@ -356,27 +355,24 @@ class A1Env(EnvBase):
     def applied_rho(self, action: torch.Tensor) -> torch.Tensor:
         """[N,3] the ρ (f Hz, A rad, h m) the next step applies for the raw action [N, 2k+3]
         (eval's action telemetry)."""
-        return self._stand_when_told(self.action_map.split(action.to(self.device))[0])
+        return self._stand_when_told(*self.action_map.split(action.to(self.device)))[0]
 
-    def _stand_when_told(self, rho: torch.Tensor) -> torch.Tensor:
-        """[N,3] ρ (f, A, h), with A at the low end of its range for the robots whose last
-        observed command is at or below the task's velocity.stand_below (m/s), where the
-        stand mode holds the amplitude (velocity.stand_holds)."""
+    def _stand_when_told(self, rho: torch.Tensor,
+                         u_fb: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The task's stand mode: for the robots whose last observed command is at or below
+        velocity.stand_below (m/s), ρ [N,3] (f, A, h) with A at the low end of its range and
+        the joint feedback u_fb [N,L,3] rad at 0, each where velocity.stand_holds names it;
+        (rho, u_fb) unchanged without a stand mode. The prior's own targets are untouched."""
         velocity = self.task.velocity
-        if velocity.stand_below is None or "amplitude" not in velocity.stand_holds:
-            return rho
-        stand = (self._command_seen <= velocity.stand_below)[:, None] & self._amplitude  # [N,3]
-        return torch.where(stand, self.action_map.low.to(rho.dtype), rho)
-
-    def _feedback_when_told(self, u_fb: torch.Tensor) -> torch.Tensor:
-        """[N,L,3] rad: the policy's joint feedback, 0 for the robots whose last observed
-        command is at or below velocity.stand_below where the stand mode holds the feedback
-        (velocity.stand_holds); the prior's own targets are untouched."""
-        velocity = self.task.velocity
-        if velocity.stand_below is None or "feedback" not in velocity.stand_holds:
-            return u_fb
-        stand = self._command_seen <= velocity.stand_below  # [N]
-        return torch.where(stand[:, None, None], 0.0, u_fb)
+        if velocity.stand_below is None:
+            return rho, u_fb
+        stand = self._command_seen <= velocity.stand_below  # [N], read once for both holds
+        if "amplitude" in velocity.stand_holds:
+            rho = torch.where(stand[:, None] & self._amplitude, self.action_map.low.to(rho.dtype),
+                              rho)
+        if "feedback" in velocity.stand_holds:
+            u_fb = torch.where(stand[:, None, None], 0.0, u_fb)
+        return rho, u_fb
 
     def _walked(self) -> torch.Tensor:
         """[N] float32 m: the distance along +x each robot walked since its reset."""
