@@ -93,11 +93,17 @@ def _check_manifest(path: Path, data) -> None:
                               or not -10 <= stand <= 10):
         raise BundleError(f"{path}: control.stand_below must be null or a speed in m/s "
                           "[-10, 10]")
-    holds = data["control"].get("stand_holds", ["amplitude"])  # absent: older bundles
+    holds = stand_holds(data)
     if (not isinstance(holds, list) or not holds or not all(isinstance(h, str) for h in holds)
             or len(set(holds)) != len(holds) or not set(holds) <= {"amplitude", "feedback"}):
         raise BundleError(f"{path}: control.stand_holds must list amplitude and/or feedback, "
                           "each once")
+
+
+def stand_holds(manifest: dict) -> list:
+    """What the manifest's stand mode holds (control.stand_holds); bundles older than it
+    held the amplitude only."""
+    return manifest["control"].get("stand_holds", ["amplitude"])
 
 
 def _check_files(folder: Path, data: dict) -> None:

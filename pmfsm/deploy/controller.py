@@ -20,7 +20,7 @@ from typing import Mapping
 
 import numpy as np
 
-from pmfsm.deploy.bundle import Bundle, BundleError, load_bundle
+from pmfsm.deploy.bundle import Bundle, BundleError, load_bundle, stand_holds
 from pmfsm.deploy.fsm import FSM
 from pmfsm.deploy.tg import TG
 
@@ -95,7 +95,7 @@ class Controller:
         stand = m["control"].get("stand_below")
         self.stand_below = None if stand is None else f32(stand)
         # what the stand mode holds there: A at its low end, and/or the feedback at 0
-        self.stand_holds = frozenset(m["control"].get("stand_holds", ["amplitude"]))
+        self.stand_holds = frozenset(stand_holds(m))
         self._layout = [(row["name"], row["start"], row["size"]) for row in m["observation"]]
         if [row[0] for row in self._layout[:4]] != list(COMMON):
             raise BundleError(f"{bundle.folder / 'manifest.json'}: observation must begin with "

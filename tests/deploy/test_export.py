@@ -157,3 +157,14 @@ def test_a_damaged_stand_holds_is_refused(bundles, tmp_path, holds):
     (copy / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(BundleError, match="control.stand_holds must list amplitude and/or"):
         Controller.from_bundle(copy)
+
+
+def test_a_bundle_older_than_stand_holds_holds_the_amplitude(bundles, tmp_path):
+    from pmfsm.deploy import Controller
+
+    copy = tmp_path / "b"
+    shutil.copytree(bundles["pmtg"], copy)
+    manifest = json.loads((copy / "manifest.json").read_text())
+    del manifest["control"]["stand_holds"]
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    assert Controller.from_bundle(copy).stand_holds == {"amplitude"}
