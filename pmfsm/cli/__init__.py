@@ -38,6 +38,7 @@ SUBCOMMANDS = {
     "table": "table",
     "robustness": "robustness",
     "sweep": "sweep",
+    "experiment": "experiment",
 }
 
 

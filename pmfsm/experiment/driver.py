@@ -1,0 +1,153 @@
+"""`pmfsm experiment run`: train what is missing from the frozen commit, on Ray.
+
+Each training runs as a Ray task (pmfsm.sweep.engine: one subprocess per run, a lock per
+run folder, Ctrl-C checkpoints) inside a detached git worktree of the experiment's `code:`
+commit, so later changes of this checkout never mix into its runs. Finished runs are
+skipped; interrupted ones resume from their checkpoint.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from pmfsm.envs.threads import SIM_THREADS_ENV
+from pmfsm.errors import UserError
+from pmfsm.experiment import runs as R
+from pmfsm.experiment.spec import Experiment
+
+CPUS_PER_RUN = 1  # a training's learner and MuJoCo threads; two runs on a 2-core machine
+
+
+def repository(exp: Experiment) -> Path:
+    root = R.results_root(exp).parents[2]
+    if not (root / ".git").exists():
+        raise UserError(f"{exp.source} is not inside a git checkout; an experiment trains "
+                        "from a commit of one")
+    return root
+
+
+def _git(root: Path, *args: str) -> str:
+    done = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise UserError(f"git {' '.join(args)} failed in {root}: "
+                        f"{(done.stderr.strip().splitlines() or ['?'])[-1][:200]}")
+    return done.stdout.strip()
+
+
+def code_commit(exp: Experiment) -> str:
+    """The experiment's `code:`, or HEAD of a clean checkout."""
+    root = repository(exp)
+    if exp.code:
+        return exp.code
+    if _git(root, "status", "--porcelain", "--untracked-files=no"):
+        raise UserError("the checkout has uncommitted changes, and the experiment names no "
+                        "`code:` commit", hint="commit them (the runs record HEAD), or write "
+                        "`code: <commit>` in the experiment file")
+    return _git(root, "rev-parse", "HEAD")
+
+
+def frozen_worktree(exp: Experiment, commit: str) -> Path:
+    """A detached worktree of `commit` beside the checkout (added once, then reused)."""
+    root = repository(exp)
+    path = root.parent / f"frozen-{commit[:7]}"
+    if not path.exists():
+        _git(root, "cat-file", "-e", f"{commit}^{{commit}}")
+        print(f"adding a worktree of {commit[:7]} at {path} (the code the runs train from)",
+              file=sys.stderr)
+        _git(root, "worktree", "add", "--detach", str(path), commit)
+    head = _git(path, "rev-parse", "HEAD")
+    if head != commit:
+        raise UserError(f"{path} is at {head[:7]}, not at the experiment's code {commit[:7]}",
+                        hint="remove that folder (`git worktree remove`) and run again")
+    return path
+
+
+def train_jobs(exp: Experiment, only: str | None = None) -> tuple[list, list]:
+    """(jobs to run, runs refused) for the training stage."""
+    code = code_commit(exp)
+    root = R.results_root(exp)
+    jobs, refused = [], []
+    for run in R.plan_runs(exp, code):
+        if only and run.arm != only:
+            continue
+        todo = R.state(root, run)
+        if todo == "trained":
+            continue
+        if todo == "refused":
+            refused.append((run, R.refusal(root, run)))
+            continue
+        jobs.append((run, todo))
+    return jobs, refused
+
+
+def run_training(exp: Experiment, address: str | None = None, only: str | None = None) -> int:
+    """Train every missing run; exit code 0, 1 (a run failed or was refused) or 130."""
+    from pmfsm.sweep.driver import Interrupts, stop_file, time_text
+    from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init, ray_shutdown
+
+    jobs, refused = train_jobs(exp, only)
+    for run, why in refused:
+        print(f"[    refused] {run.name}: {why}", file=sys.stderr)
+    if not jobs:
+        print(f"{exp.name}: every training run is done", file=sys.stderr)
+        return 1 if refused else 0
+    code = code_commit(exp)
+    worktree = frozen_worktree(exp, code)
+    root = R.results_root(exp)
+    root.mkdir(parents=True, exist_ok=True)
+    stop = stop_file(root)
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": str(worktree),
+           SIM_THREADS_ENV: str(CPUS_PER_RUN)}
+    specs = []
+    for run, todo in jobs:
+        folder = R.prepare(root, run, todo)
+        specs.append({"name": run.name, "folder": str(folder.resolve()), "todo": todo,
+                      "train_cmd": R.train_command(root, run, todo), "eval_cmds": {},
+                      "env": env, "cwd": str(worktree), "python": sys.executable,
+                      "stop_file": str(stop.resolve())})
+    print(f"{exp.name}: {len(jobs)} training run(s) to do, from {code[:7]} "
+          f"({sum(t == 'resume' for _, t in jobs)} resume)", file=sys.stderr)
+    import ray
+
+    ray_init(address, CPUS_PER_RUN)
+    failed = False
+    try:
+        with Interrupts().installed() as interrupts:
+            board = ray.remote(num_cpus=0)(Board).remote()
+            task = ray.remote(execute_run).options(num_cpus=CPUS_PER_RUN, max_retries=0)
+            pending = {task.remote(job, board): job for job in specs}
+            stops = 0
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1, timeout=POLL_S)
+                if interrupts.count > stops:
+                    stops = interrupts.count
+                    stop.write_text(str(stops))
+                    print("stopping: running trainings checkpoint, then exit", file=sys.stderr)
+                for name, state in ray.get(board.drain.remote()):
+                    if state != "finished":
+                        print(f"[{state:>11}] {name}", file=sys.stderr, flush=True)
+                for ref in ready:
+                    job = pending.pop(ref)
+                    try:
+                        result = ray.get(ref)
+                    except ray.exceptions.RayError as exc:
+                        result = {"status": "failed", "reason": type(exc).__name__}
+                    status = result["status"]
+                    detail = (time_text(result.get("seconds", 0)) if status == "done"
+                              else result.get("reason", ""))
+                    print(f"[{status:>11}] {job['name']}  {detail}", file=sys.stderr, flush=True)
+                    if status == "failed":
+                        failed = True
+                        if result.get("tail"):
+                            print("\n".join(f"  | {line}" for line in result["tail"].splitlines()),
+                                  file=sys.stderr)
+    finally:
+        ray_shutdown()
+        stop.unlink(missing_ok=True)
+    if stops:
+        print("stopped: the interrupted runs checkpointed; run the same command again to "
+              "resume them", file=sys.stderr)
+        return 130
+    return 1 if failed or refused else 0
