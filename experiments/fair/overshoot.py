@@ -8,7 +8,7 @@ to walk, or after it has stopped (target speed 0 for the episode's last seconds)
 The test tasks' target profile ramps up, holds v_max, ramps down and then stays at 0 until
 the 25 s horizon (envs/<task>.yaml `velocity`: 14-26 s of walking, so on average about
 5 s of standing at the end). Episodes, scenarios and actions are those of
-`pmfsm eval CKPT --task T --seed S` (scenario seed 10 000 + S, deterministic policy), so
+`pmfsm eval CKPT --task T --scenario-seed S` (scenario seed 10 000 + S, deterministic policy), so
 the episodes are the ones the table scores. Per checkpoint, over the episodes alive at the
 end, it reports the mean of
   e          m, distance - target distance (the table's overshoot when > 0.5)
@@ -156,7 +156,7 @@ def main(argv=None) -> int:
                          "and scenario seed) and write each file again")
     ap.add_argument("--task", default="str", help="the test task, as pmfsm eval --task")
     ap.add_argument("--episodes", type=int, default=20)
-    ap.add_argument("--seed", type=int, default=0, help="scenario seed offset, as pmfsm eval --seed")
+    ap.add_argument("--seed", type=int, default=0, help="scenario seed offset, as pmfsm eval --scenario-seed")
     ap.add_argument("--json", type=Path, help="write the results here")
     args = ap.parse_args(argv)
     if args.table:

@@ -20,7 +20,7 @@ score() {  # agent seed variant flags...
   local agent=$1 seed=$2 variant=$3 json="$OUT/$1-s$2-$3.json"
   shift 3
   [ -f "$json" ] && return 0
-  python -m pmfsm eval "$SWEEP/$agent/s$seed/latest.pt" --task str --episodes 20 --seed 0 \
+  python -m pmfsm eval "$SWEEP/$agent/s$seed/latest.pt" --task str --episodes 20 --scenario-seed 0 \
       --json "$json" "$@"
 }
 for variant in ${@:-as-trained none stock no-raise}; do

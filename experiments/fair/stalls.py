@@ -4,7 +4,7 @@ figures over the episodes' walking time.
 
     python experiments/fair/stalls.py CKPT... [--task str] [--episodes 20] [--seed 0] [--tail 5] [--json F]
 
-Episodes, scenarios and actions are those of `pmfsm eval CKPT --task T --seed S`
+Episodes, scenarios and actions are those of `pmfsm eval CKPT --task T --scenario-seed S`
 (scenario seed 10 000 + S, deterministic policy), so the stalls are the ones the table
 counts. Per checkpoint it reports, over the last `--tail` seconds of each stalled episode
 ("stuck") and over every alive step of every episode before its last `--tail` seconds
@@ -138,7 +138,7 @@ def summarize(rows, mask_of, fsm: bool, dt: float) -> dict:
 
 
 def record(path: Path, episodes: int, seed: int, task: str):
-    """The episodes of `pmfsm eval CKPT --task T --seed S` (deterministic policy), recorded
+    """The episodes of `pmfsm eval CKPT --task T --scenario-seed S` (deterministic policy), recorded
     step by step: (checkpoint, env, Recorder, EpisodeScore)."""
     ckpt = load_checkpoint(path)
     actor = load_policy(ckpt)
@@ -200,7 +200,7 @@ def main(argv=None) -> int:
     ap.add_argument("checkpoints", nargs="+", type=Path)
     ap.add_argument("--task", default="str", help="the test task, as pmfsm eval --task")
     ap.add_argument("--episodes", type=int, default=20)
-    ap.add_argument("--seed", type=int, default=0, help="scenario seed offset, as pmfsm eval --seed")
+    ap.add_argument("--seed", type=int, default=0, help="scenario seed offset, as pmfsm eval --scenario-seed")
     ap.add_argument("--tail", type=float, default=5.0, help="seconds before a stalled episode's end")
     ap.add_argument("--json", type=Path, help="write the results here")
     args = ap.parse_args(argv)

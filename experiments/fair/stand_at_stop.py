@@ -5,7 +5,7 @@ past the target because the policy walks on after the profile stops (results/fai
     python experiments/fair/stand_at_stop.py CKPT... [--task T] [--episodes 20] [--seeds 0,1] [--json F]
     python experiments/fair/stand_at_stop.py --prior PRIOR.json ... [--task T]   # open-loop priors
 
-Each checkpoint's episodes are those of `pmfsm eval CKPT --task T --seed S` (scenario seed
+Each checkpoint's episodes are those of `pmfsm eval CKPT --task T --scenario-seed S` (scenario seed
 10 000 + S, deterministic policy), run twice: as trained, and with the amplitude's raw action
 set to -1 (A at the range's low end, pmfsm.runtime.ActionMap) at every step where the command
 the robot observed is <= 0 m/s (`info.target_velocity`: after the profile's stop, or far
@@ -79,7 +79,7 @@ def main(argv=None) -> int:
     ap.add_argument("--prior", action="store_true", help="the files are `pmfsm prior --json` results")
     ap.add_argument("--task", default="str", help="the test task, as pmfsm eval --task")
     ap.add_argument("--episodes", type=int, default=20)
-    ap.add_argument("--seeds", default="0,1", help="scenario seed offsets, as pmfsm eval --seed")
+    ap.add_argument("--seeds", default="0,1", help="scenario seed offsets, as pmfsm eval --scenario-seed")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(",")]

@@ -29,7 +29,7 @@ for task in ${TASKS:-str}; do
     [ -f "$out" ] && continue
     rho=$(python -c "import json; print(','.join(str(v) for v in json.load(open('$grid'))['best']['rho_raw']))")
     # shellcheck disable=SC2086
-    pmfsm prior --agent $agent --task $task ${EXTRA:-} --rho "$rho" --seeds 0,1 --episodes 20 \
+    pmfsm prior --agent $agent --task $task ${EXTRA:-} --rho "$rho" --scenario-seeds 0,1 --episodes 20 \
         --json "$out"
   done
 done

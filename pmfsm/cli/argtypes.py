@@ -2,8 +2,12 @@
 error (exit 2, one line naming the flag) before any work starts.
 
 Floats must be finite (no nan/inf) and representable in float32 (the env and the networks
-compute in float32); seeds must fit the generators they feed (torch and numpy take 64-bit
-seeds; evaluation adds 10000 and worker processes add multiples of 1000, hence the margin).
+compute in float32); seeds are 0 to 2**32 - 1 (SEED_MAX): torch's CPU generator keeps only
+the low 32 bits of a seed, so a larger one would silently alias a small one (`--seed
+4294967297` ran `--seed 1`); it is refused instead.
+
+`renamed(parser, old, new)` keeps an old flag spelling as a one-line usage error (exit 2)
+that names the new one.
 """
 from __future__ import annotations
 
@@ -65,8 +69,9 @@ def non_negative_int(text: str) -> int:
 def seed(text: str) -> int:
     value = _number(text, int)
     if not 0 <= value <= SEED_MAX:
-        raise argparse.ArgumentTypeError(f"a seed is an integer from 0 to 2**62, got "
-                                         f"{text if len(text) <= 30 else text[:27] + '...'}")
+        raise argparse.ArgumentTypeError(
+            f"a seed is an integer from 0 to {SEED_MAX} (2**32 - 1: torch keeps 32 bits of a "
+            f"seed), got {text if len(text) <= 30 else text[:27] + '...'}")
     return value
 
 
@@ -74,10 +79,37 @@ MAX_SCENARIO_SEEDS = 16
 
 
 def seed_list(text: str) -> tuple[int, ...]:
-    """'0,1': 1 to 16 distinct comma-separated seeds (a repeated seed would count the same
-    scenarios twice)."""
-    values = tuple(seed(p) for p in text.split(","))
-    if not values or len(values) > MAX_SCENARIO_SEEDS or len(set(values)) != len(values):
+    """'0,1', a range '0-4' (inclusive) or a mix '0-2,7': 1 to 16 distinct seeds, in the
+    order given (a repeated seed would count the same scenarios twice). The sweep's
+    training seeds take the same syntax (pmfsm.sweep.spec.parse_seeds)."""
+    values: list[int] = []
+    for part in text.split(","):
+        lo, sep, hi = part.strip().partition("-")
+        first, last = (seed(lo), seed(hi)) if sep and lo else (seed(part), seed(part))
+        if last < first or last - first >= MAX_SCENARIO_SEEDS:
+            raise argparse.ArgumentTypeError(
+                f"a range goes up, by at most {MAX_SCENARIO_SEEDS} seeds, got {shown(part)}")
+        values += range(first, last + 1)
+    if len(values) > MAX_SCENARIO_SEEDS or len(set(values)) != len(values):
         raise argparse.ArgumentTypeError(
-            f"give 1 to {MAX_SCENARIO_SEEDS} distinct comma-separated seeds, got {shown(text)}")
-    return values
+            f"give 1 to {MAX_SCENARIO_SEEDS} distinct seeds ('0,1' or '0-4'), got {shown(text)}")
+    return tuple(values)
+
+
+class _Renamed(argparse.Action):
+    """An old spelling of a flag: using it is a one-line usage error naming the new one."""
+
+    def __init__(self, option_strings, dest, new: str = "", **kwargs):
+        super().__init__(option_strings, dest=argparse.SUPPRESS, nargs="?",
+                         default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        self.new = new
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from pmfsm.errors import UsageError
+
+        raise UsageError(f"{parser.prog} {option_string} was renamed to {self.new}")
+
+
+def renamed(parser: argparse.ArgumentParser, new: str, *old: str) -> None:
+    """Refuse each of `old` (earlier spellings) with "renamed to `new`" (exit 2)."""
+    parser.add_argument(*old, action=_Renamed, new=new)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from pmfsm.cli.argtypes import positive_float, robots, seed
+from pmfsm.cli.argtypes import positive_float, renamed, robots, seed
 
 HELP = "run the open-loop PM-FSM (no policy) and report distance, falls and FSM states"
 MAX_STEPS = 10_000_000  # control steps: --seconds beyond this is a typo, not a demo
@@ -21,14 +21,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=positive_float, default=25.0,
                         help="simulated time (s)")
     parser.add_argument("--gait", default=None, help="gait spec (default gaits/trot.fsm)")
-    parser.add_argument("--reflexes", nargs="*", default=None, metavar="SPEC",
-                        help="run pmfsm-reflex with these reflex specs "
-                             "(no value: the stock upstairs + downstairs); a gait that "
-                             "includes reflexes runs them without this flag")
+    parser.add_argument("--reflex", action="append", dest="reflexes", metavar="FILE",
+                        help="run pmfsm-reflex with this reflex spec (repeat; stock: upstairs, "
+                             "downstairs); a gait that includes reflexes runs them without "
+                             "this flag")
+    renamed(parser, "--reflex FILE (repeated)", "--reflexes")
     parser.add_argument("--robot", default=None, metavar="NAME|PATH",
                         help="a robot file (stock: a1, go1, hexapod) in place of the task's")
-    parser.add_argument("--num-envs", type=robots, default=1, help="robots side by side")
-    parser.add_argument("--seed", type=seed, default=0)
+    parser.add_argument("--num-envs", type=robots, default=1, metavar="N",
+                        help="robots side by side")
+    parser.add_argument("--scenario-seed", type=seed, default=0, metavar="S",
+                        help="seed of the robots' scenarios (terrain, velocity profile, pushes)")
+    renamed(parser, "--scenario-seed", "--seed")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--seconds {args.seconds:g}: at most {MAX_STEPS // 40} s")
     task_name = TERRAINS.get(args.task, args.task)
     run = resolve_demo_run(task_name, args.gait, args.reflexes, args.robot)
-    env = make_env(task_name, run.agent, num_envs=args.num_envs, seed=args.seed, run=run,
+    env = make_env(task_name, run.agent, num_envs=args.num_envs, seed=args.scenario_seed, run=run,
                    robot=args.robot)
     n, task = env.num_envs, env.task
     steps = int(round(args.seconds * task.control_hz))

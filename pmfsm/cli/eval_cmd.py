@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from pmfsm.cli.argtypes import robots, seed
+from pmfsm.cli.argtypes import renamed, robots, seed
 
 VIDEO_SUFFIXES = (".mp4", ".mkv", ".mov")  # containers for imageio-ffmpeg's libx264
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")  # matplotlib's Agg/PDF/SVG backends, no extras
@@ -25,8 +25,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a stock test task (vel, per, str) or a task YAML; its `metric:` "
                              "says how episodes are scored")
     parser.add_argument("--episodes", type=robots, default=10)
-    parser.add_argument("--seed", type=seed, default=0,
-                        help="scenario seed S; scenarios are drawn with seed 10000 + S")
+    parser.add_argument("--scenario-seed", type=seed, default=0, metavar="S",
+                        help="scenario seed S: episode k's scenario is drawn from (10000 + S, "
+                        "k) alone, so evals of different lengths share their first episodes")
+    renamed(parser, "--scenario-seed", "--seed")
     parser.add_argument("--video", type=Path, metavar="FILE.mp4",
                         help="render episode 0 offscreen (MUJOCO_GL=egl unless set)")
     parser.add_argument("--plot-feet", type=Path, metavar="FILE.png",
@@ -96,7 +98,7 @@ def _bundle_result(args: argparse.Namespace) -> dict:
     load_bundle(args.bundle)  # a bad bundle refused before mujoco starts
     from pmfsm.evaluate.bundle_eval import evaluate_bundle
 
-    return evaluate_bundle(args.bundle, args.task, episodes=args.episodes, seed=args.seed,
+    return evaluate_bundle(args.bundle, args.task, episodes=args.episodes, seed=args.scenario_seed,
                            json_path=args.json)
 
 
@@ -125,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
             _check_gl_backend()
         from pmfsm.evaluate.episodes import evaluate
 
-        r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.seed,
+        r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.scenario_seed,
                      video=args.video, plot_feet=args.plot_feet, json_path=args.json,
                      robot=args.robot, stochastic=args.stochastic, reflexes=args.reflexes)
     s, n = r["summary"], r["num_episodes"]

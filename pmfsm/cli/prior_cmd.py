@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pmfsm.cli.argtypes import positive_int, seed_list
+from pmfsm.cli.argtypes import positive_int, renamed, seed_list
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 HELP = "score an agent's prior open-loop (constant rho, no policy): a grid search over rho"
@@ -45,8 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "instead of a grid")
     parser.add_argument("--episodes", type=positive_int, default=16,
                         help="episodes per scenario seed and point (default 16)")
-    parser.add_argument("--seeds", type=seed_list, default=(0,),
-                        help="scenario seeds S (scenarios drawn with 10000 + S), e.g. 0,1")
+    parser.add_argument("--scenario-seeds", type=seed_list, default=(0,), metavar="S,S",
+                        help="scenario seeds S (scenarios drawn with 10000 + S): '0,1' or a "
+                        "range '0-4' (default 0)")
+    renamed(parser, "--scenario-seeds", "--seeds", "--seed")
     parser.add_argument("--json", type=Path, metavar="FILE", help="write every point as JSON")
 
 
@@ -74,11 +76,11 @@ def run(args: argparse.Namespace) -> int:
         from pmfsm.envs import make_env
 
         s = openloop.score_point(make_env, args.task, args.agent, args.rho, args.episodes,
-                                 args.seeds, args.gait, args.reflexes)
+                                 args.scenario_seeds, args.gait, args.reflexes)
         result = {"task": args.task, "agent": args.agent, "points": [s], "best": s, "nominal": None}
         print(f"rho {openloop._fmt(args.rho)}  {openloop._line(s)}")
     else:
-        result = openloop.search(args.task, args.agent, args.levels, args.episodes, args.seeds,
+        result = openloop.search(args.task, args.agent, args.levels, args.episodes, args.scenario_seeds,
                                  args.gait, args.reflexes, log=print)
         b, n = result["best"], result["nominal"]
         print(f"best    rho {openloop._fmt(b['rho_raw'])}  {openloop._line(b)}")

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from pmfsm.cli.argtypes import robots, seed
+from pmfsm.cli.argtypes import renamed, robots, seed
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 HELP = "push-robustness ladder: fall rate vs push impulse per agent, and the 50 % impulse"
@@ -18,9 +18,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--untrained", action="append", default=[], metavar="AGENT",
                         choices=AGENTS,
                         help="also run AGENT's prior with action 0 (no policy)")
-    parser.add_argument("--reps", type=robots, default=6, help="robots per rung")
-    parser.add_argument("--seed", type=seed, default=0,
+    parser.add_argument("--episodes", type=robots, default=6,
+                        help="episodes (one robot each) per rung of the ladder (default 6)")
+    parser.add_argument("--scenario-seed", type=seed, default=0, metavar="S",
                         help="scenario seed S; scenarios are drawn with seed 10000 + S")
+    renamed(parser, "--episodes", "--reps")
+    renamed(parser, "--scenario-seed", "--seed")
     parser.add_argument("--json", type=Path, metavar="FILE.json", help="write the results")
     parser.add_argument("--plot", type=Path, metavar="FILE.png", help="plot the curves")
 
@@ -46,10 +49,10 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.plot, "--plot", (".png", ".pdf", ".svg"))
     from pmfsm.evaluate.robustness_report import measure, plot, print_report
 
-    result = measure(args.checkpoints, args.untrained, args.reps, args.seed)
+    result = measure(args.checkpoints, args.untrained, args.episodes, args.scenario_seed)
     result["command"] = "pmfsm robustness " + " ".join(
         [str(p) for p in args.checkpoints] + [f"--untrained {a}" for a in args.untrained]
-        + [f"--reps {args.reps}", f"--seed {args.seed}"])
+        + [f"--episodes {args.episodes}", f"--scenario-seed {args.scenario_seed}"])
     print_report(result)
     if args.json:
         from pmfsm import atomic

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from pmfsm.cli.argtypes import robots, seed_list
+from pmfsm.cli.argtypes import renamed, robots, seed_list
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
 HELP = ("Table I over training seeds from the checkpoints of a sweep: IQM + CI, falls, "
@@ -20,7 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the runs of `pmfsm sweep --out DIR`; several folders make one "
                         "table (say a stairs and a flat sweep; a run may be in one only) "
                         f"(default {DEFAULT_SWEEP})")
-    parser.add_argument("--out", "--results", dest="results", type=Path, default=DEFAULT_OUT,
+    parser.add_argument("--out", dest="results", type=Path, default=DEFAULT_OUT,
                         metavar="DIR", help="where table1.md/json, curves.png, robustness.* go "
                         "(default %(default)s, outside the tracked tree; `--out results` "
                         "rewrites the committed table, with its notes.md)")
@@ -36,7 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robustness", action="store_true",
                         help="run the push ladder on the train-flat checkpoints (else reuse "
                              "RESULTS/robustness.json if present)")
-    parser.add_argument("--reps", type=robots, default=6, help="robots per ladder rung")
+    parser.add_argument("--ladder-episodes", type=robots, default=6, metavar="N",
+                        help="with --robustness: episodes (one robot each) per ladder rung")
+    renamed(parser, "--ladder-episodes", "--reps")
+    renamed(parser, "--out", "--results")
     parser.add_argument("--scenario-seeds", type=seed_list, default=(0,), metavar="S,S",
                         help="scenario seeds every checkpoint is scored on, pooled per run "
                         "(default 0; the fair protocol uses 0,1: docs/training.md)")
@@ -73,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
                              f"{str(exc)[:80]})", hint="rerun the sweep to rewrite it") from None
         print(text, end="")
         return 0
-    check_output_dir(args.results, "--out/--results")
+    check_output_dir(args.results, "--out")
     from pmfsm.report.aggregate import DAMAGED_LADDER, read_json
     from pmfsm.report.curves import plot_curves
     from pmfsm.report.render import load_priors, render_table
@@ -93,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         evaluate_runs(runs, args.episodes, args.reevaluate, scenario_seeds=args.scenario_seeds)
     ladder_json = args.results / "robustness.json"
     if args.robustness:
-        rates = ladder_fall_rates(runs, args.reps, args.results)
+        rates = ladder_fall_rates(runs, args.ladder_episodes, args.results)
     else:
         stored = ladder_json.is_file()
         rates = rates_from(read_json(ladder_json, DAMAGED_LADDER)) if stored else None

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pmfsm.cli.argtypes import positive_int, robots, seed
+from pmfsm.cli.argtypes import positive_int, renamed, robots, seed
 from pmfsm.envs.backends import BACKENDS  # light: no numpy
 from pmfsm.train.config import AGENTS  # light: pydantic only
 
@@ -16,7 +16,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", required=True, help="train-flat, train-stairs or a task YAML")
     parser.add_argument("--frames", type=positive_int, help="budget in env steps (default: the "
                         "config's, 2 M = the paper's 2000 rollouts x 25 s x 40 Hz)")
-    parser.add_argument("--envs", type=robots, help="robots simulated side by side (config num_envs)")
+    parser.add_argument("--num-envs", type=robots, metavar="N",
+                        help="robots simulated side by side (config num_envs)")
+    renamed(parser, "--num-envs", "--envs")
     parser.add_argument("--seed", type=seed, default=None,
                         help="training seed (default 0; on --resume the run's own)")
     parser.add_argument("--out", type=Path, help="run folder (default runs/<task>/<agent>-s<seed>)")
@@ -49,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_reflexes_allowed(args.agent, args.reflexes)  # before the config is read
     check_task_name(args.task)
-    cfg = load_config(args.config, frames=args.frames, num_envs=args.envs)
+    cfg = load_config(args.config, frames=args.frames, num_envs=args.num_envs)
     task_name = Path(args.task).stem
     out = args.out or Path("runs") / task_name / f"{args.agent}-s{args.seed or 0}"
     check_output_dir(out, "--out")
@@ -69,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
 
     summary = train(args.agent, args.task, cfg, out, seed=args.seed, resume=args.resume,
                     gait=args.gait, reflexes=args.reflexes, progress=not args.no_progress,
-                    make_env=make_env, resume_frames=args.frames, resume_envs=args.envs,
+                    make_env=make_env, resume_frames=args.frames, resume_envs=args.num_envs,
                     resume_config=cfg if args.config is not None else None,
                     robot=args.robot, device=device)
     split = summary["time_split_pct"]

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import math
 
-# the largest training seed: leaves room for the offsets added to a seed (evaluation adds
-# 10000, worker processes multiples of 1000) within the 64-bit seeds torch and numpy take.
-# Here, not in train.config, so the CLI's flags need no pydantic (`compile --check` stays light)
-SEED_MAX = 2**62
+# the largest seed (training and scenario): torch's CPU generator (mt19937) keeps the low 32
+# bits of a seed, so 2**32 + 1 would silently run seed 1; larger seeds are refused. Here, not
+# in train.config, so the CLI's flags need no pydantic (`compile --check` stays light)
+SEED_MAX = 2**32 - 1
 MAX_FILE_BYTES = 64 << 10  # 64 KiB: the stock specs and tasks are 1-3 kB; parsing time stays < 1 s
 MAX_YAML_NODES = 50_000  # YAML values once every alias is expanded ("billion laughs")
 MAX_SHOWN = 200  # diagnostics rendered as text per run; the rest are counted (all in JSON)

@@ -200,7 +200,7 @@ def ladder_fall_rates(runs, reps: int, results: Path) -> dict:
 
     flat = [r for r in runs if r["train_task"] == "train-flat"]
     result = measure([r["folder"] / "latest.pt" for r in flat], [], reps, seed=0)
-    result["command"] = f"pmfsm table --robustness --reps {reps}"
+    result["command"] = f"pmfsm table --robustness --ladder-episodes {reps}"
     print_report(result)
     atomic.write_text(results / "robustness.json", json.dumps(result, indent=2) + "\n")
     plot(result, results / "robustness.png")

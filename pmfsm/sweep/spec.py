@@ -53,7 +53,8 @@ def parse_seeds(value) -> tuple[int, ...]:
         except ValueError:
             raise ValueError(f"bad seed {text!r}: give integers '0,1,2' or a range '0-4'") from None
         if not 0 <= first <= last <= SEED_MAX:
-            raise ValueError(f"bad seed {text!r}: seeds are 0 to 2**62, a range goes up ('0-4')")
+            raise ValueError(f"bad seed {text!r}: seeds are 0 to {SEED_MAX} (2**32 - 1), a range "
+                             "goes up ('0-4')")
         if last - first >= MAX_SEEDS - len(seeds):
             raise ValueError(f"more than {MAX_SEEDS} seeds (each is a training run)")
         seeds += range(first, last + 1)

@@ -168,8 +168,8 @@ AGENT = st.sampled_from(["pmfsm", "pmfsm-reflex", "pmtg", "pmtg-contact", "bogus
 @given(st.data())
 def test_fuzz_demo(data):
     check(["demo", *flags(data.draw, {
-        "--task": TASK, "--seconds": FLOAT, "--gait": GAIT, "--num-envs": INT, "--seed": INT,
-        "--reflexes": input_file(".fsm")})])
+        "--task": TASK, "--seconds": FLOAT, "--gait": GAIT, "--num-envs": INT, "--scenario-seed": INT,
+        "--reflex": input_file(".fsm")})])
 
 
 @FUZZ
@@ -178,7 +178,7 @@ def test_fuzz_train(data):
     out = str(SCRATCH / f"run-{data.draw(st.integers(0, 3))}")
     check(["train", "--agent", data.draw(AGENT), "--task", data.draw(TASK), "--out", out,
            "--config", data.draw(CONFIG), "--no-progress", *flags(data.draw, {
-               "--frames": INT, "--envs": INT, "--seed": INT, "--gait": GAIT,
+               "--frames": INT, "--num-envs": INT, "--seed": INT, "--gait": GAIT,
                "--reflex": input_file(".fsm"), "--resume": None})])
 
 
@@ -186,7 +186,7 @@ def test_fuzz_train(data):
 @given(st.data())
 def test_fuzz_eval(data):
     check(["eval", data.draw(CKPT), "--task", data.draw(st.sampled_from(["vel", "per", "x"])),
-           *flags(data.draw, {"--episodes": INT, "--seed": INT, "--json": output_path(".json"),
+           *flags(data.draw, {"--episodes": INT, "--scenario-seed": INT, "--json": output_path(".json"),
                               "--plot-feet": output_path(".png"), "--video": output_path(".mp4")})])
 
 
@@ -194,7 +194,7 @@ def test_fuzz_eval(data):
 @given(st.data())
 def test_fuzz_table_and_bench(data):
     results = data.draw(st.sampled_from([str(SCRATCH / "results"), str(SCRATCH / "o.bad")]))
-    check(["table", "--results", results, "--agent", "pmfsm", "--no-progress",
+    check(["table", "--out", results, "--agent", "pmfsm", "--no-progress",
            *flags(data.draw, {"--frames": INT, "--seed": INT, "--episodes": INT,
                               "--config": CONFIG, "--train": None})])
     check(["bench", "--no-raw", *flags(data.draw, {
@@ -294,7 +294,7 @@ def test_fuzz_task_and_config_files(data):
                    data.draw(st.one_of(hostile_file("task"), TASK)), "--config",
                    data.draw(st.one_of(hostile_file("config"), CONFIG)), "--out",
                    str(SCRATCH / "r2"), "--no-progress",
-                   *flags(data.draw, {"--envs": INT, "--frames": INT})])
+                   *flags(data.draw, {"--num-envs": INT, "--frames": INT})])
 
 
 @FUZZ

@@ -37,16 +37,16 @@ BAD_FLAGS = [
     ["train", "--agent", "pmfsm", "--task", "train-flat", "--seed", str(2**64)],
     ["train", "--agent", "pmfsm", "--task", "train-flat", "--seed", "-1"],
     ["train", "--agent", "pmfsm", "--task", "train-flat", "--frames", "0"],
-    ["train", "--agent", "pmfsm", "--task", "train-flat", "--envs", "-3"],
+    ["train", "--agent", "pmfsm", "--task", "train-flat", "--num-envs", "-3"],
     ["demo", "--seconds", "nan"], ["demo", "--seconds", "inf"], ["demo", "--seconds", "-1"],
     ["demo", "--seconds", "1e400"], ["demo", "--seconds", "0"], ["demo", "--num-envs", "0"],
-    ["demo", "--seed", "99999999999999999999999"],
+    ["demo", "--scenario-seed", "99999999999999999999999"],
     ["bench", "--nthread", "0"], ["bench", "--nthread", "-1"], ["bench", "--steps", "0"],
     ["bench", "--num-envs", "16", "0"],
-    ["table", "--episodes", "0"], ["table", "--reps", "0"], ["table", "--reference", "nosuch"],
+    ["table", "--episodes", "0"], ["table", "--ladder-episodes", "0"], ["table", "--reference", "nosuch"],
     ["eval", "CKPT", "--task", "vel", "--episodes", "0"],
-    ["eval", "CKPT", "--task", "vel", "--seed", str(2**70)],
-    ["robustness", "CKPT", "--untrained", "nosuch"], ["robustness", "CKPT", "--reps", "0"],
+    ["eval", "CKPT", "--task", "vel", "--scenario-seed", str(2**70)],
+    ["robustness", "CKPT", "--untrained", "nosuch"], ["robustness", "CKPT", "--episodes", "0"],
 ]
 
 
@@ -61,7 +61,7 @@ def test_bad_flag_values_are_usage_errors_before_any_work(argv, any_file, tmp_pa
 
 
 def test_table_with_zero_episodes_trains_nothing(tmp_path, capsys):
-    code = run_main(["table", "--episodes", "0", "--results", tmp_path / "res"])
+    code = run_main(["table", "--episodes", "0", "--out", tmp_path / "res"])
     assert code == 2 and not (tmp_path / "res").exists()
 
 
@@ -102,8 +102,8 @@ def test_train_out_and_table_results_must_be_folders(tmp_path, capsys):
     afile.write_text("x")
     assert run_main(["train", "--agent", "pmfsm", "--task", "train-flat", "--out", afile]) == 2
     assert "--out" in capsys.readouterr().err
-    assert run_main(["table", "--results", afile]) == 2
-    assert "--results" in capsys.readouterr().err and afile.read_text() == "x"
+    assert run_main(["table", "--out", afile]) == 2
+    assert "--out" in capsys.readouterr().err and afile.read_text() == "x"
     assert run_main(["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--seeds", "0",
                      "--out", afile]) == 2
     assert "--out" in capsys.readouterr().err and afile.read_text() == "x"

@@ -189,10 +189,10 @@ def test_implausible_config_sizes_are_refused(tmp_path, capsys, key, value, word
 
 
 @pytest.mark.parametrize("argv", [
-    ["train", "--agent", "pmfsm", "--task", "train-flat", "--envs", "100000000"],
+    ["train", "--agent", "pmfsm", "--task", "train-flat", "--num-envs", "100000000"],
     ["eval", "x.pt", "--task", "vel", "--episodes", "100000000"],
     ["demo", "--num-envs", "100000000"],
-    ["robustness", "x.pt", "--reps", "100000000"],
+    ["robustness", "x.pt", "--episodes", "100000000"],
 ])
 def test_implausible_robot_counts_from_flags_are_usage_errors(capsys, argv):
     with pytest.raises(SystemExit) as exit_:
@@ -291,7 +291,7 @@ def test_a_pmtg_agent_given_an_fsm_gait_is_told_what_it_takes(tmp_path, capsys):
     ["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--frames", HUGE],
     ["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--episodes", HUGE],
     ["compile", "trot", "--max-configs", HUGE],
-    ["eval", "x.pt", "--task", "vel", "--seed", HUGE],
+    ["eval", "x.pt", "--task", "vel", "--scenario-seed", HUGE],
 ])
 def test_huge_integers_in_flags_are_short_usage_errors(capsys, argv):
     with pytest.raises(SystemExit) as exit_:

@@ -227,7 +227,7 @@ def test_table_reevaluates_a_sweeps_checkpoints(run_dir, tmp_path):
         {"agent": "pmfsm", "train_task": "train-flat", "seed": 0, "frames": summary["frames"]}))
     res = tmp_path / "results"
     res.mkdir()
-    r = pmfsm("table", "--sweep", tmp_path / "sweep", "--results", res, "--reevaluate",
+    r = pmfsm("table", "--sweep", tmp_path / "sweep", "--out", res, "--reevaluate",
               "--episodes", "1", timeout=400)
     assert r.returncode == 0, r.stderr
     evals = {t: json.loads((folder / "eval" / f"{t}.json").read_text()) for t in ("vel", "per")}

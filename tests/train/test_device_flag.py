@@ -9,7 +9,7 @@ from pmfsm.cli import main
 def _train(tmp_path, *extra):
     out = tmp_path / "run"
     code = main(["train", "--agent", "pmfsm", "--task", "train-flat", "--config", "smoke",
-                 "--frames", "64", "--envs", "4", "--out", str(out), "--no-progress", *extra])
+                 "--frames", "64", "--num-envs", "4", "--out", str(out), "--no-progress", *extra])
     return code, out
 
 
