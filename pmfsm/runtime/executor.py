@@ -18,7 +18,10 @@ Telemetry per robot since its reset: `reflex_firings` [N, R] and `reflex_steps` 
 (control steps spent in each reflex), R = reflexes in code order (`reflexes.ids`).
 
 Everything is a tensor op over the batch: no loop over robots, no `.item()`, no
-data-dependent shape. docs/runtime.md gives the readings of the paper behind each rule.
+data-dependent shape, and no size but the inputs' own: `transition(state, ...)` is the same
+step as a pure function (state tensors in, state tensors out), which `pmfsm export` traces
+into the bundle's one ONNX graph (pmfsm.export.graph). docs/runtime.md gives the readings
+of the paper behind each rule.
 """
 from __future__ import annotations
 
@@ -35,8 +38,10 @@ from pmfsm.runtime.poses import PoseTable
 from pmfsm.runtime.reflexes import ReflexTables
 from pmfsm.runtime.states import StateTables
 
-
-
+# the per-robot state, [N, ...] each: what `transition` takes and returns (and reset restores)
+STATE = ("state", "sub", "steps", "prior", "entry", "last_target", "reflex_row", "reflex_leg",
+         "reflex_steps", "reflex_key", "unfired", "hold_target", "contact_run", "air_run",
+         "last_air", "carry_lift", "carry_hip", "reflex_firings", "reflex_steps_total")
 
 def _check(compiled: CompiledFSM, kinematics: LegKinematics, num_envs: int, dt: float) -> None:
     where = compiled.source or compiled.gait
@@ -64,7 +69,7 @@ class FSMExecutor:
         self.num_envs, self.dt = int(num_envs), float(dt)
         self.legs = tuple(compiled.legs)
         self.tolerance, self.timeout = float(compiled.tolerance), float(compiled.timeout)
-        dev, N, L = self.device, self.num_envs, len(self.legs)
+        dev, L = self.device, len(self.legs)
         self.kinematics = kinematics.to(dev)
         self.state_names = tuple(s.name for s in compiled.states)
         self.poses = PoseTable(compiled, kinematics, device=dev)
@@ -79,10 +84,9 @@ class FSMExecutor:
         self._code = self.reflexes.code.view(-1, 1) if self.reflexes is not None else None
         nominal = self.kinematics.nominal
         self._nominal_pk = nominal[:, 1:3].unsqueeze(0)  # [1, L, 2] hip, knee
-        self._abduction = nominal[:, 0:1].unsqueeze(0).expand(N, L, 1)  # [N, L, 1]
-        self._retraction = torch.full((N, L), SUB_STATE_CODE["retraction"], device=dev)
-        self._false = torch.zeros(N, L, dtype=torch.bool, device=dev)
-        self._no_reflex = torch.zeros(N, 1, device=dev)
+        # (the step's constants carry no batch size: it follows the inputs, so the traced
+        # graph takes any batch)
+        self._abduction = nominal[:, 0:1].unsqueeze(0)  # [1, L, 1]
         self._allocate()
         self._fresh = self._fresh_state()
         self.reset()
@@ -134,6 +138,28 @@ class FSMExecutor:
             current = getattr(self, name)
             setattr(self, name, torch.where(mask.view(-1, *([1] * (current.ndim - 1))), value, current))
 
+    def fresh_state(self) -> dict[str, torch.Tensor]:
+        """One robot's state right after a reset, [1, ...] per name of STATE."""
+        return {name: self._fresh[name][:1].clone() for name in STATE}
+
+    def transition(self, state: dict[str, torch.Tensor], rho: torch.Tensor,
+                   contacts: torch.Tensor, joint_pos: torch.Tensor,
+                   feedback: torch.Tensor | None = None, body: torch.Tensor | None = None
+                   ) -> tuple[dict[str, torch.Tensor], PriorOutput]:
+        """The control step as a pure function: (the state [B, ...] per name of STATE, the
+        inputs of `step`) -> (the next state, the PriorOutput). The same code as `step`
+        (which is this on the executor's own buffers); the executor's buffers are left as
+        they were. Any batch B, not only num_envs: `pmfsm export` traces it."""
+        own = {name: getattr(self, name) for name in STATE}
+        try:
+            for name in STATE:
+                setattr(self, name, state[name])
+            out = self._step(rho, contacts, joint_pos, feedback, body)
+            return {name: getattr(self, name) for name in STATE}, out
+        finally:
+            for name, value in own.items():
+                setattr(self, name, value)
+
     def _fresh_state(self) -> TensorDict:
         """Every per-robot buffer as it is right after a reset, [N, ...], built once."""
         zeros = {k: torch.zeros_like(getattr(self, k)) for k in (
@@ -166,6 +192,11 @@ class FSMExecutor:
         before they were sent (None: nothing), so "reached" is judged against the command;
         body [N, 2] rad: the trunk's (roll, pitch), read by poses that name them (None:
         level)."""
+        return self._step(rho, contacts, joint_pos, feedback, body)
+
+    def _step(self, rho, contacts, joint_pos, feedback, body) -> PriorOutput:
+        """The body of `step` (and `transition`): reads and replaces the state buffers
+        (never changes one in place: `transition` hands them in)."""
         if contacts.dtype != torch.bool:
             contacts = contacts > 0.5
         if rho.dtype != self.prior.dtype:
@@ -227,7 +258,7 @@ class FSMExecutor:
         steps, key, guards, carried offsets, telemetry) and returns (advance [N], reenter
         [N]: advance or retry). error [N, L] rad: worst joint's distance to the command;
         match [N, R·L]: the trigger columns whose sub-state the legs are in."""
-        tables, N, L = self.reflexes, self.num_envs, len(self.legs)
+        tables, N, L = self.reflexes, error.shape[0], len(self.legs)
         row, key = self.reflex_row, self.reflex_key
         in_reflex, idle, has_limit, end_retry, end_next, last = \
             tables.row_flags.index_select(0, row).unbind(1)
@@ -235,7 +266,8 @@ class FSMExecutor:
         # -- the active step: exit (a retracted leg is done on touchdown), next step, resume;
         # a step without a declared timeout lasts at most the frozen state's ideal duration --
         retracted = tables.retract.index_select(0, key) & contacts
-        met = torch.stack((reached | retracted, contacts, self._false), dim=-1)  # [N, L, 3]
+        met = torch.stack((reached | retracted, contacts, torch.zeros_like(contacts)),
+                          dim=-1)  # [N, L, 3]
         done = (met | tables.exit_free.index_select(0, key)).view(N, -1).all(-1)
         step_limit = torch.where(has_limit, tables.limit.index_select(0, row),
                                  state_limit / self.timeout)
@@ -261,8 +293,9 @@ class FSMExecutor:
         # a new visit of a state starts afresh; a firing uses up its reflex for the visit
         self.unfired = (self.unfired & tables.keeps_unfired.index_select(0, column)) \
             | advance.unsqueeze(-1)
-        self.reflex_firings += tables.onehot_or_none.index_select(0, column)
-        self.reflex_steps_total += tables.row_onehot.index_select(0, new_row)
+        self.reflex_firings = self.reflex_firings + tables.onehot_or_none.index_select(0, column)
+        self.reflex_steps_total = self.reflex_steps_total + \
+            tables.row_onehot.index_select(0, new_row)
         new_step = new_row != row
         self.reflex_steps = torch.where(new_step, 0.0, self.reflex_steps).add_(1.0)
         self.reflex_row = new_row
@@ -281,7 +314,7 @@ class FSMExecutor:
         nothing fires). blocked [N]: robots already in a reflex or leaving their state
         this step, which fire nothing."""
         tables = self.reflexes
-        N, L = self.num_envs, len(self.legs)
+        N, L = error.shape[0], len(self.legs)
         # -- trigger guards: contact / airborne runs per leg (control steps) --
         began = contacts & (self.contact_run == 0)
         self.last_air = torch.where(began, self.air_run, self.last_air)
@@ -307,7 +340,8 @@ class FSMExecutor:
         tables, key = self.reflexes, self.reflex_key
         pose_index = sub
         if tables.uses_retract:
-            pose_index = torch.where(tables.retract.index_select(0, key), self._retraction, sub)
+            pose_index = torch.where(tables.retract.index_select(0, key),
+                                     SUB_STATE_CODE["retraction"], sub)
         lift = self.carry_lift + tables.lift.index_select(0, key) if tables.uses_lift else None
         hip = self.carry_hip + tables.hip.index_select(0, key) if tables.uses_hip else None
         target = self.poses.targets(rho, pose_index, lift, hip, body)
@@ -334,15 +368,15 @@ class FSMExecutor:
 
     def telemetry(self) -> PriorTelemetry:
         """The active reflex's code [N, 1] and each reflex's firings and steps [N, R]."""
-        code = self._no_reflex.clone() if self.reflexes is None else \
-            self._code.index_select(0, self.reflex_row)
+        code = torch.zeros(self.num_envs, 1, device=self.device) if self.reflexes is None \
+            else self._code.index_select(0, self.reflex_row)
         return PriorTelemetry(code, self.reflex_firings, self.reflex_steps_total)
 
     def observe(self) -> PriorOutput:
         """The current prior targets [N, L, 3] and features, without stepping."""
-        targets = torch.cat((self._abduction, self.prior), dim=-1)
+        targets = torch.cat((self._abduction.expand_as(self.prior[..., :1]), self.prior), dim=-1)
         if self.reflexes is None:
-            reflex = self._no_reflex
+            reflex = torch.zeros_like(self.steps).unsqueeze(-1)
         else:
             reflex = self._code.index_select(0, self.reflex_row)
         return PriorOutput(

@@ -8,7 +8,8 @@ extension h:
     hip = hip0 − s − k_h·e,      knee = knee0 + k_k·e,  abduction = nominal,
 clamped to the joint limits; (hip0, knee0) is the robot's home pose unless the spec says.
 `step` first advances φ with this step's f, then returns the targets at the new phase and
-the phase itself as (cos φ, sin φ).
+the phase itself as (cos φ, sin φ). `transition({"phase": φ}, rho)` is the same step as a
+pure function of any batch (what `pmfsm export` traces into the bundle's graph).
 """
 from __future__ import annotations
 
@@ -72,7 +73,7 @@ class TrajectoryGenerator:
             self._knee0 = torch.full((len(self.legs),), spec.center.knee, device=dev)
         self._lower = self.kinematics.lower.unsqueeze(0)
         self._upper = self.kinematics.upper.unsqueeze(0)
-        self._abduction = nominal[:, 0].unsqueeze(0).expand(self.num_envs, -1)  # [N, L]
+        self._abduction = nominal[:, 0].unsqueeze(0)  # [1, L] (any batch: expanded per step)
         self.phase = torch.zeros(self.num_envs, device=dev)
         self._targets = self._joint_targets(
             self.phase, torch.zeros(self.num_envs, 3, device=dev)
@@ -99,7 +100,7 @@ class TrajectoryGenerator:
         extension = h + A * amplitude * torch.sin(leg_phase)
         hip = self._hip0 - swing - spec.hip_per_extension * extension
         knee = self._knee0 + spec.knee_per_extension * extension
-        targets = torch.stack((self._abduction, hip, knee), dim=-1)
+        targets = torch.stack((self._abduction.expand_as(hip), hip, knee), dim=-1)
         return torch.clamp(targets, self._lower, self._upper)
 
     @torch.inference_mode()  # as FSMExecutor.step: its outputs leave through copies
@@ -109,10 +110,26 @@ class TrajectoryGenerator:
         """rho [N, 3] = (f Hz, A, h); contacts, joint_pos, feedback and body are accepted
         for the shared call shape and not used (the TG is open loop)."""
         rho = rho.to(self.phase.dtype)
-        rate = torch.where(self.phase < math.pi, self._rate_stance, self._rate_swing)
-        self.phase = torch.remainder(self.phase + rate * rho[:, 0] * self.dt, TWO_PI)
+        self.phase = self._advance(self.phase, rho)
         self._targets = self._joint_targets(self.phase, rho)
         return self.observe()
+
+    def _advance(self, phase: torch.Tensor, rho: torch.Tensor) -> torch.Tensor:
+        """φ [N] rad after one step at frequency rho[:, 0] (Hz)."""
+        rate = torch.where(phase < math.pi, self._rate_stance, self._rate_swing)
+        return torch.remainder(phase + rate * rho[:, 0] * self.dt, TWO_PI)
+
+    def fresh_state(self) -> dict[str, torch.Tensor]:
+        """One robot's state right after a reset: {"phase": [1]}."""
+        return {"phase": torch.zeros(1, device=self.device)}
+
+    def transition(self, state: dict[str, torch.Tensor], rho: torch.Tensor, *unused
+                   ) -> tuple[dict[str, torch.Tensor], PriorOutput]:
+        """`step` as a pure function of any batch: ({"phase": [B]}, rho [B, 3]) -> (the next
+        state, the PriorOutput); the generator's own phase is left as it was."""
+        rho = rho.to(state["phase"].dtype)
+        phase = self._advance(state["phase"], rho)
+        return {"phase": phase}, self._output(phase, self._joint_targets(phase, rho))
 
     def initial_features(self) -> dict[str, torch.Tensor]:
         """Features right after a reset (phase 0), for all N."""
@@ -127,5 +144,9 @@ class TrajectoryGenerator:
         return PriorTelemetry(torch.zeros(self.num_envs, 1, device=self.device), empty, empty)
 
     def observe(self) -> PriorOutput:
-        phase = torch.stack((torch.cos(self.phase), torch.sin(self.phase)), dim=-1)
-        return PriorOutput(targets=self._targets, features={"phase": phase})
+        return self._output(self.phase, self._targets)
+
+    @staticmethod
+    def _output(phase: torch.Tensor, targets: torch.Tensor) -> PriorOutput:
+        features = {"phase": torch.stack((torch.cos(phase), torch.sin(phase)), dim=-1)}
+        return PriorOutput(targets=targets, features=features)
