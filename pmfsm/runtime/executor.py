@@ -229,7 +229,7 @@ class FSMExecutor:
         new_sub = tables.phase.index_select(0, new_state)
         changed = new_sub != sub  # legs entering a sub-state (re-entered on a retry)
         if self.reflexes is not None:
-            changed |= reenter.unsqueeze(-1) & swing
+            changed = changed | (reenter.unsqueeze(-1) & swing)
         self.steps = torch.where(reenter, 0.0, self.steps).add_(1.0)
         self.entry = torch.where(changed.unsqueeze(-1), prior, self.entry)
         if self.reflexes is not None:
