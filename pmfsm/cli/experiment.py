@@ -14,10 +14,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     run.add_argument("file", type=Path, metavar="FILE.yaml")
     run.add_argument("--address", help="a Ray cluster (default: $RAY_ADDRESS or a local Ray)")
     run.add_argument("--arm", help="only this arm's runs")
-    run.add_argument("--stage", choices=("train", "all"), default="all",
-                     help="train: only the trainings (the evaluations wait)")
+    run.add_argument("--stage", choices=("train", "eval", "all"), default="all",
+                     help="train: only the trainings; eval: only the evaluations of what is trained")
     status = sub.add_parser("status", help="what is done, running and left, with an ETA")
     status.add_argument("file", type=Path, metavar="FILE.yaml")
+    report = sub.add_parser("report", help="tables, claims (permutation p, Holm) and ladder plots")
+    report.add_argument("file", type=Path, metavar="FILE.yaml")
+    report.add_argument("--out", type=Path, metavar="DIR",
+                        help="where report.md, report.json and the plots go (default: the "
+                        "experiment's results folder)")
 
 
 def run(args) -> int:
@@ -27,13 +32,42 @@ def run(args) -> int:
     if args.action == "run":
         from pmfsm.experiment.driver import run_training
 
-        code = run_training(exp, args.address, args.arm)
-        if code != 0 or args.stage == "train":
-            return code
-        print("evaluation: not yet available in this version", file=sys.stderr)
-        return 1
+        if args.stage != "eval":
+            code = run_training(exp, args.address, args.arm)
+            if code != 0 or args.stage == "train":
+                return code
+        from pmfsm.experiment.evals import run_evaluations
+
+        return run_evaluations(exp, args.address, args.arm)
     if args.action == "status":
         from pmfsm.experiment.status import print_status
 
         return print_status(exp)
+    if args.action == "report":
+        return write_report(exp, args.out)
     return 2
+
+
+def write_report(exp, out: Path | None) -> int:
+    import json
+
+    from pmfsm import atomic
+    from pmfsm.experiment import render, report
+    from pmfsm.experiment.runs import results_root
+
+    root = results_root(exp)
+    out = out or root
+    rep = report.build(exp, root)
+    rel = Path(exp.source).resolve()
+    try:
+        rel = rel.relative_to(root.parents[2])
+    except ValueError:
+        pass
+    command = f"pmfsm experiment report {rel}"
+    atomic.write_text(out / "report.md", render.markdown(exp, rep, command))
+    atomic.write_text(out / "report.json", json.dumps(rep, indent=2, default=str) + "\n")
+    plots = render.plot_ladders(exp, rep, out)
+    print(f"wrote {out / 'report.md'}, report.json" + "".join(f", {p.name}" for p in plots))
+    for c in rep["claims"]:
+        print(f"  {c['id']}: {c['verdict']}")
+    return 0

@@ -84,8 +84,7 @@ def train_jobs(exp: Experiment, only: str | None = None) -> tuple[list, list]:
 
 def run_training(exp: Experiment, address: str | None = None, only: str | None = None) -> int:
     """Train every missing run; exit code 0, 1 (a run failed or was refused) or 130."""
-    from pmfsm.sweep.driver import Interrupts, stop_file, time_text
-    from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init, ray_shutdown
+    from pmfsm.sweep.driver import stop_file
 
     jobs, refused = train_jobs(exp, only)
     for run, why in refused:
@@ -93,32 +92,47 @@ def run_training(exp: Experiment, address: str | None = None, only: str | None =
     if not jobs:
         print(f"{exp.name}: every training run is done", file=sys.stderr)
         return 1 if refused else 0
-    code = code_commit(exp)
-    worktree = frozen_worktree(exp, code)
     root = R.results_root(exp)
     root.mkdir(parents=True, exist_ok=True)
     stop = stop_file(root)
+    specs = []
+    for run, todo in jobs:  # each run trains from its arm's commit (most: the file's code)
+        folder = R.prepare(root, run, todo)
+        specs.append(job(run.name, folder, todo, R.train_command(root, run, todo), {},
+                         frozen_worktree(exp, run.code), stop))
+    codes = ", ".join(sorted({run.code[:7] for run, _ in jobs}))
+    print(f"{exp.name}: {len(jobs)} training run(s) to do, from {codes} "
+          f"({sum(t == 'resume' for _, t in jobs)} resume)", file=sys.stderr)
+    code = run_jobs(specs, address, stop)
+    return code if code else (1 if refused else 0)
+
+
+def job(name: str, folder: Path, todo: str, train_cmd: list, eval_cmds: dict, worktree: Path,
+        stop: Path) -> dict:
+    """A Ray task's description (pmfsm.sweep.engine.execute_run): its commands run with the
+    code of `worktree`, one physics thread per run."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": str(worktree),
            SIM_THREADS_ENV: str(CPUS_PER_RUN)}
-    specs = []
-    for run, todo in jobs:
-        folder = R.prepare(root, run, todo)
-        specs.append({"name": run.name, "folder": str(folder.resolve()), "todo": todo,
-                      "train_cmd": R.train_command(root, run, todo), "eval_cmds": {},
-                      "env": env, "cwd": str(worktree), "python": sys.executable,
-                      "stop_file": str(stop.resolve())})
-    print(f"{exp.name}: {len(jobs)} training run(s) to do, from {code[:7]} "
-          f"({sum(t == 'resume' for _, t in jobs)} resume)", file=sys.stderr)
+    return {"name": name, "folder": str(folder.resolve()), "todo": todo, "train_cmd": train_cmd,
+            "eval_cmds": eval_cmds, "env": env, "cwd": str(worktree), "python": sys.executable,
+            "stop_file": str(stop.resolve())}
+
+
+def run_jobs(specs: list[dict], address: str | None, stop: Path) -> int:
+    """Run the jobs as Ray tasks, CPUS_PER_RUN each; print each state change. Exit code 0,
+    1 (a job failed) or 130 (stopped: trainings checkpoint first)."""
     import ray
 
+    from pmfsm.sweep.driver import Interrupts, time_text
+    from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init, ray_shutdown
+
     ray_init(address, CPUS_PER_RUN)
-    failed = False
+    failed, stops = False, 0
     try:
         with Interrupts().installed() as interrupts:
             board = ray.remote(num_cpus=0)(Board).remote()
             task = ray.remote(execute_run).options(num_cpus=CPUS_PER_RUN, max_retries=0)
-            pending = {task.remote(job, board): job for job in specs}
-            stops = 0
+            pending = {task.remote(spec, board): spec for spec in specs}
             while pending:
                 ready, _ = ray.wait(list(pending), num_returns=1, timeout=POLL_S)
                 if interrupts.count > stops:
@@ -129,7 +143,7 @@ def run_training(exp: Experiment, address: str | None = None, only: str | None =
                     if state != "finished":
                         print(f"[{state:>11}] {name}", file=sys.stderr, flush=True)
                 for ref in ready:
-                    job = pending.pop(ref)
+                    spec = pending.pop(ref)
                     try:
                         result = ray.get(ref)
                     except ray.exceptions.RayError as exc:
@@ -137,7 +151,7 @@ def run_training(exp: Experiment, address: str | None = None, only: str | None =
                     status = result["status"]
                     detail = (time_text(result.get("seconds", 0)) if status == "done"
                               else result.get("reason", ""))
-                    print(f"[{status:>11}] {job['name']}  {detail}", file=sys.stderr, flush=True)
+                    print(f"[{status:>11}] {spec['name']}  {detail}", file=sys.stderr, flush=True)
                     if status == "failed":
                         failed = True
                         if result.get("tail"):
@@ -150,4 +164,4 @@ def run_training(exp: Experiment, address: str | None = None, only: str | None =
         print("stopped: the interrupted runs checkpointed; run the same command again to "
               "resume them", file=sys.stderr)
         return 130
-    return 1 if failed or refused else 0
+    return 1 if failed else 0

@@ -160,7 +160,7 @@ def plan_runs(exp: Experiment, code: str) -> list[TrainRun]:
                     arm=name, agent=arm.agent, task=_input(exp, "task", mine, "task"),
                     gait=_input(exp, "gait", gait, "tg" if tg else "gait"),
                     reflexes=tuple(_input(exp, "reflex", r, "reflex") for r in reflexes),
-                    robot=arm.robot, config=configs[name], seed=seed, code=code))
+                    robot=arm.robot, config=configs[name], seed=seed, code=arm.code or code))
     return runs
 
 
@@ -180,8 +180,9 @@ def stored_record(folder: Path) -> dict | None:
 
 
 def trained_frames(folder: Path) -> int:
-    """Frames of the last checkpoint's session (0: none)."""
-    summary = json_object(folder / "summary.json")
+    """Frames of the last checkpoint's session (0: none). A ported run keeps its trainer's
+    summary in run.yaml (experiments/migrate)."""
+    summary = json_object(folder / "summary.json") or (stored_record(folder) or {}).get("summary")
     frames = summary.get("frames", 0) if summary else 0
     return frames if isinstance(frames, int) and (folder / "latest.pt").is_file() else 0
 
@@ -205,6 +206,8 @@ def state(root: Path, run: TrainRun) -> str:
     stored = stored_record(folder)
     if stored is None:
         return "refused" if folder.exists() and any(folder.iterdir()) else "train"
+    if stored.get("migrated_from") and trained_frames(folder) >= run.config.frames:
+        return "trained"  # a ported run: its inputs were recorded, not copied; never retrained
     if stored.get("id") != run.id:
         return "refused"
     if trained_frames(folder) >= run.config.frames:

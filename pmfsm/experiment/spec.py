@@ -53,6 +53,9 @@ class Arm(Strict):
     # PPOConfig keys (dotted) -> one value each; the fair rule says: only the knob under test
     overrides: dict[str, Any] = Field(default_factory=dict)
     label: str | None = None  # shown in tables (default: the arm's name)
+    # the commit this arm's runs trained from, where it is not the experiment's `code:`
+    # (a ported study whose arms came from two commits); shown in the report
+    code: str | None = Field(None, pattern=r"^[0-9a-f]{40}$")
 
     @field_validator("overrides")
     @classmethod

@@ -8,6 +8,11 @@ records into cells over seeds and gives each the IQM of its runs' headline value
 95 % percentile-bootstrap interval (pmfsm/report/stats.py) and the columns its caller
 names; `improvement` gives every two agents of a group P(X better than Y). Table I and the
 sweep keep their own file formats by naming their own columns, in order.
+
+Every record carries its eval JSONs' `scenario_scheme` (how episode k's scenario was drawn:
+1, the files without the field, one stream for all robots; 2, keyed by (scenario seed, k),
+pmfsm.envs.keyed_draws). Two schemes score different scenarios, so `cells` refuses a table
+that mixes them, and `pooled_summary_of` a run whose files do.
 """
 from __future__ import annotations
 
@@ -55,6 +60,35 @@ def eval_summary(path: Path, data: dict | None = None) -> dict:
         raise UserError(f"{path}: " + ", ".join(f"summary.{k} = {summary[k]!r}" for k in bad)
                         + " (expected a finite number)", hint=DAMAGED_EVAL)
     return summary
+
+
+def scenario_scheme(path, data: dict) -> int:
+    """The scenario drawing scheme of an eval JSON: its `scenario_scheme`, 1 if absent."""
+    from pmfsm.errors import UserError
+
+    scheme = data.get("scenario_scheme", 1)
+    if scheme not in (1, 2) or isinstance(scheme, bool):
+        raise UserError(f"{path}: scenario_scheme {str(scheme)[:20]!r} is no scheme this "
+                        "pmfsm knows (1 or 2)", hint=DAMAGED_EVAL)
+    return scheme
+
+
+def refuse_mixed_schemes(records: list[dict], where: str) -> None:
+    """A UserError if `records` (each with `scenario_scheme`, and `source` naming its
+    file(s)) were drawn by more than one scheme."""
+    from pmfsm.errors import UserError
+
+    by_scheme: dict[int, list] = {}
+    for r in records:
+        by_scheme.setdefault(r.get("scenario_scheme", 1), []).append(r)
+    if len(by_scheme) > 1:
+        examples = "; ".join(f"scheme {s}: {rs[0].get('source', '?')}"
+                             for s, rs in sorted(by_scheme.items()))
+        raise UserError(f"{where} mixes evals of scenario schemes "
+                        f"{' and '.join(str(s) for s in sorted(by_scheme))}, which score "
+                        f"different scenarios ({examples})",
+                        hint="rescore the scheme-1 checkpoints with this pmfsm's `pmfsm eval` "
+                        "(pmfsm table --reevaluate), or build a table from one scheme only")
 
 
 def finite_number(v) -> bool:
@@ -106,9 +140,17 @@ def pooled_summary(paths: list[Path]) -> dict:
     overshoots and episodes summed. Stalls (alive at the end, short of the target) are
     counted from JSONs that list neither them nor their episodes as episodes - falls -
     successes."""
-    data = [read_json(p, DAMAGED_EVAL) for p in paths]
+    return pooled_summary_of([(p, read_json(p, DAMAGED_EVAL)) for p in paths])
+
+
+def pooled_summary_of(items: list[tuple[Path | str, dict]]) -> dict:
+    """`pooled_summary` of eval JSONs already read: (where it came from, its object)."""
+    paths, data = [p for p, _ in items], [d for _, d in items]
     for p, d in zip(paths, data):
         refuse_diagnostic(p, d)
+    schemes = [{"scenario_scheme": scenario_scheme(p, d), "source": str(p)}
+               for p, d in zip(paths, data)]
+    refuse_mixed_schemes(schemes, "one run's evals")
     episodes = [d.get("episodes") for d in data]
     parts = [(eval_summary(p, d), episode_count(e)) for p, d, e in zip(paths, data, episodes)]
     outcomes = [_outcomes(e, s) for e, (s, _) in zip(episodes, parts)]
@@ -129,7 +171,8 @@ def pooled_summary(paths: list[Path]) -> dict:
             "success_rate": wmean("success_rate"), "distance_mean": wmean("distance_mean"),
             "velocity_error_mean": wmean("velocity_error_mean"),
             "episodes": total if known else None,
-            "scenario_files": len(parts)}
+            "scenario_files": len(parts), "scenario_scheme": schemes[0]["scenario_scheme"],
+            "source": str(paths[0])}
 
 
 def headline(result: dict) -> dict:
@@ -142,7 +185,8 @@ def headline(result: dict) -> dict:
     return {"metric": s.get("metric", result.get("metric")),
             "value": float(s["value"] if "value" in s else result["mean"]),
             "falls": s.get("falls", result.get("falls")),
-            "success_rate": s.get("success_rate"), "episodes": n}
+            "success_rate": s.get("success_rate"), "episodes": n,
+            "scenario_scheme": result.get("scenario_scheme", 1)}
 
 
 def _mean(values):
@@ -172,7 +216,8 @@ ESTIMATE = "estimate"  # the column name that stands for iqm, ci_low, ci_high of
 
 def cells(records: list[dict], by: tuple[str, ...], columns: tuple[str, ...]) -> list[dict]:
     """One cell per distinct `by` of the records (in order of first appearance), each with
-    `columns` in that order."""
+    `columns` in that order. Records of two scenario schemes are refused (a UserError)."""
+    refuse_mixed_schemes(records, "this table")
     groups: dict[tuple, list[dict]] = {}
     for r in records:
         groups.setdefault(tuple(r[k] for k in by), []).append(r)
