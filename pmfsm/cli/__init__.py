@@ -39,6 +39,7 @@ SUBCOMMANDS = {
     "robustness": "robustness",
     "sweep": "sweep",
     "experiment": "experiment",
+    "lsp": "lsp",
 }
 
 

@@ -113,8 +113,7 @@ def check_all(specs: list[str], reflexes: list[str]):
 def model_check(results, args) -> list[str]:
     """Run the model checker (pmfsm.dsl.properties) on every gait that passed validation;
     its diagnostics join the gait's. Returns the bounds' text, one block per gait."""
-    from pmfsm.dsl import ir, modelcheck, properties
-    from pmfsm.dsl.compile import compile_gait
+    from pmfsm.dsl import modelcheck
     from pmfsm.errors import UsageError
 
     hz = args.control_hz if args.control_hz is not None else modelcheck.DEFAULT_CONTROL_HZ
@@ -123,16 +122,27 @@ def model_check(results, args) -> list[str]:
         raise UsageError("--control-hz and --max-configs must be > 0")
     out = []
     for _, checked in results:
-        if not checked.ok or not isinstance(checked.spec, ir.GaitSpec):
-            continue
-        fsm = compile_gait(checked.spec, checked.reflexes, checked.resolved)
-        found, bounds = properties.check(fsm, checked.spec, checked.reflexes, hz, limit)
-        checked.diagnostics += found
+        fsm, bounds = prove(checked, hz, limit)
         if bounds is not None:
             with_ = " with " + ", ".join(r.id for r in bounds.model.reflexes) \
                 if fsm.reflexes else ""
             out.append(bounds.text(f"{fsm.gait} ({checked.spec.source}){with_}"))
     return out
+
+
+def prove(checked, hz: float, limit: int):
+    """The model checker on one checked gait that passed validation (else nothing runs):
+    its diagnostics join the gait's. (CompiledFSM or None, Bounds or None). The one
+    place `compile --check` and the language server (pmfsm.lsp) run it."""
+    from pmfsm.dsl import ir, properties
+    from pmfsm.dsl.compile import compile_gait
+
+    if not checked.ok or not isinstance(checked.spec, ir.GaitSpec):
+        return None, None
+    fsm = compile_gait(checked.spec, checked.reflexes, checked.resolved)
+    found, bounds = properties.check(fsm, checked.spec, checked.reflexes, hz, limit)
+    checked.diagnostics += found
+    return fsm, bounds
 
 
 def write_atomic(path: Path, text: str) -> None:

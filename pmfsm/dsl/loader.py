@@ -112,15 +112,20 @@ def resolve_include(name: str, gait_file: Path) -> Path | None:
     (beside the gait or above it, or pmfsm's stock reflexes); the suffix may be left out."""
     candidates = [name] if Path(name).suffix in SUFFIXES else [name + s for s in SUFFIXES]
     candidates.append(name)  # found as written, a file without a spec's suffix is named
-    folders = [gait_file.parent]
-    folders += [parent / "reflexes" for parent in gait_file.resolve().parents]
-    folders.append(assets.folder("reflex"))
-    for folder in folders:
+    for folder in include_folders(gait_file):
         for candidate in candidates:
             path = folder / candidate
             if path.is_file():
                 return path
     return None
+
+
+def include_folders(gait_file: Path) -> list[Path]:
+    """Where a gait's included reflexes are looked for, first match wins."""
+    folders = [gait_file.parent]
+    folders += [parent / "reflexes" for parent in gait_file.resolve().parents]
+    folders.append(assets.folder("reflex"))
+    return folders
 
 
 @dataclass(frozen=True)
@@ -152,18 +157,27 @@ def text_ref(text: str, file: str, suffix: str, key: str | None = None) -> Ref:
     return Ref(key or file, file, suffix, read)
 
 
-def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = ()) -> Checked:
+def check(path: str | Path, reflexes: tuple[str | Path, ...] | list = (),
+          unsaved: Callable[[Path], str | None] | None = None) -> Checked:
     """Load and validate a gait (with included and extra reflexes) or a lone reflex.
-    `path` and `reflexes` are paths or stock names (`trot`, `upstairs`: pmfsm.assets)."""
+    `path` and `reflexes` are paths or stock names (`trot`, `upstairs`: pmfsm.assets).
+    `unsaved(path)`: the text of a file an editor holds (pmfsm.lsp), read instead of the
+    file and held to the same limits, or None to read the file."""
     path = assets.resolve(path, "gait", "reflex")
     reflexes = [assets.resolve(extra, "reflex") for extra in reflexes]
     file = display(path)
 
+    def ref(found: Path) -> Ref:
+        text = unsaved(found) if unsaved is not None and found.suffix in SUFFIXES else None
+        if text is None:
+            return file_ref(found)
+        return text_ref(text, display(found), found.suffix, key=str(found.resolve()))
+
     def include(name: str) -> Ref | None:
         found = resolve_include(name, path)
-        return None if found is None else file_ref(found)
+        return None if found is None else ref(found)
 
-    return check_refs(file_ref(path), [file_ref(Path(extra)) for extra in reflexes], include,
+    return check_refs(ref(path), [ref(Path(extra)) for extra in reflexes], include,
                       f"looked beside {file} and in reflexes/ folders")
 
 

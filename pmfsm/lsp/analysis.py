@@ -1,0 +1,89 @@
+"""One check of an open document, exactly as `pmfsm compile --check` checks the file.
+
+The front end is `pmfsm.dsl.loader.check` (with the editor's unsaved texts read in place of
+the files), the model checker `pmfsm.cli.compile_cmd.prove`: the same two functions the
+command runs, so the diagnostics are the same. The check and the model checker are timed
+apart (`check_ms`, `prove_ms`: benchmarks/bench_lsp.py reports the checker's share).
+"""
+from __future__ import annotations
+
+import re
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from pmfsm.dsl import loader
+from pmfsm.dsl.diagnostics import Diagnostic, SpecError
+
+SPEC_SUFFIXES = tuple(loader.SUFFIXES)  # .fsm, .yaml, .yml
+# a YAML file is a spec if it has a top-level gait or reflex key, or lies in a gaits/ or
+# reflexes/ folder (a spec missing its first key); other YAML (tasks, configs) is not ours
+YAML_SPEC_KEY = re.compile(r"^(gait|reflex)\s*:", re.MULTILINE)
+SPEC_FOLDERS = ("gaits", "reflexes")
+
+
+def is_spec(path: Path, text: str) -> bool:
+    if path.suffix == ".fsm":
+        return True
+    if path.suffix not in SPEC_SUFFIXES:
+        return False
+    return bool(YAML_SPEC_KEY.search(text[:loader.MAX_FILE_BYTES])) or \
+        any(part in SPEC_FOLDERS for part in path.parent.parts[-2:])
+
+
+@dataclass
+class Analysis:
+    """What checking one version of a document found."""
+
+    path: Path
+    file: str  # the name diagnostics give it (relative to the server's working folder)
+    text: str
+    version: int | None
+    diagnostics: list[Diagnostic] = field(default_factory=list)  # all, as compile --check
+    checked: loader.Checked | None = None  # None if the file could not be read at all
+    fsm: object | None = None  # the CompiledFSM when the gait passed validation
+    bounds: object | None = None  # modelcheck.Bounds when the model checker proved it
+    files: dict[str, Path] = field(default_factory=dict)  # diagnostic file name -> path
+    check_ms: float = 0.0  # parse, build, validate, includes
+    prove_ms: float = 0.0  # compile + model checker
+
+    @property
+    def spec(self):
+        return self.checked.spec if self.checked is not None else None
+
+    @property
+    def reflex_paths(self) -> set[Path]:
+        """The reflex files this gait includes (for rechecking it when one changes)."""
+        if self.checked is None:
+            return set()
+        return {Path(ref.key) for ref in self.checked.included.values()}
+
+
+def analyze(path: Path, text: str, version: int | None,
+            unsaved: Callable[[Path], str | None], control_hz: float, max_configs: int) -> Analysis:
+    """Check `text` as the file `path` (its includes read from the editor where open)."""
+    from pmfsm.cli.compile_cmd import prove
+
+    out = Analysis(path=path, file=loader.display(path), text=text, version=version)
+    out.files[out.file] = path
+
+    def buffer(p: Path) -> str | None:
+        return text if p.resolve() == path.resolve() else unsaved(p)
+
+    start = time.perf_counter()
+    try:
+        out.checked = loader.check(path, (), unsaved=buffer)
+    except loader.Unreadable as err:
+        out.diagnostics = [err.diagnostic]
+    except SpecError as err:  # too large, not text
+        out.diagnostics = list(err.diagnostics)
+    middle = time.perf_counter()
+    if out.checked is not None:
+        out.fsm, out.bounds = prove(out.checked, control_hz, max_configs)
+        out.diagnostics = out.checked.diagnostics
+        for ref in out.checked.included.values():
+            out.files[ref.file] = Path(ref.key)
+    end = time.perf_counter()
+    out.check_ms, out.prove_ms = (middle - start) * 1e3, (end - middle) * 1e3
+    return out
