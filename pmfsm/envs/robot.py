@@ -1,13 +1,18 @@
 """Reading a robot's model: compile it (with the stairs boxes), and find its indices.
 
 A robot is a file (`envs/robots/<name>.yaml`, `pmfsm.envs.robot_spec`) naming its MJCF
-and, by MJCF name, its trunk, legs, joints, actuators, feet and touch sensors.
-`load_model` compiles the MJCF through `mujoco.MjSpec`, adding a fixed number of stairs
+and, by MJCF name, its trunk, legs, joints, actuators and feet (touch sensors optional).
+`load_model` compiles the model's self-contained text (`pmfsm.envs.mjcf`: includes
+inlined, assets stored) through `mujoco.MjSpec`, and adds pmfsm's own parts, every one
+named `pmfsm_*` and depending on no name of the user's model: a fixed number of stairs
 boxes in one static body (rewritten per robot at reset, with their bounding volumes:
-`pmfsm.envs.sim`), and optionally the slower contact settings the benchmark compares
-against; then checks every name of the robot file against the model, each failure located
-in the robot file. `RobotIndex` gathers, in the robot file's leg order (per leg abduction,
-hip, knee), every address the simulation layer reads. Units: m, kg, rad.
+`pmfsm.envs.sim`) with pmfsm's own material, and for each leg without a touch sensor the
+contact sensors that read its foot geom's contacts with the terrain (the floor's body and
+the stairs body). A compile error that comes from these additions says so. Then every
+name is checked against the model (`pmfsm.envs.robot_checks`), each failure located in the
+robot file, and the home keyframe is settled on the ground. `RobotIndex` gathers, in the
+robot file's leg order (per leg abduction, hip, knee), every address the simulation layer
+reads. Units: m, kg, rad, N.
 """
 from __future__ import annotations
 
@@ -18,6 +23,9 @@ import mujoco
 import numpy as np
 
 from pmfsm import assets
+from pmfsm.envs.mjcf import MjcfBundle, MjcfFileError, read_mjcf
+from pmfsm.envs.robot_checks import (HOME_CLEARANCE, actuator_of, check_model, foot_geom,  # noqa: F401
+                                     leg_lengths, settle_home)
 from pmfsm.envs.robot_spec import STAIRS_WIDTH_PER_LEG_LENGTH, RobotSpec, load_robot
 from pmfsm.envs.terrain import HIDDEN_Z  # m: where unused stairs boxes wait
 
@@ -37,13 +45,18 @@ def _no_log_file() -> None:
 
 _no_log_file()  # on the first import of mujoco through pmfsm, before any model is built
 
-STEP_PREFIX = "terrain_step_"
-STEPS_BODY = "terrain_steps"
-HOME_CLEARANCE = (-0.005, 0.03)  # m: lowest foot's bottom above the ground at the home pose
+PMFSM_PREFIX = "pmfsm_"  # every name pmfsm adds to a model
+STEP_PREFIX = "pmfsm_step_"
+STEPS_BODY = "pmfsm_terrain_steps"
+STEP_MATERIAL = "pmfsm_step"
+STEP_RGBA = (0.55, 0.5, 0.45, 1.0)  # the stairs' colour
+CONTACT_SENSOR = "pmfsm_contact_"  # + leg + "_floor" / "_stairs"
+CONTACT_SLOTS = 4  # contacts one foot sensor reports (a sphere on a box edge has 2-3)
 
 CONTACT_MODES = ("fast", "legs", "all")  # fast: feet + trunk vs world; legs: also thighs
 # and calves vs world (shins hit stair edges); all: every geom collides with everything
 CONES = ("pyramidal", "elliptic")
+_CONE = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
 
 
 def as_robot(robot: RobotSpec | str | Path = assets.DEFAULT_ROBOT) -> RobotSpec:
@@ -51,51 +64,60 @@ def as_robot(robot: RobotSpec | str | Path = assets.DEFAULT_ROBOT) -> RobotSpec:
     return robot if isinstance(robot, RobotSpec) else load_robot(robot)
 
 
+def model_bundle(robot: RobotSpec) -> MjcfBundle:
+    """The robot's model as one text and its assets: stored ones (a checkpoint's), else
+    read from `mjcf:` (checked before reading, pmfsm.envs.mjcf); a located error if not."""
+    if robot.mjcf_text:
+        return MjcfBundle(robot.mjcf_text, dict(robot.mjcf_assets))
+    try:
+        return read_mjcf(robot.mjcf_path())
+    except MjcfFileError as exc:
+        raise _model_error(robot, exc.why if exc.path == str(robot.mjcf_path())
+                           else f"{exc.path}: {exc.why}") from None
+
+
+def model_spec(robot: RobotSpec) -> mujoco.MjSpec:
+    """The user's model as an MjSpec, nothing of pmfsm's added (`pmfsm robot init`)."""
+    bundle = model_bundle(robot)
+    try:
+        return mujoco.MjSpec.from_string(bundle.text, assets=bundle.assets or None)
+    except ValueError as exc:  # unknown elements, bad values, missing meshes
+        raise _model_error(robot, f"not a valid MuJoCo model ({_first_line(exc)})") from None
+
+
 def load_model(
     robot: RobotSpec | str | Path = assets.DEFAULT_ROBOT,
     num_steps: int = 0,
     contacts: str = "fast",
-    cone: str = "pyramidal",
-    impratio: float = 1.0,
+    cone: str | None = None,
+    impratio: float | None = None,
 ) -> mujoco.MjModel:
-    """Compile the robot's MJCF with `num_steps` hidden stairs boxes (one static body).
+    """Compile the robot's model with `num_steps` hidden stairs boxes (one static body).
 
     `contacts="all"` makes every robot geom collide with the world and with the other
     legs (the published description's behaviour); `cone`/`impratio` set the friction
-    cone. The defaults are the fast settings the project uses.
+    cone (None: the model's own, pmfsm.envs.physics).
     """
     if contacts not in CONTACT_MODES:
         raise ValueError(f"contacts must be one of {CONTACT_MODES}, got {contacts!r}")
-    if cone not in CONES:
+    if cone is not None and cone not in CONES:
         raise ValueError(f"cone must be one of {CONES}, got {cone!r}")
     robot = as_robot(robot)
-    xml_path = robot.mjcf_path()
-    spec = _read_model(robot, xml_path)
-    spec.option.cone = (
-        mujoco.mjtCone.mjCONE_PYRAMIDAL if cone == "pyramidal" else mujoco.mjtCone.mjCONE_ELLIPTIC
-    )
-    spec.option.impratio = impratio
+    spec = model_spec(robot)
     floor = spec.geom("floor")
+    if floor is None:
+        raise _model_error(robot, "no geom named 'floor' (the ground the terrain copies)")
+    clash = [n for n in _names(spec) if n.startswith(PMFSM_PREFIX)]
+    if clash:
+        raise _model_error(robot, f"names starting {PMFSM_PREFIX!r} are pmfsm's own: the model "
+                           f"has {clash[0]!r}")
+    if cone is not None:
+        spec.option.cone = _CONE[cone]
+    if impratio is not None:
+        spec.option.impratio = impratio
     if num_steps:
-        # one static body holds every box: a body per box would cost ~25 % of the physics
-        # rate in kinematics and broad phase (measured). Identity inertial frame at the
-        # origin, so that the body's bounding-volume tree is in world coordinates.
-        body = spec.worldbody.add_body(
-            name=STEPS_BODY, pos=[0.0, 0.0, 0.0], mass=1.0, inertia=[1.0, 1.0, 1.0],
-            explicitinertial=True,
-        )
-        for k in range(num_steps):  # laid out along x in slot order, as courses are
-            body.add_geom(
-                name=f"{STEP_PREFIX}{k}",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                pos=[k + 0.5, 0.0, HIDDEN_Z],
-                size=[0.5, 0.5, 0.05],  # rewritten per robot at reset
-                contype=floor.contype,
-                conaffinity=floor.conaffinity,
-                condim=floor.condim,
-                friction=floor.friction,
-                material="step",
-            )
+        _add_stairs(spec, floor, num_steps)
+    _add_contact_sensors(spec, robot, floor, bool(num_steps))
     if contacts == "all":
         for geom in spec.geoms:
             geom.contype, geom.conaffinity = 1, 1
@@ -107,9 +129,91 @@ def load_model(
     try:
         model = spec.compile()
     except ValueError as exc:
+        try:  # the user's model alone compiles: the fault is in what pmfsm added
+            model_spec(robot).compile()
+            ours = True
+        except ValueError:
+            ours = False
+        if ours:
+            raise _model_error(robot, "the model compiles, but not with pmfsm's additions (stairs "
+                               f"boxes, contact sensors): {_first_line(exc)}") from None
         raise _model_error(robot, f"MuJoCo cannot compile it ({_first_line(exc)})") from None
     check_model(model, robot)
+    settle_home(model, robot, np.array([foot_geom(model, leg) for leg in robot.legs.values()]))
     return model
+
+
+def _names(spec: mujoco.MjSpec):
+    for group in (spec.bodies, spec.geoms, spec.sites, spec.sensors, spec.materials):
+        for element in group:
+            if element.name:
+                yield element.name
+
+
+def _add_stairs(spec: mujoco.MjSpec, floor, num_steps: int) -> None:
+    """`num_steps` boxes in one static body, with pmfsm's own material; they collide as
+    the floor does (its contype, conaffinity, condim, friction)."""
+    spec.add_material(name=STEP_MATERIAL, rgba=list(STEP_RGBA))
+    # one static body holds every box: a body per box would cost ~25 % of the physics
+    # rate in kinematics and broad phase (measured). Identity inertial frame at the
+    # origin, so that the body's bounding-volume tree is in world coordinates.
+    body = spec.worldbody.add_body(
+        name=STEPS_BODY, pos=[0.0, 0.0, 0.0], mass=1.0, inertia=[1.0, 1.0, 1.0],
+        explicitinertial=True,
+    )
+    for k in range(num_steps):  # laid out along x in slot order, as courses are
+        body.add_geom(
+            name=f"{STEP_PREFIX}{k}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[k + 0.5, 0.0, HIDDEN_Z],
+            size=[0.5, 0.5, 0.05],  # rewritten per robot at reset
+            contype=floor.contype,
+            conaffinity=floor.conaffinity,
+            condim=floor.condim,
+            friction=floor.friction,
+            material=STEP_MATERIAL,
+        )
+
+
+def _add_contact_sensors(spec: mujoco.MjSpec, robot: RobotSpec, floor, stairs: bool) -> None:
+    """For each leg without a touch sensor: MuJoCo contact sensors on its foot geom against
+    the floor's body (and the stairs body), each reporting the contact-frame forces of up
+    to CONTACT_SLOTS contacts; their normal components sum to the foot's normal force."""
+    floor_body = floor.parent.name or "world"
+    for name, leg in robot.legs.items():
+        if leg.contact is not None:
+            continue
+        geom = _spec_foot(spec, name, leg)
+        if geom is None:
+            continue  # check_model names it
+        for what, body in (("floor", floor_body), ("stairs", STEPS_BODY if stairs else None)):
+            if body is None:
+                continue
+            sensor = spec.add_sensor(
+                name=f"{CONTACT_SENSOR}{name}_{what}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=geom.name,
+                reftype=mujoco.mjtObj.mjOBJ_BODY, refname=body)
+            sensor.intprm[0] = 1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)  # data="force"
+            sensor.intprm[1] = 0  # no reduction: the first contacts found
+            sensor.intprm[2] = CONTACT_SLOTS
+
+
+def _spec_foot(spec: mujoco.MjSpec, leg_name: str, leg):
+    """The foot geom in the spec (named `pmfsm_foot_<leg>` when the model left it unnamed)."""
+    from pmfsm.envs.robot_spec import FootBody
+
+    if not isinstance(leg.foot, FootBody):
+        return spec.geom(leg.foot)
+    body = spec.body(leg.foot.body)
+    if body is None:
+        return None
+    spheres = [g for g in body.geoms if g.type == mujoco.mjtGeom.mjGEOM_SPHERE
+               and (g.contype or g.conaffinity)]
+    if len(spheres) != 1:
+        return None
+    if not spheres[0].name:
+        spheres[0].name = f"{PMFSM_PREFIX}foot_{leg_name}"
+    return spheres[0]
 
 
 def _leg_bodies(spec: mujoco.MjSpec, robot: RobotSpec) -> set[str]:
@@ -133,84 +237,6 @@ def _model_error(robot: RobotSpec, why: str):
                        hint="the MJCF beside the robot file (docs/robots.md)")
 
 
-def _read_model(robot: RobotSpec, xml_path: Path) -> mujoco.MjSpec:
-    """The model's MjSpec (from the robot's stored MJCF text if it has one, else the
-    file), with a located error when it is not a MuJoCo model."""
-    if not robot.mjcf_text and not xml_path.is_file():
-        raise _model_error(robot, "a folder, not a file" if xml_path.is_dir() else "no such file")
-    try:
-        spec = (mujoco.MjSpec.from_string(robot.mjcf_text) if robot.mjcf_text
-                else mujoco.MjSpec.from_file(str(xml_path)))
-    except ValueError as exc:  # XML syntax, unknown elements, missing meshes
-        raise _model_error(robot, f"not a valid MuJoCo XML model ({_first_line(exc)})") from None
-    if spec.geom("floor") is None:
-        raise _model_error(robot, "no geom named 'floor' (the ground the terrain copies)")
-    return spec
-
-
-_KINDS = {"joints": mujoco.mjtObj.mjOBJ_JOINT, "actuators": mujoco.mjtObj.mjOBJ_ACTUATOR,
-          "foot": mujoco.mjtObj.mjOBJ_GEOM, "contact": mujoco.mjtObj.mjOBJ_SENSOR}
-
-
-def check_model(model: mujoco.MjModel, robot: RobotSpec) -> None:
-    """Every name of the robot file is in the model, of the right kind; each joint has
-    one position actuator; the trunk is free; the feet reach the ground at home. All
-    problems at once, each located at its key in the robot file."""
-    from pmfsm.envs.robot_spec import RobotError
-
-    problems = []
-
-    def missing(kind, name, *loc, what):
-        if mujoco.mj_name2id(model, kind, name) < 0:
-            line, col, _ = robot.where(*loc, value=True)
-            problems.append((line, col, f"the model {robot.mjcf} has no {what} {name!r}", "E009",
-                             None))
-            return True
-        return False
-
-    trunk_missing = missing(mujoco.mjtObj.mjOBJ_BODY, robot.trunk, "trunk", what="body")
-    missing(mujoco.mjtObj.mjOBJ_SITE, robot.imu, "imu", what="site")
-    missing(mujoco.mjtObj.mjOBJ_KEY, robot.home, "home", what="keyframe")
-    for leg, parts in robot.legs.items():
-        for role, name in zip(("abduction", "hip", "knee"), parts.joints.ordered()):
-            if not missing(_KINDS["joints"], name, "legs", leg, "joints", role, what="joint") \
-                    and parts.actuators is None:
-                _actuator_of(model, model.joint(name).id, robot, ("legs", leg, "joints", role),
-                             problems)
-        if parts.actuators is not None:
-            for role, name in zip(("abduction", "hip", "knee"), parts.actuators.ordered()):
-                missing(_KINDS["actuators"], name, "legs", leg, "actuators", role,
-                        what="actuator")
-        missing(_KINDS["foot"], parts.foot, "legs", leg, "foot", what="geom")
-        missing(_KINDS["contact"], parts.contact, "legs", leg, "contact", what="sensor")
-    if not trunk_missing:
-        trunk = model.body(robot.trunk).id
-        free = model.body_jntadr[trunk]
-        if free < 0 or model.jnt_type[free] != mujoco.mjtJoint.mjJNT_FREE or \
-                model.jnt_qposadr[free] != 0:
-            line, col, _ = robot.where("trunk")
-            problems.append((line, col, f"body {robot.trunk!r} must hold the model's first "
-                             "joint, a free joint", "E010", None))
-    if problems:
-        raise RobotError("robot", robot.source, sorted(set(problems)), robot.text)
-    _check_home(model, robot)
-
-
-def _check_home(model: mujoco.MjModel, robot: RobotSpec) -> None:
-    """At the home keyframe the lowest foot's bottom is on the ground (HOME_CLEARANCE):
-    a robot spawned in the air drops, one spawned in the floor explodes."""
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.keyframe(robot.home).id)
-    mujoco.mj_kinematics(model, data)
-    feet = [model.geom(leg.foot).id for leg in robot.legs.values()]
-    bottom = float(np.min(data.geom_xpos[feet, 2] - model.geom_size[feet, 0]))
-    lo, hi = HOME_CLEARANCE
-    if not lo <= bottom <= hi:
-        raise robot.error(f"at keyframe {robot.home!r} the lowest foot's bottom is {bottom:+.3f} m "
-                          f"above the ground; it must lie in [{lo:+.3f}, {hi:+.3f}] m", "home",
-                          hint="set the keyframe's trunk height (qpos[2]) so the feet touch")
-
-
 @dataclass(frozen=True)
 class RobotIndex:
     """Addresses into one compiled model, every per-joint array in the robot file's order
@@ -221,21 +247,25 @@ class RobotIndex:
     qpos_adr: np.ndarray  # [3k] int: joint angles in qpos
     dof_adr: np.ndarray  # [3k] int: joint velocities in qvel
     actuator_ids: np.ndarray  # [3k] int: position servo of each joint
-    touch_adr: np.ndarray  # [k] int: touch sensor of each foot in sensordata
+    # [k, M] int / float: each foot's normal force is sum_m sensordata[contact_adr] *
+    # contact_weight: a touch sensor (M = 1, weight 1), or the normal components of its
+    # contact sensors' slots (weight 1; a touch leg's padding has weight 0)
+    contact_adr: np.ndarray
+    contact_weight: np.ndarray
     foot_geom_ids: np.ndarray  # [k] int
     trunk_body_id: int
     home_key: int  # the home keyframe's id
     step_geom_ids: np.ndarray  # [K] int: the stairs boxes, in course slot order
     step_bvh_nodes: np.ndarray  # [M] int: nodes of the boxes' body's bounding-volume tree
     step_bvh_members: np.ndarray  # [M, K] bool: which boxes lie under each node
-    home_qpos: np.ndarray  # [nq] from the home keyframe
+    home_qpos: np.ndarray  # [nq] from the home keyframe (its trunk settled on the ground)
     home_ctrl: np.ndarray  # [nu] the keyframe's, in the model's actuator order
     joint_lower: np.ndarray  # [3k] rad
     joint_upper: np.ndarray  # [3k] rad
     thigh_length: float  # m: hip joint -> knee joint
     calf_length: float  # m: knee joint -> foot centre
     total_mass: float  # kg
-    contact_force: float  # N: contact flag threshold on the touch sensors
+    contact_force: float  # N: contact flag threshold on the foot's normal force
 
     @property
     def num_legs(self) -> int:
@@ -247,6 +277,11 @@ class RobotIndex:
         A1's): ctrl is then written whole, with no scatter."""
         return bool(np.array_equal(self.actuator_ids, np.arange(len(self.home_ctrl))))
 
+    @property
+    def touch_only(self) -> bool:
+        """Every foot reads one touch sensor: contact_adr[:, 0] is the whole read-out."""
+        return self.contact_adr.shape[1] == 1
+
     @classmethod
     def from_model(cls, model: mujoco.MjModel, robot: RobotSpec | str | Path = assets.DEFAULT_ROBOT
                    ) -> "RobotIndex":
@@ -254,28 +289,29 @@ class RobotIndex:
         legs = list(robot.legs.values())
         jnt_ids = np.array([model.joint(name).id for name in robot.joint_names])
         if any(leg.actuators is None for leg in legs):
-            by_joint = [_actuator_of(model, j, robot) for j in jnt_ids]
+            by_joint = [actuator_of(model, j, robot) for j in jnt_ids]
         act_ids = np.array([
             model.actuator(name).id if leg.actuators is not None else by_joint[3 * i + r]
             for i, leg in enumerate(legs)
             for r, name in enumerate(leg.actuators.ordered() if leg.actuators else ("",) * 3)
         ], dtype=np.int64)
-        touch_adr = np.array([model.sensor_adr[model.sensor(leg.contact).id] for leg in legs])
-        foot_ids = np.array([model.geom(leg.foot).id for leg in legs])
+        contact_adr, contact_weight = _contact_readout(model, robot)
+        foot_ids = np.array([foot_geom(model, leg) for leg in legs])
         trunk = model.body(robot.trunk).id
         step_geoms = np.array(
             [g for g in range(model.ngeom) if model.geom(g).name.startswith(STEP_PREFIX)], dtype=np.int64
         )
         nodes, members = _bvh_membership(model, step_geoms)
         key = model.keyframe(robot.home)
-        thigh, calf = _leg_lengths(model, robot, jnt_ids, foot_ids)
+        thigh, calf = leg_lengths(model, robot, jnt_ids, foot_ids)
         return cls(
             leg_names=robot.leg_names,
             joint_names=robot.joint_names,
             qpos_adr=model.jnt_qposadr[jnt_ids].copy(),
             dof_adr=model.jnt_dofadr[jnt_ids].copy(),
             actuator_ids=act_ids,
-            touch_adr=touch_adr,
+            contact_adr=contact_adr,
+            contact_weight=contact_weight,
             foot_geom_ids=foot_ids,
             trunk_body_id=trunk,
             home_key=int(key.id),
@@ -293,36 +329,24 @@ class RobotIndex:
         )
 
 
-def _leg_lengths(model, robot: RobotSpec, jnt_ids: np.ndarray, foot_ids: np.ndarray
-                 ) -> tuple[float, float]:
-    """(thigh, calf) m: declared in the robot file, else from the model at qpos0 (hip
-    joint -> knee joint, knee joint -> foot centre), which must agree on every leg (the
-    kinematics take one pair)."""
-    thighs, calves = [], []
-    for leg in range(len(foot_ids)):
-        hip, knee = jnt_ids[3 * leg + 1], jnt_ids[3 * leg + 2]
-        knee_body, hip_body = model.jnt_bodyid[knee], model.jnt_bodyid[hip]
-        if model.body_parentid[knee_body] != hip_body or model.geom_bodyid[foot_ids[leg]] != knee_body:
-            thighs.append(np.nan), calves.append(np.nan)  # not a chain: must be declared
+def _contact_readout(model: mujoco.MjModel, robot: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
+    """(contact_adr [k, M], contact_weight [k, M]) of RobotIndex."""
+    rows = []
+    for name, leg in robot.legs.items():
+        if leg.contact is not None:
+            rows.append([int(model.sensor_adr[model.sensor(leg.contact).id])])
             continue
-        # in the thigh body's frame (identity joint frames at qpos0, as MJCF writes legs)
-        thighs.append(float(np.linalg.norm(model.body_pos[knee_body] + model.jnt_pos[knee]
-                                           - model.jnt_pos[hip])))
-        calves.append(float(np.linalg.norm(model.geom_pos[foot_ids[leg]] - model.jnt_pos[knee])))
-    out = []
-    for name, declared, measured in (("thigh", robot.geometry.thigh, thighs),
-                                     ("calf", robot.geometry.calf, calves)):
-        if declared is not None:
-            out.append(float(declared))
-            continue
-        if not np.isfinite(measured).all() or np.ptp(measured) > 1e-6:
-            raise robot.error(
-                f"cannot read one {name} length from the model (per leg: "
-                + ", ".join(f"{v:.4f}" for v in measured) + " m)", "legs",
-                hint=f"declare it: `geometry: {{{name}: LENGTH_M}}` (the kinematics take one "
-                     "thigh and one calf length for every leg)")
-        out.append(measured[0])
-    return out[0], out[1]
+        adr = []
+        for what in ("floor", "stairs"):
+            sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR,
+                                       f"{CONTACT_SENSOR}{name}_{what}")
+            if sensor >= 0:  # force (normal, tangent 1, tangent 2) per slot: the normals
+                adr += [int(model.sensor_adr[sensor]) + 3 * s for s in range(CONTACT_SLOTS)]
+        rows.append(adr)
+    width = max(len(r) for r in rows)
+    adr = np.array([r + [r[0]] * (width - len(r)) for r in rows], dtype=np.int64)
+    weight = np.array([[1.0] * len(r) + [0.0] * (width - len(r)) for r in rows])
+    return adr, weight
 
 
 def _bvh_membership(model: mujoco.MjModel, step_geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -342,24 +366,6 @@ def _bvh_membership(model: mujoco.MjModel, step_geoms: np.ndarray) -> tuple[np.n
             if child >= 0:
                 members[node] |= members[child]
     return np.arange(adr, adr + num, dtype=np.int64), members
-
-
-def _actuator_of(model: mujoco.MjModel, joint_id: int, robot: RobotSpec,
-                 loc: tuple | None = None, problems: list | None = None) -> int:
-    """The one actuator that drives joint `joint_id` (robot files that leave `actuators`
-    out); a located problem when there is none or several."""
-    hits = np.flatnonzero(
-        (model.actuator_trntype == mujoco.mjtTrn.mjTRN_JOINT) & (model.actuator_trnid[:, 0] == joint_id)
-    )
-    if len(hits) != 1:
-        message = (f"joint {model.joint(joint_id).name!r} needs exactly one actuator, the model "
-                   f"has {len(hits)}")
-        if problems is None:
-            raise robot.error(message, "legs")
-        problems.append((*robot.where(*loc)[:2], message, "E010",
-                         "name it: `actuators: {abduction: ..., hip: ..., knee: ...}`"))
-        return -1
-    return int(hits[0])
 
 
 def stairs_width(terrain, index: RobotIndex) -> float:

@@ -43,12 +43,21 @@ class JointNames(Strict):
         return (self.abduction, self.hip, self.knee)
 
 
+class FootBody(Strict):
+    """A foot named by its body, for models whose foot geom has no name: the one sphere of
+    that body that collides (contype or conaffinity set)."""
+
+    body: str
+
+
 class LegSpec(Strict):
     joints: JointNames  # MJCF joint names
     # MJCF actuator names; left out: the one actuator that drives each joint
     actuators: JointNames | None = None
-    foot: str  # the foot geom (a sphere: its radius is the foot's)
-    contact: str  # a touch sensor on the foot: contact = its reading > contact_force
+    foot: str | FootBody  # the foot geom (a sphere: its radius is the foot's), or its body
+    # a touch sensor on the foot: contact = its reading > contact_force. Left out, contact
+    # is the normal force of the foot geom's contacts with the terrain (pmfsm.envs.robot)
+    contact: str | None = None
 
 
 class GeometrySpec(Strict):
@@ -67,12 +76,23 @@ class FallSpec(Strict):
     max_tilt_deg: float = Field(60.0, gt=0, le=180)  # angle between body z and world z
 
 
+def escaped(text: str) -> str:
+    """`text` with every control and format character (ESC, bidi overrides, NUL...)
+    written as a Python escape: safe to print and to store."""
+    import unicodedata
+
+    return "".join(c if unicodedata.category(c)[0] != "C" or c == " " else
+                   repr(c)[1:-1] for c in text)
+
+
 class RobotSpec(Strict):
-    name: str
+    name: str  # escaped on reading (`escaped`): printed and stored as such
     description: str = ""
     mjcf: str  # the MuJoCo model, relative to this file
     trunk: str  # the body with the free joint
-    imu: str  # a site on the trunk (orientation and angular velocity are the trunk's)
+    # a site on the trunk (orientation and angular velocity are the trunk's); left out: the
+    # trunk's own frame. Checked to sit on the trunk, nothing reads it yet
+    imu: str | None = None
     home: str  # the keyframe: spawn pose (its trunk height) and nominal joint angles
     legs: dict[str, LegSpec]  # leg name -> its parts, in the robot's leg order
     contact_force: float = Field(1.0, gt=0)  # N: a foot touches above this
@@ -83,6 +103,13 @@ class RobotSpec(Strict):
     # the MJCF's text when the robot comes from stored texts (a checkpoint): compiled from
     # it, no file opened; "" = read the file at mjcf_path()
     mjcf_text: str = Field("", exclude=True, repr=False)
+    # the assets that text names (pmfsm.envs.mjcf.MjcfBundle.assets): key -> bytes
+    mjcf_assets: dict[str, bytes] = Field(default_factory=dict, exclude=True, repr=False)
+
+    @field_validator("name", "description")
+    @classmethod
+    def _escaped(cls, text: str) -> str:
+        return escaped(text)
 
     @field_validator("legs")
     @classmethod
@@ -130,13 +157,16 @@ class RobotError(TypedYAMLError):
     """A bad robot file: every problem as a located diagnostic."""
 
 
-def parse_robot(text: str, path: str = "<robot>", mjcf_text: str = "") -> RobotSpec:
+def parse_robot(text: str, path: str = "<robot>", mjcf_text: str = "",
+                mjcf_assets: dict[str, bytes] | None = None) -> RobotSpec:
     """Parse and validate a robot file from YAML text; RobotError with positions.
-    mjcf_text: its model's text (stored texts: the model is compiled from it)."""
+    mjcf_text, mjcf_assets: its model's text and asset files (stored texts: the model is
+    compiled from them)."""
     from pmfsm.typed_yaml import parse_model
 
     return parse_model(RobotSpec, text, path, "robot", ROBOT_HINT,
-                       set_fields={"source": path, "text": text, "mjcf_text": mjcf_text},
+                       set_fields={"source": path, "text": text, "mjcf_text": mjcf_text,
+                                   "mjcf_assets": dict(mjcf_assets or {})},
                        error=RobotError)
 
 

@@ -46,8 +46,8 @@ class BatchedSim:
         nthread: int | None = None,
         terrain: StairsSpec | None = None,
         contacts: str = "fast",
-        cone: str = "pyramidal",
-        impratio: float = 1.0,
+        cone: str | None = None,
+        impratio: float | None = None,
         leg_collisions: bool = False,
     ):
         substeps = round(control_dt / physics_dt)
@@ -205,11 +205,15 @@ class BatchedSim:
 
     @property
     def foot_contact(self) -> np.ndarray:  # [N, k] bool, robot leg order
-        return self._sensordata[:, self.index.touch_adr] > self.index.contact_force
+        return self.foot_force > self.index.contact_force
 
     @property
     def foot_force(self) -> np.ndarray:  # [N, k] N, normal force on each foot
-        return self._sensordata[:, self.index.touch_adr]
+        index = self.index
+        if index.touch_only:  # one touch sensor per foot
+            return self._sensordata[:, index.contact_adr[:, 0]]
+        # the foot geom's contacts with the terrain: [N, k, M] slots' normals, summed
+        return (self._sensordata[:, index.contact_adr] * index.contact_weight).sum(axis=-1)
 
     @property
     def foot_pos(self) -> np.ndarray:  # [N, k, 3] m, world, foot sphere centres

@@ -121,8 +121,8 @@ def test_a_missing_robot_names_every_path_tried(tmp_path):
 
 @pytest.mark.parametrize("content, message", [
     (None, "a folder"),
-    ("<mujoco><worldbody>", "not a valid MuJoCo XML model"),
-    ("not xml at all", "not a valid MuJoCo XML model"),
+    ("<mujoco><worldbody>", "not an XML file .* not an MJCF model"),
+    ("not xml at all", "not an XML file .* not an MJCF model"),
     ("<mujoco><worldbody><geom name='floor' type='plane' size='1 1 1'/><body name='box'>"
      "<freejoint/><geom size='.1'/></body></worldbody></mujoco>",
      "has no joint 'FL_hip_joint'"),

@@ -116,13 +116,28 @@ def test_one_leg_missing_names_it(tmp_path):
     assert "the spec has 4 legs, robot 'a1' has 3" in str(err.value)
 
 
-def test_the_home_pose_must_put_the_feet_on_the_ground(tmp_path):
+def test_the_home_pose_is_settled_on_the_ground_and_said_once(tmp_path, capsys):
+    """A home keyframe with the feet 0.131 m in the air: the trunk is lowered so that the
+    lowest foot rests on the ground, and that is said once; feet above the trunk are
+    refused (it cannot stand), located at `home:`."""
+    from pmfsm.envs.robot import load_model
+    from pmfsm.envs.robot_spec import load_robot
+
     xml = (ROBOTS / "a1.xml").read_text().replace('qpos="0 0 0.27 ', 'qpos="0 0 0.40 ')
     (tmp_path / "high.xml").write_text(xml)
     text = (ROBOTS / "a1.yaml").read_text().replace("mjcf: a1.xml", "mjcf: high.xml")
     (tmp_path / "high.yaml").write_text(text)
+    robot = load_robot(tmp_path / "high.yaml")
+    model = load_model(robot)
+    load_model(robot)
+    said = capsys.readouterr().err
+    assert said.count("puts the lowest foot 0.131 m above the ground; the trunk is lowered") == 1
+    stock = load_model("a1")
+    assert model.key_qpos[0, 2] == pytest.approx(stock.key_qpos[0, 2], abs=0.031)
+    (tmp_path / "flip.xml").write_text(xml.replace('qpos="0 0 0.40 1 0 0 0', 'qpos="0 0 0.40 0 1 0 0'))
+    (tmp_path / "flip.yaml").write_text(text.replace("mjcf: high.xml", "mjcf: flip.xml"))
     with pytest.raises(UserError) as err:
-        make_env("vel", "pmfsm", num_envs=1, robot=str(tmp_path / "high.yaml"))
+        load_model(load_robot(tmp_path / "flip.yaml"))
     shown = err.value.render()
-    assert "the lowest foot's bottom is +0.131 m above the ground" in shown
-    assert re.search(r"high\.yaml:\d+:1: error", shown) and "| home: home" in shown
+    assert "the feet are not below the trunk" in shown and "cannot stand" in shown
+    assert re.search(r"flip\.yaml:\d+:1: error", shown) and "| home: home" in shown

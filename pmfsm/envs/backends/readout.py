@@ -17,7 +17,12 @@ class TorchReadout:
             return torch.as_tensor(np.asarray(a), dtype=torch.long, device=device)
 
         self._qpos_adr = as_index(index.qpos_adr)
-        self._touch_adr, self._actuator_ids = as_index(index.touch_adr), as_index(index.actuator_ids)
+        self._actuator_ids = as_index(index.actuator_ids)
+        # each foot's normal force: one touch sensor, or its contact sensors' slots summed
+        self._touch_only = index.touch_only
+        self._contact_adr = as_index(index.contact_adr[:, 0] if index.touch_only
+                                     else index.contact_adr.reshape(-1))
+        self._contact_weight = torch.as_tensor(index.contact_weight, device=device)  # [k, M]
         self._contact_force = float(index.contact_force)  # N
 
     @property
@@ -30,7 +35,11 @@ class TorchReadout:
 
     @property
     def foot_force(self) -> torch.Tensor:  # [N, k] N, normal force on each foot
-        return self._sensordata.index_select(1, self._touch_adr)
+        values = self._sensordata.index_select(1, self._contact_adr)
+        if self._touch_only:
+            return values
+        weight = self._contact_weight.to(values.dtype)
+        return (values.view(values.shape[0], *weight.shape) * weight).sum(-1)
 
     @property
     def foot_contact(self) -> torch.Tensor:  # [N, k] bool
