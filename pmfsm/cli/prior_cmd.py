@@ -77,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
 
         s = openloop.score_point(make_env, args.task, args.agent, args.rho, args.episodes,
                                  args.scenario_seeds, args.gait, args.reflexes)
-        result = {"task": args.task, "agent": args.agent, "points": [s], "best": s, "nominal": None}
+        result = {"task": args.task, "agent": args.agent, "points": [s], "best": s,
+                  "nominal": None, "scenario_scheme": openloop.SCENARIO_SCHEME}
         print(f"rho {openloop._fmt(args.rho)}  {openloop._line(s)}")
     else:
         result = openloop.search(args.task, args.agent, args.levels, args.episodes, args.scenario_seeds,

@@ -77,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
         print(text, end="")
         return 0
     check_output_dir(args.results, "--out")
-    from pmfsm.report.aggregate import DAMAGED_LADDER, read_json
+    from pmfsm.report.aggregate import (DAMAGED_LADDER, read_json, refuse_mixed_schemes,
+                                        scenario_scheme)
     from pmfsm.report.curves import plot_curves
     from pmfsm.report.render import load_priors, render_table
     from pmfsm.report.table import aggregate, evaluate_runs, find_runs_in, run_summaries
@@ -101,8 +102,13 @@ def run(args: argparse.Namespace) -> int:
         stored = ladder_json.is_file()
         rates = rates_from(read_json(ladder_json, DAMAGED_LADDER)) if stored else None
     ladder = read_json(ladder_json, DAMAGED_LADDER) if ladder_json.is_file() else None
-    agg = aggregate(run_summaries(runs, args.scenario_seeds), rates)
+    records = run_summaries(runs, args.scenario_seeds)
     priors = load_priors(args.priors) if args.priors else None
+    refuse_mixed_schemes(records + [  # the priors shown beside the arms too
+        {"scenario_scheme": scenario_scheme(f"the prior of {arm} on {test}", p),
+         "source": f"the prior of {arm} on {test}"} for (arm, test), p in (priors or {}).items()],
+        "this table")
+    agg = aggregate(records, rates)
     command = "pmfsm " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["table"] else "pmfsm table"
     sweeps = ", ".join(map(str, args.sweep))
     text = render_table(agg, args.episodes, sweeps, command, ladder, priors,

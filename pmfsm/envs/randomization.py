@@ -14,13 +14,15 @@ push count, B = the stairs course's box count.
 | pushes | pushes | start, end (s) [N, K], force (N, world) [N, K, 3] | reset | torch, 2nd |
 | dropped control steps | randomization.drop_probability | [N] bool | every step, when p > 0 | torch |
 
-(n = the robots being reset.) Two streams, both seeded by `seed(s)`: a torch `Generator`
+(n = the robots being reset.) Scheme 1 (the default, training): two streams, both seeded by `seed(s)`: a torch `Generator`
 (seed s) for the episode schedule and the drops, drawn as batched tensors for all N
 robots whatever the mask (a partial reset keeps the new values only where the mask is set,
 so the numbers consumed never depend on the mask's contents); and a numpy `Generator`,
 seeded from the torch one, for the physics draws, which the physics applies on the host
 for the n reset robots (`PhysicsBackend.reset`). A reset syncs once (the mask to the
-host); no per-robot Python loop.
+host); no per-robot Python loop. Scheme 2 (`key_by_episode()`, every evaluation): each
+of these draws is keyed by (seed, robot k, its episode count) instead (pmfsm.envs.keyed_draws),
+so robot k's first episode is the same whatever N is.
 """
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ import math
 import numpy as np
 import torch
 
+from pmfsm.envs import keyed_draws
 from pmfsm.envs.task import TaskSpec
 from pmfsm.envs.terrain import Courses, sample_courses
 
@@ -46,22 +49,33 @@ class Randomization:
         self.seed(0)
 
     def seed(self, seed: int | None) -> None:
-        """Both streams from `seed` (None = 0)."""
+        """Both streams from `seed` (None = 0); scheme 1 until `key_by_episode()`."""
         dev = self.scenario.device
+        self.seed_value, self.keyed = 0 if seed is None else int(seed), None
         self.gen = torch.Generator(device=dev)
         self.gen.manual_seed(0 if seed is None else int(seed))
         # the physics' numpy generator is derived from the torch one (seeding only)
         physics_seed = torch.randint(0, 2**62, (1,), generator=self.gen, device=dev)
         self.rng = np.random.default_rng(int(physics_seed.cpu()))
 
+    def key_by_episode(self) -> None:
+        """Scenario scheme 2 from the current seed: every later reset's and step's draws
+        keyed by (seed, robot, episode), so robot k's next episode depends on nothing else."""
+        self.keyed = keyed_draws.KeyedDraws(self.seed_value, self.scenario.num_envs)
+
     def reset(self, mask: torch.Tensor) -> None:
         """New physics draws (courses, CoM offsets), applied, then a new episode schedule,
         for the robots where mask [N] bool is set; the others keep theirs."""
         mask_np = mask.cpu().numpy()
         n = int(mask_np.sum())
-        courses, offset = physics_draws(self.task, n, self.rng) if n else (None, None)
+        rng, gen = self.rng, self.gen
+        if self.keyed is not None:
+            self.keyed.begin(mask_np)
+            rng = self.keyed.reset_rows(keyed_draws.PHYSICS, mask_np)
+            gen = self.keyed.reset_rows(keyed_draws.SCHEDULE)
+        courses, offset = physics_draws(self.task, n, rng) if n else (None, None)
         self.physics.reset(mask_np, courses, offset)
-        self.scenario.sample(mask, self.gen)
+        self.scenario.sample(mask, gen)
 
     def push_force(self, t: torch.Tensor) -> torch.Tensor | None:
         """[N,3] N on each trunk's CoM at times t [N] s (world frame); None without pushes."""
@@ -72,7 +86,8 @@ class Randomization:
         (one draw per step, only when the task drops steps)."""
         if not self.drops:
             return ctrl
-        return torch.where(self.scenario.dropped(self.gen)[:, None], previous, ctrl)
+        gen = self.gen if self.keyed is None else self.keyed.step_rows()
+        return torch.where(self.scenario.dropped(gen)[:, None], previous, ctrl)
 
 
 def physics_draws(task: TaskSpec, n: int, rng: np.random.Generator
@@ -116,11 +131,16 @@ class Scenario:
         self.push_force = z(n, k, 3)  # N, world frame
 
     # ---- drawing ------------------------------------------------------------------
-    def _uniform(self, lo: float, hi: float, shape, gen: torch.Generator) -> torch.Tensor:
-        u = torch.rand(shape, generator=gen, device=self.device)
-        return lo + (hi - lo) * u
+    def _rand(self, shape, gen) -> torch.Tensor:
+        """Uniform [0, 1) from a torch Generator (scheme 1) or keyed rows (scheme 2)."""
+        if isinstance(gen, torch.Generator):
+            return torch.rand(shape, generator=gen, device=self.device)
+        return gen.rand(shape, self.device)
 
-    def sample(self, mask: torch.Tensor, gen: torch.Generator) -> None:
+    def _uniform(self, lo: float, hi: float, shape, gen) -> torch.Tensor:
+        return lo + (hi - lo) * self._rand(shape, gen)
+
+    def sample(self, mask: torch.Tensor, gen) -> None:
         """Draw a new episode for the robots where `mask` ([N] bool) is set."""
         n, k = self.num_envs, self.push_start.shape[1]
         vel, push = self.task.velocity, self.task.pushes
@@ -130,8 +150,9 @@ class Scenario:
             "t_hold": self._uniform(vel.hold.min, vel.hold.max, n, gen),
             "t_down": self._uniform(vel.ramp_down.min, vel.ramp_down.max, n, gen),
         }
-        count = torch.randint(push.count[0], push.count[1] + 1, (n, 1), generator=gen,
-                              device=self.device)
+        count = (torch.randint(push.count[0], push.count[1] + 1, (n, 1), generator=gen,
+                               device=self.device) if isinstance(gen, torch.Generator) else
+                 gen.randint(push.count[0], push.count[1] + 1, (n, 1), self.device))
         used = torch.arange(k, device=self.device)[None, :] < count  # [N,K]
         start = self._uniform(push.window.min, push.window.max, (n, k), gen)
         duration = self._uniform(push.duration.min, push.duration.max, (n, k), gen)
@@ -168,5 +189,4 @@ class Scenario:
     def dropped(self, gen: torch.Generator) -> torch.Tensor:
         """[N] bool: robots whose control step is dropped (they hold their last target)."""
         p = self.task.randomization.drop_probability
-        u = torch.rand(self.num_envs, generator=gen, device=self.device)
-        return u < p
+        return self._rand(self.num_envs, gen) < p

@@ -4,7 +4,10 @@ Episodes run side by side (one robot per episode in one batched env) with the po
 deterministic action (tanh of the Gaussian mean), or, as a diagnostic (`stochastic`), with
 actions sampled from its Gaussian as in training (seeded by the scenario seed); Table I
 scores the deterministic policy. Scenarios come from the env seeded with
-SCENARIO_SEED_BASE + seed, never a training seed (training seeds are small integers).
+SCENARIO_SEED_BASE + seed, never a training seed (training seeds are small integers), by
+scenario scheme 2: episode k's scenario is drawn from (scenario seed, k) alone
+(pmfsm.envs.keyed_draws), so evals of different lengths share their first episodes; the
+JSON records `scenario_scheme` (older JSONs, without it, are scheme 1).
 The task file declares its metric (`metric:` in the task YAML); the scores per episode
 (capped distance, falls, success, both E_v readings, reflex telemetry) are those of
 pmfsm.evaluate.metrics, and `--json` writes the contract of docs/training.md.
@@ -21,6 +24,7 @@ from pmfsm.errors import UserError
 from pmfsm.provenance import provenance
 from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
+from pmfsm.envs.keyed_draws import SCENARIO_SCHEME
 from pmfsm.evaluate.metrics import (HEADLINE, ActionUsage, EpisodeScore, summarize,
                                     target_distances, target_profile)
 from pmfsm.train.networks import ModelBundle, build_modules
@@ -62,14 +66,17 @@ def _renderer(env):
     return frame
 
 
-def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeScore:
+def run_episodes(env, policy=None, on_step=None, after_reset=None,
+                 scenario_scheme: int = 1) -> EpisodeScore:
     """Run one episode per robot of `env` (from a reset) until each has ended once.
 
     policy: a TensorDict module writing "action" (None: action 0, the prior's nominal ρ
     and no feedback). on_step(t, score_before_update) is called after every env step
     (videos, foot plots); after_reset() right after the reset (e.g. to set the pushes).
     Returns the episodes' scores (E_v over the task's whole horizon, pmfsm.evaluate.metrics),
-    with the actions' usage in `score.action_usage`."""
+    with the actions' usage in `score.action_usage`. scenario_scheme 2 keys every scenario
+    draw by (the env's seed, robot, episode) (evaluations); 1 keeps the env's batched
+    streams (training's, and the scripts that replay scheme-1 evals)."""
     from torchrl.envs.utils import step_mdp
 
     task = env.task
@@ -78,6 +85,8 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None) -> EpisodeSco
                          task.metric.success_margin, ids)
     score.action_usage = usage = ActionUsage(env.action_spec.shape[-1],
                                              getattr(env, "applied_rho", None))
+    if scenario_scheme == 2:
+        env.randomization.key_by_episode()
     td = env.reset()
     if after_reset is not None:
         after_reset()
@@ -152,7 +161,7 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
     torch.manual_seed(scenario_seed)  # the stochastic policy's samples too
     interaction = InteractionType.RANDOM if stochastic else InteractionType.DETERMINISTIC
     with torch.no_grad(), set_interaction_type(interaction):
-        score = run_episodes(env, actor, on_step)
+        score = run_episodes(env, actor, on_step, scenario_scheme=SCENARIO_SCHEME)
     per_episode = score.episodes()
     summary = summarize(per_episode, env.task.metric.kind, score.reflex_ids)
     result = {
@@ -161,6 +170,7 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         "train_seed": ckpt["seed"], "task": env.task.name, "task_file": env.task.source,
         "robot": env.robot.name,
         "num_episodes": episodes, "seed": seed, "scenario_seed": scenario_seed,
+        "scenario_scheme": SCENARIO_SCHEME,
         "policy": "stochastic" if stochastic else "deterministic",
         "reflexes": [r.name for r in run.reflexes], "reflexes_swapped": reflexes is not None,
         "episodes": per_episode, "summary": summary,

@@ -5,7 +5,8 @@ its best point: the baseline every trained agent is compared with ("training tha
 not beat its own prior says so").
 
 Each grid point runs in its own env seeded with the same scenario seed, so every point
-sees the same E scenarios (the scenario of robot i is the i-th draw of that seed).
+sees the same E scenarios: episode k's scenario is drawn from (that seed, k) alone
+(scenario scheme 2, as `pmfsm eval`'s), recorded as `scenario_scheme` in the result.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import time
 
 import torch
 
+from pmfsm.envs.keyed_draws import SCENARIO_SCHEME
 from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, run_episodes
 from pmfsm.evaluate.metrics import summarize
 
@@ -55,7 +57,8 @@ def score_point(make_env, task, agent, rho_raw, episodes, seeds, gait=None, refl
                        gait=gait, reflexes=reflexes)
         kind, ids = env.task.metric.kind, env.reflex_ids
         with torch.no_grad():
-            score = run_episodes(env, ConstantRho(rho_raw, env.action_spec.shape[-1]))
+            score = run_episodes(env, ConstantRho(rho_raw, env.action_spec.shape[-1]),
+                                 scenario_scheme=SCENARIO_SCHEME)
         per_episode += score.episodes()
         applied = score.action_usage.summary().get("rho_applied")
     summary = summarize(per_episode, kind, ids)
@@ -82,7 +85,8 @@ def search(task, agent, levels=3, episodes=16, seeds=(0,), gait=None, reflexes=N
             log(f"[{i + 1:3d}/{len(points)}] rho {_fmt(rho)}  {_line(s)}  ({time.time() - t0:.0f} s)")
     nominal = next(s for s in results if s["rho_raw"] == [0.0, 0.0, 0.0])
     return {"task": task, "agent": agent, "levels": levels, "episodes_per_seed": episodes,
-            "scenario_seeds": [SCENARIO_SEED_BASE + s for s in seeds], "gait": gait,
+            "scenario_seeds": [SCENARIO_SEED_BASE + s for s in seeds],
+            "scenario_scheme": SCENARIO_SCHEME, "gait": gait,
             "reflexes": reflexes, "points": results, "best": best, "nominal": nominal,
             "seconds": round(time.time() - t0, 1)}
 

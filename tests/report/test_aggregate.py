@@ -10,12 +10,13 @@ from pmfsm.report import aggregate, stats
 
 def test_headline_reads_the_summary_contract_and_the_older_layout():
     new = {"task": "per", "episodes": [{"distance": 3.0}, {"distance": 5.0}],
-           "summary": {"metric": "D", "value": 4.0, "falls": 1, "success_rate": 0.5}, "mean": 9.0}
+           "summary": {"metric": "D", "value": 4.0, "falls": 1, "success_rate": 0.5}, "mean": 9.0,
+           "scenario_scheme": 2}
     old = {"task": "vel", "metric": "E_v", "mean": 0.2, "falls": 2, "episodes": 10}
     assert aggregate.headline(new) == {"metric": "D", "value": 4.0, "falls": 1,
-                                       "success_rate": 0.5, "episodes": 2}
-    assert aggregate.headline(old) == {"metric": "E_v", "value": 0.2, "falls": 2,
-                                       "success_rate": None, "episodes": 10}
+                                       "success_rate": 0.5, "episodes": 2, "scenario_scheme": 2}
+    assert aggregate.headline(old) == {"metric": "E_v", "value": 0.2, "falls": 2,  # scheme 1
+                                       "success_rate": None, "episodes": 10, "scenario_scheme": 1}
 
 
 def test_estimate_is_torchrls_iqm_bootstrap():
