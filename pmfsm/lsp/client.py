@@ -50,7 +50,8 @@ class Client:
 
         self.cwd = Path(cwd or os.getcwd()).resolve()
         command = command or SERVER
-        self._await(self.lsp.start_io(*command, cwd=str(self.cwd), env=env))
+        self.stderr = bytearray()  # what the server wrote to stderr (drained: a full pipe
+        self._await(self._start(command, env))  # would block the server)
         caps = lsp.ClientCapabilities(
             general=lsp.GeneralClientCapabilities(position_encodings=position_encodings)
             if position_encodings else None)
@@ -59,6 +60,16 @@ class Client:
         self.notify("initialized", lsp.InitializedParams())
 
     # ---- plumbing ----------------------------------------------------------------------
+    async def _start(self, command: list[str], env: dict | None) -> None:
+        await self.lsp.start_io(*command, cwd=str(self.cwd), env=env)
+        self.process = self.lsp._server
+
+        async def drain() -> None:
+            while chunk := await self.process.stderr.read(65536):
+                self.stderr += chunk
+
+        self._drain = asyncio.ensure_future(drain())
+
     def _await(self, coro, timeout: float = 60.0):
         return asyncio.run_coroutine_threadsafe(coro, self.loop).result(timeout)
 
@@ -119,7 +130,8 @@ class Client:
                         return stamp, p
                 left = deadline - time.monotonic()
                 if left <= 0:
-                    raise TimeoutError(f"no diagnostics for {uri} version {want}")
+                    raise TimeoutError(f"no diagnostics for {uri} version {want}; the "
+                                       f"server's stderr ends: {bytes(self.stderr[-2000:])!r}")
                 self._changed.wait(left)
 
     def close(self) -> None:

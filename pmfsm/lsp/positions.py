@@ -33,9 +33,13 @@ class Codec:
         return self.lines[line0].rstrip("\r") if 0 <= line0 < len(self.lines) else ""
 
     def to_client(self, line0: int, char0: int) -> lsp.Position:
-        """0-based line and code-point column -> an LSP Position."""
+        """0-based line and code-point column -> an LSP Position. A column past the
+        line's end (the compiler points just after the last character of a line that ends
+        too early) stays past it: LSP reads that as the line's end."""
         text = self.line_text(line0)
-        return lsp.Position(line=max(line0, 0), character=self._units(text[:max(char0, 0)]))
+        char0 = max(char0, 0)
+        return lsp.Position(line=max(line0, 0),
+                            character=self._units(text[:char0]) + max(0, char0 - len(text)))
 
     def to_chars(self, position: lsp.Position) -> tuple[int, int]:
         """An LSP Position -> 0-based line and code-point column (clamped to the line)."""

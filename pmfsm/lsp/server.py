@@ -67,12 +67,14 @@ class PmfsmServer(LanguageServer):
         return {path_of(uri).resolve(): doc.source
                 for uri, doc in self.workspace.text_documents.items()}
 
-    def run_analysis(self, uri: str) -> Analysis:
-        """Check the document's current text (on the worker thread)."""
+    def analysis_job(self, uri: str):
+        """A check of the document's current text, for the worker thread: everything it
+        reads is taken here, on the loop's thread (the loop changes the documents)."""
         doc = self.workspace.text_documents[uri]
         texts = self.unsaved()
-        return analyze(path_of(uri), doc.source, doc.version,
-                       lambda p: texts.get(p.resolve()), self.control_hz, self.max_configs)
+        return functools.partial(analyze, path_of(uri), doc.source, doc.version,
+                                 lambda p: texts.get(p.resolve()), self.control_hz,
+                                 self.max_configs)
 
     async def fresh(self, uri: str) -> Analysis | None:
         """The analysis of the document's current version (checked now if stale)."""
@@ -83,7 +85,7 @@ class PmfsmServer(LanguageServer):
         if known is not None and known.version == doc.version and known.text == doc.source:
             return known
         return await asyncio.get_running_loop().run_in_executor(
-            self.pool, functools.partial(self.run_analysis, uri))
+            self.pool, self.analysis_job(uri))
 
     def others(self, uri: str) -> list[Analysis]:
         return [a for u, a in self.analyses.items() if u != uri]
@@ -102,18 +104,18 @@ class PmfsmServer(LanguageServer):
                 self.dirty.discard(uri)
                 if uri not in self.workspace.text_documents or not self.ours(uri):
                     return
+                version = self.workspace.text_documents[uri].version
                 try:
-                    analysis = await loop.run_in_executor(
-                        self.pool, functools.partial(self.run_analysis, uri))
+                    analysis = await loop.run_in_executor(self.pool, self.analysis_job(uri))
+                    if uri in self.dirty:
+                        continue  # the text changed during the check: check the latest
+                    found = Converter(analysis, self.encoding, self.unsaved()).all()
                 except Exception as err:  # a bug in the checker: said, never a crash
                     log.exception("checking %s failed", uri)
-                    self.publish(uri, [internal_error(err)], None)
+                    self.publish(uri, [internal_error(err)], version)
                     continue
-                if uri in self.dirty:
-                    continue  # the text changed during the check: check the latest
                 self.analyses[uri] = analysis
-                self.publish(uri, Converter(analysis, self.encoding, self.unsaved()).all(),
-                             analysis.version)
+                self.publish(uri, found, analysis.version)
                 self.window_log_message(lsp.LogMessageParams(
                     lsp.MessageType.Log, f"checked {analysis.file} (version {analysis.version}): "
                     f"{analysis.check_ms:.1f} ms check, {analysis.prove_ms:.1f} ms model checker"))
