@@ -69,6 +69,8 @@ class RunSpec:
     # `robot:` or the one named instead (--robot), and its MJCF's text
     robot_mjcf: SpecText | None = None
     robot_arg: str | None = None  # --robot as given
+    # the MJCF's asset files (pmfsm.envs.mjcf.MjcfBundle.assets): stored key -> bytes
+    robot_assets: tuple[tuple[str, bytes], ...] = ()
     config: Any = None  # the PPOConfig of a training run; None for eval and demo
     gait_arg: str | None = None  # the arguments as given, kept in the checkpoint
     reflexes_arg: tuple[str, ...] | None = None
@@ -136,6 +138,7 @@ class RunSpec:
             "robot": None if self.robot is None else self.robot.entry(),
             "robot_mjcf": None if self.robot_mjcf is None else self.robot_mjcf.entry(),
             "robot_arg": self.robot_arg,
+            "robot_assets": dict(self.robot_assets),
             "gait_arg": self.gait_arg,
             "reflexes_arg": None if self.reflexes_arg is None else list(self.reflexes_arg),
         }
@@ -168,6 +171,7 @@ class RunSpec:
             robot=_stored_robot(specs.get("robot"), specs.get("robot_mjcf"))[0],
             robot_mjcf=_stored_robot(specs.get("robot"), specs.get("robot_mjcf"))[1],
             robot_arg=specs.get("robot_arg") if isinstance(specs.get("robot_arg"), str) else None,
+            robot_assets=tuple(_stored_assets(specs).items()),
             gait_arg=specs.get("gait_arg") if isinstance(specs.get("gait_arg"), str) else None,
             reflexes_arg=tuple(args) if isinstance(args, list) else None,
         )
@@ -208,7 +212,20 @@ def restore_robot(specs: object):
     from pmfsm.envs.robot_spec import parse_robot
 
     return parse_robot(robot.text, f"{robot.path or robot.name} (stored in the checkpoint)",
-                       mjcf.text)
+                       mjcf.text, _stored_assets(specs))
+
+
+def _stored_assets(specs: dict) -> dict[str, bytes]:
+    """The stored MJCF's asset files (none in a checkpoint older than stored assets, whose
+    MJCF text then compiles alone, as it did when it was written)."""
+    from pmfsm.envs.mjcf import MAX_ASSET_BYTES
+
+    stored = specs.get("robot_assets") or {}
+    if not isinstance(stored, dict) or not all(
+            isinstance(k, str) and isinstance(v, bytes) for k, v in stored.items()) \
+            or sum(len(v) for v in stored.values()) > MAX_ASSET_BYTES:
+        raise UserError("the checkpoint's robot assets are damaged")
+    return dict(stored)
 
 
 def _stored(entry: object, role: str) -> SpecText:
@@ -330,12 +347,17 @@ def _robot(task: SpecText | None, robot: str | Path | None = None) -> dict:
         from pmfsm.envs.task import parse_task
 
         path = parse_task(task.text, task.path).robot_path()
+    from pmfsm.envs.mjcf import MjcfFileError, read_mjcf
+
     try:
-        mjcf = load_robot(path).mjcf_path()
-        return {"robot": SpecText(path.name, path.read_text(encoding="utf-8"), str(path)),
-                "robot_mjcf": SpecText(mjcf.name, mjcf.read_text(encoding="utf-8"), str(mjcf)),
+        spec = load_robot(path)
+        mjcf = spec.mjcf_path()
+        model = read_mjcf(mjcf)  # one text, includes inlined, assets beside (checked, capped)
+        return {"robot": SpecText(path.name, spec.text, str(path)),
+                "robot_mjcf": SpecText(mjcf.name, model.text, str(mjcf)),
+                "robot_assets": tuple(model.assets.items()),
                 "robot_arg": None if robot is None else str(robot)}
-    except (OSError, UnicodeDecodeError):
+    except (OSError, UnicodeDecodeError, MjcfFileError):
         return {}  # loading the env reports it
 
 

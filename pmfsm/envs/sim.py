@@ -49,6 +49,9 @@ class BatchedSim:
         cone: str | None = None,
         impratio: float | None = None,
         leg_collisions: bool = False,
+        solver: str | None = None,
+        iterations: int | None = None,
+        task=None,
     ):
         substeps = round(control_dt / physics_dt)
         if substeps < 1 or abs(substeps * physics_dt - control_dt) > 1e-9:
@@ -67,6 +70,19 @@ class BatchedSim:
             self.robot, num_terrain_boxes(terrain), contacts=contacts, cone=cone, impratio=impratio
         )
         self.model.opt.timestep = physics_dt
+        if solver is not None:
+            self.model.opt.solver = getattr(mujoco.mjtSolver, f"mjSOL_{solver.upper()}")
+        if iterations is not None:
+            self.model.opt.iterations = iterations
+        # what the model's own physics settings were and which ones are replaced
+        # (pmfsm.envs.physics; recorded in eval JSONs), said once per process
+        self.physics_settings = None
+        if task is not None:
+            from pmfsm.envs import physics
+            from pmfsm.envs.robot import model_spec
+
+            self.physics_settings = physics.settings(task, model_spec(self.robot).compile())
+            physics.say(self.robot.name, self.physics_settings)
         self.index = RobotIndex.from_model(self.model, self.robot)
         self.nthread = default_nthread() if nthread is None else int(nthread)
         self._batch = mjbatch.Batch(self.model, self.num_envs, nthread=self.nthread)

@@ -59,9 +59,20 @@ class StairsSpec(Strict):
         return self.flat_before + self.zone_length + self.flat_after
 
 
+class PhysicsSpec(Strict):
+    """The model's physics settings this task replaces; each one left out is the model's
+    own (pmfsm.envs.physics: printed at start, recorded in run.json and eval JSONs)."""
+
+    impratio: float | None = Field(None, ge=1, le=1000)  # frictional-to-normal impedance
+    cone: Literal["pyramidal", "elliptic"] | None = None  # friction cone
+    solver: Literal["PGS", "CG", "Newton"] | None = None
+    iterations: int | None = Field(None, ge=1, le=1000)  # solver iterations per step
+
+
 class TerrainSpec(Strict):
     kind: Literal["flat", "stairs"] = "flat"
-    friction: float = Field(0.8, gt=0)  # sliding friction of the ground
+    # sliding friction of every geom (the ground's and the robot's); left out: the model's
+    friction: float | None = Field(None, gt=0)
     leg_collisions: bool = False  # thighs and calves collide with the terrain (stairs tests)
     stairs: StairsSpec | None = None
 
@@ -236,7 +247,8 @@ class TaskSpec(Strict):
     # gait/TG leg -> robot leg, for specs whose legs are not named after the robot's
     leg_map: dict[str, str] | None = None
     control_hz: Literal[20, 40] = 40
-    physics_dt: float = Field(0.005, ge=MIN_PHYSICS_DT, le=0.01)  # s
+    physics_dt: float = Field(0.005, ge=MIN_PHYSICS_DT, le=0.01)  # s, replaces the model's
+    physics: PhysicsSpec = PhysicsSpec()  # the model's other settings it replaces
     episode_seconds: float = Field(25.0, gt=0)  # at most MAX_EPISODE_SECONDS (below)
     terrain: TerrainSpec = TerrainSpec()
     velocity: VelocitySpec

@@ -143,7 +143,10 @@ def make_backend(name: str, task, robot, num_envs: int, device,
                              device, stairs)
     from pmfsm.envs.sim import BatchedSim
 
-    sim = BatchedSim(robot, num_envs, nthread=nthread, **geometry)
+    from pmfsm.envs import physics
+
+    sim = BatchedSim(robot, num_envs, nthread=nthread, task=task, **geometry,
+                     **physics.overrides(task))
     if name == "mujoco":
         from pmfsm.envs.backends.host import HostBackend
 
