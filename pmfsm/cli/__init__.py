@@ -40,6 +40,7 @@ SUBCOMMANDS = {
     "sweep": "sweep",
     "experiment": "experiment",
     "lsp": "lsp",
+    "robot": "robot",
 }
 
 
