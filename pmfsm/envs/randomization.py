@@ -45,7 +45,8 @@ class Randomization:
         self.drops = task.randomization.drop_probability > 0
         self.pushes = task.pushes.count[1] > 0 and (task.pushes.f_xy_max > 0
                                                     or task.pushes.f_z_max > 0)
-        set_friction(physics.sim, task.terrain.friction)
+        if task.terrain.friction is not None:  # else the model's own (pmfsm.envs.physics)
+            set_friction(physics.sim, task.terrain.friction)
         self.seed(0)
 
     def seed(self, seed: int | None) -> None:

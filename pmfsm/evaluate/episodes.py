@@ -168,7 +168,7 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         "checkpoint": str(checkpoint), "agent": ckpt["agent"], "train_task": ckpt["task"],
         "trained_frames": ckpt["frames"], "budget_frames": ckpt["config"].get("frames"),
         "train_seed": ckpt["seed"], "task": env.task.name, "task_file": env.task.source,
-        "robot": env.robot.name,
+        "robot": env.robot.name, "physics": getattr(env.sim, "physics_settings", None),
         "num_episodes": episodes, "seed": seed, "scenario_seed": scenario_seed,
         "scenario_scheme": SCENARIO_SCHEME,
         "policy": "stochastic" if stochastic else "deterministic",

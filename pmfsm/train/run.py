@@ -164,11 +164,17 @@ def no_stored_address(cfg: PPOConfig, path: Path) -> PPOConfig:
     return cfg.model_copy(update={"collector": collector})
 
 
+def record_physics(specs: dict):
+    from pmfsm.envs.physics import record_from_specs  # the model's settings vs the task's
+
+    return record_from_specs(specs)
+
+
 def write_run_file(run: Run) -> None:
     (run.out / RUN_FILE).write_text(json.dumps(
         {"agent": run.agent, "task": run.task, "seed": run.seed,
          "config": run.cfg.model_dump(mode="json"), "command": " ".join(sys.argv),
-         "provenance": provenance()}, indent=2))
+         "physics": record_physics(run.specs), "provenance": provenance()}, indent=2))
 
 
 def build_collector(cfg: PPOConfig, make, policy, total_frames: int, seed: int):
