@@ -57,26 +57,51 @@ def permutation_test(x: list[float], y: list[float], lower_is_better: bool) -> d
     """One-sided exact permutation p of "X is better than Y" (Mann-Whitney U as the
     statistic): the fraction of all ways to relabel the n_x + n_y runs into groups of
     n_x and n_y whose U is at least the observed one. With 5 vs 5 seeds the smallest
-    possible p is 1/252 = 0.004; 3 vs 3 cannot go below 0.05."""
+    possible p is 1/252 = 0.004; 3 vs 3 cannot go below 0.05.
+
+    U of a group is its sum of mid-ranks (better is higher) minus n_x (n_x + 1) / 2, the
+    same number as counting the pairs it wins with ties half (`_u`), so every relabelling
+    costs one sum: 10 vs 10 seeds (184 756 relabellings) take milliseconds."""
     import itertools
     import math
     import random
+
+    import numpy as np
 
     values, n = list(x) + list(y), len(x) + len(y)
     if not x or not y:
         return {"perm_p": None, "perm_exact": None}
     observed = _u(values, [True] * len(x) + [False] * len(y), lower_is_better)
+    ranks = _midranks([-v if lower_is_better else v for v in values])
     total = math.comb(n, len(x))
     if total <= EXACT_LIMIT:
-        splits = (set(c) for c in itertools.combinations(range(n), len(x)))
+        flat = itertools.chain.from_iterable(itertools.combinations(range(n), len(x)))
         exact, count = True, total
     else:
         rng = random.Random(SEED)
-        splits = (set(rng.sample(range(n), len(x))) for _ in range(MONTE_CARLO))
+        flat = itertools.chain.from_iterable(rng.sample(range(n), len(x)) for _ in range(MONTE_CARLO))
         exact, count = False, MONTE_CARLO
-    hits = sum(_u(values, [i in c for i in range(n)], lower_is_better) >= observed - 1e-12
-               for c in splits)
+    groups = np.fromiter(flat, dtype=np.int64, count=count * len(x)).reshape(count, len(x))
+    u = ranks[groups].sum(axis=1) - len(x) * (len(x) + 1) / 2
+    hits = int((u >= observed - 1e-9).sum())
     return {"perm_p": hits / count, "perm_exact": exact}
+
+
+def _midranks(values: list[float]):
+    """1-based ranks, ascending, tied values sharing the mean of their ranks (float64)."""
+    import numpy as np
+
+    v = np.asarray(values, dtype=np.float64)
+    order = np.argsort(v, kind="stable")
+    ranks = np.empty(len(v), dtype=np.float64)
+    i = 0
+    while i < len(v):
+        j = i
+        while j + 1 < len(v) and v[order[j + 1]] == v[order[i]]:
+            j += 1
+        ranks[order[i:j + 1]] = (i + j) / 2 + 1
+        i = j + 1
+    return ranks
 
 
 def paired_sign_flip_test(diffs: list[float]) -> dict:
