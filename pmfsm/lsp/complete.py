@@ -25,13 +25,17 @@ def _items(words, kind, detail: str = "", docs: dict | None = None) -> list[lsp.
                                documentation=(docs or {}).get(w)) for w in dict.fromkeys(words)]
 
 
-def _spec_kind(a: Analysis, c: Cursor) -> str:
+def spec_kind(a: Analysis, c: Cursor) -> str:
+    """"gait" or "reflex": the IR's, else the first statement's (a spec with errors)."""
     if isinstance(a.spec, ir.ReflexSpec):
         return "reflex"
     if isinstance(a.spec, ir.GaitSpec):
         return "gait"
-    return "reflex" if any(line.split()[:1] in (["reflex"], ["reflex:"]) for line in c.lines
-                           if line.strip()) else "gait"
+    for line in c.lines:
+        words = line.replace(":", " ").split()
+        if words and not words[0].startswith("#"):
+            return "reflex" if words[0] == "reflex" else "gait"
+    return "gait"
 
 
 def legs_and_groups(a: Analysis, others: list[Analysis]) -> tuple[list[str], list[str]]:
@@ -103,7 +107,7 @@ def completions(a: Analysis, c: Cursor, others: list[Analysis]) -> list[lsp.Comp
             return _items([*ir.STEP_EXITS, "timeout"], K.EnumMember, "step exit")
         return _items([*SELECTORS, *legs, *groups, "by"], K.EnumMember, "legs")
     if typing_first:
-        kind = _spec_kind(a, c)
+        kind = spec_kind(a, c)
         docs = {w: keys.doc(kind, w) for w in keys.FSM_STATEMENTS[kind]}
         return _items(keys.FSM_STATEMENTS[kind], K.Keyword, "statement", docs)
     if first in ("const",) and "=" in before or first == "pose" and before.rstrip().endswith(
@@ -147,7 +151,7 @@ def _yaml(a: Analysis, c: Cursor, legs: list[str], groups: list[str]) -> list[ls
     before = c.before
     stripped = before.strip().lstrip("- ").strip()
     parents = c.yaml_parents()
-    top = _spec_kind(a, c)
+    top = spec_kind(a, c)
     kind = keys.kind_of(parents, top)
     if ":" not in stripped:  # a key being typed, or a list item
         if parents and parents[-1] == "reflexes":

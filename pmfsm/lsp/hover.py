@@ -41,8 +41,9 @@ def hover_text(a: Analysis, c: Cursor, control_hz: float, others: list[Analysis]
 
 
 def _key(a: Analysis, c: Cursor) -> str | None:
-    top = "reflex" if isinstance(a.spec, ir.ReflexSpec) or c.lines and any(
-        line.lstrip().startswith("reflex") for line in c.lines[:40]) else "gait"
+    from pmfsm.lsp.complete import spec_kind
+
+    top = spec_kind(a, c)
     if c.suffix == ".fsm":
         block = c.block()
         kind = {"modulation": "modulation", "step": "step", "matrix": None}.get(block, top) \
@@ -128,9 +129,9 @@ def pose_text(a: Analysis, spec: ir.GaitSpec, state: str, field: str, target: st
             continue
         values, why = expr.evaluate_over(ast, points + [{**centre, **level}])
         finite = [v for v in values[:-1] if math.isfinite(v)]
-        line = f"{values[-1]:.4g} {UNITS[field]}"
+        line = f"{_num(values[-1])} {UNITS[field]}"
         if finite:
-            line += f", over the box [{min(finite):.4g}, {max(finite):.4g}]"
+            line += f", over the box [{_num(min(finite))}, {_num(max(finite))}]"
         if why:
             line += f" ({why})"
         rows.setdefault(f"`{expr.to_text(ast)}`: {line}", []).append(leg)
@@ -192,3 +193,8 @@ def reflex_text(name: str, path, analyses: list[Analysis], gait: Analysis | None
                         f"- on {trigger_text(reflex)}; resume {reflex.resume}\n"
                         f"- worst-case hold: {held}")
     return f"**reflex {name}**: open a gait that includes it to see its bounds"
+
+
+def _num(value: float) -> str:
+    """4 significant digits; float noise around zero (1.1e-16 from 0.9 - 1.5*0.6) is 0."""
+    return "0" if abs(value) < 1e-12 else f"{value:.4g}"

@@ -45,6 +45,7 @@ class PmfsmServer(LanguageServer):
         super().__init__("pmfsm", __version__,
                          text_document_sync_kind=lsp.TextDocumentSyncKind.Incremental)
         self.analyses: dict[str, Analysis] = {}  # uri -> the latest published analysis
+        self.last_parsed: dict[str, Analysis] = {}  # uri -> the latest one with an IR
         self.dirty: set[str] = set()  # uris changed since their check started
         self.running: dict[str, asyncio.Task] = {}
         self.pool = ThreadPoolExecutor(1, thread_name_prefix="pmfsm-check")
@@ -82,10 +83,22 @@ class PmfsmServer(LanguageServer):
         if doc is None or not self.ours(uri):
             return None
         known = self.analyses.get(uri)
-        if known is not None and known.version == doc.version and known.text == doc.source:
-            return known
-        return await asyncio.get_running_loop().run_in_executor(
-            self.pool, self.analysis_job(uri))
+        if known is None or known.version != doc.version or known.text != doc.source:
+            known = await asyncio.get_running_loop().run_in_executor(
+                self.pool, self.analysis_job(uri))
+            self._remember(uri, known)
+        return known
+
+    def _remember(self, uri: str, analysis: Analysis) -> None:
+        if analysis.spec is not None:
+            self.last_parsed[uri] = analysis
+
+    def names(self, uri: str, current: Analysis) -> Analysis:
+        """The analysis to take names from (legs, constants, groups): the current one, or
+        while the text does not parse (mid-edit), the latest one that did."""
+        if current.spec is not None:
+            return current
+        return self.last_parsed.get(uri, current)
 
     def others(self, uri: str) -> list[Analysis]:
         return [a for u, a in self.analyses.items() if u != uri]
@@ -115,6 +128,7 @@ class PmfsmServer(LanguageServer):
                     self.publish(uri, [internal_error(err)], version)
                     continue
                 self.analyses[uri] = analysis
+                self._remember(uri, analysis)
                 self.publish(uri, found, analysis.version)
                 self.window_log_message(lsp.LogMessageParams(
                     lsp.MessageType.Log, f"checked {analysis.file} (version {analysis.version}): "
@@ -179,6 +193,7 @@ def create_server() -> PmfsmServer:
     def did_close(ls: PmfsmServer, params: lsp.DidCloseTextDocumentParams) -> None:
         uri = params.text_document.uri
         closed = ls.analyses.pop(uri, None)
+        ls.last_parsed.pop(uri, None)
         ls.dirty.discard(uri)
         ls.publish(uri, [], None)
         if closed is not None:  # gaits that read its unsaved text now read the file
@@ -204,7 +219,8 @@ def create_server() -> PmfsmServer:
         if a is None:
             return None
         c = _cursor(a, params.position, ls.encoding)
-        items = complete.completions(a, c, ls.others(params.text_document.uri))
+        uri = params.text_document.uri
+        items = complete.completions(ls.names(uri, a), c, ls.others(uri))
         return lsp.CompletionList(is_incomplete=False, items=items)
 
     @server.feature(lsp.TEXT_DOCUMENT_DEFINITION)
