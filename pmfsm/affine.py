@@ -1,6 +1,4 @@
-"""The affine fast path of pose expressions, shared by the torch runtime
-(pmfsm.runtime.expr) and the robot-side numpy runtime (pmfsm.deploy.expr): plain Python,
-no imports, so the deploy side stays free of torch and pydantic.
+"""The affine fast path of pose expressions (pmfsm.runtime.expr): plain Python, no imports.
 
 A node is the compiler's normalised expression tuple: ("num", x), ("var", name),
 ("neg", a), (op, a, b) with op in add sub mul div pow, ("call", name, args).

@@ -5,13 +5,16 @@ import argparse
 import importlib.util
 from pathlib import Path
 
-HELP = "export a checkpoint as a deployable bundle: ONNX + TorchScript policy, FSM/TG table, manifest"
+HELP = "export a checkpoint as a deployable bundle: the whole controller as one ONNX graph, manifest"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("checkpoint", type=Path)
     parser.add_argument("--out", type=Path, required=True, metavar="DIR",
                         help="the bundle folder to create (must not exist, or be empty)")
+    parser.add_argument("--control-hz", type=float, default=None, metavar="HZ",
+                        help="the rate the robot steps the controller at, baked into the graph "
+                             "(default: the trained rate)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -30,10 +33,10 @@ def run(args: argparse.Namespace) -> int:
                              hint="pip install 'pmfsm[deploy]'")
     from pmfsm.export.bundle import export
 
-    data = export(args.checkpoint, args.out)
+    data = export(args.checkpoint, args.out, control_hz=args.control_hz)
     src = data["source"]
     print(f"{data['agent']} ({src['task']}, {src['frames']} frames) -> {args.out}")
-    print(f"  policy.onnx, policy.pt, {data['prior']['file']}, manifest.json; "
-          f"{data['control']['hz']} Hz, {len(data['robot']['joints'])} joints; "
-          f"checkpoint sha256 {src['sha256'][:12]}")
+    print(f"  {data['graph']['file']}, manifest.json; {data['control']['hz']:g} Hz "
+          f"(trained at {data['control']['trained_hz']:g}), {len(data['robot']['joints'])} "
+          f"joints; checkpoint sha256 {src['sha256'][:12]}")
     return 0

@@ -1,8 +1,11 @@
-"""Reading a bundle folder (`pmfsm export`): the manifest, checked, and its files.
+"""Reading a bundle folder (`pmfsm export`): the files, size-capped and digested, and the
+manifest, every field checked (pmfsm.deploy.schema).
 
-A bundle is refused, with the file and the field named, when the manifest is not a pmfsm
-bundle's, a field is missing or of the wrong kind, or a file's sha256 is not the one the
-manifest records (a file changed or truncated after export). numpy only.
+A bundle is refused, with the file and the field named, when a file is larger than its
+cap, the folder holds a file the manifest does not list (or lacks one it lists), a file's
+sha256 is not the one the manifest records, the manifest's own digest (over every other
+field) does not match, the JSON is not strict (NaN, Infinity, a key given twice, nesting
+too deep), or any field fails its check. numpy is not needed here.
 """
 from __future__ import annotations
 
@@ -11,129 +14,136 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
+from pmfsm.deploy.schema import (BUNDLE_FORMAT, BUNDLE_VERSION, MAX_CONTROL_HZ, BundleError,
+                                 Checker, check_manifest)
 
-from pmfsm.errors import UserError
+__all__ = ["BUNDLE_FORMAT", "BUNDLE_VERSION", "MAX_CONTROL_HZ", "Bundle", "BundleError",
+           "load_bundle", "manifest_digest", "sha256_file"]
 
-BUNDLE_FORMAT = "pmfsm-bundle"
-BUNDLE_VERSION = 1
 MANIFEST = "manifest.json"
-
-
-class BundleError(UserError):
-    """A bundle that cannot be used: missing, damaged, or of another version."""
+MAX_BYTES = {MANIFEST: 1 << 20, "graph": 64 << 20}  # 1 MiB; 64 MiB (the graph is ~0.1 MiB)
+MAX_FILES = 8
 
 
 @dataclass
 class Bundle:
     folder: Path
     manifest: dict
-    prior: dict  # fsm.json (a compiled FSM table) or tg.json (a TG spec)
 
     @property
     def kind(self) -> str:
         return self.manifest["prior"]["kind"]
 
-    def robot_array(self, name: str) -> np.ndarray:
-        """[L, 3] float32 from manifest.robot (nominal, lower, upper)."""
-        return np.asarray(self.manifest["robot"][name], dtype=np.float32)
+    @property
+    def graph_path(self) -> Path:
+        return self.folder / self.manifest["graph"]["file"]
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+def sha256_file(path: Path, limit: int | None = None) -> str:
+    """The file's sha256, read in blocks; a BundleError past `limit` bytes."""
+    h, size = hashlib.sha256(), 0
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            size += len(block)
+            if limit is not None and size > limit:
+                raise BundleError(f"{path}: larger than {limit >> 20} MiB, the cap of a "
+                                  "bundle's file; refusing to read it")
+            h.update(block)
+    return h.hexdigest()
 
 
-def _read_json(path: Path, what: str):
+def manifest_digest(data: dict) -> str:
+    """sha256 of the manifest's fields other than `digest`, as canonical JSON."""
+    body = {k: v for k, v in data.items() if k != "digest"}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
+                      allow_nan=False)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
+
+
+def _strict_object(pairs):
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"the key {key[:40]!r} is given twice")
+        out[key] = value
+    return out
+
+
+def _no_constant(name):
+    raise ValueError(f"{name} is not a JSON number (non-finite values are refused)")
+
+
+def _read_manifest(path: Path):
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_BYTES[MANIFEST] + 1)
     except FileNotFoundError:
-        raise BundleError(f"{path}: missing; a bundle's {what} (is this a `pmfsm export` "
+        raise BundleError(f"{path}: missing; a bundle's manifest (is this a `pmfsm export` "
                           "folder?)") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BundleError(f"cannot read {path}: {getattr(exc, 'strerror', None) or exc}") from None
+    except OSError as exc:
+        raise BundleError(f"cannot read {path}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_BYTES[MANIFEST]:
+        raise BundleError(f"{path}: larger than {MAX_BYTES[MANIFEST] >> 20} MiB, the cap of a "
+                          "manifest; refusing to read it")
     try:
-        return json.loads(text)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise BundleError(f"{path}: not UTF-8 text") from None
+    try:
+        return json.loads(text, object_pairs_hook=_strict_object, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
         raise BundleError(f"{path}:{exc.lineno}:{exc.colno}: not valid JSON ({exc.msg})") from None
-
-
-REQUIRED = {  # manifest field -> the type it must have
-    "agent": str, "prior": dict, "policy": dict, "robot": dict, "control": dict,
-    "observation": list, "action": list, "feedback_scale": (int, float), "files": dict,
-}
-ROBOT_REQUIRED = ("legs", "joints", "thigh_length", "calf_length", "nominal", "lower", "upper")
-
-
-def _check_manifest(path: Path, data) -> None:
-    if not isinstance(data, dict) or data.get("format") != BUNDLE_FORMAT:
-        raise BundleError(f"{path}: not a pmfsm bundle manifest (no format: {BUNDLE_FORMAT})")
-    if data.get("version") != BUNDLE_VERSION:
-        raise BundleError(f"{path}: bundle version {data.get('version')!r:.20}; this pmfsm "
-                          f"reads version {BUNDLE_VERSION}", hint="re-export the checkpoint")
-    for key, kind in REQUIRED.items():
-        if not isinstance(data.get(key), kind):
-            raise BundleError(f"{path}: field {key!r} is missing or of the wrong type")
-    for key in ROBOT_REQUIRED:
-        if key not in data["robot"]:
-            raise BundleError(f"{path}: field robot.{key} is missing")
-    legs = data["robot"]["legs"]
-    for key in ("nominal", "lower", "upper"):
-        arr = np.asarray(data["robot"][key], dtype=float)
-        if arr.shape != (len(legs), 3) or not np.isfinite(arr).all():
-            raise BundleError(f"{path}: robot.{key} must be {len(legs)} x 3 finite angles (rad)")
-    if len(data["robot"]["joints"]) != 3 * len(legs):
-        raise BundleError(f"{path}: robot.joints must name 3 joints per leg")
-    if data["prior"].get("kind") not in ("fsm", "tg") or not isinstance(data["prior"].get("file"), str):
-        raise BundleError(f"{path}: prior must be {{kind: fsm|tg, file: NAME}}")
-    hz = data["control"].get("hz")
-    if not isinstance(hz, (int, float)) or not 0 < hz <= 1000:
-        raise BundleError(f"{path}: control.hz must be a rate in Hz (0, 1000]")
-    stand = data["control"].get("stand_below")  # absent in bundles older than the stand mode
-    if stand is not None and (isinstance(stand, bool) or not isinstance(stand, (int, float))
-                              or not -10 <= stand <= 10):
-        raise BundleError(f"{path}: control.stand_below must be null or a speed in m/s "
-                          "[-10, 10]")
-    holds = stand_holds(data)
-    if (not isinstance(holds, list) or not holds or not all(isinstance(h, str) for h in holds)
-            or len(set(holds)) != len(holds) or not set(holds) <= {"amplitude", "feedback"}):
-        raise BundleError(f"{path}: control.stand_holds must list amplitude and/or feedback, "
-                          "each once")
-
-
-def stand_holds(manifest: dict) -> list:
-    """What the manifest's stand mode holds (control.stand_holds); bundles older than it
-    held the amplitude only."""
-    return manifest["control"].get("stand_holds", ["amplitude"])
+    except ValueError as exc:
+        raise BundleError(f"{path}: not strict JSON: {exc}") from None
+    except RecursionError:
+        raise BundleError(f"{path}: nested too deeply to be a manifest") from None
 
 
 def _check_files(folder: Path, data: dict) -> None:
-    for name, digest in data["files"].items():
-        if not isinstance(name, str) or "/" in name or "\\" in name or name.startswith("."):
-            raise BundleError(f"{folder / MANIFEST}: files lists {name!r:.40}, not a file name "
-                              "of this folder")
+    """Exactly the listed files beside the manifest, each within its cap and digest."""
+    c = Checker(folder / MANIFEST)
+    files = data["files"]
+    if not isinstance(files, dict) or not 1 <= len(files) <= MAX_FILES:
+        c.fail("files", f"must map 1 to {MAX_FILES} file names to their sha256")
+    for name, digest in files.items():
+        if not isinstance(name, str) or "/" in name or "\\" in name or name.startswith(".") \
+                or name == MANIFEST or len(name) > 128:
+            c.fail("files", f"lists {name!r:.40}, not a file name of this folder")
+        if not isinstance(digest, str) or len(digest) != 64:
+            c.fail(f"files.{name}", "must be a sha256 (64 hex digits)")
+    present = sorted(p.name for p in folder.iterdir() if p.name != MANIFEST)
+    for name in present:
+        if name not in files:
+            raise BundleError(f"{folder / name}: not listed in {MANIFEST}'s files; a bundle "
+                              "holds only the files its manifest digests",
+                              hint="remove it, or re-export the checkpoint")
+    for name, digest in files.items():
         path = folder / name
         if not path.is_file():
             raise BundleError(f"{path}: missing (listed in {MANIFEST})")
-        if _sha256(path) != digest:
-            raise BundleError(f"{path}: its sha256 is not the one {MANIFEST} records; the file "
-                              "changed after export", hint="re-export the checkpoint")
-    for name in (data["prior"]["file"], data["policy"].get("onnx")):
-        if name not in data["files"]:
-            raise BundleError(f"{folder / MANIFEST}: {name!r:.40} is not among its files")
+        if sha256_file(path, MAX_BYTES["graph"]) != digest:
+            raise BundleError(f"{path}: its sha256 is not the one {MANIFEST} records "
+                              f"(field files.{name}); the file changed after export",
+                              hint="re-export the checkpoint")
 
 
 def load_bundle(folder: str | Path) -> Bundle:
+    """The bundle in `folder`, every file and field checked (see the module docstring)."""
     folder = Path(folder)
     if not folder.is_dir():
         raise BundleError(f"{folder}: no such bundle folder" if not folder.exists()
                           else f"{folder}: is a file; a bundle is the folder `pmfsm export` wrote")
     path = folder / MANIFEST
-    data = _read_json(path, "manifest")
-    _check_manifest(path, data)
+    data = _read_manifest(path)
+    check_manifest(path, data)
+    if manifest_digest(data) != data["digest"]:
+        raise BundleError(f"{path}: field digest: not the digest of the manifest's other "
+                          "fields; the manifest changed after export",
+                          hint="re-export the checkpoint")
     _check_files(folder, data)
-    prior_path = folder / data["prior"]["file"]
-    prior = _read_json(prior_path, "prior table")
-    if not isinstance(prior, dict) or list(prior.get("legs", [])) != list(data["robot"]["legs"]):
-        raise BundleError(f"{prior_path}: its legs are not the robot's legs "
-                          f"{' '.join(data['robot']['legs'])} in that order")
-    return Bundle(folder, data, prior)
+    return Bundle(folder, data)
+
+
+def stand_holds(manifest: dict) -> list:
+    """What the manifest's stand mode holds (control.stand_holds)."""
+    return manifest["control"]["stand_holds"]

@@ -1,17 +1,13 @@
-"""`Controller`: one robot's whole PM-FSM / PMTG controller from a bundle, numpy + ONNX.
+"""`Controller`: a bundle's controller graph (controller.onnx) in an ONNX Runtime session,
+with the state it carries from one control step to the next; numpy + onnxruntime only.
 
-Each `step(sensors)` does what one control step of the training env does (pmfsm/envs/env.py):
-
-    observation [D] from the sensors and the prior's last features (manifest.observation)
-    ONNX policy -> raw action [3 + 2L] in (-1, 1)
-    raw -> ρ = (f, A, h) on their ranges, feedback = raw[3:] x feedback_scale (hip, knee)
-    the FSM (or TG) steps with ρ, the contacts, the joint angles, the last command's
-    feedback (and the trunk's roll and pitch, when the gait's poses read them) -> prior
-    targets [L, 3]
-    joint targets = prior + feedback, clipped to the joint limits   [3L] rad, robot.joints order
-
-The robot is expected to send the returned targets to its position servos (manifest.robot.pd)
-and to call `step` once per control period (1 / control_hz s).
+Each `step(sensors)` feeds the sensors, the reset flags and the state to the graph, which
+does one whole control step of the training env (pmfsm.export.graph: observation, policy,
+action map, FSM or TG, composition) and returns the joint targets and the next state. The
+graph is the only implementation of the controller; this class keeps its state, checks
+the readings and guards the output: a robot whose graph output is not finite keeps its
+last finite targets (the home pose before it has any), its state is not advanced, and
+`nonfinite` says so (`pmfsm eval --bundle` counts it as a failure).
 """
 from __future__ import annotations
 
@@ -20,200 +16,192 @@ from typing import Mapping
 
 import numpy as np
 
-from pmfsm.deploy.bundle import Bundle, BundleError, load_bundle, stand_holds
-from pmfsm.deploy.fsm import FSM
-from pmfsm.deploy.tg import TG
+from pmfsm.deploy.bundle import Bundle, BundleError, load_bundle
 
-f32 = np.float32
-
-
-COMMON = ("body_z_axis", "forward_velocity", "angular_velocity", "target_velocity")
+ORT_TYPES = {"float32": "tensor(float)", "float64": "tensor(double)", "bool": "tensor(bool)",
+             "int64": "tensor(int64)"}
+READINGS = (("angular_velocity", 3), ("forward_velocity", 1), ("target_velocity", 1))
 
 
 class SensorError(ValueError):
     """A sensor reading missing, of the wrong size, or not finite."""
 
 
-def body_z_axis(quat) -> np.ndarray:
-    """The body z axis in world coordinates from a (w, x, y, z) body-to-world quaternion
-    (float64, as the env computes it)."""
-    w, x, y, z = np.asarray(quat, dtype=np.float64).tolist()
-    return np.array((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)))
+def quaternion_from_z_axis(z) -> np.ndarray:
+    """[B, 4] (w, x, y, z): the smallest rotation taking world z to the body z axis z [B, 3]
+    (its yaw is arbitrary; the observation reads only the z axis)."""
+    z = z / np.linalg.norm(z, axis=1, keepdims=True)
+    q = np.stack((1.0 + z[:, 2], -z[:, 1], z[:, 0], np.zeros(len(z))), axis=1)
+    flipped = q[:, 0] < 1e-9  # upside down: a half turn about x
+    q[flipped] = (0.0, 1.0, 0.0, 0.0)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def body_roll_pitch(quat) -> np.ndarray:
-    """[2] rad: (roll, pitch), the ZYX Euler angles of a (w, x, y, z) body-to-world
-    quaternion (roll > 0 left side up, pitch > 0 nose down), as the training env reads
-    them (pmfsm.envs.env.body_roll_pitch)."""
-    w, x, y, z = np.asarray(quat, dtype=np.float64).tolist()
-    return np.array([np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
-                     np.arcsin(np.clip(2 * (w * y - x * z), -1.0, 1.0))])
-
-
-def _vector(sensors: Mapping, key: str, size: int, dtype=np.float64) -> np.ndarray:
-    if key not in sensors:
-        raise SensorError(f"sensors lack {key!r}")
-    value = np.asarray(sensors[key], dtype=dtype).reshape(-1)
-    if value.size != size:
-        raise SensorError(f"sensors[{key!r}] has {value.size} values, expected {size}")
-    if dtype is not bool and not np.isfinite(value).all():
-        raise SensorError(f"sensors[{key!r}] is not finite: {value}")
-    return value
+def _check_session(path: Path, session, graph: dict) -> None:
+    """The graph's declared inputs and outputs are the manifest's, name for name."""
+    for kind, declared in (("inputs", session.get_inputs()), ("outputs", session.get_outputs())):
+        want = [(r["name"], ORT_TYPES[r["dtype"]], r["shape"][1:]) for r in graph[kind]]
+        got = [(v.name, v.type, list(v.shape[1:])) for v in declared]
+        if got != want or any(not isinstance(v.shape[0], str) for v in declared):
+            first = next((g for g, w in zip(got, want) if g != w), got[len(want):] or want[len(got):])
+            raise BundleError(f"{path}: its {kind} are not the ones manifest.json declares "
+                              f"(field graph.{kind}; first difference: {str(first)[:120]})",
+                              hint="re-export the checkpoint")
 
 
 class Controller:
-    """Build with `Controller.from_bundle(folder)`; then `reset()` at the start of a run
-    and `step(sensors)` each control period. See docs/deploy.md for the sensor contract."""
+    """Build with `Controller.from_bundle(folder)` (robots=B for a batch in one call); then
+    `reset()` at the start of a run and `step(sensors)` each control period."""
 
-    def __init__(self, bundle: Bundle, control_hz: float | None = None, threads: int = 1):
+    def __init__(self, bundle: Bundle, robots: int = 1, threads: int = 1):
         import onnxruntime as ort
 
         m = bundle.manifest
         self.bundle, self.manifest = bundle, m
-        self.trained_hz = float(m["control"]["hz"])
-        self.control_hz = self.trained_hz if control_hz is None else float(control_hz)
-        if not 0 < self.control_hz <= 1000:
-            raise BundleError(f"control_hz must be in (0, 1000] Hz, got {control_hz}")
-        self.dt = 1.0 / self.control_hz  # s: the FSM's ideal step counts follow from it
-        robot = m["robot"]
-        self.legs, self.joints = tuple(robot["legs"]), tuple(robot["joints"])
-        self.L = len(self.legs)
-        nominal, lower, upper = (bundle.robot_array(k) for k in ("nominal", "lower", "upper"))
-        self._lower, self._upper = lower, upper
-        if bundle.kind == "fsm":
-            depth = robot.get("nominal_depth") or _nominal_depth(robot, nominal)
-            self.prior = FSM(bundle.prior, self.dt, robot["thigh_length"],
-                             robot["calf_length"], depth, nominal, lower, upper)
-        else:
-            self.prior = TG(bundle.prior, self.dt, nominal, lower, upper)
-        ranges = [row["maps_to"] for row in m["action"][:3]]
-        self._low = np.array([lo for lo, _ in ranges], f32)
-        self._span = np.array([hi - lo for lo, hi in ranges], f32)
-        self.feedback_scale = float(m["feedback_scale"])
-        # m/s: the stand mode (the task's velocity.stand_below): at a commanded speed at or
-        # below it, A is held at its range's low end, as the training env does; None: off
-        stand = m["control"].get("stand_below")
-        self.stand_below = None if stand is None else f32(stand)
-        # what the stand mode holds there: A at its low end, and/or the feedback at 0
-        self.stand_holds = frozenset(stand_holds(m))
-        self._layout = [(row["name"], row["start"], row["size"]) for row in m["observation"]]
-        if [row[0] for row in self._layout[:4]] != list(COMMON):
-            raise BundleError(f"{bundle.folder / 'manifest.json'}: observation must begin with "
-                              f"{', '.join(COMMON)}")
-        self.obs_dim = int(m["policy"]["obs_dim"])
+        self.control_hz = float(m["control"]["hz"])
+        self.dt = float(m["control"]["dt"])
+        self.legs, self.joints = tuple(m["robot"]["legs"]), tuple(m["robot"]["joints"])
+        self.L, self.robots = len(self.legs), int(robots)
+        if not 1 <= self.robots <= 1 << 16:
+            raise ValueError(f"robots must be in [1, 65536], got {robots}")
+        self.stand_below = m["control"]["stand_below"]
+        self.stand_holds = frozenset(m["control"]["stand_holds"])
         options = ort.SessionOptions()
         options.intra_op_num_threads = options.inter_op_num_threads = int(threads)
         options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+        path = bundle.graph_path
         try:
-            self._session = ort.InferenceSession(str(bundle.folder / m["policy"]["onnx"]),
-                                                 options, providers=["CPUExecutionProvider"])
+            self._session = ort.InferenceSession(str(path), options,
+                                                 providers=["CPUExecutionProvider"])
         except Exception as exc:  # onnxruntime raises its own exception types
-            raise BundleError(f"{bundle.folder / m['policy']['onnx']}: ONNX Runtime cannot "
-                              f"load it ({str(exc)[:160]})") from None
-        self._obs = np.zeros((1, self.obs_dim), f32)
-        self._buf = np.zeros(8 + 3 * self.L)  # float64 readings (see _read)
-        self._contacts = np.zeros(self.L, bool)
-        # the gait's poses read the trunk's (roll, pitch): sensors must give the orientation
-        self.uses_body = bool(getattr(self.prior, "uses_body", False))
-        self._body = np.zeros(2, f32)  # rad
-        self._u_fb = np.zeros((self.L, 3), f32)  # abduction feedback stays 0
+            raise BundleError(f"{path}: ONNX Runtime cannot load it ({str(exc)[:160]})") from None
+        _check_session(path, self._session, m["graph"])
+        self._inputs = {r["name"] for r in m["graph"]["inputs"]}
+        self._outputs = [r["name"] for r in m["graph"]["outputs"]]
+        self._state_names = list(m["graph"]["state"])
+        B = self.robots
+        specs = {r["name"]: r for r in m["graph"]["inputs"] + m["graph"]["outputs"]}
+        self._state = {n: np.zeros([B, *specs[f"next_{n}"]["shape"][1:]], specs[f"next_{n}"]["dtype"])
+                       for n in self._state_names}
+        self._nominal = np.asarray(m["robot"]["nominal"], np.float32).reshape(-1)  # [3L] rad
+        self._reset = np.ones(B, bool)
+        self._buf = {"quaternion": np.zeros((B, 4)), "joint_pos": np.zeros((B, 3 * self.L)),
+                     **{k: np.zeros((B, w)) for k, w in READINGS}}
+        # the gait's poses read the trunk's roll and pitch: the quaternion is needed
+        self.uses_body = bool(m["prior"].get("uses_body", False))
         self.reset()
 
     @classmethod
     def from_bundle(cls, folder: str | Path, control_hz: float | None = None,
-                    threads: int = 1) -> "Controller":
+                    threads: int = 1, robots: int = 1) -> "Controller":
         """The controller of a `pmfsm export` folder. control_hz: the rate `step` will be
-        called at (default: the trained rate, manifest.control.hz); another rate re-derives
-        the FSM's ideal step counts and the TG's phase increments from it."""
-        return cls(load_bundle(folder), control_hz, threads)
+        called at; it must be the bundle's (baked into the graph at export: `pmfsm export
+        --control-hz`)."""
+        bundle = load_bundle(folder)
+        hz = bundle.manifest["control"]["hz"]
+        if control_hz is not None and abs(float(control_hz) - hz) > 1e-9 * hz:
+            raise BundleError(f"{bundle.folder / 'manifest.json'}: field control.hz: this "
+                              f"bundle's controller runs at {hz:g} Hz, not {control_hz:g} Hz",
+                              hint=f"export it for that rate: pmfsm export CHECKPOINT --out DIR "
+                                   f"--control-hz {control_hz:g}")
+        return cls(bundle, robots, threads)
 
-    def reset(self) -> None:
-        """The prior's start state at the home pose; nothing was commanded yet."""
-        self.prior.reset()
-        self._feedback = np.zeros((self.L, 2), f32)  # [L, 2] rad the last command added
-        self.last_action = np.zeros(3 + 2 * self.L, f32)
-        self.last_observation = self._obs[0].copy()
+    def reset(self, mask=None) -> None:
+        """Start the masked robots ([B] bool; None: all) afresh at their next step: the
+        prior's start state at the home pose, nothing commanded yet."""
+        mask = np.ones(self.robots, bool) if mask is None else np.asarray(mask, bool).reshape(-1)
+        self._reset |= mask
+        if not hasattr(self, "_held"):
+            self._held = np.tile(self._nominal, (self.robots, 1))
+            self.nonfinite = np.zeros(self.robots, bool)
+            self.nonfinite_steps = np.zeros(self.robots, np.int64)
+            self.active_state = np.zeros(self.robots, np.int64)
+            self.active_reflex = np.zeros(self.robots, np.float32)
+            D, A = self.manifest["policy"]["obs_dim"], self.manifest["policy"]["action_dim"]
+            self._last_obs, self._last_action = np.zeros((self.robots, D), np.float32), \
+                np.zeros((self.robots, A), np.float32)
+        self._held[mask] = self._nominal
+        self.nonfinite[mask] = False
+        self.nonfinite_steps[mask] = 0
 
-    def _read(self, sensors: Mapping) -> None:
-        """Copy the float readings into one float64 buffer, checked finite at once:
-        [z axis (3) | forward velocity | angular velocity (3) | target velocity | joints]."""
-        buf = self._buf
+    # ---- readings ------------------------------------------------------------------
+    def _reading(self, sensors: Mapping, key: str, width: int, dtype=np.float64) -> np.ndarray:
+        if key not in sensors:
+            raise SensorError(f"sensors lack {key!r}")
         try:
-            if "body_z_axis" in sensors:
-                buf[0:3] = sensors["body_z_axis"]
-            else:
-                buf[0:3] = body_z_axis(sensors["quaternion"])
-            buf[3] = sensors["forward_velocity"]
-            buf[4:7] = sensors["angular_velocity"]
-            buf[7] = sensors["target_velocity"]
-            buf[8:] = np.ravel(sensors["joint_pos"])
-            self._contacts[:] = np.ravel(sensors["contacts"])
-            if self.uses_body:
-                self._body[:] = (np.ravel(sensors["roll_pitch"]) if "roll_pitch" in sensors
-                                 else body_roll_pitch(sensors["quaternion"]))
-        except (KeyError, ValueError, TypeError):
-            self._diagnose(sensors)
-            raise
-        if not np.isfinite(buf).all() or not np.isfinite(self._body).all():
-            self._diagnose(sensors)
+            value = np.asarray(sensors[key], dtype=dtype)
+        except (TypeError, ValueError):
+            raise SensorError(f"sensors[{key!r}] is not numeric") from None
+        if value.size != self.robots * width:
+            raise SensorError(f"sensors[{key!r}] has {value.size} values, expected "
+                              f"{self.robots * width}" + (f" ({self.robots} x {width})"
+                                                          if self.robots > 1 else ""))
+        value = value.reshape(self.robots, width)
+        if dtype is not bool and not np.isfinite(value).all():
+            raise SensorError(f"sensors[{key!r}] is not finite: {value.ravel()[:8]}")
+        return value
 
-    def _diagnose(self, sensors: Mapping) -> None:
-        """Raise a SensorError naming the first bad reading."""
-        if "body_z_axis" in sensors:
-            _vector(sensors, "body_z_axis", 3)
-        else:
-            _vector(sensors, "quaternion", 4)
-        if self.uses_body and "roll_pitch" in sensors:
-            _vector(sensors, "roll_pitch", 2)
+    def _feeds(self, sensors: Mapping) -> dict:
+        buf = self._buf
+        if "quaternion" in sensors:
+            buf["quaternion"][:] = self._reading(sensors, "quaternion", 4)
+        elif "body_z_axis" in sensors and not self.uses_body:
+            buf["quaternion"][:] = quaternion_from_z_axis(self._reading(sensors, "body_z_axis", 3))
         elif self.uses_body:
-            if "quaternion" not in sensors:
-                raise SensorError("sensors lack 'quaternion': this bundle's gait reads the "
-                                  "trunk's roll and pitch (give 'quaternion' or 'roll_pitch')")
-            _vector(sensors, "quaternion", 4)
-        for key, size in (("forward_velocity", 1), ("angular_velocity", 3),
-                          ("target_velocity", 1), ("joint_pos", 3 * self.L)):
-            _vector(sensors, key, size)
-        _vector(sensors, "contacts", self.L, bool)
+            raise SensorError("sensors lack 'quaternion': this bundle's gait reads the trunk's "
+                              "roll and pitch, which the body z axis alone does not give")
+        else:
+            raise SensorError("sensors lack 'quaternion' (or 'body_z_axis')")
+        for key, width in READINGS:
+            buf[key][:] = self._reading(sensors, key, width)
+        buf["joint_pos"][:] = self._reading(sensors, "joint_pos", 3 * self.L)
+        feeds = {k: v for k, v in buf.items() if k in self._inputs}
+        if "contacts" in self._inputs:
+            feeds["contacts"] = self._reading(sensors, "contacts", self.L, bool)
+        elif "contacts" not in sensors:
+            raise SensorError("sensors lack 'contacts'")
+        feeds["reset"] = self._reset
+        for name in self._state_names:
+            if f"state_{name}" in self._inputs:
+                feeds[f"state_{name}"] = self._state[name]
+        return feeds
 
-    def observation(self, sensors: Mapping) -> np.ndarray:
-        """[1, D] float32: what the policy reads (manifest.observation)."""
-        self._read(sensors)
-        return self._observe()
-
-    def _observe(self) -> np.ndarray:
-        buf, obs = self._buf, self._obs
-        obs[0, 0:8] = buf[0:8]  # z axis, forward velocity, angular velocity, target velocity
-        obs[0, 7] = f32(buf[7])  # (the target as the env holds it: float32)
-        features = self.prior.features()
-        for name, start, size in self._layout[4:]:
-            obs[0, start:start + size] = self._contacts if name == "contacts" else features[name]
-        return obs
-
+    # ---- the control step ----------------------------------------------------------------
     def step(self, sensors: Mapping) -> np.ndarray:
-        """sensors -> joint targets [3L] float32 rad in robot.joints order (docs/deploy.md)."""
-        self._read(sensors)
-        obs = self._observe()
-        raw = self._session.run(None, {"observation": obs})[0][0]
-        raw = np.minimum(np.maximum(raw, f32(-1.0)), f32(1.0))
-        rho = self._low + (raw[:3] + f32(1.0)) * f32(0.5) * self._span
-        standing = self.stand_below is not None and obs[0, 7] <= self.stand_below  # command seen
-        if standing and "amplitude" in self.stand_holds:
-            rho[1] = self._low[1]
-        u_fb = self._u_fb
-        u_fb[:, 1:3] = raw[3:].reshape(self.L, 2) * f32(self.feedback_scale)
-        if standing and "feedback" in self.stand_holds:
-            u_fb[:, 1:3] = f32(0.0)
-        joint_pos = self._buf[8:].astype(f32).reshape(self.L, 3)
-        prior = self.prior.step(rho, self._contacts.copy(), joint_pos, self._feedback,
-                                self._body if self.uses_body else None)
-        ctrl = np.minimum(np.maximum(prior + u_fb, self._lower), self._upper)
-        self._feedback = (ctrl - prior)[:, 1:3]
-        self.last_action, self.last_observation = raw, obs[0].copy()
-        return ctrl.reshape(-1)
+        """sensors -> joint targets float32 rad in robot.joints order: [3L] for one robot,
+        [B, 3L] for a batch (docs/deploy.md: the sensor contract)."""
+        feeds = self._feeds(sensors)
+        out = dict(zip(self._outputs, self._session.run(self._outputs, feeds)))
+        ok = out["finite"]
+        targets = out["joint_targets"]
+        if ok.all():
+            for name in self._state_names:
+                self._state[name] = out[f"next_{name}"]
+            self._held = targets
+        else:  # hold what was finite; the bad robots' state stays where it was
+            for name in self._state_names:
+                self._state[name] = np.where(ok.reshape(-1, *[1] * (self._state[name].ndim - 1)),
+                                             out[f"next_{name}"], self._state[name])
+            self._held = np.where(ok[:, None], targets, self._held)
+            self.nonfinite_steps += ~ok
+        self.nonfinite = ~ok
+        self._reset &= ~ok  # (a reset not taken by a held robot stays pending)
+        self.active_state, self.active_reflex = out["active_state"], out["active_reflex"]
+        self._last_obs, self._last_action = out["observation"], out["action"]
+        return self._held[0] if self.robots == 1 else self._held
 
+    @property
+    def last_observation(self) -> np.ndarray:
+        """What the policy read at the last step: [D] (one robot) or [B, D]."""
+        return self._last_obs[0] if self.robots == 1 else self._last_obs
 
-def _nominal_depth(robot: dict, nominal: np.ndarray) -> list[float]:
-    """H_nom per leg (m): the foot's depth below the hip at the home pose (float32)."""
-    l1, l2 = f32(robot["thigh_length"]), f32(robot["calf_length"])
-    hip, knee = nominal[:, 1], nominal[:, 2]
-    return (l1 * np.cos(hip) + l2 * np.cos(hip + knee)).tolist()
+    @property
+    def last_action(self) -> np.ndarray:
+        """The policy's raw action at the last step: [3 + 2L] or [B, 3 + 2L]."""
+        return self._last_action[0] if self.robots == 1 else self._last_action
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """The FSM's states (active_state indexes them); () for the TG."""
+        return tuple(self.manifest["prior"].get("states", ()))
+

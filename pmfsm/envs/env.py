@@ -48,7 +48,6 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from pmfsm.dsl.vocab import VARIABLES
 from pmfsm.envs.agents import AgentSpec, build_prior
 from pmfsm.envs.backends import make_backend
 from pmfsm.envs.robot import as_robot
@@ -123,8 +122,6 @@ class A1Env(EnvBase):
         self._start_x = torch.zeros(n, device=dev)
         self._target_x = torch.zeros(n, device=dev)  # m: the profile's integral since reset
         self._blowups = torch.zeros(n, device=dev)
-        # [3] bool: ρ's amplitude column, the one a stand mode holds (velocity.stand_below)
-        self._amplitude = torch.arange(len(VARIABLES), device=dev) == VARIABLES.index("A")
         self._home = self.kinematics.nominal.reshape(1, 3 * k).to(dev)  # rad
         self._prev_ctrl = self._home.expand(n, 3 * k).clone()  # [N,3k] last joint targets, rad
         # [N,k,2] rad: what the last command added to the prior's hip/knee targets (feedback,
@@ -367,12 +364,7 @@ class A1Env(EnvBase):
         if velocity.stand_below is None:
             return rho, u_fb
         stand = self._command_seen <= velocity.stand_below  # [N], read once for both holds
-        if "amplitude" in velocity.stand_holds:
-            rho = torch.where(stand[:, None] & self._amplitude, self.action_map.low.to(rho.dtype),
-                              rho)
-        if "feedback" in velocity.stand_holds:
-            u_fb = torch.where(stand[:, None, None], 0.0, u_fb)
-        return rho, u_fb
+        return self.action_map.hold_for_stand(rho, u_fb, stand, velocity.stand_holds)
 
     def _walked(self) -> torch.Tensor:
         """[N] float32 m: the distance along +x each robot walked since its reset."""

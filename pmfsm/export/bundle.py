@@ -3,25 +3,23 @@
 The bundle holds everything a robot's control computer needs and nothing of the training
 stack:
 
-    manifest.json   what the files are and how to feed them (docs/deploy.md): agent, robot
-                    (legs, joints in order, leg lengths, home pose, limits, PD gains),
-                    observation and action layouts with units, control rate, feedback
-                    scale, versions, the source checkpoint's sha256, each file's sha256
-    policy.onnx     observation [B, D] float32 -> action [B, 3 + 2L] in (-1, 1): the
-                    observation normaliser and the actor's deterministic action tanh(mean)
-    policy.pt       the same function as TorchScript
-    fsm.json        the compiled gait + reflexes table, legs bound to the robot's (FSM
-                    agents), or tg.json, the trajectory generator's spec (PMTG agents)
+    manifest.json    what the graph is and how to feed it (docs/deploy.md): agent, robot
+                     (legs, joints in order, leg lengths, home pose, limits, PD gains),
+                     the graph's inputs and outputs, observation and action layouts with
+                     units, the control rate baked into the graph, the source
+                     checkpoint's sha256, each file's sha256 and the manifest's own digest
+    controller.onnx  one control step of the whole controller for a batch of robots
+                     (pmfsm.export.graph): observation, normaliser, policy, action map,
+                     the FSM executor (its compiled table as constants) or the TG
 
 The specs are restored from the texts the checkpoint stores (as `pmfsm eval` does), never
 from the files on disk now. A checkpoint it cannot vouch for (damaged, weights that do not
-fit its config, non-finite weights, a policy whose export does not reproduce it) is
+fit its config, non-finite weights, a policy or graph that does not reproduce it) is
 refused with a message naming the file and the field; the bundle is written into a
 temporary folder beside `out` and renamed into place only when complete.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -32,11 +30,15 @@ import numpy as np
 import torch
 from torch import nn
 
+from pmfsm.deploy.bundle import MANIFEST, MAX_CONTROL_HZ, sha256_file
 from pmfsm.errors import UserError
+from pmfsm.export.graph import write_onnx
 from pmfsm.export.manifest import ONNX_OPSET, manifest
 
-CHECK_BATCH = 64  # random observations the exported policies are checked on
-CHECK_ATOL = 1e-5  # action units: ONNX Runtime against torch on those observations
+CHECK_BATCH = 64  # random observations (and robots) the exported graph is checked on
+CHECK_STEPS = 40  # control steps of random sensors the graph is checked over
+CHECK_ATOL = 1e-5  # rad: ONNX Runtime's joint targets against torch's
+GRAPH = "controller.onnx"
 
 
 class PolicyMean(nn.Module):
@@ -58,14 +60,6 @@ class PolicyMean(nn.Module):
         if self.normalize:
             x = ((x - self.mean) / self.std).clamp(-self.clip, self.clip)
         return torch.tanh(self.mlp(x))
-
-
-def sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _check_weights(path: Path, model: dict) -> None:
@@ -116,39 +110,54 @@ def _check_policy(path: Path, policy: PolicyMean, actor, obs_dim: int) -> torch.
     return obs
 
 
-def _write_onnx(policy: PolicyMean, obs: torch.Tensor, dest: Path) -> None:
-    import warnings
+def _controller_step(env, policy: PolicyMean, control_hz: float):
+    """The graph's module: the run's prior rebuilt at `control_hz` (its step counts, guards
+    and phase increments derived from 1/control_hz, as the env derives them from its rate)."""
+    from pmfsm.envs.agents import build_prior
+    from pmfsm.export.graph import ControllerStep
 
-    import onnx
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the TorchScript-based exporter's deprecation notice
-        torch.onnx.export(policy, (obs[:1],), str(dest), dynamo=False, opset_version=ONNX_OPSET,
-                          input_names=["observation"], output_names=["action"],
-                          dynamic_axes={"observation": {0: "batch"}, "action": {0: "batch"}})
-    onnx.checker.check_model(onnx.load(str(dest)), full_check=True)
+    prior, _ = build_prior(env.agent, 1, 1.0 / control_hz, env.kinematics, "cpu", env.run,
+                           env.robot, env.task.leg_map)
+    return ControllerStep(env, prior, policy)
 
 
-def _check_onnx(path: Path, dest: Path, policy: PolicyMean, obs: torch.Tensor) -> None:
+def _random_inputs(step, gen: torch.Generator, batch: int, first: bool) -> tuple:
+    """Sensors near a standing robot's (tilted, moving, contacts at random) and the reset flag."""
+    L = step.num_legs
+    quat = torch.cat((torch.ones(batch, 1), 0.1 * torch.randn(batch, 3, generator=gen)), 1)
+    quat = (quat / quat.norm(dim=1, keepdim=True)).to(torch.float64)
+    nominal = step.prior.kinematics.nominal.reshape(1, 3 * L).to(torch.float64)
+    return (quat, torch.randn(batch, 3, generator=gen, dtype=torch.float64),
+            0.5 * torch.randn(batch, 1, generator=gen, dtype=torch.float64),
+            torch.rand(batch, 1, generator=gen, dtype=torch.float64),
+            torch.rand(batch, L, generator=gen) < 0.6,
+            nominal + 0.2 * torch.randn(batch, 3 * L, generator=gen, dtype=torch.float64),
+            torch.full((batch,), first))
+
+
+def _check_graph(path: Path, dest: Path, step) -> None:
+    """ONNX Runtime runs the written graph as torch runs the module: CHECK_STEPS steps of
+    random sensors for CHECK_BATCH robots, the same state fed to both each step; targets
+    within CHECK_ATOL rad."""
     import onnxruntime as ort
 
     session = ort.InferenceSession(str(dest), providers=["CPUExecutionProvider"])
-    got = session.run(["action"], {"observation": obs.numpy()})[0]
-    with torch.no_grad():
-        want = policy(obs).numpy()
-    diff = float(np.abs(got - want).max())
-    if not np.isfinite(got).all() or diff > CHECK_ATOL:
-        raise UserError(f"{path}: the ONNX policy disagrees with torch by {diff:.3g} "
-                        f"(more than {CHECK_ATOL})")
-
-
-def _write_torchscript(policy: PolicyMean, obs: torch.Tensor, dest: Path) -> None:
-    import warnings
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        traced = torch.jit.trace(policy, (obs[:1],))
-        torch.jit.save(traced, str(dest))
+    declared = {i.name for i in session.get_inputs()}
+    inputs, outputs = step.names()
+    gen = torch.Generator().manual_seed(0)
+    state = [v.expand(CHECK_BATCH, *v.shape[1:]).clone() for v in step.fresh.values()]
+    worst = 0.0
+    for t in range(CHECK_STEPS):
+        args = _random_inputs(step, gen, CHECK_BATCH, t == 0) + tuple(state)
+        with torch.no_grad():
+            want = step(*args)
+        got = session.run(None, {n: a.numpy() for n, a in zip(inputs, args) if n in declared})
+        diff = float(np.abs(got[0] - want[0].numpy()).max())
+        worst = max(worst, diff)
+        if not np.isfinite(got[0]).all() or diff > CHECK_ATOL:
+            raise UserError(f"{path}: the exported controller graph disagrees with torch by "
+                            f"{diff:.3g} rad at step {t} (more than {CHECK_ATOL})")
+        state = list(want[len(outputs) - len(state):])
 
 
 def _build_env(ckpt: dict):
@@ -162,16 +171,17 @@ def _build_env(ckpt: dict):
                     robot=run.robot_spec())  # the run's robot
 
 
-def export(checkpoint: str | Path, out: str | Path) -> dict:
+def export(checkpoint: str | Path, out: str | Path, control_hz: float | None = None) -> dict:
     """Write the bundle of `checkpoint` into the folder `out` (a new or empty folder);
-    return its manifest."""
+    return its manifest. control_hz: the rate the controller will be stepped at (default:
+    the trained rate), baked into the graph."""
     from pmfsm.train.checkpoint import load_checkpoint
 
     path, out = Path(checkpoint), Path(out)
     ckpt = load_checkpoint(path)
     _check_weights(path, ckpt["model"])
     policy, actor = _policy(path, ckpt)
-    obs = _check_policy(path, policy, actor, ckpt["obs_dim"])
+    _check_policy(path, policy, actor, ckpt["obs_dim"])
     out.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     try:
@@ -183,18 +193,15 @@ def export(checkpoint: str | Path, out: str | Path) -> dict:
         if env.action_map.action_dim != ckpt["action_dim"]:
             raise UserError(f"{path}: the policy writes {ckpt['action_dim']} actions, the "
                             f"prior takes {env.action_map.action_dim}")
-        _write_onnx(policy, obs, work / "policy.onnx")
-        _check_onnx(path, work / "policy.onnx", policy, obs)
-        _write_torchscript(policy, obs, work / "policy.pt")
-        prior_file = "fsm.json" if env.agent.prior == "fsm" else "tg.json"
-        prior = env.prior.compiled.to_dict() if env.agent.prior == "fsm" else \
-            env.prior.spec.model_dump(mode="json")
-        (work / prior_file).write_text(json.dumps(prior, indent=1), encoding="utf-8")
+        hz = float(env.task.control_hz if control_hz is None else control_hz)
+        if not 0 < hz <= MAX_CONTROL_HZ:
+            raise UserError(f"--control-hz {control_hz}: must be a rate in (0, {MAX_CONTROL_HZ}] Hz")
+        step = _controller_step(env, policy, hz)
+        write_onnx(step, work / GRAPH, ONNX_OPSET)
+        _check_graph(path, work / GRAPH, step)
         env.close()
-        files = {name: sha256_file(work / name)
-                 for name in ("policy.onnx", "policy.pt", prior_file)}
-        data = manifest(ckpt, env, sha256_file(path), path.name, prior_file, files)
-        (work / "manifest.json").write_text(json.dumps(data, indent=2), encoding="utf-8")
+        data = manifest(ckpt, env, step, hz, sha256_file(path), path.name, work / GRAPH)
+        (work / MANIFEST).write_text(json.dumps(data, indent=2), encoding="utf-8")
         os.chmod(work, 0o777 & ~_umask())
         _move_into_place(work, out)
     except BaseException:

@@ -12,7 +12,7 @@ import numpy as np
 
 from pmfsm.deploy.bundle import BUNDLE_FORMAT, BUNDLE_VERSION  # the reader's, one definition
 
-ONNX_OPSET = 17  # the opset pmfsm.export.bundle writes the policy with
+ONNX_OPSET = 17  # the opset pmfsm.export.bundle writes the controller graph with
 
 # the 8 observations every agent shares (pmfsm.envs.agents.COMMON_OBS), in order
 COMMON_LAYOUT = (
@@ -91,21 +91,49 @@ def _versions() -> dict:
             "onnx_opset": ONNX_OPSET, "python": platform.python_version()}
 
 
-def manifest(ckpt: dict, env, checkpoint_sha: str, checkpoint_name: str, prior_file: str,
-             files: dict[str, str]) -> dict:
+def _graph(path, step) -> dict:
+    """The graph's file, opset and declared inputs and outputs (read back from the written
+    model: name, shape with "batch" first, dtype), and which of them are the state."""
+    import onnx
+
+    model = onnx.load(str(path))
+    kinds = {onnx.TensorProto.FLOAT: "float32", onnx.TensorProto.DOUBLE: "float64",
+             onnx.TensorProto.BOOL: "bool", onnx.TensorProto.INT64: "int64"}
+
+    def spec(value) -> dict:
+        tensor = value.type.tensor_type
+        dims = [d.dim_param or d.dim_value for d in tensor.shape.dim]
+        return {"name": value.name, "shape": ["batch", *dims[1:]], "dtype": kinds[tensor.elem_type]}
+
+    return {"file": path.name, "opset": ONNX_OPSET,
+            "inputs": [spec(v) for v in model.graph.input],
+            "outputs": [spec(v) for v in model.graph.output],
+            "state": list(step.state_names),
+            "doc": "one control step for a batch of robots; feed next_<name> back as "
+                   "state_<name>; reset true starts a robot afresh (docs/deploy.md)"}
+
+
+def manifest(ckpt: dict, env, step, control_hz: float, checkpoint_sha: str,
+             checkpoint_name: str, graph_path) -> dict:
+    from pmfsm.deploy.bundle import manifest_digest, sha256_file
+
     task, agent = env.task, env.agent
     legs = list(env.prior.legs)
-    return {
+    prior = {"kind": agent.prior}
+    if agent.prior == "fsm":
+        prior.update(states=list(step.prior.state_names), reflexes=list(step.prior.reflex_ids),
+                     uses_body=step.uses_body)
+    data = {
         "format": BUNDLE_FORMAT,
         "version": BUNDLE_VERSION,
         "agent": agent.name,
-        "prior": {"kind": agent.prior, "file": prior_file},
-        "policy": {"onnx": "policy.onnx", "torchscript": "policy.pt", "input": "observation",
-                   "output": "action", "obs_dim": int(ckpt["obs_dim"]),
-                   "action_dim": int(ckpt["action_dim"]),
+        "prior": prior,
+        "graph": _graph(graph_path, step),
+        "policy": {"obs_dim": int(ckpt["obs_dim"]), "action_dim": int(ckpt["action_dim"]),
                    "deterministic": "tanh of the Gaussian mean (what pmfsm eval runs)"},
         "robot": _robot(env),
-        "control": {"hz": int(task.control_hz), "dt": float(task.control_dt),
+        "control": {"hz": float(control_hz), "dt": 1.0 / float(control_hz),
+                    "trained_hz": float(task.control_hz),
                     "physics_dt": float(task.physics_dt),
                     # m/s: the task's stand mode (velocity.stand_below), None without one
                     "stand_below": task.velocity.stand_below,
@@ -123,5 +151,7 @@ def manifest(ckpt: dict, env, checkpoint_sha: str, checkpoint_name: str, prior_f
                    "task": ckpt["task"], "frames": int(ckpt["frames"]),
                    "seed": int(ckpt["seed"])},
         "versions": _versions(),
-        "files": files,  # name -> sha256
+        "files": {graph_path.name: sha256_file(graph_path)},  # name -> sha256
     }
+    data["digest"] = manifest_digest(data)  # over every field above
+    return data

@@ -54,6 +54,19 @@ class ActionMap:
         u_fb = torch.nn.functional.pad(pitch, (1, 0))  # abduction feedback = 0
         return rho, u_fb
 
+    def hold_for_stand(self, rho: torch.Tensor, u_fb: torch.Tensor, standing: torch.Tensor,
+                       holds) -> tuple[torch.Tensor, torch.Tensor]:
+        """A stand mode (a task's velocity.stand_below): for the robots `standing` [N] bool,
+        ρ [N, 3] with A at the low end of its range where `holds` names "amplitude", and the
+        feedback u_fb [N, L, 3] rad at 0 where it names "feedback". The env and the
+        exported graph both hold through this."""
+        if "amplitude" in holds:
+            column = torch.arange(len(VARIABLES), device=rho.device) == VARIABLES.index("A")
+            rho = torch.where(standing[:, None] & column, self.low.to(rho.dtype), rho)
+        if "feedback" in holds:
+            u_fb = torch.where(standing[:, None, None], 0.0, u_fb)
+        return rho, u_fb
+
     def compose(self, prior_targets: torch.Tensor, u_fb: torch.Tensor) -> torch.Tensor:
         """u = u_prior + u_fb, clipped to the joint limits: [N, L, 3] rad."""
         return torch.clamp(prior_targets + u_fb, self.lower, self.upper)

@@ -63,31 +63,46 @@ def test_eval_bundle_reproduces_the_checkpoint_figures(bundles, checkpoints, tmp
 
 
 @pytest.mark.parametrize("agent", ["pmfsm-reflex", "pmtg"])
-def test_a_40hz_bundle_walks_at_20hz(bundles, tmp_path, agent):
+def test_a_40hz_policy_exported_for_20hz_walks(checkpoints, tmp_path, agent):
+    """`pmfsm export --control-hz 20`: the FSM's ideal step counts, timeouts, guards and the
+    TG's phase increments re-derived for 20 Hz in the graph; the robot still walks."""
     from pmfsm.evaluate.bundle_eval import evaluate_bundle
 
+    bundle = tmp_path / "b20"
+    assert main(["export", str(checkpoints[agent]), "--out", str(bundle),
+                 "--control-hz", "20"]) == 0
     task = tmp_path / "flat-20hz.yaml"
     task.write_text(FLAT_20HZ.format(seconds=8))
-    r = evaluate_bundle(bundles[agent], task, episodes=2)
+    r = evaluate_bundle(bundle, task, episodes=2)
     assert r["control_hz"] == 20 and r["trained_control_hz"] == 40
-    assert r["summary"]["falls"] == 0
+    assert r["summary"]["falls"] == 0 and r["summary"]["nonfinite"] == 0
     for episode in r["episodes"]:
         assert episode["distance"] > 2.0, episode  # m in 8 s at a target of <= 0.6 m/s
+    manifest = json.loads((bundle / "manifest.json").read_text())
+    assert manifest["control"]["hz"] == 20.0 and manifest["control"]["dt"] == 0.05
+    # the bundle's rate is its graph's: another rate is refused, with the command that fixes it
+    from pmfsm.deploy import BundleError, Controller
+
+    with pytest.raises(BundleError, match="runs at 20 Hz, not 40 Hz") as info:
+        Controller.from_bundle(bundle, control_hz=40)
+    assert "--control-hz 40" in info.value.hint
 
 
-def test_control_hz_rederives_the_fsm_step_counts(bundles):
+def test_the_rate_is_in_the_graph(checkpoints, bundles, tmp_path):
+    """At 20 Hz one cycle at f = 2 Hz is 10 steps, at 40 Hz 20: the same policy and sensors
+    give the same first targets (one interpolation step of a period's n) only where n
+    matches, so the two graphs' targets differ."""
+    import numpy as np
+
     from pmfsm.deploy import Controller
-    from pmfsm.deploy.fsm import ideal_cycle_steps
+    from pmfsm.export.bundle import export
 
-    c40 = Controller.from_bundle(bundles["pmfsm-reflex"])
-    c20 = Controller.from_bundle(bundles["pmfsm-reflex"], control_hz=20)
-    assert (c40.control_hz, c40.dt, c20.dt) == (40.0, 0.025, 0.05)
-    assert ideal_cycle_steps(2.0, c40.prior.dt) == 20 and ideal_cycle_steps(2.0, c20.prior.dt) == 10
-    # the reflexes' airborne guard (0.05 s) is 2 steps at 40 Hz, 1 at 20 Hz
-    assert c40.prior.reflexes.cond_threshold[1, 0] == 2
-    assert c20.prior.reflexes.cond_threshold[1, 0] == 1
-    tg = Controller.from_bundle(bundles["pmtg"], control_hz=20)
-    assert tg.prior.dt == 0.05
+    export(checkpoints["pmfsm-reflex"], tmp_path / "b20", control_hz=20)
+    sensors = dict(quaternion=[1.0, 0, 0, 0], angular_velocity=[0, 0, 0], forward_velocity=0.0,
+                   contacts=[True] * 4, joint_pos=[0.0, 0.9, -1.8] * 4, target_velocity=0.5)
+    a = Controller.from_bundle(bundles["pmfsm-reflex"]).step(sensors)
+    b = Controller.from_bundle(tmp_path / "b20").step(sensors)
+    assert np.abs(a - b).max() > 1e-3
 
 
 def test_eval_bundle_refusals(bundles, tmp_path, capsys):
@@ -98,3 +113,9 @@ def test_eval_bundle_refusals(bundles, tmp_path, capsys):
     assert main(["eval", "--bundle", str(bundles["pmtg"]), "--task", "train-flat",
                  "--episodes", "1"]) == 1
     assert "drops control steps" in capsys.readouterr().err
+    task = tmp_path / "flat-20hz.yaml"
+    task.write_text(FLAT_20HZ.format(seconds=2))
+    assert main(["eval", "--bundle", str(bundles["pmtg"]), "--task", str(task),
+                 "--episodes", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "runs at 40 Hz, task 'flat-20hz' at 20 Hz" in err and "--control-hz 20" in err

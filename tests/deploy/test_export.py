@@ -15,11 +15,15 @@ from pmfsm.cli import main
 def test_bundle_layout_and_manifest(bundles, checkpoints):
     import onnx
 
+    from pmfsm.deploy.bundle import manifest_digest
+
     folder = bundles["pmfsm-reflex"]
-    assert sorted(p.name for p in folder.iterdir()) == \
-        ["fsm.json", "manifest.json", "policy.onnx", "policy.pt"]
+    assert sorted(p.name for p in folder.iterdir()) == ["controller.onnx", "manifest.json"]
     m = json.loads((folder / "manifest.json").read_text())
-    assert m["agent"] == "pmfsm-reflex" and m["prior"] == {"kind": "fsm", "file": "fsm.json"}
+    assert m["agent"] == "pmfsm-reflex" and m["digest"] == manifest_digest(m)
+    # the gait's states and both reflexes, as the run used them (from the stored texts)
+    assert m["prior"]["kind"] == "fsm" and m["prior"]["reflexes"] == ["UR", "DR"]
+    assert m["prior"]["uses_body"] is False and len(m["prior"]["states"]) >= 4
     assert m["source"]["sha256"] == hashlib.sha256(checkpoints["pmfsm-reflex"].read_bytes()).hexdigest()
     for name, digest in m["files"].items():
         assert hashlib.sha256((folder / name).read_bytes()).hexdigest() == digest
@@ -27,42 +31,51 @@ def test_bundle_layout_and_manifest(bundles, checkpoints):
     assert robot["legs"] == ["FL", "FR", "RL", "RR"]  # from the env's robot model
     assert robot["joints"][:3] == ["FL_hip_joint", "FL_thigh_joint", "FL_calf_joint"]
     assert robot["pd"]["kp"] == [100.0] * 12 and len(robot["pd"]["kd"]) == 12
-    assert m["control"] == {"hz": 40, "dt": 0.025, "physics_dt": 0.005, "stand_below": None,
-                            "stand_holds": ["amplitude"]}
+    assert m["control"] == {"hz": 40.0, "dt": 0.025, "trained_hz": 40.0, "physics_dt": 0.005,
+                            "stand_below": None, "stand_holds": ["amplitude"]}
     assert [(o["name"], o["start"], o["size"]) for o in m["observation"]] == [
         ("body_z_axis", 0, 3), ("forward_velocity", 3, 1), ("angular_velocity", 4, 3),
         ("target_velocity", 7, 1), ("leg_states", 8, 4), ("reflex", 12, 1)]
     assert [a["name"] for a in m["action"][:4]] == ["f", "A", "h", "FL_hip_feedback"]
     assert m["action"][0]["maps_to"] == [2.0, 4.0] and m["feedback_scale"] == 0.2
-    # the gait and both reflexes, as the run used them (restored from the stored texts)
-    fsm = json.loads((folder / "fsm.json").read_text())
-    assert [r["id"] for r in fsm["reflexes"]] == ["UR", "DR"]
     assert [e["name"] for e in m["specs"]["reflexes"]] == ["upstairs.fsm", "downstairs.fsm"]
-    onnx.checker.check_model(onnx.load(str(folder / "policy.onnx")), full_check=True)
+    model = onnx.load(str(folder / "controller.onnx"))
+    onnx.checker.check_model(model, full_check=True)
+    assert [v.name for v in model.graph.input] == [r["name"] for r in m["graph"]["inputs"]]
+    assert [v.name for v in model.graph.output][:6] == [
+        "joint_targets", "finite", "active_state", "active_reflex", "observation", "action"]
+    assert "state_reflex_row" in {v.name for v in model.graph.input}
     tg = json.loads((bundles["pmtg"] / "manifest.json").read_text())
-    assert tg["prior"] == {"kind": "tg", "file": "tg.json"}
+    assert tg["prior"] == {"kind": "tg"} and tg["graph"]["state"] == ["feedback", "phase"]
     assert [o["name"] for o in tg["observation"]][-1] == "phase"
 
 
 @pytest.mark.parametrize("agent", ["pmfsm-reflex", "pmtg"])
-def test_onnx_torchscript_and_the_checkpoint_agree(bundles, checkpoints, agent):
-    import onnxruntime as ort
+def test_the_graphs_policy_is_the_checkpoints(bundles, checkpoints, agent):
+    """The graph's action is the checkpoint's deterministic action on the graph's own
+    observation (32 robots, tilted and moving, at their first step)."""
     from tensordict import TensorDict
     from tensordict.nn import InteractionType, set_interaction_type
 
-    from pmfsm.train.checkpoint import load_checkpoint
+    from pmfsm.deploy import Controller
     from pmfsm.evaluate.episodes import load_policy
+    from pmfsm.train.checkpoint import load_checkpoint
 
-    ckpt = load_checkpoint(checkpoints[agent])
-    obs = torch.randn(32, ckpt["obs_dim"], generator=torch.Generator().manual_seed(1))
+    rng = np.random.default_rng(1)
+    quat = np.concatenate((np.ones((32, 1)), 0.1 * rng.standard_normal((32, 3))), axis=1)
+    sensors = dict(quaternion=quat / np.linalg.norm(quat, axis=1, keepdims=True),
+                   angular_velocity=rng.standard_normal((32, 3)),
+                   forward_velocity=rng.uniform(-0.5, 1.0, 32),
+                   target_velocity=rng.uniform(0.0, 1.0, 32), contacts=rng.random((32, 4)) < 0.5,
+                   joint_pos=np.tile([0.0, 0.9, -1.8], (32, 4)))
+    c = Controller.from_bundle(bundles[agent], robots=32)
+    c.step(sensors)
+    obs = torch.from_numpy(c.last_observation.copy())
     with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
-        want = load_policy(ckpt)(TensorDict({"observation": obs}, [32]))["action"].numpy()
-        script = torch.jit.load(str(bundles[agent] / "policy.pt"))(obs).numpy()
-    session = ort.InferenceSession(str(bundles[agent] / "policy.onnx"),
-                                   providers=["CPUExecutionProvider"])
-    got = session.run(None, {"observation": obs.numpy()})[0]
-    np.testing.assert_array_equal(script, want)
-    np.testing.assert_allclose(got, want, atol=1e-5)
+        want = load_policy(load_checkpoint(checkpoints[agent]))(
+            TensorDict({"observation": obs}, [32]))["action"].numpy()
+    np.testing.assert_allclose(c.last_action, want, atol=1e-5)
+    np.testing.assert_allclose(obs[:, 7].numpy(), sensors["target_velocity"], atol=1e-7)
 
 
 def _damaged(checkpoints, tmp_path, edit):
@@ -113,21 +126,6 @@ def test_refuses_truncated_checkpoints_and_used_folders(checkpoints, bundles, tm
     assert "exists and is not empty" in capsys.readouterr().err
 
 
-def test_a_changed_bundle_file_is_refused(bundles, tmp_path):
-    from pmfsm.deploy import BundleError, Controller
-
-    copy = tmp_path / "b"
-    shutil.copytree(bundles["pmfsm-reflex"], copy)
-    table = json.loads((copy / "fsm.json").read_text())
-    table["tolerance"] = 0.5
-    (copy / "fsm.json").write_text(json.dumps(table))
-    with pytest.raises(BundleError, match="fsm.json: its sha256 is not the one manifest.json"):
-        Controller.from_bundle(copy)
-    (copy / "manifest.json").write_text("{\n  \"format\": ")
-    with pytest.raises(BundleError, match=r"manifest.json:2:\d+: not valid JSON"):
-        Controller.from_bundle(copy)
-
-
 def test_sensor_errors_name_the_reading(bundles):
     from pmfsm.deploy import Controller, SensorError
 
@@ -155,16 +153,5 @@ def test_a_damaged_stand_holds_is_refused(bundles, tmp_path, holds):
     manifest = json.loads((copy / "manifest.json").read_text())
     manifest["control"]["stand_holds"] = holds
     (copy / "manifest.json").write_text(json.dumps(manifest))
-    with pytest.raises(BundleError, match="control.stand_holds must list amplitude and/or"):
+    with pytest.raises(BundleError, match="control.stand_holds: must list amplitude and/or"):
         Controller.from_bundle(copy)
-
-
-def test_a_bundle_older_than_stand_holds_holds_the_amplitude(bundles, tmp_path):
-    from pmfsm.deploy import Controller
-
-    copy = tmp_path / "b"
-    shutil.copytree(bundles["pmtg"], copy)
-    manifest = json.loads((copy / "manifest.json").read_text())
-    del manifest["control"]["stand_holds"]
-    (copy / "manifest.json").write_text(json.dumps(manifest))
-    assert Controller.from_bundle(copy).stand_holds == {"amplitude"}

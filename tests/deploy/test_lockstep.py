@@ -1,8 +1,8 @@
-"""The bundle's numpy/ONNX controller agrees with training: the MuJoCo env runs with the
-checkpoint's torch policy and torch prior, and in lockstep each robot's Controller gets
-the same sensor readings; the observations, actions and joint targets must agree to
-float32 tolerance at every step, on flat ground with pushes and on stairs with reflexes
-firing, for PM-FSM-reflex and PMTG."""
+"""The bundle's controller graph agrees with training: the MuJoCo env runs with the
+checkpoint's torch policy and torch prior, and in lockstep the bundle's Controller (one
+ONNX Runtime call for all the robots) gets the same sensor readings; the observations,
+actions and joint targets must agree to float32 tolerance at every step, on flat ground
+with pushes and on stairs with reflexes firing, for PM-FSM-reflex and PMTG."""
 from __future__ import annotations
 
 import math
@@ -12,12 +12,14 @@ import numpy as np
 import pytest
 import torch
 
-TARGET_ATOL = 1e-5  # rad; measured worst case 7e-7 (float32 rounding of the same ops)
+TARGET_ATOL = 1e-5  # rad: the graph's float32 arithmetic in ONNX Runtime against torch's
 ACTION_ATOL = 1e-5  # raw action units: ONNX Runtime against torch
 
 
-def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int) -> dict:
-    """Run `steps` control steps; return the worst differences and the reflex firings."""
+def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int,
+             record: list | None = None) -> dict:
+    """Run `steps` control steps; return the worst differences and the reflex firings.
+    record: if given, each step's sensor readings and the env's joint targets are appended."""
     from tensordict.nn import InteractionType, set_interaction_type
     from torchrl.envs.utils import step_mdp
 
@@ -33,23 +35,26 @@ def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int) 
     actor = load_policy(ckpt)
     env = make_env(task, agent, num_envs=robots, seed=SCENARIO_SEED_BASE,
                    run=RunSpec.restore(ckpt["specs"], agent))
-    controllers = [Controller.from_bundle(bundle) for _ in range(robots)]
-    worst = {"targets": 0.0, "observation": 0.0, "action": 0.0}
+    controller = Controller.from_bundle(bundle, robots=robots)
+    worst = {"targets": 0.0, "observation": 0.0, "action": 0.0, "state": 0}
     alive = np.ones(robots, bool)
     td = env.reset()
     with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
         for t in range(steps):
-            mine = np.stack([c.step(robot_sensors(env, td, i)) for i, c in enumerate(controllers)])
+            sensors = robot_sensors(env, td)
+            mine = controller.step(sensors).copy()
             td = actor(td)
-            diffs = {
-                "observation": np.stack([c.last_observation for c in controllers])
-                - td["observation"].numpy(),
-                "action": np.stack([c.last_action for c in controllers]) - td["action"].numpy(),
-            }
+            diffs = {"observation": controller.last_observation - td["observation"].numpy(),
+                     "action": controller.last_action - td["action"].numpy()}
             td = env.step(td)
             diffs["targets"] = mine - env._prev_ctrl.numpy()  # what the env sent the servos
+            if record is not None:
+                record.append({**{k: np.array(v) for k, v in sensors.items()},
+                               "joint_targets": env._prev_ctrl.numpy().copy()})
             for key, d in diffs.items():
                 worst[key] = max(worst[key], float(np.abs(d[alive]).max(initial=0.0)))
+            if hasattr(env.prior, "state"):  # the FSM state the graph reports is the env's
+                worst["state"] += int((controller.active_state != env.prior.state.numpy())[alive].sum())
             assert worst["targets"] <= TARGET_ATOL, f"step {t}: {worst}"
             alive &= ~td["next", "done"].numpy()[:, 0]
             if not alive.any():
@@ -72,7 +77,7 @@ def test_bundle_agrees_with_the_torch_runtime(bundles, checkpoints, agent, task,
     worst = lockstep(checkpoints[agent], bundles[agent], task, robots, steps)
     assert worst["steps"] == steps  # nobody fell before the end: every step compared
     assert worst["observation"] <= 1e-5 and worst["action"] <= ACTION_ATOL, worst
-    assert worst["targets"] <= TARGET_ATOL, worst
+    assert worst["targets"] <= TARGET_ATOL and worst["state"] == 0, worst
     if agent == "pmfsm-reflex" and task == "str":
         assert worst["firings"] >= 1, "no reflex fired: the reflex path went untested"
 
@@ -83,7 +88,7 @@ def test_bundle_agrees_with_the_torch_runtime(bundles, checkpoints, agent, task,
 def test_bundle_agrees_over_whole_episodes(bundles, checkpoints, agent, task):
     """Six full 25 s episodes each (minutes); both reflexes fire on str."""
     worst = lockstep(checkpoints[agent], bundles[agent], task, 6, 1000)
-    assert worst["targets"] <= TARGET_ATOL, worst
+    assert worst["targets"] <= TARGET_ATOL and worst["state"] == 0, worst
     if agent == "pmfsm-reflex" and task == "str":
         assert worst["firings"] >= 2, worst
 
@@ -123,12 +128,12 @@ def test_a_bundle_whose_gait_reads_the_body_needs_the_orientation(checkpoints, t
                "target_velocity": 0.5, "joint_pos": [0.0, 0.9, -1.8] * 4, "contacts": [1] * 4}
     with pytest.raises(SensorError, match="quaternion"):
         c.step(sensors)
-    # roll_pitch given directly is the same as the quaternion it comes from
-    q = [math.cos(0.05), math.sin(0.05), 0.0, 0.0]  # roll 0.1 rad
-    a = c.step({**sensors, "quaternion": q})
+    # the roll the quaternion gives moves the levelling stance legs' targets
+    level = c.step({**sensors, "quaternion": [1.0, 0.0, 0.0, 0.0]})
     c.reset()
-    b = c.step({**sensors, "roll_pitch": [0.1, 0.0]})
-    assert np.allclose(a, b, atol=1e-6)
+    q = [math.cos(0.05), math.sin(0.05), 0.0, 0.0]  # roll 0.1 rad
+    rolled = c.step({**sensors, "quaternion": q})
+    assert np.abs(level - rolled).max() > 1e-3
 
 
 @pytest.mark.parametrize("agent, holds", [("pmfsm-reflex", ["amplitude", "feedback"]),

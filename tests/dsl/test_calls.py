@@ -1,12 +1,11 @@
 """The pose language's calls with one argument: min(x) and max(x) are x, in the checker's
-folding and finiteness check, the torch runtime and the deploy folding alike (a one-argument
+folding and finiteness check and the torch runtime (which the deploy graph is traced from; a one-argument
 max(A) used to be reported as E125, "not finite", because Python's max wants an iterable)."""
 from __future__ import annotations
 
 import pytest
 import torch
 
-from pmfsm.deploy import expr as deploy_expr
 from pmfsm.dsl import compile_checked, loader
 from pmfsm.runtime.expr import ExprBank
 
@@ -37,6 +36,3 @@ def test_one_argument_call_is_its_argument_at_run_time(name):
     rho = torch.tensor([[2.0, 0.3, 0.05], [1.0, -0.1, 0.0]])  # [robots, (f, A, h)]
     out = ExprBank(exprs)(rho)  # [robots, 2]
     assert torch.allclose(out, torch.tensor([[0.3, 0.4], [-0.1, 0.4]]))
-    assert deploy_expr.normalize(exprs[1]) == ("num", pytest.approx(0.4))
-    deployed = deploy_expr.ExprBank(exprs)(rho[1].numpy())
-    assert deployed.tolist() == pytest.approx([-0.1, 0.4])

@@ -1,0 +1,195 @@
+"""The whole controller's control step as one torch module, traced into `controller.onnx`.
+
+`ControllerStep` is one control step of the training env for a batch of B robots, built
+from the same objects the env runs (pmfsm/envs/env.py): the observation (the env's
+`body_z_axis` of the orientation, the velocities, the target velocity, then the agent's
+features in `agent.feature_widths` order), the frozen normaliser and the actor's
+deterministic action (`PolicyMean`), a non-finite action replaced by 0 as the env does,
+`ActionMap.split` and `ActionMap.hold_for_stand`, the prior's own `transition` (the FSM
+executor or the TG: the compiled table and the rate's step counts are constants of the
+graph), and `ActionMap.compose`. There is no second implementation of any of it.
+
+Graph inputs, B robots each (float64 readings are cast to float32 where the env casts them):
+
+    quaternion [B, 4] f64       (w, x, y, z) body -> world
+    angular_velocity [B, 3] f64 rad/s, body frame
+    forward_velocity [B, 1] f64 m/s;  target_velocity [B, 1] f64 m/s
+    contacts [B, L] bool;  joint_pos [B, 3L] f64 rad, robot.joints order
+    reset [B] bool              start this robot afresh (the state inputs are then ignored)
+    state_<name>                the controller's state (STATE_SPEC): feedback, then the prior's
+
+Graph outputs: joint_targets [B, 3L] f32 rad, finite [B] bool (action, observation and
+targets all finite), active_state [B] i64 (the FSM state index; 0 for the TG),
+active_reflex [B] f32 (the active reflex's code, 0: none), observation [B, D] f32, action
+[B, 3 + 2L] f32 (raw, in (-1, 1)), then next_<name> for every state input.
+"""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from pmfsm.envs.env import body_roll_pitch, body_z_axis
+
+SENSOR_INPUTS = (  # name, width per robot (None: [B]), dtype
+    ("quaternion", 4, "float64"), ("angular_velocity", 3, "float64"),
+    ("forward_velocity", 1, "float64"), ("target_velocity", 1, "float64"),
+    ("contacts", "L", "bool"), ("joint_pos", "3L", "float64"), ("reset", None, "bool"),
+)
+TELEMETRY_OUTPUTS = ("joint_targets", "finite", "active_state", "active_reflex",
+                     "observation", "action")
+
+
+class ControllerStep(nn.Module):
+    """(sensors, reset, state) -> (targets, telemetry, next state); see the module docstring.
+    env: the one-robot env of the run (its agent, action map, task); prior: the run's prior
+    built at the bundle's control rate; policy: PolicyMean."""
+
+    def __init__(self, env, prior, policy: nn.Module):
+        super().__init__()
+        self.policy = policy
+        self.prior, self.action_map = prior, env.action_map
+        self.feature_widths = tuple(env.agent.feature_widths(env.robot.num_legs))
+        self.num_legs = env.robot.num_legs
+        velocity = env.task.velocity
+        self.stand_below, self.stand_holds = velocity.stand_below, tuple(velocity.stand_holds)
+        self.uses_body = bool(getattr(getattr(prior, "poses", None), "uses_body", False))
+        self.is_fsm = hasattr(prior, "reflex_row")
+        fresh = prior.fresh_state()  # [1, ...] each
+        self.prior_state = tuple(fresh)
+        self.fresh = {"feedback": torch.zeros(1, self.num_legs, 2), **fresh}
+        self.state_names = tuple(self.fresh)
+
+    def state_spec(self) -> list[dict]:
+        """[{name, shape (per robot), dtype}] of the state inputs, in graph order."""
+        return [{"name": name, "shape": list(value.shape[1:]),
+                 "dtype": str(value.dtype).removeprefix("torch.")}
+                for name, value in self.fresh.items()]
+
+    def forward(self, quaternion, angular_velocity, forward_velocity, target_velocity,
+                contacts, joint_pos, reset, *state):
+        B, L = quaternion.shape[0], self.num_legs
+        state = {name: torch.where(reset.view(-1, *([1] * (value.ndim - 1))),
+                                   self.fresh[name], value)
+                 for name, value in zip(self.state_names, state)}
+        features = self._features(state)
+        v_t = target_velocity.to(torch.float32)
+        parts = [body_z_axis(quaternion).to(torch.float32), forward_velocity.to(torch.float32),
+                 angular_velocity.to(torch.float32), v_t]
+        for name, _ in self.feature_widths:
+            parts.append(contacts.to(torch.float32) if name == "contacts" else features[name])
+        observation = torch.cat(parts, dim=1)
+        action = self.policy(observation)
+        action_ok = torch.isfinite(action).all(-1)
+        action = torch.where(action_ok[:, None], action, 0.0)  # as the env: 0 for a NaN
+        rho, u_fb = self.action_map.split(action)
+        if self.stand_below is not None:
+            rho, u_fb = self.action_map.hold_for_stand(
+                rho, u_fb, v_t[:, 0] <= self.stand_below, self.stand_holds)
+        # (in float32: ONNX Runtime has no float64 Atan; the env's float64 angles, rounded,
+        # differ by an ulp or so)
+        body = body_roll_pitch(quaternion.to(torch.float32)) if self.uses_body else None
+        prior_in = {name: state[name] for name in self.prior_state}
+        joints = joint_pos.to(torch.float32).view(B, L, 3)
+        prior_next, out = self.prior.transition(prior_in, rho, contacts, joints,
+                                                state["feedback"], body)
+        ctrl = self.action_map.compose(out.targets, u_fb)  # [B, L, 3]
+        feedback = (ctrl - out.targets)[..., 1:3]
+        targets = ctrl.reshape(B, 3 * L)
+        finite = action_ok & torch.isfinite(observation).all(-1) & torch.isfinite(targets).all(-1)
+        if self.is_fsm:
+            active_state = prior_next["state"]
+            active_reflex = out.features["reflex"].reshape(B)
+        else:
+            active_state = torch.zeros_like(reset, dtype=torch.long)
+            active_reflex = torch.zeros_like(reset, dtype=torch.float32)
+        nxt = {"feedback": feedback, **prior_next}
+        return (targets, finite, active_state, active_reflex, observation, action,
+                *(nxt[name] for name in self.state_names))
+
+    def _features(self, state: dict) -> dict[str, torch.Tensor]:
+        """The prior's observed features [B, width] of the state (what `observe` reports
+        after the step that reached it; after a reset: `initial_features`)."""
+        B = state["feedback"].shape[0]
+        if self.is_fsm:
+            code = self.prior._code
+            reflex = code.index_select(0, state["reflex_row"]) if code is not None else \
+                torch.zeros(B, 1)
+            values = {"leg_states": state["sub"].to(torch.float32), "reflex": reflex}
+        else:
+            phase = state["phase"]
+            values = {"phase": torch.stack((torch.cos(phase), torch.sin(phase)), dim=-1)}
+        return {name: values[name].reshape(B, width).to(torch.float32)
+                for name, width in self.feature_widths if name != "contacts"}
+
+    def example_inputs(self, batch: int = 2) -> tuple[torch.Tensor, ...]:
+        """Inputs of the right shapes and dtypes (a level robot at the home pose, reset)."""
+        L = self.num_legs
+        nominal = self.prior.kinematics.nominal.reshape(1, 3 * L).to(torch.float64)
+        sensors = (torch.tensor([[1.0, 0, 0, 0]], dtype=torch.float64).expand(batch, 4),
+                   torch.zeros(batch, 3, dtype=torch.float64),
+                   torch.zeros(batch, 1, dtype=torch.float64),
+                   torch.full((batch, 1), 0.5, dtype=torch.float64),
+                   torch.ones(batch, L, dtype=torch.bool), nominal.expand(batch, 3 * L),
+                   torch.ones(batch, dtype=torch.bool))
+        state = tuple(v.expand(batch, *v.shape[1:]).clone() for v in self.fresh.values())
+        return tuple(t.contiguous() for t in sensors) + state
+
+    def names(self) -> tuple[list[str], list[str]]:
+        """(input names, output names) of the graph."""
+        inputs = [name for name, _, _ in SENSOR_INPUTS] + [f"state_{n}" for n in self.state_names]
+        outputs = list(TELEMETRY_OUTPUTS) + [f"next_{n}" for n in self.state_names]
+        return inputs, outputs
+
+
+def write_onnx(step: ControllerStep, dest, opset: int) -> None:
+    """Trace `step` (the TorchScript-based exporter: a traced graph of plain ONNX ops, the
+    batch axis dynamic) into `dest`, checked by onnx.checker."""
+    import warnings
+
+    import onnx
+
+    inputs, outputs = step.names()
+    example = step.example_inputs()
+    with warnings.catch_warnings(), torch.no_grad():
+        warnings.simplefilter("ignore")  # the TorchScript-based exporter's notices
+        torch.onnx.export(step, example, str(dest), dynamo=False, opset_version=opset,
+                          input_names=inputs, output_names=outputs,
+                          dynamic_axes={n: {0: "batch"} for n in inputs + outputs})
+        produced = step(*example)
+    model = _bool_where_as_uint8(onnx.load(str(dest)))
+    for value, tensor in zip(model.graph.output, produced):  # per-robot sizes as numbers
+        for dim, size in zip(value.type.tensor_type.shape.dim[1:], tensor.shape[1:]):
+            dim.Clear()
+            dim.dim_value = int(size)
+    onnx.checker.check_model(model, full_check=True)
+    onnx.save(model, str(dest))
+
+
+def _bool_where_as_uint8(model):
+    """ONNX Runtime's CPU provider has no Where kernel for bool tensors (the executor's
+    torch.where over flags): each such Where selects between uint8 casts of its two
+    branches and casts the result back, the same values."""
+    import onnx
+    from onnx import TensorProto, helper
+
+    inferred = onnx.shape_inference.infer_shapes(model)
+    graph = inferred.graph
+    types = {v.name: v.type.tensor_type.elem_type
+             for v in list(graph.value_info) + list(graph.input) + list(graph.output)}
+    nodes = []
+    for node in graph.node:
+        if node.op_type != "Where" or types.get(node.output[0]) != TensorProto.BOOL:
+            nodes.append(node)
+            continue
+        cond, a, b = node.input
+        base = node.name.strip("/").replace("/", "_") or "where"
+        casts = [helper.make_node("Cast", [x], [f"{base}_{i}_u8"], to=TensorProto.UINT8,
+                                  name=f"{base}_cast{i}") for i, x in enumerate((a, b))]
+        where = helper.make_node("Where", [cond, f"{base}_0_u8", f"{base}_1_u8"],
+                                 [f"{base}_u8"], name=node.name)
+        back = helper.make_node("Cast", [f"{base}_u8"], list(node.output), to=TensorProto.BOOL,
+                                name=f"{base}_back")
+        nodes += [*casts, where, back]
+    del model.graph.node[:]
+    model.graph.node.extend(nodes)
+    return model
