@@ -134,6 +134,21 @@ class Client:
                                        f"server's stderr ends: {bytes(self.stderr[-2000:])!r}")
                 self._changed.wait(left)
 
+    def diagnostics_until(self, uri: str, wanted, timeout: float = 60.0) -> list[lsp.Diagnostic]:
+        """Wait until the latest diagnostics published for `uri` satisfy `wanted`
+        (a re-check that follows an edit of another document: a reflex the gait includes)."""
+        deadline = time.monotonic() + timeout
+        with self._changed:
+            while True:
+                latest = self.published.get(uri, [])
+                if latest and wanted(latest[-1][1].diagnostics):
+                    return latest[-1][1].diagnostics
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError(f"{uri}: the latest diagnostics never satisfied the test: "
+                                       f"{latest[-1][1].diagnostics if latest else None}")
+                self._changed.wait(left)
+
     def close(self) -> None:
         try:
             self._await(self.lsp.shutdown_async(None), 10)

@@ -115,7 +115,10 @@ class PmfsmServer(LanguageServer):
             while uri in self.dirty:
                 await asyncio.sleep(self.debounce_s)  # 0: lets queued changes in first
                 self.dirty.discard(uri)
-                if uri not in self.workspace.text_documents or not self.ours(uri):
+                if uri not in self.workspace.text_documents:
+                    return
+                if not self.ours(uri):  # YAML that is no spec (a task, a config): nothing
+                    self.publish(uri, [], self.workspace.text_documents[uri].version)
                     return
                 version = self.workspace.text_documents[uri].version
                 try:

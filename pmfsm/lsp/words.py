@@ -108,7 +108,9 @@ class Cursor:
 
 def cursor_at(text: str, line0: int, char: int, suffix: str) -> Cursor:
     lines = [x.rstrip("\r") for x in text.split("\n")]
-    c = Cursor(lines, line0, char, suffix)
+    if not 0 <= line0 < len(lines):  # past the end (a stale or hostile request): the end
+        line0, char = len(lines) - 1, len(lines[-1])
+    c = Cursor(lines, line0, min(char, len(lines[line0])), suffix)
     line = c.line
     c.in_comment = char > len(c.code)
     for m in NAME.finditer(line):
