@@ -1,0 +1,27 @@
+"""The server stays on the compiler's light import path: a full check of the stock trot
+with both reflexes, through the server's own analysis, imports neither torch nor MuJoCo."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from conftest import REPO
+
+SCRIPT = """
+import sys
+from pathlib import Path
+from pmfsm.lsp import server
+from pmfsm.lsp.analysis import analyze
+gait = Path(sys.argv[1])
+a = analyze(gait, gait.read_text() + "reflexes upstairs downstairs\\n", 1, lambda p: None, 40.0, 100000)
+assert a.bounds is not None and len(a.fsm.reflexes) == 2, a.diagnostics
+heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("torch", "mujoco", "tensordict", "torchrl"))
+print(heavy)
+"""
+
+
+def test_the_server_never_imports_torch_or_mujoco():
+    run = subprocess.run([sys.executable, "-c", SCRIPT, str(REPO / "gaits/trot.fsm")],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[]"
