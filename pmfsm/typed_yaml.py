@@ -48,6 +48,14 @@ def _representable(value: Any) -> Any:
     return value
 
 
+def _holds_model(cls, name: str) -> bool:
+    """The field `name` of model `cls` is a model (or an optional one): a mapping written
+    there is that model's, whose own validators locate a bad number at its key."""
+    field = cls.model_fields.get(name)
+    kinds = typing.get_args(field.annotation) or (field.annotation,) if field else ()
+    return any(isinstance(k, type) and issubclass(k, BaseModel) for k in kinds)
+
+
 class Strict(BaseModel):
     """Base of every typed file's models: unknown keys are errors; values are frozen."""
 
@@ -55,7 +63,9 @@ class Strict(BaseModel):
 
     @field_validator("*", mode="before")
     @classmethod
-    def _representable_as_written(cls, value: Any) -> Any:
+    def _representable_as_written(cls, value: Any, info) -> Any:
+        if isinstance(value, dict) and _holds_model(cls, info.field_name):
+            return value  # a nested model checks its own fields, each at its own line
         return _representable(value)  # before bounds (`gt=0`) judge a NaN
 
     @field_validator("*", mode="after")
@@ -205,7 +215,10 @@ def parse_model(model: type[Model], text: str, path: str, what: str,
     if data is None:  # an empty file: every key takes its default (or is missing)
         data = {}
     if not isinstance(data, dict):
-        raise fail([(1, 1, f"a {what} file must be a YAML mapping of keys", "E005")])
+        # not the kind of file it should be (a key file, a password file, a list): say what
+        # it is and stop, quoting none of its lines
+        raise error(what, path, [(1, 1, f"a {what} file must be a YAML mapping of keys; this "
+                                 f"file is a YAML {type(data).__name__}", "E005")], "", hint)
     positions: dict = {}
     problems: list = []
     if node is not None:

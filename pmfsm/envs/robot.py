@@ -139,7 +139,9 @@ def load_model(
                                f"boxes, contact sensors): {_first_line(exc)}") from None
         raise _model_error(robot, f"MuJoCo cannot compile it ({_first_line(exc)})") from None
     check_model(model, robot)
-    settle_home(model, robot, np.array([foot_geom(model, leg) for leg in robot.legs.values()]))
+    feet = np.array([foot_geom(model, leg) for leg in robot.legs.values()])
+    leg_lengths(model, robot, np.array([model.joint(n).id for n in robot.joint_names]), feet)
+    settle_home(model, robot, feet)
     return model
 
 

@@ -204,25 +204,33 @@ def _check_touch(model, robot, sensor: int, foot: int, loc, add) -> None:
     if model.site_bodyid[site] != model.geom_bodyid[foot]:
         add(loc, f"touch sensor {name!r}: its site is not on the foot's body")
         return
+    # measured, not guessed from shapes: the robot stands 0.3 s from its home keyframe
+    # (soft feet sink, and contact points lie between the surfaces), then the foot
+    # geom's contact normal forces are compared with the sensor's reading
     data = mujoco.MjData(model)
     key = mujoco.mj_name2id(model, _OBJ.mjOBJ_KEY, robot.home)
     if key >= 0:
         mujoco.mj_resetDataKeyframe(model, data, key)
-    mujoco.mj_kinematics(model, data)
-    bottom = data.geom_xpos[foot] - np.array([0.0, 0.0, model.geom_size[foot, 0]])
-    local = data.site_xmat[site].reshape(3, 3).T @ (bottom - data.site_xpos[site])
-    if not _inside_site(model.site_type[site], model.site_size[site], local):
-        size = model.site_size[site, 0]
-        add(loc, f"touch sensor {name!r} cannot read: its site "
-            f"{model.site(site).name!r} ({size * 1000:.1f} mm) does not reach the bottom of the "
-            f"foot geom ({model.geom_size[foot, 0] * 1000:.1f} mm), where the foot's contacts "
-            "lie: it would read 0 N",
+    while data.time < 0.3:
+        mujoco.mj_step(model, data)
+    force, wrench = 0.0, np.zeros(6)
+    for i in range(data.ncon):  # a check at load, not the step: contacts one by one
+        if foot in (data.contact.geom1[i], data.contact.geom2[i]):
+            mujoco.mj_contactForce(model, data, i, wrench)
+            force += wrench[0]
+    reading = float(data.sensordata[model.sensor_adr[sensor]])
+    if force > robot.contact_force and reading < 0.5 * force:
+        add(loc, f"touch sensor {name!r} cannot read: standing, the foot geom's contacts carry "
+            f"{force:.1f} N and the sensor reads {reading:.1f} N (its site "
+            f"{model.site(site).name!r}, {model.site_size[site, 0] * 1000:.1f} mm, lies inside "
+            f"the foot geom, {model.geom_size[foot, 0] * 1000:.1f} mm, where contacts never reach)",
             hint="leave `contact:` out (pmfsm reads the foot geom's contacts), or make the "
                  "site larger than the foot")
 
 
 def _inside_site(kind: int, size: np.ndarray, p: np.ndarray) -> bool:
     g = mujoco.mjtGeom
+    kind = mujoco.mjtGeom(int(kind))
     if kind == g.mjGEOM_SPHERE:
         return bool(np.linalg.norm(p) <= size[0])
     if kind == g.mjGEOM_BOX:

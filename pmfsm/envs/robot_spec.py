@@ -179,6 +179,27 @@ def robot_file(arg: str | Path) -> Path:
     return path
 
 
+_ROBOT_KEYS = ("name", "mjcf", "legs")  # top-level keys every robot file has
+
+
+def refuse_foreign(path: Path, raw: bytes) -> None:
+    """A file that is not a robot file (not UTF-8 text, or without the robot file's
+    top-level keys) is refused naming what it is, and none of its lines is shown: a
+    task's `robot:` may name any file."""
+    import re
+
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise UserError(f"{path}: not a robot file (not UTF-8 text); its lines are not shown",
+                        hint=ROBOT_HINT) from None
+    missing = [k for k in _ROBOT_KEYS if not re.search(rf"(?m)^{k}\s*:", text)]
+    if missing:
+        raise UserError(f"{path}: not a robot file (no top-level "
+                        + ", ".join(f"`{k}:`" for k in missing) + "); its lines are not shown",
+                        hint=ROBOT_HINT)
+
+
 def load_robot(arg: str | Path) -> RobotSpec:
     """A robot file by stock name or path (see `robot_file`), validated."""
     path = robot_file(arg)
@@ -188,8 +209,11 @@ def load_robot(arg: str | Path) -> RobotSpec:
     # text and source are the program's: load_model passes them as set_fields
     # (a regular file, read to the limit; load_model reads it again and says what is wrong)
     try:
-        text = read_capped(path, MAX_FILE_BYTES).decode("utf-8", "replace")
+        raw = read_capped(path, MAX_FILE_BYTES)
     except OSError:
-        text = ""
+        raw = None  # load_model reads it again and says what is wrong
+    text = "" if raw is None else raw.decode("utf-8", "replace")
+    if raw is not None and len(raw) <= MAX_FILE_BYTES:
+        refuse_foreign(path, raw)
     return load_model(RobotSpec, path, "robot", ROBOT_HINT,
                       set_fields={"source": str(path), "text": text}, error=RobotError)
