@@ -1,4 +1,4 @@
-# Unitree A1: the robot of the paper. Model: a1.xml (from ../../../shared/reference/unitree-a1.md).
+# Unitree A1: the robot of the paper. Model: a1.xml (from Unitree's published A1 figures, MuJoCo Menagerie's unitree_a1).
 # Every name is the MJCF's; the legs' order here is the robot's leg order everywhere
 # (joint tensors, contact flags, the action's feedback pairs). docs/robots.md.
 name: a1

@@ -1,4 +1,4 @@
-# Unitree Go1. Model: go1.xml (from ../../../shared/reference/unitree-go1.md), whose legs and
+# Unitree Go1. Model: go1.xml (from the published Go1 figures, MuJoCo Menagerie's unitree_go1), whose legs and
 # actuators are declared FR FL RR RL: addressed by name here, in the order FL FR RL RR.
 # Every name is the MJCF's; the legs' order here is the robot's leg order everywhere
 # (joint tensors, contact flags, the action's feedback pairs). docs/robots.md.
