@@ -49,8 +49,12 @@ def code_commit(exp: Experiment) -> str:
 
 
 def frozen_worktree(exp: Experiment, commit: str) -> Path:
-    """A detached worktree of `commit` beside the checkout (added once, then reused)."""
+    """Where the code of `commit` is: the checkout itself when it is that commit with no
+    change to a tracked file, else a detached worktree beside it (added once, reused)."""
     root = repository(exp)
+    if _git(root, "rev-parse", "HEAD") == commit and not _git(
+            root, "status", "--porcelain", "--untracked-files=no"):
+        return root  # the checkout is that commit, unchanged: run in place
     path = root.parent / f"frozen-{commit[:7]}"
     if not path.exists():
         _git(root, "cat-file", "-e", f"{commit}^{{commit}}")
