@@ -1,16 +1,18 @@
 """The deployed controller's cost per control step on one CPU core (pmfsm.deploy).
 
-    python benchmarks/bench_deploy.py [--steps 5000] [--repeats 3] [--bundle DIR ...]
+    python benchmarks/bench_deploy.py [--steps 5000] [--batch 64] [--repeats 3] [--bundle DIR ...]
 
 Without --bundle, the committed Table I checkpoints train-stairs/{pmfsm-reflex,pmtg}/s0 are
 exported into a temporary folder first (`pmfsm export`). The process is pinned to one core
-and ONNX Runtime to one thread. Each bundle's Controller steps through `steps` sensor
-readings recorded from the MuJoCo env (the bundle's own controller driving 1 robot on str,
-so the FSM changes state and the reflexes can fire); per step: the whole `step` (observation,
-ONNX policy, prior, composition), and the ONNX call and the prior step alone, as median and
-99th percentile over the steps, best of `repeats`; `cpu med` is the whole step's median in
-this thread's CPU time (on a shared machine wall time also counts the time other processes
-hold the core).
+and ONNX Runtime to one thread. Each bundle's Controller steps through sensor readings
+recorded from the MuJoCo env (the bundle's own controller driving the robots on str, so the
+FSM changes state and the reflexes can fire): `steps` readings of one robot, and
+`steps // 10` readings of `batch` robots stepped in one call. Per step: the whole `step`
+(the readings checked, one graph call: observation, policy, action map, FSM/TG,
+composition; the state kept) and the bare graph call (`session.run` on the same feeds), as
+median and 99th percentile over the steps, best of `repeats`; `cpu med` is the whole step's
+median in this thread's CPU time (on a shared machine wall time also counts the time other
+processes hold the core); for the batch also its median per robot.
 """
 from __future__ import annotations
 
@@ -26,23 +28,22 @@ sys.path.insert(0, str(ROOT))  # run from a checkout
 TABLE1 = ROOT / "results" / "sweeps" / "table1" / "train-stairs"
 
 
-def record_sensors(bundle: Path, steps: int) -> list[dict]:
-    """Sensor readings of one robot on str, driven by the bundle's controller."""
+def record_sensors(bundle: Path, steps: int, robots: int) -> list[dict]:
+    """Sensor readings [robots, ...] on str, the robots driven by the bundle's controller."""
     import torch
     from torchrl.envs.utils import step_mdp
 
     from pmfsm.deploy import load_bundle
     from pmfsm.evaluate.bundle_eval import BundleDriver, build_env, robot_sensors
 
-    env = build_env(load_bundle(bundle).manifest, "str", 1, 10_000)
+    env = build_env(load_bundle(bundle).manifest, "str", robots, 10_000)
     driver = BundleDriver(env, bundle)
     readings, td = [], env.reset()
     with torch.no_grad():
         while len(readings) < steps:
-            readings.append({k: (v.copy() if hasattr(v, "copy") else v)
-                             for k, v in robot_sensors(env, td, 0).items()})
+            readings.append({k: v.copy() for k, v in robot_sensors(env, td).items()})
             td = env.step(driver(td))
-            if bool(td["next", "done"].any()):
+            if bool(td["next", "done"].all()):
                 td, _ = env.reset(), driver.reset()
             else:
                 td = step_mdp(td)
@@ -67,21 +68,11 @@ def stats(us: list[float]) -> tuple[float, float]:
     return float(np.median(us)), float(np.percentile(us, 99))
 
 
-def numpy_op_us(calls: int = 20000) -> float:
-    """Median wall time of one np.add on two [4] float32 arrays (the machine's load shows
-    here: the controller's cost is mostly such calls)."""
-    import numpy as np
-
-    a = np.ones(4, np.float32)
-    return stats(time_steps(lambda _: np.add(a, a), range(calls)))[0]
-
-
-def bench(bundle: Path, readings: list[dict], repeats: int) -> dict:
-    import numpy as np
-
+def bench(bundle: Path, readings: list[dict], robots: int, repeats: int) -> dict:
     from pmfsm.deploy import Controller
 
-    c = Controller.from_bundle(bundle, threads=1)
+    c = Controller.from_bundle(bundle, threads=1, robots=robots)
+    outputs = c._outputs
     best = {}
     for _ in range(repeats):
         c.reset()
@@ -89,15 +80,12 @@ def bench(bundle: Path, readings: list[dict], repeats: int) -> dict:
         c.reset()
         cpu = stats(time_steps(c.step, readings, time.thread_time_ns))
         c.reset()
-        obs = [c.observation(s).copy() for s in readings[:2000]]
-        onnx = stats(time_steps(lambda o: c._session.run(None, {"observation": o}), obs))
-        c.reset()
-        rho = np.array([3.0, 0.3, 0.08], np.float32)
-        fb = np.zeros((c.L, 2), np.float32)
-        prior_in = [(np.asarray(s["contacts"], bool),
-                     np.asarray(s["joint_pos"], np.float32).reshape(c.L, 3)) for s in readings]
-        prior = stats(time_steps(lambda a: c.prior.step(rho, a[0], a[1], fb), prior_in))
-        for key, value in (("step", whole), ("cpu", cpu), ("onnx", onnx), ("prior", prior)):
+        feeds = []
+        for s in readings:  # the graph's feeds of each step, built outside the timing
+            feeds.append({k: v.copy() for k, v in c._feeds(s).items()})
+            c.step(s)
+        graph = stats(time_steps(lambda f: c._session.run(outputs, f), feeds))
+        for key, value in (("step", whole), ("cpu", cpu), ("graph", graph)):
             if key not in best or value[0] < best[key][0]:
                 best[key] = value
     return best
@@ -106,6 +94,7 @@ def bench(bundle: Path, readings: list[dict], repeats: int) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--batch", type=int, default=64)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--bundle", type=Path, nargs="*")
     args = parser.parse_args(argv)
@@ -120,17 +109,18 @@ def main(argv=None) -> int:
             for agent in ("pmfsm-reflex", "pmtg"):
                 bundles.append(Path(tmp) / agent)
                 export(TABLE1 / agent / "s0" / "latest.pt", bundles[-1])
-        print(f"bench_deploy: {args.steps} recorded sensor readings (str), 1 core, ONNX Runtime "
-              f"1 thread, best of {args.repeats}; microseconds per control step")
-        print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; one numpy "
-              f"ufunc on a [4] array: {numpy_op_us():.2f} us median (the prior is mostly such calls)")
-        print(f"{'bundle':<16} {'step med':>9} {'step p99':>9} {'cpu med':>8} {'onnx med':>9} "
-              f"{'prior med':>10} {'prior p99':>10}")
+        print(f"bench_deploy: sensor readings recorded on str, 1 core, ONNX Runtime 1 thread, "
+              f"best of {args.repeats}; microseconds per control step")
+        print(f"{'bundle':<16} {'robots':>6} {'steps':>6} {'step med':>9} {'step p99':>9} "
+              f"{'cpu med':>8} {'graph med':>10} {'graph p99':>10} {'med/robot':>10}  load")
         for bundle in bundles:
-            readings = record_sensors(bundle, args.steps)
-            r = bench(bundle, readings, args.repeats)
-            print(f"{bundle.name:<16} {r['step'][0]:9.1f} {r['step'][1]:9.1f} {r['cpu'][0]:8.1f} "
-                  f"{r['onnx'][0]:9.1f} {r['prior'][0]:10.1f} {r['prior'][1]:10.1f}")
+            for robots, steps in ((1, args.steps), (args.batch, max(100, args.steps // 10))):
+                readings = record_sensors(bundle, steps, robots)
+                r = bench(bundle, readings, robots, args.repeats)
+                print(f"{bundle.name:<16} {robots:6d} {steps:6d} {r['step'][0]:9.1f} "
+                      f"{r['step'][1]:9.1f} {r['cpu'][0]:8.1f} {r['graph'][0]:10.1f} "
+                      f"{r['graph'][1]:10.1f} {r['step'][0] / robots:10.2f}  "
+                      f"{os.getloadavg()[0]:.1f}", flush=True)
     return 0
 
 

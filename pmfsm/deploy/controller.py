@@ -171,7 +171,11 @@ class Controller:
         """sensors -> joint targets float32 rad in robot.joints order: [3L] for one robot,
         [B, 3L] for a batch (docs/deploy.md: the sensor contract)."""
         feeds = self._feeds(sensors)
-        out = dict(zip(self._outputs, self._session.run(self._outputs, feeds)))
+        try:
+            out = dict(zip(self._outputs, self._session.run(self._outputs, feeds)))
+        except Exception as exc:  # onnxruntime's own types: a graph that cannot run
+            raise BundleError(f"{self.bundle.graph_path}: ONNX Runtime failed to run it "
+                              f"({str(exc)[:200]})", hint="re-export the checkpoint") from None
         ok = out["finite"]
         targets = out["joint_targets"]
         if ok.all():

@@ -41,7 +41,7 @@ def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int,
     td = env.reset()
     with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
         for t in range(steps):
-            sensors = robot_sensors(env, td)
+            sensors = {k: np.array(v) for k, v in robot_sensors(env, td).items()}  # copies
             mine = controller.step(sensors).copy()
             td = actor(td)
             diffs = {"observation": controller.last_observation - td["observation"].numpy(),
@@ -49,8 +49,7 @@ def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int,
             td = env.step(td)
             diffs["targets"] = mine - env._prev_ctrl.numpy()  # what the env sent the servos
             if record is not None:
-                record.append({**{k: np.array(v) for k, v in sensors.items()},
-                               "joint_targets": env._prev_ctrl.numpy().copy()})
+                record.append({**sensors, "joint_targets": env._prev_ctrl.numpy().copy()})
             for key, d in diffs.items():
                 worst[key] = max(worst[key], float(np.abs(d[alive]).max(initial=0.0)))
             if hasattr(env.prior, "state"):  # the FSM state the graph reports is the env's
