@@ -8,7 +8,8 @@ heavy imports live inside `run`.
 Exit codes: 0 success, 1 errors in the input (a bad spec, a corrupt checkpoint, an
 unreadable file), 2 usage errors (unknown flag, bad flag value, missing file), 70 an
 internal error (a one-line message; PMFSM_DEBUG=1 shows the traceback), 130/143 stopped by
-SIGINT/SIGTERM, 141 stdout closed early (`pmfsm demo | head -1`, silent). Errors meant
+SIGINT/SIGTERM (at every stage, with `error: interrupted by SIGTERM (...)`: pmfsm.signals),
+141 stdout closed early (`pmfsm demo | head -1`, silent). Errors meant
 for people are `UserError`s and print without a traceback.
 """
 from __future__ import annotations
@@ -22,6 +23,9 @@ from pmfsm.errors import UserError
 
 EXIT_INTERNAL = 70  # EX_SOFTWARE (sysexits.h): a bug in pmfsm
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a killed writer
+
+# what a signal during a command's set-up says, where docs promise more than its name
+SETUP_STAGE = {"train": "before training started, nothing written"}  # docs/training.md
 
 # name -> module under pmfsm.cli (order is the order of `pmfsm --help`)
 SUBCOMMANDS = {
@@ -81,12 +85,16 @@ def _os_error(err: OSError) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run one subcommand; every outcome is a message and an exit code, never a traceback
     (set PMFSM_DEBUG=1 to get the traceback of an internal error)."""
+    from pmfsm import signals
+
     argv = sys.argv[1:] if argv is None else argv
     only = argv[0] if argv and argv[0] in SUBCOMMANDS else None
     try:
-        args = build_parser(only).parse_args(argv)  # exits 2 on usage errors
-        code = int(args._run(args) or 0)
-        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        with signals.handling(signals.interrupt):  # every stage: a message, never silence
+            signals.stage(SETUP_STAGE.get(only, f"pmfsm {only}" if only else ""))
+            args = build_parser(only).parse_args(argv)  # exits 2 on usage errors
+            code = int(args._run(args) or 0)
+            sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
         return code
     except UserError as err:
         print(err.render(), file=sys.stderr)

@@ -33,18 +33,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario-seed", type=seed, default=0, metavar="S",
                         help="seed of the robots' scenarios (terrain, velocity profile, pushes)")
     renamed(parser, "--scenario-seed", "--seed")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar on stderr (off anyway when it is no terminal)")
 
 
 def run(args: argparse.Namespace) -> int:
     import torch
 
+    from pmfsm import progress
+    from pmfsm.budget import check_memory, check_work, substeps_of
     from pmfsm.envs import make_env
+    from pmfsm.envs.task import load_task
     from pmfsm.envs.run_spec import resolve_demo_run
     from pmfsm.errors import UsageError, UserError
 
     if args.seconds * 40 > MAX_STEPS:
         raise UsageError(f"--seconds {args.seconds:g}: at most {MAX_STEPS // 40} s")
     task_name = TERRAINS.get(args.task, args.task)
+    check_memory("--num-envs", args.num_envs)
+    spec = load_task(task_name)
+    check_work("pmfsm demo", int(round(args.seconds * spec.control_hz)),
+               substeps_of(spec), args.num_envs)
     run = resolve_demo_run(task_name, args.gait, args.reflexes, args.robot)
     env = make_env(task_name, run.agent, num_envs=args.num_envs, seed=args.scenario_seed, run=run,
                    robot=args.robot)
@@ -64,7 +73,9 @@ def run(args: argparse.Namespace) -> int:
     action = torch.zeros(n, env.action_spec.shape[-1])  # 2k + 3 zeros: nominal rho, no feedback
     td["action"] = action
     speed = torch.zeros(n)  # m/s: mean forward speed over each robot's first episode
+    bar = progress.bar(steps, f"demo {task.name}", show=not args.no_progress)
     for _ in range(steps):
+        bar.update(1)
         td = env.step(td)["next"]
         state = env.last_prior_output.features["state"].long().cpu()
         visits[torch.arange(n), state] += alive.long()
@@ -80,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
         if not alive.any():
             break
         td["action"] = action
+    bar.close()
     env.close()
     speed = distance / (counted * task.control_dt).clamp_min(1e-9)
 

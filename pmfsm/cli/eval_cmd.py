@@ -37,6 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", metavar="NAME|PATH",
                         help="a robot file in place of the checkpoint's (same leg count)")
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar on stderr (off anyway when it is no terminal)")
     parser.add_argument("--stochastic", action="store_true",
                         help="sample each action from the policy's Gaussian, as in training "
                         "(seeded by the scenario seed), not its mean: a diagnostic; Table I "
@@ -82,6 +84,16 @@ def _check_outputs(args: argparse.Namespace) -> None:
             raise UsageError(f"{flag} needs the Python package {module}, not installed")
 
 
+def _check_budget(args: argparse.Namespace) -> None:
+    """The episodes' memory and physics work, before anything is built."""
+    from pmfsm.budget import check_memory
+    from pmfsm.envs.task import load_task
+    from pmfsm.evaluate.episodes import task_work
+
+    check_memory("--episodes", args.episodes)
+    task_work(load_task(args.task), args.episodes, "pmfsm eval")
+
+
 def _bundle_result(args: argparse.Namespace) -> dict:
     from pmfsm.errors import UsageError
 
@@ -96,10 +108,12 @@ def _bundle_result(args: argparse.Namespace) -> dict:
     from pmfsm.deploy import load_bundle
 
     load_bundle(args.bundle)  # a bad bundle refused before mujoco starts
+    _check_budget(args)
     from pmfsm.evaluate.bundle_eval import evaluate_bundle
 
-    return evaluate_bundle(args.bundle, args.task, episodes=args.episodes, seed=args.scenario_seed,
-                           json_path=args.json)
+    return evaluate_bundle(args.bundle, args.task, episodes=args.episodes,
+                           seed=args.scenario_seed, json_path=args.json,
+                           progress=not args.no_progress)
 
 
 def _swapped(r: dict) -> str:
@@ -122,6 +136,7 @@ def run(args: argparse.Namespace) -> int:
         from pmfsm.train.checkpoint import load_checkpoint
 
         load_checkpoint(args.checkpoint)  # a bad checkpoint refused before mujoco/GL start
+        _check_budget(args)
         if args.video is not None:
             os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
             _check_gl_backend()
@@ -129,7 +144,8 @@ def run(args: argparse.Namespace) -> int:
 
         r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.scenario_seed,
                      video=args.video, plot_feet=args.plot_feet, json_path=args.json,
-                     robot=args.robot, stochastic=args.stochastic, reflexes=args.reflexes)
+                     robot=args.robot, stochastic=args.stochastic, reflexes=args.reflexes,
+                     progress=not args.no_progress)
     s, n = r["summary"], r["num_episodes"]
     what = f"bundle {r['bundle']} at {r['control_hz']} Hz" if "bundle" in r else \
         f"{r['trained_frames']} frames"

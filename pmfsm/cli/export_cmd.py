@@ -15,6 +15,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--control-hz", type=float, default=None, metavar="HZ",
                         help="the rate the robot steps the controller at, baked into the graph "
                              "(default: the trained rate)")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress on stderr (off anyway when it is no terminal)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -31,9 +33,11 @@ def run(args: argparse.Namespace) -> int:
         if importlib.util.find_spec(module) is None:
             raise UsageError(f"pmfsm export needs the Python package {module}, not installed",
                              hint="pip install 'pmfsm[deploy]'")
+    from pmfsm import progress
     from pmfsm.export.bundle import export
 
-    data = export(args.checkpoint, args.out, control_hz=args.control_hz)
+    with progress.ticking(f"export {args.checkpoint.name}", show=not args.no_progress):
+        data = export(args.checkpoint, args.out, control_hz=args.control_hz)
     src = data["source"]
     print(f"{data['agent']} ({src['task']}, {src['frames']} frames) -> {args.out}")
     print(f"  {data['graph']['file']}, manifest.json; {data['control']['hz']:g} Hz "

@@ -4,14 +4,41 @@ traceback after a whole evaluation or training run.
 `check_output_file` for a file a command will write (`-o`, `--json`, `--video`, ...),
 `check_output_dir` for a folder it will fill (`--out`, `--results`). Missing parent folders
 are fine (the writers in `pmfsm.atomic` create them) as long as the nearest existing one is
-a writable folder. Nothing is created here. No heavy imports.
+a writable folder. An output that is a symbolic link (a dangling one, or a loop) is refused:
+a run folder or result is written where it is named, never through a link into another
+place, and a loop would only fail after the work. Nothing is created here. No heavy imports.
 """
 from __future__ import annotations
 
+import errno
 import os
 from pathlib import Path
 
 from pmfsm.errors import UsageError
+
+
+def _refuse_links(path: Path, flag: str) -> None:
+    """A UsageError if `path` is a symbolic link, or a folder on its way is a broken one."""
+    if path.is_symlink():
+        try:
+            target = f"to {os.readlink(path)}"
+        except OSError:
+            target = "unreadable"
+        try:
+            path.stat()
+            what = f"is a symbolic link ({target})"
+        except OSError as exc:  # ELOOP, ENOENT
+            what = ("is a symbolic link loop" if exc.errno == errno.ELOOP else
+                    f"is a broken symbolic link ({target})")
+        raise UsageError(f"{flag} {path}: {what}; outputs are not written through links",
+                         hint="give the real path (e.g. the link's target)")
+    for parent in path.parents:
+        if parent.is_symlink():
+            try:
+                parent.stat()
+            except OSError:
+                raise UsageError(f"{flag} {path}: {parent} is a broken symbolic link or a "
+                                 "link loop", hint="give a path through real folders") from None
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -32,6 +59,7 @@ def _check_parent(path: Path, flag: str) -> None:
 def check_output_file(path: str | Path, flag: str, suffixes: tuple[str, ...] = ()) -> Path:
     """`path` can be written as a file; `suffixes` (e.g. (".mp4",)): the allowed ones."""
     path = Path(path)
+    _refuse_links(path, flag)
     if path.is_dir():
         raise UsageError(f"{flag} {path}: is a folder; give a file name"
                          + (f" ending in {'/'.join(suffixes)}" if suffixes else ""))
@@ -49,6 +77,7 @@ def check_output_file(path: str | Path, flag: str, suffixes: tuple[str, ...] = (
 def check_output_dir(path: str | Path, flag: str) -> Path:
     """`path` is a folder, or can be created as one."""
     path = Path(path)
+    _refuse_links(path, flag)
     if path.exists() and not path.is_dir():
         raise UsageError(f"{flag} {path}: exists and is not a folder")
     if path.is_dir() and not os.access(path, os.W_OK | os.X_OK):

@@ -50,6 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "range '0-4' (default 0)")
     renamed(parser, "--scenario-seeds", "--seeds", "--seed")
     parser.add_argument("--json", type=Path, metavar="FILE", help="write every point as JSON")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar on stderr (off anyway when it is no terminal)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -71,21 +73,36 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--levels must be 2..{openloop.MAX_LEVELS} (levels^3 points)")
     if args.json is not None:
         check_output_file(args.json, "--json")
+    from pmfsm.budget import check_memory
+    from pmfsm.envs.task import load_task
+    from pmfsm.evaluate.episodes import task_work
+
+    # the grid, and the nominal point even levels miss (openloop.search)
+    points = 1 if args.rho is not None else args.levels ** 3 + (args.levels % 2 == 0)
+    check_memory("--episodes", args.episodes)
+    task_work(load_task(args.task), args.episodes, "pmfsm prior",
+              runs=points * len(args.scenario_seeds))
     torch.set_num_threads(1)
+    from pmfsm import progress
+
+    bar = progress.bar(points * len(args.scenario_seeds), f"prior {args.agent}", unit="run",
+                       show=not args.no_progress)
     if args.rho is not None:
         from pmfsm.envs import make_env
 
         s = openloop.score_point(make_env, args.task, args.agent, args.rho, args.episodes,
-                                 args.scenario_seeds, args.gait, args.reflexes)
+                                 args.scenario_seeds, args.gait, args.reflexes, bar=bar)
         result = {"task": args.task, "agent": args.agent, "points": [s], "best": s,
                   "nominal": None, "scenario_scheme": openloop.SCENARIO_SCHEME}
         print(f"rho {openloop._fmt(args.rho)}  {openloop._line(s)}")
     else:
-        result = openloop.search(args.task, args.agent, args.levels, args.episodes, args.scenario_seeds,
-                                 args.gait, args.reflexes, log=print)
+        result = openloop.search(args.task, args.agent, args.levels, args.episodes,
+                                 args.scenario_seeds, args.gait, args.reflexes, log=print,
+                                 bar=bar)
         b, n = result["best"], result["nominal"]
         print(f"best    rho {openloop._fmt(b['rho_raw'])}  {openloop._line(b)}")
         print(f"nominal rho {openloop._fmt(n['rho_raw'])}  {openloop._line(n)}")
+    bar.close()
     result["command"] = "pmfsm prior " + shlex.join(sys.argv[2:])  # quoted: one word a path
     # the spec files it ran, as a sweep's params.json records them: Table I matches a prior
     # to its arm by them (pmfsm.report.arms.of_prior)

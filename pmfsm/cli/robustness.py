@@ -26,6 +26,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     renamed(parser, "--scenario-seed", "--seed")
     parser.add_argument("--json", type=Path, metavar="FILE.json", help="write the results")
     parser.add_argument("--plot", type=Path, metavar="FILE.png", help="plot the curves")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar on stderr (off anyway when it is no terminal)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,9 +49,13 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.json, "--json", (".json",))
     if args.plot:
         check_output_file(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    from pmfsm.budget import check_memory
+    from pmfsm.evaluate.robustness import ladder
     from pmfsm.evaluate.robustness_report import measure, plot, print_report
 
-    result = measure(args.checkpoints, args.untrained, args.episodes, args.scenario_seed)
+    check_memory("--episodes", len(ladder(args.episodes)))  # a robot per episode of every rung
+    result = measure(args.checkpoints, args.untrained, args.episodes, args.scenario_seed,
+                     progress=not args.no_progress)
     result["command"] = "pmfsm robustness " + " ".join(
         [str(p) for p in args.checkpoints] + [f"--untrained {a}" for a in args.untrained]
         + [f"--episodes {args.episodes}", f"--scenario-seed {args.scenario_seed}"])

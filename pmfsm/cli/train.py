@@ -55,25 +55,14 @@ def run(args: argparse.Namespace) -> int:
     task_name = Path(args.task).stem
     out = args.out or Path("runs") / task_name / f"{args.agent}-s{args.seed or 0}"
     check_output_dir(out, "--out")
+    _check_budget(args, cfg)
+    # heavy (torch, torchrl), imported before the lock: a signal inside an import exits at
+    # once (pmfsm.signals), which would leave the lock's new folder behind
+    import pmfsm.train.ppo  # noqa: F401
+    from pmfsm.train.lock import run_lock
 
-    device = _device(args.device, cfg)
-    make_env = None  # the trainer's default, pmfsm.make_env on CPU MuJoCo
-    if args.backend != "mujoco":
-        from functools import partial
-
-        from pmfsm.envs import make_env as make_any_env
-        from pmfsm.envs.backends.warp_sim import import_warp
-
-        import_warp()  # not installed: a UserError before anything is written
-        make_env = partial(make_any_env, backend=args.backend)  # picklable for workers
-
-    from pmfsm.train.ppo import train  # heavy: torch, torchrl
-
-    summary = train(args.agent, args.task, cfg, out, seed=args.seed, resume=args.resume,
-                    gait=args.gait, reflexes=args.reflexes, progress=not args.no_progress,
-                    make_env=make_env, resume_frames=args.frames, resume_envs=args.num_envs,
-                    resume_config=cfg if args.config is not None else None,
-                    robot=args.robot, device=device)
+    with run_lock(out):  # one writer per run folder, from set-up to the last checkpoint
+        summary = _train(args, cfg, out)
     split = summary["time_split_pct"]
     fps = summary["fps_this_session"]
     print(f"{args.agent} on {args.task}: {summary['frames']} frames"
@@ -87,6 +76,44 @@ def run(args: argparse.Namespace) -> int:
     if "interrupted" in summary:
         return 128 + signal.Signals[summary["interrupted"]].value
     return 0
+
+
+BYTES_PER_FRAME = 2048  # a batch frame: observation, next observation, action, log-prob,
+# values, advantages and their copies in the update (about 250 float32 in all), rounded up
+
+
+def _check_budget(args: argparse.Namespace, cfg) -> None:
+    """--num-envs (and the batch it fills) that cannot fit in memory, and an absurd
+    budget of physics steps, refused before anything is built."""
+    from pmfsm.budget import check_memory, check_work, substeps_of
+    from pmfsm.envs.task import load_task
+
+    check_memory("--num-envs", cfg.num_envs, cfg.frames_per_batch * BYTES_PER_FRAME,
+                 f"for a batch of {cfg.frames_per_batch} frames")
+    if not args.resume:  # a resumed run's task and budget are checked against its own
+        check_work("pmfsm train", cfg.frames, substeps_of(load_task(args.task)), 1,
+                   show=False)
+
+
+def _train(args: argparse.Namespace, cfg, out: Path) -> dict:
+    device = _device(args.device, cfg)
+    make_env = None  # the trainer's default, pmfsm.make_env on CPU MuJoCo
+    if args.backend != "mujoco":
+        from functools import partial
+
+        from pmfsm.envs import make_env as make_any_env
+        from pmfsm.envs.backends.warp_sim import import_warp
+
+        import_warp()  # not installed: a UserError before anything is written
+        make_env = partial(make_any_env, backend=args.backend)  # picklable for workers
+
+    from pmfsm.train.ppo import train  # heavy: torch, torchrl
+
+    return train(args.agent, args.task, cfg, out, seed=args.seed, resume=args.resume,
+                 gait=args.gait, reflexes=args.reflexes, progress=not args.no_progress,
+                 make_env=make_env, resume_frames=args.frames, resume_envs=args.num_envs,
+                 resume_config=cfg if args.config is not None else None,
+                 robot=args.robot, device=device)
 
 
 def _device(name: str, cfg) -> str:

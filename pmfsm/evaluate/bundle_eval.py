@@ -79,8 +79,10 @@ def build_env(manifest: dict, task, episodes: int, seed: int):
 
 
 def evaluate_bundle(bundle: str | Path, task, episodes: int = 10, seed: int = 0,
-                    json_path: str | Path | None = None) -> dict:
-    """Score a bundle on a task; the controller runs at the task's control rate."""
+                    json_path: str | Path | None = None, progress: bool = False) -> dict:
+    """Score a bundle on a task; the controller runs at the task's control rate.
+    progress: a bar on stderr (a terminal only)."""
+    from pmfsm import progress as bars
     from pmfsm.deploy import load_bundle
     from pmfsm.provenance import provenance
     from pmfsm.envs.keyed_draws import SCENARIO_SCHEME
@@ -97,9 +99,10 @@ def evaluate_bundle(bundle: str | Path, task, episodes: int = 10, seed: int = 0,
                              f"CHECKPOINT --out DIR --control-hz {env.task.control_hz:g}")
     driver = BundleDriver(env, bundle, control_hz=env.task.control_hz)
     torch.manual_seed(scenario_seed)
-    with torch.no_grad():
+    with torch.no_grad(), bars.bar(env.task.max_steps + 1, f"eval {env.task.name}",
+                                   show=progress) as bar:
         score = run_episodes(env, driver, after_reset=driver.reset,
-                             scenario_scheme=SCENARIO_SCHEME)
+                             scenario_scheme=SCENARIO_SCHEME, bar=bar)
     per_episode = score.episodes()
     summary = summarize(per_episode, env.task.metric.kind, score.reflex_ids)
     src = manifest.get("source", {})

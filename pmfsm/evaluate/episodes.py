@@ -66,8 +66,16 @@ def _renderer(env):
     return frame
 
 
+def task_work(task, robots: int, what: str, runs: int = 1, show: bool = True) -> float:
+    """The physics work of `runs` batches of `robots` episodes of `task` (a TaskSpec):
+    refused when absurd, announced when long (pmfsm.budget.check_work)."""
+    from pmfsm.budget import check_work, substeps_of
+
+    return check_work(what, task.max_steps + 1, substeps_of(task), robots, runs, show)
+
+
 def run_episodes(env, policy=None, on_step=None, after_reset=None,
-                 scenario_scheme: int = 1) -> EpisodeScore:
+                 scenario_scheme: int = 1, bar=None) -> EpisodeScore:
     """Run one episode per robot of `env` (from a reset) until each has ended once.
 
     policy: a TensorDict module writing "action" (None: action 0, the prior's nominal ρ
@@ -76,7 +84,8 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None,
     Returns the episodes' scores (E_v over the task's whole horizon, pmfsm.evaluate.metrics),
     with the actions' usage in `score.action_usage`. scenario_scheme 2 keys every scenario
     draw by (the env's seed, robot, episode) (evaluations); 1 keeps the env's batched
-    streams (training's, and the scripts that replay scheme-1 evals)."""
+    streams (training's, and the scripts that replay scheme-1 evals). bar: a progress bar
+    (pmfsm.progress.bar) advanced once per control step, or None."""
     from torchrl.envs.utils import step_mdp
 
     task = env.task
@@ -103,6 +112,8 @@ def run_episodes(env, policy=None, on_step=None, after_reset=None,
         if on_step is not None:
             on_step(t, score)
         score.update(td["next", "info"], td["next", "done"])
+        if bar is not None:
+            bar.update(1)
         if not bool(score.alive.any()):
             break
         td = step_mdp(td)
@@ -131,13 +142,14 @@ def _recorders(env, video, plot_feet):
 def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed: int = 0,
              video: str | Path | None = None, plot_feet: str | Path | None = None,
              json_path: str | Path | None = None, robot: str | Path | None = None,
-             stochastic: bool = False, reflexes=None) -> dict:
+             stochastic: bool = False, reflexes=None, progress: bool = False) -> dict:
     """Score a checkpoint on a task (a stock name or a task YAML); see the module doc.
     The robot is the checkpoint's (its stored texts), or `robot` (--robot) in its place.
     reflexes: None runs the reflexes the checkpoint trained with; a list of reflex spec
     files (stock names or paths; [] for none) runs those instead, compiled with the stored
     gait: an ablation (FSM agents only; the JSON says `reflexes_swapped`), never a Table I
-    figure."""
+    figure. progress: a bar on stderr (a terminal only), and the work announced if long."""
+    from pmfsm import progress as bars
     from tensordict.nn import InteractionType, set_interaction_type
 
     from pmfsm.envs import make_env
@@ -160,8 +172,9 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
     frames, feet, on_step = _recorders(env, video, plot_feet)
     torch.manual_seed(scenario_seed)  # the stochastic policy's samples too
     interaction = InteractionType.RANDOM if stochastic else InteractionType.DETERMINISTIC
-    with torch.no_grad(), set_interaction_type(interaction):
-        score = run_episodes(env, actor, on_step, scenario_scheme=SCENARIO_SCHEME)
+    with torch.no_grad(), set_interaction_type(interaction), bars.bar(
+            env.task.max_steps + 1, f"eval {env.task.name}", show=progress) as bar:
+        score = run_episodes(env, actor, on_step, scenario_scheme=SCENARIO_SCHEME, bar=bar)
     per_episode = score.episodes()
     summary = summarize(per_episode, env.task.metric.kind, score.reflex_ids)
     result = {

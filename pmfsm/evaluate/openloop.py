@@ -49,8 +49,10 @@ def better(a: dict, b: dict, kind: str) -> bool:
     return (-a["value"], a["falls"]) < (-b["value"], b["falls"])
 
 
-def score_point(make_env, task, agent, rho_raw, episodes, seeds, gait=None, reflexes=None):
-    """One constant rho on `episodes` scenarios of each scenario seed: summary over all."""
+def score_point(make_env, task, agent, rho_raw, episodes, seeds, gait=None, reflexes=None,
+                bar=None):
+    """One constant rho on `episodes` scenarios of each scenario seed: summary over all.
+    bar: a progress bar advanced once per scenario seed (or None)."""
     per_episode, kind, ids, applied = [], None, (), None
     for seed in seeds:
         env = make_env(task, agent, num_envs=episodes, seed=SCENARIO_SEED_BASE + seed,
@@ -60,6 +62,8 @@ def score_point(make_env, task, agent, rho_raw, episodes, seeds, gait=None, refl
             score = run_episodes(env, ConstantRho(rho_raw, env.action_spec.shape[-1]),
                                  scenario_scheme=SCENARIO_SCHEME)
         per_episode += score.episodes()
+        if bar is not None:
+            bar.update(1)
         applied = score.action_usage.summary().get("rho_applied")
     summary = summarize(per_episode, kind, ids)
     summary.update(rho_raw=list(rho_raw), rho_applied=applied, kind=kind,
@@ -68,7 +72,7 @@ def score_point(make_env, task, agent, rho_raw, episodes, seeds, gait=None, refl
 
 
 def search(task, agent, levels=3, episodes=16, seeds=(0,), gait=None, reflexes=None,
-           make_env=None, log=None) -> dict:
+           make_env=None, log=None, bar=None) -> dict:
     """Every grid point's summary, the best point and the nominal point (rho 0)."""
     if make_env is None:
         from pmfsm.envs import make_env
@@ -77,7 +81,7 @@ def search(task, agent, levels=3, episodes=16, seeds=(0,), gait=None, reflexes=N
         points.append((0.0, 0.0, 0.0))  # even levels miss the nominal point
     results, best, t0 = [], None, time.time()
     for i, rho in enumerate(points):
-        s = score_point(make_env, task, agent, rho, episodes, seeds, gait, reflexes)
+        s = score_point(make_env, task, agent, rho, episodes, seeds, gait, reflexes, bar)
         results.append(s)
         if best is None or better(s, best, s["kind"]):
             best = s

@@ -24,11 +24,15 @@ def _checkpoint_run(path: Path, reps: int, seed: int):
     return ckpt["agent"], rungs, before, after
 
 
-def measure(checkpoints, untrained, reps: int, seed: int) -> dict:
-    """{"runs": [per checkpoint], "agents": {agent: pooled over its checkpoints}}."""
+def measure(checkpoints, untrained, reps: int, seed: int, progress: bool = False) -> dict:
+    """{"runs": [per checkpoint], "agents": {agent: pooled over its checkpoints}}.
+    progress: a bar on stderr (a terminal only), one tick per checkpoint or agent."""
+    from pmfsm import progress as bars
+
     torch.set_num_threads(1)
     runs, pooled = [], {}
     jobs = [("ckpt", p) for p in checkpoints] + [("untrained", a) for a in untrained]
+    bar = bars.bar(len(jobs), "push ladder", unit="run", show=progress)
     for kind, item in jobs:
         if kind == "ckpt":
             agent, rungs, before, after = _checkpoint_run(Path(item), reps, seed)
@@ -40,6 +44,8 @@ def measure(checkpoints, untrained, reps: int, seed: int) -> dict:
                      **summarize_ladder(rungs, before, after)})
         r, b, a = pooled.setdefault(name, ([], [], []))
         r.extend(rungs), b.append(before), a.append(after)
+        bar.update(1)
+    bar.close()
     agents = {name: {**summarize_ladder(r, torch.cat(b), torch.cat(a)), "runs": len(b)}
               for name, (r, b, a) in pooled.items()}
     return {"reps": reps, "seed": seed, "runs": runs, "agents": agents}

@@ -130,8 +130,11 @@ class ProgressLog:
         self.csv = csv.DictWriter(self.csv_file, fieldnames=self.fields)
         if self.csv_file.tell() == 0:
             self.csv.writeheader()
+        from pmfsm.progress import enabled
+
+        # off with --no-progress and when stderr is no terminal (a log file, a sweep's child)
         self.bar = tqdm(total=cfg.frames, initial=frames, unit="frame", unit_scale=True,
-                        disable=not progress, dynamic_ncols=True, desc=desc)
+                        disable=not (progress and enabled()), dynamic_ncols=True, desc=desc)
         self.rows: list[dict] = []
 
     @staticmethod
@@ -147,8 +150,12 @@ class ProgressLog:
             if k not in ("iteration", "frames") and v == v:  # skip NaN
                 self.tb.log_scalar(k, v, step=row["frames"])
         self.bar.update(batch_frames)
-        self.bar.set_postfix(fps=f"{row['fps']:.0f}", reward=f"{row['reward_per_step']:.3f}",
-                             ret=f"{row['episode_return']:.1f}")
+        from pmfsm.progress import value
+
+        # ret is NaN until the first episode ends: shown as "-", never "nan"
+        self.bar.set_postfix(fps=value(row["fps"], ".0f"),
+                             reward=value(row["reward_per_step"], ".3f"),
+                             ret=value(row["episode_return"], ".1f"))
 
     def close(self) -> None:
         self.bar.close()

@@ -87,7 +87,7 @@ def test_robustness_pools_a_checkpoint_given_twice_once(any_file, tmp_path, monk
     from pmfsm.evaluate import robustness_report
 
     seen = []
-    monkeypatch.setattr(robustness_report, "measure", lambda ckpts, *a: seen.extend(ckpts) or {})
+    monkeypatch.setattr(robustness_report, "measure", lambda ckpts, *a, **kw: seen.extend(ckpts) or {})
     monkeypatch.setattr(robustness_report, "print_report", lambda result: None)
     other = tmp_path / "other.pt"
     other.write_bytes(b"x")
