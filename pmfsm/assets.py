@@ -17,7 +17,6 @@ No torch and no mujoco here: `pmfsm compile --check` imports this module.
 from __future__ import annotations
 
 import functools
-from importlib import resources
 from pathlib import Path
 
 from pmfsm.errors import UserError
@@ -42,17 +41,21 @@ DEFAULT_ROBOT = "a1"  # envs/robots/a1.yaml (its model: a1.xml)
 DEFAULT_CONFIG = "ppo"  # configs/ppo.yaml
 
 
+# pip unpacks wheels, so the package (and its installed data) is a real folder: found from
+# this file, without importlib.resources (~10 ms of `pmfsm compile --check`'s start-up)
+PACKAGE = Path(__file__).resolve().parent
+
+
 @functools.cache
 def checkout_root() -> Path | None:
     """The repository when pmfsm runs from a checkout (or an editable install), else None."""
-    installed = resources.files("pmfsm") / "_data"  # only a wheel or sdist install has it
-    return None if installed.is_dir() else Path(__file__).resolve().parents[1]
+    installed = PACKAGE / "_data"  # only a wheel or sdist install has it
+    return None if installed.is_dir() else PACKAGE.parent
 
 
 def data_root() -> Path:
     """The folder holding gaits/, reflexes/, envs/ and configs/."""
-    # pip unpacks wheels, so the installed data is a real folder
-    return checkout_root() or Path(str(resources.files("pmfsm") / "_data"))
+    return checkout_root() or PACKAGE / "_data"
 
 
 def folder(kind: str) -> Path:

@@ -13,6 +13,9 @@ HELP = "check gait and reflex specs and compile gaits into FSM tables"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from pmfsm import bytecode
+
+    bytecode.install()  # before the front end's modules: no compile from source each run
     from pmfsm import assets
     from pmfsm.cli.argtypes import positive_float, positive_int
 

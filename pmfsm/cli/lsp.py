@@ -21,6 +21,9 @@ def run(args: argparse.Namespace) -> int:
     except ImportError as err:
         raise UsageError(f"pmfsm lsp needs {err.name}, which is not installed",
                          hint="pip install -e '.[lsp]' (pygls and lsprotocol)") from None
+    from pmfsm import bytecode
+
+    bytecode.install()  # the compiler's modules: bytecode cached as for compile --check
     from pmfsm.lsp.server import serve
 
     serve()

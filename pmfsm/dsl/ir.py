@@ -1,4 +1,5 @@
-"""The intermediate representation of specs: pydantic models, unknown fields rejected.
+"""The intermediate representation of specs: pydantic models, unknown fields rejected
+(declared here, made on first validation: pmfsm.dsl.node).
 
 Both surface syntaxes (`.fsm`, YAML) build this IR (through `pmfsm.dsl.build`). Every node
 keeps the source span of its value, and `spans` the span of each field's value, so that
@@ -8,13 +9,11 @@ paper (durations 0.34 / 0.16 / 0.50, Section III-F) and the project's settled re
 """
 from __future__ import annotations
 
-import functools
 from typing import Any, get_args
-
-from pydantic import BaseModel, ConfigDict, Field
 
 from pmfsm.dsl import vocab
 from pmfsm.dsl.diagnostics import Span
+from pmfsm.dsl.node import Field, Node  # noqa: F401  (Node: the base of every class here)
 
 # ---- vocabularies, taken from the runtime contract (compiled.py, through vocab.py) --------
 SUB_STATES: tuple[str, ...] = vocab.SUB_STATES
@@ -39,42 +38,6 @@ DEFAULT_POSES = {  # expression text per sub-state (hip rad, lift m)
     "retraction": {"hip": "hip_nom - 0.5*A", "lift": "-0.02"},
     "support": {"hip": "hip_nom + 0.5*A", "lift": "0"},
 }
-
-
-class Node(BaseModel):
-    """An IR node. Constructing one validates it (unknown fields, types); the front end
-    builds its nodes with `of`, from values `pmfsm.dsl.build` has already checked."""
-
-    # defer_build: validators are built on first validation, not at import
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-
-    span: Span | None = Field(default=None, exclude=True)  # the whole node
-    spans: dict[str, Span] = Field(default_factory=dict, exclude=True)  # field -> its value
-
-    @classmethod
-    def of(cls, **fields):
-        """A node from fields the builder has checked and reported on (every key, every
-        value's type: pmfsm.dsl.build), not validated a second time: building pydantic's
-        validators of the IR costs ~40 ms of CPU a process, ~15 % of `pmfsm compile --check`.
-        Defaults apply as in the constructor; tests/dsl/test_ir_of.py checks that every
-        node the front end builds from the stock and test specs validates the same."""
-        # default factories are called here: pydantic's model_construct inspects each
-        # factory's signature (inspect.signature) on every call, ~5 ms a process
-        for name, factory in _factories(cls):
-            if name not in fields:
-                fields[name] = factory()
-        return cls.model_construct(**fields)
-
-    def at(self, name: str) -> Span | None:
-        """Where field `name` was written (or the node itself, if it was defaulted)."""
-        return self.spans.get(name, self.span)
-
-
-@functools.cache
-def _factories(cls: type[Node]) -> tuple:
-    """(field name, zero-argument default factory) of a node class, looked up once."""
-    return tuple((name, info.default_factory) for name, info in cls.model_fields.items()
-                 if info.default_factory is not None)
 
 
 class Name(Node):

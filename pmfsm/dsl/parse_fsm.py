@@ -7,8 +7,6 @@ line); an expression nested too deep, one E013.
 """
 from __future__ import annotations
 
-import os
-import stat
 import sys
 from contextvars import ContextVar
 from pathlib import Path
@@ -16,6 +14,7 @@ from pathlib import Path
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
+from pmfsm.bytecode import private_file, private_folder
 from pmfsm.dsl.diagnostics import Diagnostic, Span
 from pmfsm.dsl.fsm_tree import ToDocument
 from pmfsm.dsl.limits import MAX_EXPRESSION_DEPTH, too_large
@@ -43,16 +42,6 @@ _COMMENTS = _CommentSink()  # the parser's lexer_callbacks target (see `parse_tr
 _PARSER: Lark | None = None
 
 
-def _private(path: Path) -> bool:
-    """`path` is a real folder (no symlink) owned by this user that nobody else can write."""
-    try:
-        info = os.lstat(path)
-    except OSError:
-        return False
-    return (stat.S_ISDIR(info.st_mode) and info.st_uid == os.getuid()
-            and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH))
-
-
 def cache_file() -> str | bool:
     """Where lark keeps the LALR tables it pickles, or False for no cache.
 
@@ -60,30 +49,16 @@ def cache_file() -> str | bool:
     default (a predictable name in the shared temp folder, issue 22), but a 0700 folder,
     $XDG_CACHE_HOME/pmfsm or ~/.cache/pmfsm, checked to be this user's and writable by
     nobody else (else no cache: about 150 ms more per `compile --check`,
-    results/bench/compile.txt). No cache where the system has no user ids (Windows)."""
-    if not hasattr(os, "getuid") or os.environ.get("PMFSM_NO_CACHE"):
-        return False
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    folder = Path(base) / "pmfsm"
-    try:
-        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-    except OSError:
-        return False
-    if not (_private(folder) and _private(folder.parent)):
+    results/bench/compile.txt). No cache where the system has no user ids (Windows).
+    The folder and its checks: pmfsm.bytecode (pmfsm's bytecode is cached there too)."""
+    folder = private_folder()
+    if folder is None:
         return False
     import lark
 
     name = folder / f"lark-{lark.__version__}-py{sys.version_info[0]}{sys.version_info[1]}.cache"
-    try:
-        info = os.lstat(name)
-    except FileNotFoundError:
-        return str(name)  # lark writes it; lark checks the grammar's hash when it reads it
-    except OSError:
-        return False
-    if not stat.S_ISREG(info.st_mode) or info.st_uid != os.getuid() or (
-            info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)):
-        return False
-    return str(name)
+    # absent: lark writes it (it checks the grammar's hash when it reads it)
+    return str(name) if private_file(name) else False
 
 
 def parser() -> Lark:
