@@ -55,9 +55,6 @@ priors:
 claims:
   - {id: paper-vel-fsm-tg, says: pmfsm < pmtg, test: vel, metric: E_v, kind: exploratory}
   - {id: paper-str-fsm-tg, says: pmfsm > pmtg, test: str, kind: exploratory}
-  - {id: paper-str-reflex-tg, says: pmfsm-reflex > pmtg, test: str, kind: exploratory}
   - {id: paper-str-reflex-fsm, says: pmfsm-reflex > pmfsm, test: str, kind: exploratory}
+  - {id: range-parity-str, says: pmfsm > pmtg-a0.3, test: str, kind: exploratory}
   - {id: level-str-tg, says: pmfsm-level > pmtg, test: str, kind: exploratory}
-  - {id: level-vel-tg, says: pmfsm-level < pmtg, test: vel, metric: E_v, kind: exploratory}
-  - {id: level-reflex-str, says: pmfsm-reflex-level > pmfsm-level, test: str, kind: exploratory}
-  - {id: range-parity-str, says: pmtg-a0.3 > pmtg, test: str, kind: exploratory}

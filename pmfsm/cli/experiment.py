@@ -23,6 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     report.add_argument("--out", type=Path, metavar="DIR",
                         help="where report.md, report.json and the plots go (default: the "
                         "experiment's results folder)")
+    report.add_argument("--readme", type=Path, metavar="README.md",
+                        help="also rewrite the verdict table between the README's markers "
+                        "from every experiment's verdicts.md")
 
 
 def run(args) -> int:
@@ -32,23 +35,25 @@ def run(args) -> int:
     if args.action == "run":
         from pmfsm.experiment.driver import run_training
 
-        if args.stage != "eval":
-            code = run_training(exp, args.address, args.arm)
-            if code != 0 or args.stage == "train":
-                return code
+        from pmfsm.experiment.driver import session
         from pmfsm.experiment.evals import run_evaluations
 
-        return run_evaluations(exp, args.address, args.arm)
+        with session():
+            if args.stage != "eval":
+                code = run_training(exp, args.address, args.arm)
+                if code != 0 or args.stage == "train":
+                    return code
+            return run_evaluations(exp, args.address, args.arm)
     if args.action == "status":
         from pmfsm.experiment.status import print_status
 
         return print_status(exp)
     if args.action == "report":
-        return write_report(exp, args.out)
+        return write_report(exp, args.out, args.readme)
     return 2
 
 
-def write_report(exp, out: Path | None) -> int:
+def write_report(exp, out: Path | None, readme: Path | None = None) -> int:
     import json
 
     from pmfsm import atomic
@@ -66,7 +71,18 @@ def write_report(exp, out: Path | None) -> int:
     command = f"pmfsm experiment report {rel}"
     atomic.write_text(out / "report.md", render.markdown(exp, rep, command))
     atomic.write_text(out / "report.json", json.dumps(rep, indent=2, default=str) + "\n")
+    atomic.write_text(out / "verdicts.md", "\n".join(render.verdict_rows(exp, rep)) + "\n")
     plots = render.plot_ladders(exp, rep, out)
+    if readme is not None:
+        from pmfsm.errors import UsageError
+
+        text = readme.read_text(encoding="utf-8")
+        if render.VERDICTS_BEGIN not in text or render.VERDICTS_END not in text:
+            raise UsageError(f"{readme} has no verdict markers",
+                             hint=f"put {render.VERDICTS_BEGIN} and {render.VERDICTS_END} "
+                             "where the table goes")
+        atomic.write_text(readme, render.with_readme_block(text, render.readme_block(root.parent)))
+        print(f"rewrote the verdict table of {readme}")
     print(f"wrote {out / 'report.md'}, report.json" + "".join(f", {p.name}" for p in plots))
     for c in rep["claims"]:
         print(f"  {c['id']}: {c['verdict']}")

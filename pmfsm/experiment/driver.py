@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from pmfsm.envs.threads import SIM_THREADS_ENV
@@ -111,6 +112,28 @@ def run_training(exp: Experiment, address: str | None = None, only: str | None =
     return code if code else (1 if refused else 0)
 
 
+_SESSION = False  # True while `session()` keeps one Ray for every stage of a command
+
+
+@contextmanager
+def session():
+    """One Ray for the stages of one `pmfsm experiment run` (started by the first stage
+    that has work, stopped at the end): starting a local Ray per stage costs seconds, and
+    on a loaded machine its start can time out."""
+    global _SESSION
+    import ray
+
+    from pmfsm.sweep.engine import ray_shutdown
+
+    _SESSION = True
+    try:
+        yield
+    finally:
+        _SESSION = False
+        if ray.is_initialized():
+            ray_shutdown()
+
+
 def job(name: str, folder: Path, todo: str, train_cmd: list, eval_cmds: dict, worktree: Path,
         stop: Path) -> dict:
     """A Ray task's description (pmfsm.sweep.engine.execute_run): its commands run with the
@@ -130,7 +153,9 @@ def run_jobs(specs: list[dict], address: str | None, stop: Path) -> int:
     from pmfsm.sweep.driver import Interrupts, time_text
     from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init, ray_shutdown
 
-    ray_init(address, CPUS_PER_RUN)
+    own = not ray.is_initialized()  # inside `session()`, Ray stays up for the next stage
+    if own:
+        ray_init(address, CPUS_PER_RUN)
     failed, stops = False, 0
     try:
         with Interrupts().installed() as interrupts:
@@ -162,7 +187,8 @@ def run_jobs(specs: list[dict], address: str | None, stop: Path) -> int:
                             print("\n".join(f"  | {line}" for line in result["tail"].splitlines()),
                                   file=sys.stderr)
     finally:
-        ray_shutdown()
+        if own and not _SESSION:
+            ray_shutdown()
         stop.unlink(missing_ok=True)
     if stops:
         print("stopped: the interrupted runs checkpointed; run the same command again to "

@@ -181,3 +181,40 @@ def plot_ladders(exp: Experiment, rep: dict, root: Path) -> list[Path]:
         plt.close(fig)
         written.append(path)
     return written
+
+
+VERDICTS_BEGIN = "<!-- verdicts: generated from results/experiments/*/report.json; do not edit -->"
+VERDICTS_END = "<!-- /verdicts -->"
+
+
+def verdict_rows(exp: Experiment, rep: dict) -> list[str]:
+    """One markdown row per claim: the experiment, the claim, the two arms' IQMs, p, Holm p
+    and the verdict (verdicts.md; the README's verdict table is these rows)."""
+    rows = []
+    for c in rep["claims"]:
+        x, op, y = c["says"].split()
+        d = 3 if c["metric"] == "E_v" else 2
+        est = lambda e, n: f"{_num(e['iqm'], d)} (n={n})" if e else f"— (n={n})"  # noqa: E731
+        rows.append(f"| {exp.name} | {c['id']} ({c['kind']}) | {_label(exp, x)} {op} "
+                    f"{_label(exp, y)} on {c['test']} {c['metric']} | "
+                    f"{est(c.get('x_estimate'), c['n_x'])} vs {est(c.get('y_estimate'), c['n_y'])} | "
+                    f"{_p(c.get('perm_p'))} | {_p(c.get('holm_p'))} | {c['verdict']} |")
+    return rows
+
+
+VERDICT_HEAD = ["| experiment | claim | says | X vs Y (IQM) | p | Holm p | verdict |",
+                "|---|---|---|---|---|---|---|"]
+
+
+def readme_block(results: Path) -> str:
+    """The README's verdict table: every committed experiment's verdicts.md, by name."""
+    rows = []
+    for path in sorted(results.glob("*/verdicts.md")):
+        rows += [line for line in path.read_text(encoding="utf-8").splitlines() if line]
+    return "\n".join([VERDICTS_BEGIN, *VERDICT_HEAD, *rows, VERDICTS_END])
+
+
+def with_readme_block(readme: str, block: str) -> str:
+    """`readme` with the text between the verdict markers replaced by `block`."""
+    start, end = readme.index(VERDICTS_BEGIN), readme.index(VERDICTS_END) + len(VERDICTS_END)
+    return readme[:start] + block + readme[end:]

@@ -128,7 +128,8 @@ def judge(exp: Experiment, records: dict, provenance: dict) -> list[dict]:
                "kind": claim.kind, "n_x": len(xs), "n_y": len(ys), "x": xs, "y": ys}
         used = set().union(*(provenance.get(claim.test, {}).get(a, set()) for a in (x, y)))
         if len(used) > 1:  # two codes or scenario schemes scored the arms compared
-            row["mixed_evals"] = sorted(map(str, used))
+            row["mixed_evals"] = sorted((c[:7] if c else 'unrecorded') + (f" scheme {k}" if k != 1 else "")
+                                        for c, k in used)
             if claim.kind == "confirmatory":
                 row["refused"] = "its evals come from more than one commit or scenario scheme"
         if "refused" not in row and len(xs) >= 2 and len(ys) >= 2:
@@ -149,7 +150,7 @@ def judge(exp: Experiment, records: dict, provenance: dict) -> list[dict]:
         else:
             r["verdict"] = "exploratory: no verdict"
         if r.get("mixed_evals") and not r.get("refused"):
-            r["verdict"] += " (evals from " + "; ".join(r["mixed_evals"]) + ")"
+            r["verdict"] += " (evaluated by " + ", ".join(r["mixed_evals"]) + ")"
     return rows
 
 

@@ -61,7 +61,7 @@ def test_claims_match_the_committed_p_values(report):
             assert claim["perm_p"] == pytest.approx(ref["perm_p"]), claim["id"]
             assert claim["p"] == pytest.approx(ref["p"]), claim["id"]
             checked += 1
-    assert checked == 8
+    assert checked == len(rep["claims"]) == 5
 
 
 def test_the_report_names_what_is_not_clean(report):
