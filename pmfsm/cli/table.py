@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     for sweep in args.sweep:
         if not sweep.is_dir():
             raise UsageError(f"no sweep folder at {sweep}",
-                             hint="run experiments/sweeps/run_table1.sh (pmfsm sweep) first")
+                             hint="make one with `pmfsm sweep`; for the committed studies use `pmfsm experiment report experiments/table1.yaml`")
     if args.aggregate:
         from pmfsm.report.render import load_aggregate, render_markdown
 
@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(
             f"{len(missing)} eval JSON(s) missing, e.g. {missing[0]}{more}",
             hint="score them with the protocol's evaluation commit (e.g. "
-            "experiments/sweeps/eval_seeds.sh SWEEP TEST SEED EPISODES), or pass "
+            "`pmfsm eval CKPT --task T --scenario-seed S --json ...`), or pass "
             "--evaluate-missing to score them with this checkout's code")
     if missing or args.reevaluate:
         evaluate_runs(runs, args.episodes, args.reevaluate, scenario_seeds=args.scenario_seeds)

@@ -1,4 +1,4 @@
-"""The paired statistics of experiments/deploy: an exact sign-flip p and a bootstrap mean."""
+"""The paired statistics of benchmarks/bundle_vs_checkpoint.py: an exact sign-flip p and a bootstrap mean."""
 import itertools
 
 import pytest

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # frames/s of `pmfsm train` (pmfsm on train-flat, 32768 frames = 4 batches of 64 robots x 128
 # steps) with 1 local collector and with 2 Ray collectors; writes results/bench/collector.txt.
-# Run from the repository root: bash experiments/bench/collector.sh
+# Run from the repository root: bash benchmarks/bench_collector.sh
 set -euo pipefail
 out=$(mktemp -d)
 {
-  echo "$ bash experiments/bench/collector.sh   # $(nproc)-core CPU, $(date -u +%F), load average $(cut -d' ' -f1-3 /proc/loadavg) at the start"
-  for variant in "local configs/ppo.yaml" "ray experiments/bench/collector-ray.yaml"; do
+  echo "$ bash benchmarks/bench_collector.sh   # $(nproc)-core CPU, $(date -u +%F), load average $(cut -d' ' -f1-3 /proc/loadavg) at the start"
+  for variant in "local configs/ppo.yaml" "ray benchmarks/collector-ray.yaml"; do
     set -- $variant
     cmd="pmfsm train --agent pmfsm --task train-flat --frames 32768 --config $2 --out $out/$1 --no-progress"
     start=$(date +%s.%N)

@@ -10,7 +10,7 @@ mean with a 95 % bootstrap interval, an exact two-sided sign-flip permutation p 
 pairs, and the unpaired one-sided Mann-Whitney permutation p of pmfsm.report.stats (both
 directions; Monte Carlo beyond its exact limit, as it says).
 
-    nice -n 5 python experiments/deploy/bundle_vs_checkpoint.py \
+    nice -n 5 python benchmarks/bundle_vs_checkpoint.py \
         --out results/deploy/str-bundle-vs-checkpoint      # .json and .txt
 """
 from __future__ import annotations
@@ -100,7 +100,7 @@ def main(argv=None) -> int:
     from pmfsm.provenance import provenance
 
     rows = [compare(c, args.task, args.episodes, args.seed) for c in args.checkpoints]
-    command = "nice -n 5 python experiments/deploy/bundle_vs_checkpoint.py " + \
+    command = "nice -n 5 python benchmarks/bundle_vs_checkpoint.py " + \
         " ".join(argv if argv is not None else sys.argv[1:])
     text = render(rows, args.task, command)
     args.out.parent.mkdir(parents=True, exist_ok=True)
