@@ -1,7 +1,11 @@
 <!--
-  Unitree A1 for pmfsm, written from ../../../shared/reference/unitree-a1.md
-  (published figures of the robot: MuJoCo Menagerie's unitree_a1 / Unitree's URDF).
-  Primitive geometry only. Units: m, kg, kg·m², rad, N·m, s.
+  Unitree A1 for pmfsm, written from the robot's published figures (MuJoCo Menagerie's
+  unitree_a1, BSD-3, and Unitree's URDF): 12.45 kg; thigh and calf 0.2 m each; foot
+  sphere r 0.02; joint ranges abduction +-0.802851, hip -1.0472 .. 4.18879, knee
+  -2.69653 .. -0.916298 rad; position servos kp 100 N·m/rad, +-33.5 N·m; standing pose
+  trunk at 0.27 m, every leg (0, 0.9, -1.8) rad. The published description names no foot
+  geoms and has no sites or sensors: the feet, the IMU site and the touch sensors here are
+  pmfsm's. Primitive geometry only. Units: m, kg, kg·m², rad, N·m, s.
 
   Frames: x forward, y left, z up. Leg order everywhere in pmfsm: FL, FR, RL, RR;
   joints per leg: abduction (*_hip_joint, x), hip (*_thigh_joint, y), knee (*_calf_joint, y).

@@ -1,7 +1,10 @@
 <!--
-  Unitree Go1 for pmfsm, written from ../../../shared/reference/unitree-go1.md (published
-  figures: MuJoCo Menagerie's unitree_go1). Primitive geometry only, the A1 model's
-  conventions (a1.xml: contacts, solver, servos). Units: m, kg, kg·m², rad, N·m, s.
+  Unitree Go1 for pmfsm, written from the robot's published figures (MuJoCo Menagerie's
+  unitree_go1, BSD-3): 12.8 kg; thigh and calf 0.213 m each; foot sphere r 0.023; joint
+  ranges abduction +-0.863, hip -0.686 .. 4.501, knee -2.818 .. -0.888 rad; position servos
+  kp 100 N·m/rad, +-23.7 N·m (abduction, hip) and +-35.55 N·m (knee); standing pose every
+  leg (0, 0.9, -1.8) rad. Primitive geometry only, the A1 model's conventions (a1.xml:
+  contacts, solver, servos). Units: m, kg, kg·m², rad, N·m, s.
 
   Legs and actuators are declared in the published order FR, FL, RR, RL: the robot file
   (go1.yaml) addresses every part by name, so the env's leg order (go1.yaml's) need not

@@ -26,6 +26,7 @@ from pmfsm import assets
 from pmfsm.envs.mjcf import MjcfBundle, MjcfFileError, read_mjcf
 from pmfsm.envs.robot_checks import (HOME_CLEARANCE, actuator_of, check_model, foot_geom,  # noqa: F401
                                      leg_lengths, settle_home)
+from pmfsm.envs.robot_joints import JointMap
 from pmfsm.envs.robot_spec import STAIRS_WIDTH_PER_LEG_LENGTH, RobotSpec, load_robot
 from pmfsm.envs.terrain import HIDDEN_Z  # m: where unused stairs boxes wait
 
@@ -262,8 +263,10 @@ class RobotIndex:
     step_bvh_members: np.ndarray  # [M, K] bool: which boxes lie under each node
     home_qpos: np.ndarray  # [nq] from the home keyframe (its trunk settled on the ground)
     home_ctrl: np.ndarray  # [nu] the keyframe's, in the model's actuator order
-    joint_lower: np.ndarray  # [3k] rad
-    joint_upper: np.ndarray  # [3k] rad
+    joint_lower: np.ndarray  # [3k] rad, the model's convention
+    joint_upper: np.ndarray  # [3k] rad, the model's convention
+    # the model's joint angles <-> pmfsm's (the robot file's sign and offset per joint)
+    joint_map: JointMap
     thigh_length: float  # m: hip joint -> knee joint
     calf_length: float  # m: knee joint -> foot centre
     total_mass: float  # kg
@@ -324,6 +327,7 @@ class RobotIndex:
             home_ctrl=key.ctrl.copy(),
             joint_lower=model.jnt_range[jnt_ids, 0].copy(),
             joint_upper=model.jnt_range[jnt_ids, 1].copy(),
+            joint_map=JointMap.of(robot),
             thigh_length=thigh,
             calf_length=calf,
             total_mass=float(model.body_subtreemass[trunk]),
@@ -380,7 +384,8 @@ def stairs_width(terrain, index: RobotIndex) -> float:
 
 
 def leg_kinematics(index: RobotIndex):
-    """`pmfsm.runtime.LegKinematics` from the model: lengths, home pose, joint limits [k,3]."""
+    """`pmfsm.runtime.LegKinematics` from the model: lengths, home pose, joint limits [k,3],
+    angles in pmfsm's convention (`index.joint_map`)."""
     import torch
 
     from pmfsm.runtime import LegKinematics
@@ -388,10 +393,12 @@ def leg_kinematics(index: RobotIndex):
     def per_leg(values: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(values.reshape(index.num_legs, 3), dtype=torch.float32)
 
+    joints = index.joint_map
+    lower, upper = joints.limits_from_model(index.joint_lower, index.joint_upper)
     return LegKinematics(
         thigh=index.thigh_length,
         calf=index.calf_length,
-        nominal=per_leg(index.home_qpos[index.qpos_adr]),
-        lower=per_leg(index.joint_lower),
-        upper=per_leg(index.joint_upper),
+        nominal=per_leg(joints.from_model(index.home_qpos[index.qpos_adr])),
+        lower=per_leg(lower),
+        upper=per_leg(upper),
     )

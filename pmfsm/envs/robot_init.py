@@ -4,7 +4,8 @@ The model is walked as pmfsm reads it (`pmfsm.envs.mjcf`: includes and assets to
 trunk is the body of the free joint; each child body of the trunk whose subtree holds
 hinge joints is a leg, followed down its chain (abduction, hip, knee: the first three
 hinges) to the last body's colliding sphere, the foot. Each joint's actuator is the one
-that drives it. Legs are named from their positions at the home keyframe in the trunk's
+that drives it; its sign against pmfsm's joint convention is proposed from its axis and the
+home keyframe (`joint_signs`). Legs are named from their positions at the home keyframe in the trunk's
 frame (front/rear by x, left/right by y: FL FR RL RR, the stock gaits' names; a middle
 pair ML MR for six legs), with the model's own name for the leg beside it in a comment.
 The file is then loaded as any robot file is (every check of `pmfsm.envs.robot_checks`),
@@ -89,6 +90,12 @@ def propose(model_path: Path, out_path: Path) -> tuple[str, list[str]]:
         lines.append(f"    foot: {_q(foot_name)}" if foot_name else
                      f"    foot: {{body: {_q(model.body(model.geom_bodyid[foot]).name)}}}"
                      "   # its one colliding sphere (the geom has no name)")
+        signs, why = joint_signs(model, data, trunk, joints)
+        if why:
+            lines.append("    sign: {" + ", ".join(
+                f"{role}: {s}" for role, s in zip(_ROLES, signs) if s != 1)
+                + "}   # guessed: " + why)
+            guesses.append(f"{leg_name} joint signs {signs}: {why}")
     lines += ["fall:", f"  min_height: {min_height}   # m, guessed (see above)",
               "  max_tilt_deg: 60"]
     return "\n".join(lines) + "\n", guesses
@@ -96,6 +103,31 @@ def propose(model_path: Path, out_path: Path) -> tuple[str, list[str]]:
 
 _ROLES = ("abduction", "hip", "knee")
 _ORDER = ("FL", "FR", "ML", "MR", "RL", "RR")
+
+
+# pmfsm's joint axes in the trunk's frame (pmfsm.envs.robot_joints): abduction, hip, knee
+_AXES = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def joint_signs(model, data, trunk: int, joints: list[int]) -> tuple[list[int], str]:
+    """(sign per joint, why; "" when all are +1) proposed from the model at home: a joint
+    whose axis points against pmfsm's in the trunk's frame turns the other way (-1); a
+    knee ahead of its hip (a positive knee angle, in pmfsm's turning sense) is a mirrored
+    leg, bound with hip and knee flipped so that pmfsm's knee-behind kinematics fit it."""
+    rot = data.xmat[trunk].reshape(3, 3)
+    axes = [rot.T @ data.xaxis[j] for j in joints]  # [3] each, trunk frame
+    signs = [1 if float(a @ want) >= 0 else -1 for a, want in zip(axes, _AXES)]
+    why = []
+    flipped = [r for r, s in zip(_ROLES, signs) if s < 0]
+    if flipped:
+        why.append(f"the {'/'.join(flipped)} axis points against the trunk's "
+                   + "/".join("+x" if r == "abduction" else "+y" for r in flipped))
+    knee = signs[2] * float(data.qpos[model.jnt_qposadr[joints[2]]])
+    if knee > 0:  # in pmfsm's sense: the knee ahead of the hip
+        signs[1], signs[2] = -signs[1], -signs[2]
+        why.append(f"its knee is ahead of the hip at home ({knee:+.2f} rad), mirrored: "
+                   "pmfsm's gaits then swing this foot backward where they swing others forward")
+    return signs, "; ".join(why)
 
 
 def _relpath(path: Path, start: Path) -> str:

@@ -2,8 +2,9 @@
 
 A robot file sits beside its MuJoCo model (MJCF) and names, by MJCF name, everything the
 environment addresses: the trunk body (with the free joint) and its IMU site, and per leg
-its three joints (abduction, hip, knee), their position actuators, the foot geom and the
-touch sensor that gives the contact flag. Legs are listed by name in the file's order;
+its three joints (abduction, hip, knee), their position actuators, the foot geom, the
+touch sensor that gives the contact flag (optional) and the joints' signs and offsets
+against pmfsm's joint convention (optional). Legs are listed by name in the file's order;
 that order is the robot's leg order everywhere (joint tensors [N, k, 3], contact flags
 [N, k], the action's feedback pairs). Nothing is found by a naming or declaration-order
 convention, so another robot is a new pair of files, never new Python.
@@ -15,7 +16,9 @@ too through `RobotSpec.where`. No torch and no mujoco here. Units: m, kg, rad, N
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field, field_validator
 
@@ -43,6 +46,28 @@ class JointNames(Strict):
         return (self.abduction, self.hip, self.knee)
 
 
+class JointSigns(Strict):
+    """Per joint +1 or -1: whether the model's joint turns as pmfsm's does (see LegSpec)."""
+
+    abduction: Literal[1, -1] = 1
+    hip: Literal[1, -1] = 1
+    knee: Literal[1, -1] = 1
+
+    def ordered(self) -> tuple[int, int, int]:
+        return (self.abduction, self.hip, self.knee)
+
+
+class JointOffsets(Strict):
+    """Per joint (rad): the model's angle where pmfsm's is 0 (see LegSpec)."""
+
+    abduction: float = Field(0.0, ge=-math.pi, le=math.pi)
+    hip: float = Field(0.0, ge=-math.pi, le=math.pi)
+    knee: float = Field(0.0, ge=-math.pi, le=math.pi)
+
+    def ordered(self) -> tuple[float, float, float]:
+        return (self.abduction, self.hip, self.knee)
+
+
 class FootBody(Strict):
     """A foot named by its body, for models whose foot geom has no name: the one sphere of
     that body that collides (contype or conaffinity set)."""
@@ -58,6 +83,13 @@ class LegSpec(Strict):
     # a touch sensor on the foot: contact = its reading > contact_force. Left out, contact
     # is the normal force of the foot geom's contacts with the terrain (pmfsm.envs.robot)
     contact: str | None = None
+    # pmfsm's joint convention (the A1's): abduction about the trunk's +x, hip and knee
+    # about its +y (x forward, z up), so a positive hip swings the foot back and a knee
+    # behind the hip has a negative angle. A model whose joints differ is bound by
+    #     model angle = sign * pmfsm angle + offset        (rad, per joint)
+    # applied where targets leave the controller and readings enter it (pmfsm.envs.robot_joints)
+    sign: JointSigns = JointSigns()
+    offset: JointOffsets = JointOffsets()
 
 
 class GeometrySpec(Strict):
@@ -134,6 +166,16 @@ class RobotSpec(Strict):
     def joint_names(self) -> tuple[str, ...]:
         """[3k] MJCF joint names in the env's joint order (leg by leg: abduction, hip, knee)."""
         return tuple(name for leg in self.legs.values() for name in leg.joints.ordered())
+
+    @property
+    def joint_signs(self) -> tuple[int, ...]:
+        """[3k] +1/-1 in the env's joint order (LegSpec.sign)."""
+        return tuple(s for leg in self.legs.values() for s in leg.sign.ordered())
+
+    @property
+    def joint_offsets(self) -> tuple[float, ...]:
+        """[3k] rad in the env's joint order (LegSpec.offset)."""
+        return tuple(o for leg in self.legs.values() for o in leg.offset.ordered())
 
     def mjcf_path(self) -> Path:
         base = Path(self.source).parent if self.source else Path(".")

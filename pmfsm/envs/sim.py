@@ -168,12 +168,14 @@ class BatchedSim:
     def step(self, ctrl: np.ndarray, force: np.ndarray | None = None) -> np.ndarray:
         """Advance every robot one control step (`substeps` physics steps).
 
-        ctrl: [N, 3k] joint position targets (rad) in the robot's joint order, clamped by
-        MuJoCo to the joint ranges.
+        ctrl: [N, 3k] joint position targets (rad) in the robot's joint order and pmfsm's
+        convention (mapped to the model's by `index.joint_map`), clamped by MuJoCo to the
+        joint ranges.
         force: [N, 3] world-frame force (N) on the trunk's centre of mass, held over the step.
         Returns [N] bool "unstable": NaN/inf state, runaway velocity, a MuJoCo warning or
         error this step. Those robots are left as MuJoCo left them (the env resets them).
         """
+        ctrl = self.index.joint_map.to_model(ctrl)
         if self._scatter_ctrl:
             self._ctrl[:, self.index.actuator_ids] = ctrl
         else:
@@ -212,12 +214,12 @@ class BatchedSim:
         return self._qvel[:, 3:6].copy()
 
     @property
-    def joint_pos(self) -> np.ndarray:  # [N, 3k] rad, robot joint order
-        return self._qpos[:, self.index.qpos_adr]
+    def joint_pos(self) -> np.ndarray:  # [N, 3k] rad, robot joint order, pmfsm's convention
+        return self.index.joint_map.from_model(self._qpos[:, self.index.qpos_adr])
 
     @property
     def joint_torque(self) -> np.ndarray:  # [N, 3k] N·m, servo output of the last substep
-        return self._actuator_force[:, self.index.actuator_ids]
+        return self.index.joint_map.torque_from_model(self._actuator_force[:, self.index.actuator_ids])
 
     @property
     def foot_contact(self) -> np.ndarray:  # [N, k] bool, robot leg order

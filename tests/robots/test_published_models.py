@@ -1,5 +1,6 @@
 """Two published quadruped models pmfsm has never seen (tests/robots/data/README.md):
-`pmfsm robot init` proposes robot files that load unedited; the stock trot walks the Go2;
+`pmfsm robot init` proposes robot files that load unedited; the stock trot walks the Go2
+and steps the ANYmal C;
 `--task str` runs both; a checkpoint's model is self-contained."""
 from __future__ import annotations
 
@@ -42,8 +43,6 @@ def test_robot_init_gives_a_file_that_loads_unedited(robot_files, name, foot, ca
 
 
 def test_the_stock_trot_walks_the_go2_with_contacts_that_switch(robot_files, capsys):
-    import torch
-
     from pmfsm import make_env
 
     assert main(["demo", "--seconds", "10", "--robot", str(robot_files["go2"])]) == 0
@@ -51,16 +50,44 @@ def test_the_stock_trot_walks_the_go2_with_contacts_that_switch(robot_files, cap
     assert re.search(r"forward speed 0\.[1-9]\d* m/s, falls 0", out.out), out.out
     assert "physics of robot go2_scene" in out.err  # the lift was said once, at init
     env = make_env("vel", "pmfsm", num_envs=2, robot=str(robot_files["go2"]))
+    switches, _ = _contact_switches(env, 4.0)
+    assert (switches >= 6).all(), switches  # every foot lifts off and touches down
+    env.close()
+
+
+def _contact_switches(env, seconds: float) -> tuple[np.ndarray, bool]:
+    """([N, k] contact flag changes over `seconds` of the stock trot at zero policy action,
+    whether any robot fell)."""
+    import torch
+
     td = env.reset()
-    flags = []
-    for _ in range(160):  # 4 s of the trot, zero policy action
+    flags, fell = [], False
+    for _ in range(round(seconds * env.task.control_hz)):
         td["action"] = torch.zeros(env.action_spec.shape)
         td = env.step(td)["next"]
         flags.append(env.sim.foot_contact.copy())
+        fell |= bool(td["info", "fell"].any())
     flags = np.array(flags)  # [T, N, k]
-    switches = (flags[1:] != flags[:-1]).sum(axis=0)
-    assert (switches >= 6).all(), switches  # every foot lifts off and touches down
+    return (flags[1:] != flags[:-1]).sum(axis=0), fell
+
+
+def test_the_stock_trot_steps_the_anymal_c_without_a_fall(robot_files, tmp_path):
+    """ANYmal C's hind knees point forward: `robot init` binds those legs mirrored (hip and
+    knee sign -1) so pmfsm's knee-behind kinematics fit them. Its 45 kg on kp 100 servos
+    need a finer physics step than the task's 5 ms with the model's 1 solver iteration
+    (both declared, as a user would); then the trot steps it for 10 s without a fall."""
+    from pmfsm import make_env
+
+    text = robot_files["anymal_c"].read_text()
+    assert text.count("sign: {hip: -1, knee: -1}") == 2  # the rear legs, marked as guesses
+    task = tmp_path / "vel_anymal.yaml"
+    vel = (Path(__file__).parents[2] / "envs" / "vel.yaml").read_text()
+    task.write_text(vel.replace("physics_dt: 0.005", "physics_dt: 0.0025\nphysics: {iterations: 20}"))
+    env = make_env(str(task), "pmfsm", num_envs=2, robot=str(robot_files["anymal_c"]))
+    switches, fell = _contact_switches(env, 10.0)
     env.close()
+    assert not fell
+    assert (switches >= 6).all(), switches  # every foot lifts off and touches down
 
 
 @pytest.mark.parametrize("name", ["go2", "anymal_c"])

@@ -17,6 +17,7 @@ class TorchReadout:
             return torch.as_tensor(np.asarray(a), dtype=torch.long, device=device)
 
         self._qpos_adr = as_index(index.qpos_adr)
+        self._joint_map = index.joint_map  # the model's angles <-> pmfsm's (robot_joints)
         self._actuator_ids = as_index(index.actuator_ids)
         # each foot's normal force: one touch sensor, or its contact sensors' slots summed
         self._touch_only = index.touch_only
@@ -26,12 +27,13 @@ class TorchReadout:
         self._contact_force = float(index.contact_force)  # N
 
     @property
-    def joint_pos(self) -> torch.Tensor:  # [N, 3k] rad, robot joint order
-        return self.qpos.index_select(1, self._qpos_adr)
+    def joint_pos(self) -> torch.Tensor:  # [N, 3k] rad, robot joint order, pmfsm's convention
+        return self._joint_map.from_model(self.qpos.index_select(1, self._qpos_adr))
 
     @property
     def joint_torque(self) -> torch.Tensor:  # [N, 3k] N·m, servo output of the last substep
-        return self._actuator_force.index_select(1, self._actuator_ids)
+        return self._joint_map.torque_from_model(
+            self._actuator_force.index_select(1, self._actuator_ids))
 
     @property
     def foot_force(self) -> torch.Tensor:  # [N, k] N, normal force on each foot

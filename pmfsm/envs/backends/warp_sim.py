@@ -192,7 +192,8 @@ class WarpSim(TorchReadout):
     def step(self, ctrl: torch.Tensor, force: torch.Tensor | None = None) -> torch.Tensor:
         """One control step (`substeps` physics steps); returns [N] bool "unstable"
         (non-finite or runaway state, a buffer overflow). ctrl [N,3k] rad in the robot's joint
-        order, force [N,3] N."""
+        order and pmfsm's convention (mapped to the model's: `index.joint_map`), force [N,3] N."""
+        ctrl = self.index.joint_map.to_model(ctrl.detach())
         if self._actuators is None:
             self._ctrl.copy_(ctrl.detach())
         else:
