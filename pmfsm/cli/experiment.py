@@ -73,6 +73,8 @@ def write_report(exp, out: Path | None, readme: Path | None = None) -> int:
     atomic.write_text(out / "report.json", json.dumps(rep, indent=2, default=str) + "\n")
     atomic.write_text(out / "verdicts.md", "\n".join(render.verdict_rows(exp, rep)) + "\n")
     plots = render.plot_ladders(exp, rep, out)
+    curves = render.plot_curves(exp, root, out)
+    plots += [curves] if curves else []
     if readme is not None:
         from pmfsm.errors import UsageError
 

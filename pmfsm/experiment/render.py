@@ -135,7 +135,8 @@ def markdown(exp: Experiment, rep: dict, command: str) -> str:
         lines.append(f"| {c['id']} ({c['kind']}) | {c['says']} | {c['test']}, {c['metric']} | "
                      f"{est(xe, c['n_x'])} | {est(ye, c['n_y'])} | {pb} | {_p(c.get('perm_p'))} | "
                      f"{_p(c.get('perm_p_reverse'))} | {_p(c.get('holm_p'))} | {c['verdict']} |")
-    lines.append("")
+    lines += ["", "Learning curves (reward per step, median and interquartile band over seeds): "
+              "`curves.png`.", ""]
     return "\n".join(lines)
 
 
@@ -218,3 +219,51 @@ def with_readme_block(readme: str, block: str) -> str:
     """`readme` with the text between the verdict markers replaced by `block`."""
     start, end = readme.index(VERDICTS_BEGIN), readme.index(VERDICTS_END) + len(VERDICTS_END)
     return readme[:start] + block + readme[end:]
+
+
+def plot_curves(exp: Experiment, root: Path, out_dir: Path) -> Path | None:
+    """curves.png: reward per step against frames, one panel per training task, per arm the
+    median over seeds and the band between the 25th and 75th percentiles (a running mean
+    over 8 batches, about one episode, which removes the velocity profile's phase)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from pmfsm import atomic
+    from pmfsm.experiment import runs as R
+    from pmfsm.report.curves import _rows, _running_mean
+
+    tasks = [Path(t).stem for t in R.training_tasks(exp)]
+    logs: dict = {}
+    for run in R.plan_runs(exp, exp.code or "HEAD"):
+        path = R.run_folder(root, run) / "progress.csv"
+        if path.is_file():
+            logs.setdefault((run.train_task, run.arm), []).append(_rows(path))
+    if not logs:
+        return None
+    fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.8), sharey=True,
+                             squeeze=False)
+    for ax, task in zip(axes[0], tasks):
+        for i, arm in enumerate(exp.arms):
+            curves = logs.get((task, arm))
+            if not curves:
+                continue
+            n = min(len(y) for _, y in curves)
+            x = np.array(curves[0][0][:n])
+            ys = np.array([_running_mean(np.array(y[:n]), 8) for _, y in curves])
+            lo, mid, hi = np.percentile(ys, [25, 50, 75], axis=0)
+            ax.plot(x, mid, color=f"C{i}", label=f"{_label(exp, arm)} ({len(curves)} seeds)")
+            ax.fill_between(x, lo, hi, color=f"C{i}", alpha=0.2)
+        ax.set(title=task, xlabel="frames")
+        ax.grid(alpha=0.3)
+        if ax.lines:
+            ax.legend(fontsize=7)
+    axes[0][0].set_ylabel("mean reward per step")
+    fig.tight_layout()
+    out = out_dir / "curves.png"
+    with atomic.replacing(out) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    return out
