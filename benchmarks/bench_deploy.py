@@ -69,6 +69,8 @@ def stats(us: list[float]) -> tuple[float, float]:
 
 
 def bench(bundle: Path, readings: list[dict], robots: int, repeats: int) -> dict:
+    import numpy as np
+
     from pmfsm.deploy import Controller
 
     c = Controller.from_bundle(bundle, threads=1, robots=robots)
@@ -82,7 +84,10 @@ def bench(bundle: Path, readings: list[dict], robots: int, repeats: int) -> dict
         c.reset()
         feeds = []
         for s in readings:  # the graph's feeds of each step, built outside the timing
-            feeds.append({k: v.copy() for k, v in c._feeds(s).items()})
+            c._read(s)
+            feed = dict(c._feeds, reset=c._reset,
+                        **{f"state_{d}": c._state[d] for d in c._packed})
+            feeds.append({k: np.array(v) for k, v in feed.items()})
             c.step(s)
         graph = stats(time_steps(lambda f: c._session.run(outputs, f), feeds))
         for key, value in (("step", whole), ("cpu", cpu), ("graph", graph)):

@@ -6,7 +6,7 @@
 // forward_velocity: [B][1], target_velocity: [B][1], contacts: [B][L], joint_pos: [B][3L]}]}
 // (units and frames: docs/deploy.md). OUT.json gets {"joint_targets": [steps][B][3L] rad,
 // "nonfinite": [steps][B]}. Like pmfsm.deploy.Controller: one graph call per step for all
-// robots, the state fed back (next_<name> -> state_<name>), reset at the first step, and a
+// robots, the state fed back (next_<dtype> -> state_<dtype>), reset at the first step, and a
 // robot whose graph output is not finite keeps its last finite targets (the home pose
 // before it has any) and its state.
 "use strict";
@@ -64,7 +64,10 @@ async function main() {
   const outputs = Object.fromEntries(manifest.graph.outputs.map((s) => [s.name, s]));
   for (const name of session.inputNames) if (!(name in inputs)) fail(`graph input ${name} is not in manifest.json`);
   const state = {};
-  for (const name of manifest.graph.state) state[name] = tensor(outputs[`next_${name}`], robots);
+  // the state: one packed tensor per dtype, state_<dtype> in, next_<dtype> out
+  const stateNames = manifest.graph.inputs.filter((s) => s.name.startsWith("state_"))
+    .map((s) => s.name.slice(6));
+  for (const name of stateNames) state[name] = tensor(outputs[`next_${name}`], robots);
   const width = 3 * manifest.robot.legs.length;
   const nominal = manifest.robot.nominal.flat();
   let held = Array.from({ length: robots }, () => nominal.slice());
@@ -86,7 +89,7 @@ async function main() {
         reset[b] = false;
       }
     }
-    for (const name of manifest.graph.state) {
+    for (const name of stateNames) {
       const next = out[`next_${name}`];
       const per = next.data.length / robots;
       const merged = state[name].data.slice();

@@ -37,12 +37,13 @@ def quaternion_from_z_axis(z) -> np.ndarray:
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def _check_session(path: Path, session, graph: dict) -> None:
-    """The graph's declared inputs and outputs are the manifest's, name for name."""
+def _check_session(path: Path, session, graph: dict, robots: int) -> None:
+    """The graph's declared inputs and outputs are the manifest's, name for name, each
+    with the batch (fixed at `robots` for this session) first."""
     for kind, declared in (("inputs", session.get_inputs()), ("outputs", session.get_outputs())):
         want = [(r["name"], ORT_TYPES[r["dtype"]], r["shape"][1:]) for r in graph[kind]]
         got = [(v.name, v.type, list(v.shape[1:])) for v in declared]
-        if got != want or any(not isinstance(v.shape[0], str) for v in declared):
+        if got != want or any(v.shape[0] not in ("batch", robots) for v in declared):
             first = next((g for g, w in zip(got, want) if g != w), got[len(want):] or want[len(got):])
             raise BundleError(f"{path}: its {kind} are not the ones manifest.json declares "
                               f"(field graph.{kind}; first difference: {str(first)[:120]})",
@@ -66,30 +67,46 @@ class Controller:
             raise ValueError(f"robots must be in [1, 65536], got {robots}")
         self.stand_below = m["control"]["stand_below"]
         self.stand_holds = frozenset(m["control"]["stand_holds"])
+        # the gait's poses read the trunk's roll and pitch: the quaternion is needed
+        self.uses_body = bool(m["prior"].get("uses_body", False))
         options = ort.SessionOptions()
         options.intra_op_num_threads = options.inter_op_num_threads = int(threads)
         options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+        # the session knows its batch: ONNX Runtime folds the graph's shape arithmetic
+        options.add_free_dimension_override_by_name("batch", self.robots)
         path = bundle.graph_path
         try:
             self._session = ort.InferenceSession(str(path), options,
                                                  providers=["CPUExecutionProvider"])
         except Exception as exc:  # onnxruntime raises its own exception types
             raise BundleError(f"{path}: ONNX Runtime cannot load it ({str(exc)[:160]})") from None
-        _check_session(path, self._session, m["graph"])
-        self._inputs = {r["name"] for r in m["graph"]["inputs"]}
+        _check_session(path, self._session, m["graph"], self.robots)
+        inputs = {r["name"]: r for r in m["graph"]["inputs"]}
         self._outputs = [r["name"] for r in m["graph"]["outputs"]]
-        self._state_names = list(m["graph"]["state"])
-        B = self.robots
-        specs = {r["name"]: r for r in m["graph"]["inputs"] + m["graph"]["outputs"]}
-        self._state = {n: np.zeros([B, *specs[f"next_{n}"]["shape"][1:]], specs[f"next_{n}"]["dtype"])
-                       for n in self._state_names}
-        self._nominal = np.asarray(m["robot"]["nominal"], np.float32).reshape(-1)  # [3L] rad
+        self._packed = [n[6:] for n in inputs if n.startswith("state_")]  # state dtypes
+        B, L = self.robots, self.L
+        # every float reading in one float64 buffer (one finiteness check), a view per sensor
+        widths = {"quaternion": 4, "angular_velocity": 3, "forward_velocity": 1,
+                  "target_velocity": 1, "joint_pos": 3 * L}
+        self._floats = np.zeros((B, sum(widths.values())))
+        self._views, col = {}, 0
+        for key, width in widths.items():
+            self._views[key] = self._floats[:, col:col + width]
+            col += width
+        self._contacts = np.zeros((B, L), bool)
         self._reset = np.ones(B, bool)
-        self._buf = {"quaternion": np.zeros((B, 4)), "joint_pos": np.zeros((B, 3 * self.L)),
-                     **{k: np.zeros((B, w)) for k, w in READINGS}}
-        # the gait's poses read the trunk's roll and pitch: the quaternion is needed
-        self.uses_body = bool(m["prior"].get("uses_body", False))
-        self.reset()
+        self._state = {d: np.zeros((B, inputs[f"state_{d}"]["shape"][1]), d) for d in self._packed}
+        self._feeds = {k: v for k, v in self._views.items() if k in inputs}
+        if "contacts" in inputs:
+            self._feeds["contacts"] = self._contacts
+        self._nominal = np.asarray(m["robot"]["nominal"], np.float32).reshape(-1)  # [3L] rad
+        D, A = m["policy"]["obs_dim"], m["policy"]["action_dim"]
+        self._held = np.tile(self._nominal, (B, 1))
+        self.nonfinite = np.zeros(B, bool)  # the last step's graph output was not finite
+        self.nonfinite_steps = np.zeros(B, np.int64)  # steps held since the reset
+        self.active_state = np.zeros(B, np.int64)  # the FSM state index (state_names)
+        self.active_reflex = np.zeros(B, np.float32)  # the active reflex's code (0: none)
+        self._last_obs, self._last_action = np.zeros((B, D), np.float32), np.zeros((B, A), np.float32)
 
     @classmethod
     def from_bundle(cls, folder: str | Path, control_hz: float | None = None,
@@ -111,20 +128,49 @@ class Controller:
         prior's start state at the home pose, nothing commanded yet."""
         mask = np.ones(self.robots, bool) if mask is None else np.asarray(mask, bool).reshape(-1)
         self._reset |= mask
-        if not hasattr(self, "_held"):
-            self._held = np.tile(self._nominal, (self.robots, 1))
-            self.nonfinite = np.zeros(self.robots, bool)
-            self.nonfinite_steps = np.zeros(self.robots, np.int64)
-            self.active_state = np.zeros(self.robots, np.int64)
-            self.active_reflex = np.zeros(self.robots, np.float32)
-            D, A = self.manifest["policy"]["obs_dim"], self.manifest["policy"]["action_dim"]
-            self._last_obs, self._last_action = np.zeros((self.robots, D), np.float32), \
-                np.zeros((self.robots, A), np.float32)
         self._held[mask] = self._nominal
         self.nonfinite[mask] = False
         self.nonfinite_steps[mask] = 0
 
     # ---- readings ------------------------------------------------------------------
+    def _read(self, sensors: Mapping) -> None:
+        """Copy the readings into the graph's input buffers: one assignment per sensor and
+        one finiteness check; anything wrong is diagnosed by `_diagnose`."""
+        views, B = self._views, self.robots
+        try:
+            if "quaternion" in sensors:
+                views["quaternion"][...] = _shaped(sensors["quaternion"], B, 4)
+            elif "body_z_axis" in sensors and not self.uses_body:
+                z = np.asarray(sensors["body_z_axis"], np.float64).reshape(B, 3)
+                views["quaternion"][...] = quaternion_from_z_axis(z)
+            else:
+                raise KeyError("quaternion")
+            for key in ("angular_velocity", "forward_velocity", "target_velocity", "joint_pos"):
+                views[key][...] = _shaped(sensors[key], B, views[key].shape[1])
+            self._contacts[...] = _shaped(sensors["contacts"], B, self.L)
+        except (KeyError, ValueError, TypeError):
+            self._diagnose(sensors)
+            raise
+        if not np.isfinite(self._floats).all():
+            self._diagnose(sensors)
+
+    def _diagnose(self, sensors: Mapping) -> None:
+        """Raise a SensorError naming the first bad reading."""
+        if "quaternion" in sensors:
+            self._reading(sensors, "quaternion", 4)
+        elif self.uses_body:
+            raise SensorError("sensors lack 'quaternion': this bundle's gait reads the trunk's "
+                              "roll and pitch, which the body z axis alone does not give")
+        elif "body_z_axis" in sensors:
+            self._reading(sensors, "body_z_axis", 3)
+        else:
+            raise SensorError("sensors lack 'quaternion' (or 'body_z_axis')")
+        for key, width in (("angular_velocity", 3), ("forward_velocity", 1),
+                           ("target_velocity", 1), ("joint_pos", 3 * self.L)):
+            self._reading(sensors, key, width)
+        self._reading(sensors, "contacts", self.L, bool)
+        raise SensorError("sensors could not be read")  # not reached for a reading named above
+
     def _reading(self, sensors: Mapping, key: str, width: int, dtype=np.float64) -> np.ndarray:
         if key not in sensors:
             raise SensorError(f"sensors lack {key!r}")
@@ -136,62 +182,37 @@ class Controller:
             raise SensorError(f"sensors[{key!r}] has {value.size} values, expected "
                               f"{self.robots * width}" + (f" ({self.robots} x {width})"
                                                           if self.robots > 1 else ""))
-        value = value.reshape(self.robots, width)
         if dtype is not bool and not np.isfinite(value).all():
             raise SensorError(f"sensors[{key!r}] is not finite: {value.ravel()[:8]}")
         return value
-
-    def _feeds(self, sensors: Mapping) -> dict:
-        buf = self._buf
-        if "quaternion" in sensors:
-            buf["quaternion"][:] = self._reading(sensors, "quaternion", 4)
-        elif "body_z_axis" in sensors and not self.uses_body:
-            buf["quaternion"][:] = quaternion_from_z_axis(self._reading(sensors, "body_z_axis", 3))
-        elif self.uses_body:
-            raise SensorError("sensors lack 'quaternion': this bundle's gait reads the trunk's "
-                              "roll and pitch, which the body z axis alone does not give")
-        else:
-            raise SensorError("sensors lack 'quaternion' (or 'body_z_axis')")
-        for key, width in READINGS:
-            buf[key][:] = self._reading(sensors, key, width)
-        buf["joint_pos"][:] = self._reading(sensors, "joint_pos", 3 * self.L)
-        feeds = {k: v for k, v in buf.items() if k in self._inputs}
-        if "contacts" in self._inputs:
-            feeds["contacts"] = self._reading(sensors, "contacts", self.L, bool)
-        elif "contacts" not in sensors:
-            raise SensorError("sensors lack 'contacts'")
-        feeds["reset"] = self._reset
-        for name in self._state_names:
-            if f"state_{name}" in self._inputs:
-                feeds[f"state_{name}"] = self._state[name]
-        return feeds
 
     # ---- the control step ----------------------------------------------------------------
     def step(self, sensors: Mapping) -> np.ndarray:
         """sensors -> joint targets float32 rad in robot.joints order: [3L] for one robot,
         [B, 3L] for a batch (docs/deploy.md: the sensor contract)."""
-        feeds = self._feeds(sensors)
+        self._read(sensors)
+        feeds = self._feeds
+        feeds["reset"] = self._reset
+        for dtype in self._packed:
+            feeds[f"state_{dtype}"] = self._state[dtype]
         try:
-            out = dict(zip(self._outputs, self._session.run(self._outputs, feeds)))
+            out = self._session.run(self._outputs, feeds)
         except Exception as exc:  # onnxruntime's own types: a graph that cannot run
             raise BundleError(f"{self.bundle.graph_path}: ONNX Runtime failed to run it "
                               f"({str(exc)[:200]})", hint="re-export the checkpoint") from None
-        ok = out["finite"]
-        targets = out["joint_targets"]
+        targets, ok = out[0], out[1]
+        nxt = dict(zip(self._packed, out[6:]))
         if ok.all():
-            for name in self._state_names:
-                self._state[name] = out[f"next_{name}"]
-            self._held = targets
+            self._state, self._held = nxt, targets
+            self._reset = np.zeros(self.robots, bool)
         else:  # hold what was finite; the bad robots' state stays where it was
-            for name in self._state_names:
-                self._state[name] = np.where(ok.reshape(-1, *[1] * (self._state[name].ndim - 1)),
-                                             out[f"next_{name}"], self._state[name])
+            for dtype, value in nxt.items():
+                self._state[dtype] = np.where(ok[:, None], value, self._state[dtype])
             self._held = np.where(ok[:, None], targets, self._held)
             self.nonfinite_steps += ~ok
+            self._reset = self._reset & ~ok  # (a reset not taken by a held robot stays pending)
         self.nonfinite = ~ok
-        self._reset &= ~ok  # (a reset not taken by a held robot stays pending)
-        self.active_state, self.active_reflex = out["active_state"], out["active_reflex"]
-        self._last_obs, self._last_action = out["observation"], out["action"]
+        self.active_state, self.active_reflex, self._last_obs, self._last_action = out[2:6]
         return self._held[0] if self.robots == 1 else self._held
 
     @property
@@ -209,3 +230,9 @@ class Controller:
         """The FSM's states (active_state indexes them); () for the TG."""
         return tuple(self.manifest["prior"].get("states", ()))
 
+
+def _shaped(value, robots: int, width: int):
+    """A reading as it is assigned to its [robots, width] buffer: as given for one robot (a
+    wrong size fails the assignment), reshaped for a batch (no broadcasting of one robot's
+    reading over all)."""
+    return value if robots == 1 else np.reshape(value, (robots, width))

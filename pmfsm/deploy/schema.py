@@ -292,9 +292,7 @@ def _graph(c: Checker, graph, data: dict, L: int, D: int, A: int) -> None:
         c.fail("graph.file", f"{graph['file']!r} is not among the files")
     c.number(graph["opset"], "graph.opset", 13, 30, integer=True)
     c.text(graph["doc"], "graph.doc", 400)
-    state = c.names(graph["state"], "graph.state")
-    if not state or state[0] != "feedback":
-        c.fail("graph.state", "must begin with feedback")
+    widths = _state_layout(c, graph["state"])
     for key in ("inputs", "outputs"):
         rows = graph[key]
         if not isinstance(rows, list) or len(rows) > 256:
@@ -314,14 +312,14 @@ def _graph(c: Checker, graph, data: dict, L: int, D: int, A: int) -> None:
     for name, row in inputs.items():
         if name in SENSORS:
             shape, dtype = SENSORS[name][0](L), SENSORS[name][1]
-        elif name.startswith("state_") and name[6:] in state:
-            continue  # the state's shapes are its own; matched against next_<name> below
+        elif name.startswith("state_") and name[6:] in widths:
+            shape, dtype = [widths[name[6:]]], name[6:]
         else:
             c.fail("graph.inputs", f"{name!r} is neither a sensor of the contract nor a state")
         if row["shape"][1:] != shape or row["dtype"] != dtype:
             c.fail(f"graph.inputs.{name}", f"must be [batch{''.join(f', {d}' for d in shape)}] "
                    f"{dtype}")
-    for name in ("quaternion", "reset"):
+    for name in ("quaternion", "reset", *(f"state_{d}" for d in widths)):
         if name not in inputs:
             c.fail("graph.inputs", f"lacks {name}")
     for name, (shape_of, dtype) in TELEMETRY.items():
@@ -330,13 +328,38 @@ def _graph(c: Checker, graph, data: dict, L: int, D: int, A: int) -> None:
         if row is None or row["shape"][1:] != shape or row["dtype"] != dtype:
             c.fail(f"graph.outputs.{name}", f"must be [batch{''.join(f', {d}' for d in shape)}] "
                    f"{dtype}")
-    for name in state:
-        nxt, now = outputs.get(f"next_{name}"), inputs.get(f"state_{name}")
-        if nxt is None:
-            c.fail("graph.outputs", f"lacks next_{name} (the state {name})")
-        if now is not None and (now["shape"] != nxt["shape"] or now["dtype"] != nxt["dtype"]):
-            c.fail(f"graph.inputs.state_{name}", "differs from next_" + name)
-    if set(outputs) != set(TELEMETRY) | {f"next_{n}" for n in state}:
-        c.fail("graph.outputs", "must be the telemetry and next_<state> for every state")
-    if outputs["next_feedback"]["shape"][1:] != [L, 2]:
-        c.fail("graph.outputs.next_feedback", f"must be [batch, {L}, 2] float32")
+    for dtype, width in widths.items():
+        row = outputs.get(f"next_{dtype}")
+        if row is None or row["shape"] != ["batch", width] or row["dtype"] != dtype:
+            c.fail(f"graph.outputs.next_{dtype}", f"must be [batch, {width}] {dtype}, as "
+                   f"state_{dtype}")
+    if set(outputs) != set(TELEMETRY) | {f"next_{d}" for d in widths}:
+        c.fail("graph.outputs", "must be the telemetry and next_<dtype> for every state tensor")
+    if ("feedback", "float32", [L, 2], 0) not in [(r["name"], r["dtype"], r["shape"], r["offset"])
+                                                  for r in graph["state"]]:
+        c.fail("graph.state", f"must begin with feedback, float32 [{L}, 2] at offset 0")
+
+
+def _state_layout(c: Checker, rows) -> dict[str, int]:
+    """graph.state: [{name, dtype, shape, offset}], each dtype's parts end to end from 0;
+    returns each packed state tensor's width."""
+    if not isinstance(rows, list) or not rows or len(rows) > 256:
+        c.fail("graph.state", "must be a non-empty list of {name, dtype, shape, offset}")
+    widths: dict[str, int] = {}
+    for i, row in enumerate(rows):
+        field = f"graph.state[{i}]"
+        c.keys(row, field, ("name", "dtype", "shape", "offset"))
+        c.text(row["name"], f"{field}.name", 128, NAME)
+        if row["dtype"] not in DTYPES or row["dtype"] == "float64":
+            c.fail(f"{field}.dtype", "must be float32, int64 or bool")
+        shape = row["shape"]
+        if not isinstance(shape, list) or not all(
+                isinstance(d, int) and not isinstance(d, bool) and 1 <= d <= MAX_OBS for d in shape):
+            c.fail(f"{field}.shape", "must be a list of sizes (1 to 4096)")
+        if row["offset"] != widths.get(row["dtype"], 0) or isinstance(row["offset"], bool):
+            c.fail(f"{field}.offset", f"must be {widths.get(row['dtype'], 0)} (the parts of a "
+                   "dtype lie end to end)")
+        widths[row["dtype"]] = row["offset"] + math.prod(shape)
+    if len({r["name"] for r in rows}) != len(rows):
+        c.fail("graph.state", "names a part twice")
+    return widths

@@ -55,8 +55,9 @@ class BundleDriver:
 
     def __call__(self, td):
         c = self.controller
-        targets = c.step(robot_sensors(self.env, td))
-        actions = np.where(c.nonfinite[:, None], np.float32(np.nan), c.last_action)
+        n = self.env.num_envs
+        targets = c.step(robot_sensors(self.env, td)).reshape(n, -1)
+        actions = np.where(c.nonfinite[:, None], np.float32(np.nan), c.last_action.reshape(n, -1))
         self.last_targets = targets
         td["action"] = torch.from_numpy(np.ascontiguousarray(actions, np.float32))
         td["joint_targets"] = torch.from_numpy(np.ascontiguousarray(targets, np.float32))

@@ -145,7 +145,7 @@ def _check_graph(path: Path, dest: Path, step) -> None:
     declared = {i.name for i in session.get_inputs()}
     inputs, outputs = step.names()
     gen = torch.Generator().manual_seed(0)
-    state = [v.expand(CHECK_BATCH, *v.shape[1:]).clone() for v in step.fresh.values()]
+    state = [v.expand(CHECK_BATCH, -1).clone() for v in step.packed_fresh.values()]
     worst = 0.0
     for t in range(CHECK_STEPS):
         args = _random_inputs(step, gen, CHECK_BATCH, t == 0) + tuple(state)

@@ -16,12 +16,13 @@ Graph inputs, B robots each (float64 readings are cast to float32 where the env 
     forward_velocity [B, 1] f64 m/s;  target_velocity [B, 1] f64 m/s
     contacts [B, L] bool;  joint_pos [B, 3L] f64 rad, robot.joints order
     reset [B] bool              start this robot afresh (the state inputs are then ignored)
-    state_<name>                the controller's state (STATE_SPEC): feedback, then the prior's
+    state_<dtype> [B, W]        the controller's state, packed per dtype (float32, int64,
+                                bool): the feedback, then the prior's (`state_layout`)
 
 Graph outputs: joint_targets [B, 3L] f32 rad, finite [B] bool (action, observation and
 targets all finite), active_state [B] i64 (the FSM state index; 0 for the TG),
 active_reflex [B] f32 (the active reflex's code, 0: none), observation [B, D] f32, action
-[B, 3 + 2L] f32 (raw, in (-1, 1)), then next_<name> for every state input.
+[B, 3 + 2L] f32 (raw, in (-1, 1)), then next_<dtype> for every state input.
 """
 from __future__ import annotations
 
@@ -37,6 +38,7 @@ SENSOR_INPUTS = (  # name, width per robot (None: [B]), dtype
 )
 TELEMETRY_OUTPUTS = ("joint_targets", "finite", "active_state", "active_reflex",
                      "observation", "action")
+PACKED_DTYPES = ("float32", "int64", "bool")  # the state's tensors, in graph order
 
 
 class ControllerStep(nn.Module):
@@ -57,20 +59,55 @@ class ControllerStep(nn.Module):
         fresh = prior.fresh_state()  # [1, ...] each
         self.prior_state = tuple(fresh)
         self.fresh = {"feedback": torch.zeros(1, self.num_legs, 2), **fresh}
-        self.state_names = tuple(self.fresh)
+        # the state travels packed, one [B, width] tensor per dtype (a graph input or output
+        # costs more than an op in ONNX Runtime): LAYOUT rows (name, dtype, shape, offset);
+        # a part of no size (no reflexes: their buffers are [B, 0]) is not carried
+        self.layout: list[tuple[str, str, tuple[int, ...], int]] = []
+        self.packed_fresh: dict[str, torch.Tensor] = {}
+        for dtype in PACKED_DTYPES:
+            offset, parts = 0, []
+            for name, value in self.fresh.items():
+                if _dtype_name(value) == dtype and value.numel() > 0:
+                    self.layout.append((name, dtype, tuple(value.shape[1:]), offset))
+                    offset += value[0].numel()
+                    parts.append(value.reshape(1, -1))
+            if parts:
+                self.packed_fresh[dtype] = torch.cat(parts, dim=1)
+        self.packed = tuple(self.packed_fresh)  # the dtypes of the state inputs, in order
 
-    def state_spec(self) -> list[dict]:
-        """[{name, shape (per robot), dtype}] of the state inputs, in graph order."""
-        return [{"name": name, "shape": list(value.shape[1:]),
-                 "dtype": str(value.dtype).removeprefix("torch.")}
-                for name, value in self.fresh.items()]
+    def state_layout(self) -> list[dict]:
+        """[{name, dtype, shape (per robot), offset}]: where each part of the state lies in
+        its dtype's packed state tensor."""
+        return [{"name": n, "dtype": d, "shape": list(shape), "offset": o}
+                for n, d, shape, o in self.layout]
+
+    def _unpack(self, packed: dict[str, torch.Tensor], B: int) -> dict[str, torch.Tensor]:
+        state = {}
+        for dtype in self.packed:  # one split per dtype, then each part to its shape
+            rows = [(n, shape) for n, d, shape, _ in self.layout if d == dtype]
+            sizes = [int(torch.Size(shape).numel()) for _, shape in rows]
+            for (name, shape), part in zip(rows, packed[dtype].split(sizes, dim=1)):
+                state[name] = part if len(shape) == 1 else part.reshape(B, *shape) \
+                    if shape else part.squeeze(1)
+        for name, value in self.fresh.items():  # the parts of no size
+            if name not in state:
+                state[name] = value.expand(B, *value.shape[1:])
+        return state
+
+    def _pack(self, state: dict[str, torch.Tensor], B: int) -> list[torch.Tensor]:
+        def flat(value):  # [B, ...] -> [B, size] (no op for [B, size] itself)
+            return value.unsqueeze(1) if value.ndim == 1 else \
+                value if value.ndim == 2 else value.reshape(B, -1)
+
+        return [torch.cat([flat(state[n]) for n, d, _, _ in self.layout if d == dtype], dim=1)
+                for dtype in self.packed]
 
     def forward(self, quaternion, angular_velocity, forward_velocity, target_velocity,
-                contacts, joint_pos, reset, *state):
+                contacts, joint_pos, reset, *packed):
         B, L = quaternion.shape[0], self.num_legs
-        state = {name: torch.where(reset.view(-1, *([1] * (value.ndim - 1))),
-                                   self.fresh[name], value)
-                 for name, value in zip(self.state_names, state)}
+        packed = {dtype: torch.where(reset[:, None], self.packed_fresh[dtype], value)
+                  for dtype, value in zip(self.packed, packed)}
+        state = self._unpack(packed, B)
         features = self._features(state)
         v_t = target_velocity.to(torch.float32)
         parts = [body_z_axis(quaternion).to(torch.float32), forward_velocity.to(torch.float32),
@@ -102,9 +139,8 @@ class ControllerStep(nn.Module):
         else:
             active_state = torch.zeros_like(reset, dtype=torch.long)
             active_reflex = torch.zeros_like(reset, dtype=torch.float32)
-        nxt = {"feedback": feedback, **prior_next}
-        return (targets, finite, active_state, active_reflex, observation, action,
-                *(nxt[name] for name in self.state_names))
+        nxt = self._pack({"feedback": feedback, **prior_next}, B)
+        return (targets, finite, active_state, active_reflex, observation, action, *nxt)
 
     def _features(self, state: dict) -> dict[str, torch.Tensor]:
         """The prior's observed features [B, width] of the state (what `observe` reports
@@ -131,14 +167,18 @@ class ControllerStep(nn.Module):
                    torch.full((batch, 1), 0.5, dtype=torch.float64),
                    torch.ones(batch, L, dtype=torch.bool), nominal.expand(batch, 3 * L),
                    torch.ones(batch, dtype=torch.bool))
-        state = tuple(v.expand(batch, *v.shape[1:]).clone() for v in self.fresh.values())
+        state = tuple(v.expand(batch, -1).clone() for v in self.packed_fresh.values())
         return tuple(t.contiguous() for t in sensors) + state
 
     def names(self) -> tuple[list[str], list[str]]:
         """(input names, output names) of the graph."""
-        inputs = [name for name, _, _ in SENSOR_INPUTS] + [f"state_{n}" for n in self.state_names]
-        outputs = list(TELEMETRY_OUTPUTS) + [f"next_{n}" for n in self.state_names]
+        inputs = [name for name, _, _ in SENSOR_INPUTS] + [f"state_{d}" for d in self.packed]
+        outputs = list(TELEMETRY_OUTPUTS) + [f"next_{d}" for d in self.packed]
         return inputs, outputs
+
+
+def _dtype_name(value: torch.Tensor) -> str:
+    return str(value.dtype).removeprefix("torch.")
 
 
 def write_onnx(step: ControllerStep, dest, opset: int) -> None:

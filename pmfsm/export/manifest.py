@@ -108,9 +108,9 @@ def _graph(path, step) -> dict:
     return {"file": path.name, "opset": ONNX_OPSET,
             "inputs": [spec(v) for v in model.graph.input],
             "outputs": [spec(v) for v in model.graph.output],
-            "state": list(step.state_names),
-            "doc": "one control step for a batch of robots; feed next_<name> back as "
-                   "state_<name>; reset true starts a robot afresh (docs/deploy.md)"}
+            "state": step.state_layout(),
+            "doc": "one control step for a batch of robots; feed next_<dtype> back as "
+                   "state_<dtype>; reset true starts a robot afresh (docs/deploy.md)"}
 
 
 def manifest(ckpt: dict, env, step, control_hz: float, checkpoint_sha: str,

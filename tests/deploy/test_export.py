@@ -44,9 +44,11 @@ def test_bundle_layout_and_manifest(bundles, checkpoints):
     assert [v.name for v in model.graph.input] == [r["name"] for r in m["graph"]["inputs"]]
     assert [v.name for v in model.graph.output][:6] == [
         "joint_targets", "finite", "active_state", "active_reflex", "observation", "action"]
-    assert "state_reflex_row" in {v.name for v in model.graph.input}
+    assert {"state_float32", "state_int64", "state_bool"} <= {v.name for v in model.graph.input}
+    assert "reflex_row" in [r["name"] for r in m["graph"]["state"]]
     tg = json.loads((bundles["pmtg"] / "manifest.json").read_text())
-    assert tg["prior"] == {"kind": "tg"} and tg["graph"]["state"] == ["feedback", "phase"]
+    assert tg["prior"] == {"kind": "tg"}
+    assert [r["name"] for r in tg["graph"]["state"]] == ["feedback", "phase"]
     assert [o["name"] for o in tg["observation"]][-1] == "phase"
 
 
