@@ -9,6 +9,11 @@ Rates are robot control steps per second (N x batched steps / s). "physics share
 fraction of the env's wall time spent inside `BatchedSim.step` in the same run: the env's
 efficiency, unaffected by other load on the machine (the env/raw ratio compares two runs
 made at different moments).
+
+`--contact-read` measures what reading foot contact from the foot geoms' contacts with the
+terrain (MuJoCo contact sensors, the default for a robot file without touch sensors) costs
+against touch sensors: the same robot and task both ways, the env's rate and the
+microseconds of one batched foot-force read-out (`BatchedSim.foot_force`, [N, k]).
 """
 from __future__ import annotations
 
@@ -36,6 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-raw", action="store_true", help="skip the raw physics runs")
     parser.add_argument("--profile", type=non_negative_int, default=0, metavar="N",
                         help="also cProfile the env at N robots on the first terrain")
+    parser.add_argument("--contact-read", action="store_true",
+                        help="instead: the cost of foot contact from the foot geoms' contacts "
+                        "against touch sensors (the A1, same task), per terrain and N")
 
 
 def _raw_physics():
@@ -47,19 +55,21 @@ def _raw_physics():
 
 
 def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
-             warmup: int = 20, repeats: int = 3, actions: str = "zero"
-             ) -> tuple[float, float, int]:
+             warmup: int = 20, repeats: int = 3, actions: str = "zero", robot=None,
+             on_env=None) -> tuple[float, float, int]:
     """(robot control steps/s, share of the wall time spent in BatchedSim.step, physics
     threads) of the best of `repeats` runs of `steps` env steps (raw_physics_rate also
     takes its best of 3). The share is measured inside the same run, so it is immune to
-    other load on the machine, unlike the env/raw ratio of two separate runs."""
+    other load on the machine, unlike the env/raw ratio of two separate runs. robot: a
+    RobotSpec or robot file in place of the task's; on_env(env): called after the timed
+    runs, before the env closes."""
     import time
 
     import torch
 
     from pmfsm.envs import make_env
 
-    env = make_env(task, agent, num_envs=num_envs, seed=0, nthread=nthread)
+    env = make_env(task, agent, num_envs=num_envs, seed=0, nthread=nthread, robot=robot)
     in_physics = [0.0]  # s spent inside BatchedSim.step
     physics_step = env.sim.step
 
@@ -92,6 +102,8 @@ def env_rate(task: str, agent: str, num_envs: int, steps: int, nthread=None,
         if wall < elapsed:
             elapsed, share = wall, in_physics[0] / wall
     threads = getattr(env.sim, "nthread", nthread)
+    if on_env is not None:
+        on_env(env)
     env.close()
     return num_envs * steps / elapsed, share, threads
 
@@ -107,6 +119,49 @@ def _place_over_steps(env) -> None:
     sim.qpos[:, 2] += sim.course.height_at(x)
     sim.forward()
     env._state = env._prior_inputs(sim.foot_contact)  # noqa: SLF001  (the prior's inputs)
+
+
+def _geom_contact_robot(robot):
+    """`robot` (a RobotSpec) with its touch sensors left out: contact from the foot geoms."""
+    legs = {name: leg.model_copy(update={"contact": None}) for name, leg in robot.legs.items()}
+    return robot.model_copy(update={"legs": legs})
+
+
+def read_cost_us(sim, repeats: int = 2000) -> float:
+    """Microseconds of one `sim.foot_force` read-out ([N, k], best of 5 batches)."""
+    import time
+
+    best = float("inf")
+    for _ in range(5):
+        start = time.perf_counter()
+        for _ in range(repeats):
+            sim.foot_force
+        best = min(best, (time.perf_counter() - start) / repeats)
+    return 1e6 * best
+
+
+def contact_read(args) -> None:
+    """The `--contact-read` table: touch sensors against foot-geom contacts."""
+    from pmfsm.envs.robot_spec import load_robot
+
+    touch = load_robot("a1")
+    geoms = _geom_contact_robot(touch)
+    print(f"pmfsm bench --contact-read: robot a1, agent {args.agent}, {args.steps} timed control "
+          "steps per run (best of 3); env rates in robot control steps/s, read-out in µs")
+    print(f"{'terrain':<8} {'N':>5} {'env touch':>10} {'env geoms':>10} {'geoms/touch':>12} "
+          f"{'read touch':>11} {'read geoms':>11}")
+    for terrain in args.terrains:
+        for n in args.num_envs:
+            row = []
+            for robot in (touch, geoms):
+                read = []
+                rate, _, _ = env_rate(TERRAINS[terrain], args.agent, n, args.steps, args.nthread,
+                                      actions=args.actions, robot=robot,
+                                      on_env=lambda env: read.append(read_cost_us(env.sim)))
+                row.append((rate, read[0]))
+            (t_rate, t_read), (g_rate, g_read) = row
+            print(f"{terrain:<8} {n:>5} {t_rate:10.0f} {g_rate:10.0f} {g_rate / t_rate:12.3f} "
+                  f"{t_read:11.1f} {g_read:11.1f}", flush=True)
 
 
 def _profile(task: str, agent: str, num_envs: int, steps: int, nthread, actions) -> None:
@@ -129,6 +184,9 @@ def run(args: argparse.Namespace) -> int:
     if min(args.num_envs) < 1 or args.steps < 1:
         raise UsageError("--num-envs and --steps must be positive")
     torch.set_num_threads(1)  # the cores belong to MuJoCo's threads
+    if args.contact_read:
+        contact_read(args)
+        return 0
     raw_rate = None if args.no_raw else _raw_physics()
     print(f"pmfsm bench: agent {args.agent}, {args.actions} actions, {args.steps} timed "
           "control steps per run (best of 3); rates in robot control steps/s")
