@@ -1,7 +1,10 @@
 """Where a result came from: the code's commit and the library versions, for every run
 folder (`run.json`) and every eval JSON, so a figure can be traced to the code that made it
-and a difference between machines to the versions (bit-for-bit reproduction holds only for
-the same platform and versions).
+and a difference between machines to the versions and the CPU (bit-for-bit reproduction
+holds only for the same platform, versions and CPU: libm and the SIMD kernels torch and
+MuJoCo pick round differently on another CPU, even one of the same vector unit, and a 25 s
+closed loop amplifies the last bit into centimetres of D). `cpu` records the CPU model
+(vendor, family, model, stepping, name) and torch's vector unit (capability).
 
 Light: no torch import (versions come from the installed distributions' metadata).
 """
@@ -47,9 +50,48 @@ def code_version() -> dict:
     return {"pmfsm": __version__, "commit": commit, "dirty": dirty, "source": str(root)}
 
 
+CPUINFO_KEYS = {"vendor_id": "vendor", "cpu family": "family", "model": "model",
+                "stepping": "stepping", "model name": "name"}
+
+
 @cache
+def cpu_model() -> dict:
+    """The CPU's identity: from /proc/cpuinfo's first processor on Linux (vendor, family,
+    model, stepping, name), else the platform's processor string."""
+    info: dict = {}
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                if not line.strip():
+                    break  # the first processor's block only
+                key, _, value = line.partition(":")
+                if key.strip() in CPUINFO_KEYS:
+                    info[CPUINFO_KEYS[key.strip()]] = value.strip()[:100]
+    except OSError:
+        pass
+    return info or {"name": platform.processor() or None}
+
+
+def cpu() -> dict:
+    """The CPU model, and torch's vector unit (`get_cpu_capability()`, which
+    ATEN_CPU_CAPABILITY can lower) when torch is imported (None otherwise: no torch here)."""
+    torch = sys.modules.get("torch")
+    capability = None
+    if torch is not None:
+        try:
+            capability = torch.backends.cpu.get_cpu_capability()
+        except (AttributeError, RuntimeError):
+            pass
+    return {**cpu_model(), "capability": capability}
+
+
 def provenance() -> dict:
-    """Code version, Python, platform and library versions (a JSON-ready dict)."""
+    """Code version, Python, platform, CPU and library versions (a JSON-ready dict)."""
+    return {**_static(), "cpu": cpu()}
+
+
+@cache
+def _static() -> dict:
     return {**code_version(), "python": sys.version.split()[0],
             "platform": platform.platform(), "machine": platform.machine(),
             **{lib: _version(lib) for lib in LIBRARIES}}

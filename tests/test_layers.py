@@ -2,7 +2,7 @@
 package import each other, at module level or inside a function (read from the source
 with `ast`, nothing is imported). The order, lowest first (docs/architecture.md):
 
-    base      pmfsm.errors, atomic, signals, provenance, inputs, assets
+    base      pmfsm.errors, atomic, signals, provenance, inputs, assets, progress, budget
     dsl       the spec language: text -> CompiledFSM (no torch)
     yaml      pmfsm.typed_yaml: typed YAML files with the DSL's located diagnostics
     runtime   the batched torch runtime (FSMExecutor, TrajectoryGenerator, ActionMap)
@@ -26,7 +26,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1] / "pmfsm"
 LAYERS = [
-    ("base", ["errors", "atomic", "signals", "provenance", "inputs", "assets", "affine"]),
+    ("base", ["errors", "atomic", "signals", "provenance", "inputs", "assets", "affine",
+              "progress", "budget"]),
     ("dsl", ["dsl"]),
     ("yaml", ["typed_yaml"]),
     ("runtime", ["runtime"]),

@@ -123,9 +123,10 @@ def model_check(results, args) -> list[str]:
     limit = args.max_configs if args.max_configs is not None else modelcheck.MAX_CONFIGS
     if hz <= 0 or limit < 1:
         raise UsageError("--control-hz and --max-configs must be > 0")
+    _check_search_memory(limit)
     out = []
     for _, checked in results:
-        fsm, bounds = prove(checked, hz, limit)
+        fsm, bounds = prove(checked, hz, limit, show_progress=True)
         if bounds is not None:
             with_ = " with " + ", ".join(r.id for r in bounds.model.reflexes) \
                 if fsm.reflexes else ""
@@ -133,17 +134,45 @@ def model_check(results, args) -> list[str]:
     return out
 
 
-def prove(checked, hz: float, limit: int):
+def _check_search_memory(limit: int) -> None:
+    """A --max-configs whose search cannot fit in memory, refused before it starts."""
+    from pmfsm.budget import available_bytes
+    from pmfsm.dsl import modelcheck
+    from pmfsm.errors import UsageError
+
+    need, have = limit * modelcheck.BYTES_PER_CONFIG, available_bytes()
+    if have is not None and need > have:
+        raise UsageError(
+            f"--max-configs {limit}: the search could hold about {need / 2**30:.1f} GiB "
+            f"({modelcheck.BYTES_PER_CONFIG} bytes per configuration); this machine has "
+            f"{have / 2**30:.1f} GiB available",
+            hint=f"at most about {have // modelcheck.BYTES_PER_CONFIG} fit here; a spec "
+            "that needs that many is better split (fewer reflexes at once)")
+
+
+def prove(checked, hz: float, limit: int, show_progress: bool = False):
     """The model checker on one checked gait that passed validation (else nothing runs):
     its diagnostics join the gait's. (CompiledFSM or None, Bounds or None). The one
-    place `compile --check` and the language server (pmfsm.lsp) run it."""
-    from pmfsm.dsl import ir, properties
+    place `compile --check` and the language server (pmfsm.lsp) run it. show_progress:
+    the search's count on stderr (a terminal only) once it passes the default bound."""
+    from pmfsm import progress
+    from pmfsm.dsl import ir, modelcheck, properties
     from pmfsm.dsl.compile import compile_gait
 
     if not checked.ok or not isinstance(checked.spec, ir.GaitSpec):
         return None, None
     fsm = compile_gait(checked.spec, checked.reflexes, checked.resolved)
-    found, bounds = properties.check(fsm, checked.spec, checked.reflexes, hz, limit)
+    bar = None
+    if show_progress and limit > modelcheck.MAX_CONFIGS:
+        bar = progress.bar(limit, f"model checker {fsm.gait}", unit="config")
+
+    def report(count: int) -> None:
+        bar.update(count - bar.n)
+
+    found, bounds = properties.check(fsm, checked.spec, checked.reflexes, hz, limit,
+                                     report if bar is not None else None)
+    if bar is not None:
+        bar.close()
     checked.diagnostics += found
     return fsm, bounds
 

@@ -175,41 +175,64 @@ class Diagnostic:
         and a counterexample trace if there is one. `source`: the file's text, or its
         lines (split once for many diagnostics); `sources`: file -> lines, for a trace's
         places in other files."""
-        head = f"{self.file or '<spec>'}:{self.line}:{self.column}: {self.severity}"
-        lines = [f"{head}[{self.code} {self.name}]: {self.message}"]
+        head = f"{visible(self.file or '<spec>')}:{self.line}:{self.column}: {self.severity}"
+        lines = [f"{head}[{self.code} {self.name}]: {visible(self.message)}"]
         if source is not None and self.span is not None:
             src_lines = source.splitlines() if isinstance(source, str) else source
             spans = sorted({self.span, *self.also}, key=lambda s: (s.line, s.column))
             for line in sorted({s.line for s in spans}):
                 lines.extend(_excerpt(src_lines, [s for s in spans if s.line == line]))
         if self.hint:
-            lines.append(f"  hint: {self.hint}")
+            lines.append(f"  hint: {visible(self.hint)}")
         if self.trace:
             lines.append(f"  counterexample, {len(self.trace) - 1} transition(s) from the start:")
             for i, step in enumerate(self.trace):
-                lines.append(f"  {i:>3}  {step.state:<28} {step.phases:<24} {step.event}")
+                lines.append(visible(f"  {i:>3}  {step.state:<28} {step.phases:<24} {step.event}"))
                 for file, span in step.at:
                     src = (sources or {}).get(file)
-                    lines.append(f"         {file}:{span.line}:{span.column}")
+                    lines.append(f"         {visible(file)}:{span.line}:{span.column}")
                     if src is not None:
                         lines.extend("       " + x for x in _excerpt(src, [span]))
         return "\n".join(lines)
 
 
+def visible(text: str) -> str:
+    """`text` safe to print on a terminal: control characters (ESC, CR, ...) and invisible
+    format characters (bidi overrides and isolates, zero-width joiners) written as \\x1b,
+    \\u202e escapes, so a spec, task or file name cannot recolour, rewrite or reorder what
+    the terminal shows. Printable text (and its line breaks) comes back unchanged."""
+    if text.isprintable():
+        return text
+    return "".join(c if c == "\n" else _visible_char(c) for c in text)
+
+
+def _visible_char(c: str) -> str:
+    if c.isprintable() or c == " ":
+        return c
+    if c == "\t":
+        return " "
+    code = ord(c)
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 \
+        else f"\\U{code:08x}"
+
+
 def _excerpt(src_lines: list[str], spans: list[Span]) -> list[str]:
-    """The source line of `spans` (all on one line) and a caret line under each span."""
+    """The source line of `spans` (all on one line) and a caret line under each span;
+    invisible characters escaped (`visible`), the carets widened under them."""
     line = spans[0].line
     if not 1 <= line <= len(src_lines):
         return []
-    text = src_lines[line - 1].expandtabs(1)
-    carets = [" "] * (len(text) + 1)
+    raw = src_lines[line - 1].expandtabs(1)
+    marked = [False] * (len(raw) + 1)
     for span in spans:
         start = max(span.column, 1)
-        end = span.end_column if span.end_line == span.line else len(text) + 1
-        end = max(start + 1, min(end, len(text) + 1))
-        for i in range(start - 1, min(end - 1, len(carets))):
-            carets[i] = "^"
-    caret_line = "".join(carets)
+        end = span.end_column if span.end_line == span.line else len(raw) + 1
+        end = max(start + 1, min(end, len(raw) + 1))
+        for i in range(start - 1, min(end - 1, len(marked))):
+            marked[i] = True
+    pieces = [_visible_char(c) for c in raw] + [" "]
+    text = "".join(pieces[:-1])
+    caret_line = "".join(("^" if m else " ") * len(p) for p, m in zip(pieces, marked))
     if len(text) > EXCERPT_WIDTH:  # a huge line (a generated or hostile file): a window
         first = caret_line.find("^")
         start = max(0, min(first - 10, len(text) - EXCERPT_WIDTH))

@@ -6,6 +6,7 @@ a lone reflex, and gathers every diagnostic of every file involved.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -107,9 +108,36 @@ def load_spec(path: str | Path) -> tuple[ir.Spec | None, list[Diagnostic]]:
     return parse_text(text, display(Path(path)), Path(path).suffix)
 
 
+def include_problem(name: str) -> str | None:
+    """Why a gait's include name is refused before any file is looked at, or None: an
+    include is a reflex name or a path relative to the gait, never an absolute or home
+    path (a shared gait naming "/etc/x.yaml" would make pmfsm read, and quote, any file)."""
+    if name.startswith(("/", "\\", "~")) or Path(name).is_absolute() or ":" in name[:3]:
+        return (f"'{name[:80]}' is not a reflex spec this gait may include: an absolute "
+                "path (a gait includes reflexes by name or by a path relative to its own "
+                "file); nothing was read")
+    return None
+
+
+def looks_like_reflex(text: str, suffix: str) -> bool:
+    """Whether an included file's text claims to be a spec at all: a .fsm whose first word
+    is `reflex` (or `gait`), a YAML file with a top-level `reflex:` (or `gait:`) key. A file
+    that does not is not parsed, so none of its lines are ever quoted in a diagnostic."""
+    if suffix == ".fsm":
+        for line in text.splitlines():
+            words = line.split("#", 1)[0].split()
+            if words:
+                return words[0] in ("reflex", "gait")
+        return False
+    return re.search(r"^(reflex|gait)[ \t]*:", text, re.MULTILINE) is not None
+
+
 def resolve_include(name: str, gait_file: Path) -> Path | None:
     """A reflex named by a gait: relative to the gait file, else in a reflexes/ folder
-    (beside the gait or above it, or pmfsm's stock reflexes); the suffix may be left out."""
+    (beside the gait or above it, or pmfsm's stock reflexes); the suffix may be left out.
+    An absolute name is never looked up (`include_problem`); a match is a regular file."""
+    if include_problem(name) is not None:
+        return None
     candidates = [name] if Path(name).suffix in SUFFIXES else [name + s for s in SUFFIXES]
     candidates.append(name)  # found as written, a file without a spec's suffix is named
     for folder in include_folders(gait_file):
@@ -202,6 +230,12 @@ def check_refs(gait: Ref, extras: list[Ref], include: Callable[[str], Ref | None
     known = result.resolved.groups
     wanted: list[tuple[Ref, ir.Name | None]] = []
     for name in spec.reflexes:
+        refused = include_problem(name.value)
+        if refused is not None:
+            result.diagnostics.append(Diagnostic("E011", refused, file, name.span,
+                                                 "copy the reflex beside the gait, or into "
+                                                 "a reflexes/ folder, and name it"))
+            continue
         found = include(name.value)
         if found is None:
             result.diagnostics.append(Diagnostic(
@@ -239,7 +273,7 @@ def _read_include(found: Ref, name: ir.Name | None, file: str, result: Checked) 
     """The text of a reflex the gait names; a file that is no spec is the gait's error
     (at the name), a binary or oversized one the reflex file's. None if unreadable."""
     try:
-        return found.read()
+        text = found.read()
     except Unreadable as err:
         if name is None:  # given on the command line: a usage error
             raise
@@ -248,6 +282,13 @@ def _read_include(found: Ref, name: ir.Name | None, file: str, result: Checked) 
             name.span, "include .fsm or .yaml reflex specs"))
     except SpecError as err:
         result.diagnostics += err.diagnostics
+    else:
+        if name is None or looks_like_reflex(text, found.suffix):
+            return text
+        result.diagnostics.append(Diagnostic(  # the foreign file is neither parsed nor quoted
+            "E011", f"'{name.value}' names {found.file}, which is not a reflex spec (no "
+            f"{'first word' if found.suffix == '.fsm' else 'top-level key'} `reflex`); "
+            "it is not read further", file, name.span, "include .fsm or .yaml reflex specs"))
     return None
 
 

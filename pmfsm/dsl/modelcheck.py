@@ -30,6 +30,11 @@ from pmfsm.dsl.compiled import CompiledFSM
 
 DEFAULT_CONTROL_HZ = 40  # the tasks' default control rate (pmfsm.envs.task.TaskSpec)
 MAX_CONFIGS = 100_000  # the search stops here (E404); the stock specs need < 1000
+# memory one explored configuration holds (its Config, parent entry, out-edges, the queue):
+# about 4 KB measured with --max-configs 1000000 (issue 38), so a bound is refused up front
+# when BYTES_PER_CONFIG x bound exceeds the machine's available memory (pmfsm.budget)
+BYTES_PER_CONFIG = 4096
+PROGRESS_EVERY = 10_000  # configurations between two progress reports
 CEIL_SLACK = 1e-4  # as pmfsm.runtime.interpolation.ideal_cycle_steps
 SUPPORT = "support"
 
@@ -273,7 +278,9 @@ class Graph:
         return path[::-1]
 
 
-def explore(model: Model, limit: int = MAX_CONFIGS) -> Graph:
+def explore(model: Model, limit: int = MAX_CONFIGS, progress=None) -> Graph:
+    """Breadth-first search of the reachable configurations, at most `limit` (else
+    TooLarge). progress(count): called every PROGRESS_EVERY configurations, or None."""
     start = model.initial()
     parent: dict[Config, tuple[Config, Edge] | None] = {start: None}
     order, out, todo = [], {}, deque([start])
@@ -287,6 +294,8 @@ def explore(model: Model, limit: int = MAX_CONFIGS) -> Graph:
                     raise TooLarge(len(parent))
                 parent[edge.target] = (c, edge)
                 todo.append(edge.target)
+                if progress is not None and len(parent) % PROGRESS_EVERY == 0:
+                    progress(len(parent))
     return Graph(model, order, parent, out)
 
 

@@ -105,13 +105,13 @@ def trace(graph: mc.Graph, c: mc.Config, places: Places, last: str,
 
 def check(fsm: CompiledFSM, gait: ir.GaitSpec, reflexes: list[ir.ReflexSpec],
           control_hz: float = mc.DEFAULT_CONTROL_HZ, limit: int = mc.MAX_CONFIGS,
-          ) -> tuple[list[Diagnostic], mc.Bounds | None]:
+          progress=None) -> tuple[list[Diagnostic], mc.Bounds | None]:
     """Every property of the module docstring; the bounds when the search completed and
-    found no trap."""
+    found no trap. progress(count): the search's progress (mc.explore), or None."""
     places, model = Places(gait, reflexes), mc.Model(fsm, control_hz)
     file = gait.source
     try:
-        graph = mc.explore(model, limit)
+        graph = mc.explore(model, limit, progress)
     except mc.TooLarge as err:
         return [Diagnostic("E404", f"the model checker stopped after {err.count} "
                            f"configurations (its bound): nothing was proved", file,

@@ -1,4 +1,4 @@
-"""The FSM executor's outputs on a fixed random input sequence, pinned bit for bit.
+"""The FSM executor's outputs on a fixed random input sequence, pinned.
 
 `executor_trace.npz` holds, for each case, the CompiledFSM (as JSON, so later edits of the
 stock specs or the test fixtures do not move the pin), the batch size and, per control
@@ -10,10 +10,12 @@ contacts likelier on support legs), so a difference shows at the step that cause
 Robots are reset at random steps (and all at once, once). Every reflex action kind,
 trigger guards, knee and lift poses, feedback and none are exercised.
 
-Recorded on the CPU; on a CPU whose vector unit differs from the one that recorded it
-(`torch.backends.cpu.get_cpu_capability()`), the float outputs of cos/acos/exp/log may
-differ in the last bit, so there the targets are compared to 1e-6 rad and only the
-discrete outputs exactly. Re-record only for an intended change of behaviour:
+Recorded on the CPU. The float outputs of cos/acos/exp/log come from libm and SIMD kernels
+that differ in the last bit between CPUs, even between two whose vector unit
+(`torch.backends.cpu.get_cpu_capability()`) is the same (an AVX512 AMD CPU of another
+family differed by 1 ulp, 1.2e-7 rad, issue 38), so the targets are always compared to
+PRIOR_TOL rad and only the discrete outputs (sub-states, reflex codes, FSM states,
+telemetry counts) exactly. Re-record only for an intended change of behaviour:
 
     python tests/runtime/test_executor_trace.py --record
 """
@@ -119,6 +121,7 @@ def run_trace(compiled: CompiledFSM, seed: int, recorded: dict | None = None) ->
 
 
 FIELDS = ("prior", "leg_states", "reflex", "state", "reflex_firings", "reflex_steps_total")
+PRIOR_TOL = 1e-5  # rad: ~80 ulp of a 1 rad float32 target, far below any behaviour change
 SEEDS = (0, 1)  # seed 1: with feedback every other step
 
 
@@ -154,14 +157,13 @@ def test_executor_outputs_match_the_pinned_trace(case, seed):
     want = {f: PINNED[f"{case}/{seed}/{f}"] for f in FIELDS}
     got = run_trace(compiled, seed, recorded={k: torch.from_numpy(v) for k, v in want.items()})
     assert got["abduction_ok"].all()
-    exact = str(PINNED["capability"]) == torch.backends.cpu.get_cpu_capability()
     for field in FIELDS:
         g, w = got[field], want[field]
         assert g.shape == w.shape and g.dtype == w.dtype, field
-        if exact or field != "prior":
-            bad = np.argwhere(g != w)
+        if field == "prior":  # libm/SIMD floats: a tolerance, whatever the capability says
+            bad = np.argwhere(~(np.abs(g - w) <= PRIOR_TOL))  # a NaN is a difference too
         else:
-            bad = np.argwhere(np.abs(g - w) > 1e-6)
+            bad = np.argwhere(g != w)
         assert bad.size == 0, f"{case} seed {seed}: {field} differs first at index {bad[0].tolist()}"
 
 
