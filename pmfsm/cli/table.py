@@ -40,6 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --robustness: episodes (one robot each) per ladder rung")
     renamed(parser, "--ladder-episodes", "--reps")
     renamed(parser, "--out", "--results")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bars on stderr (off anyway when it is no terminal)")
     parser.add_argument("--scenario-seeds", type=seed_list, default=(0,), metavar="S,S",
                         help="scenario seeds every checkpoint is scored on, pooled per run "
                         "(default 0; the fair protocol uses 0,1: docs/training.md)")
@@ -94,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
             "`pmfsm eval CKPT --task T --scenario-seed S --json ...`), or pass "
             "--evaluate-missing to score them with this checkout's code")
     if missing or args.reevaluate:
-        evaluate_runs(runs, args.episodes, args.reevaluate, scenario_seeds=args.scenario_seeds)
+        evaluate_runs(runs, args.episodes, args.reevaluate, scenario_seeds=args.scenario_seeds,
+                      progress=not args.no_progress)
     ladder_json = args.results / "robustness.json"
     if args.robustness:
         rates = ladder_fall_rates(runs, args.ladder_episodes, args.results)

@@ -129,9 +129,11 @@ def missing_evals(runs, scenario_seeds=(0,)) -> list[Path]:
     return [p for p in paths if not p.is_file()]
 
 
-def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_seeds=(0,)) -> None:
+def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_seeds=(0,),
+                  progress: bool = False) -> None:
     """Write run/eval/<test>[.seed<S>].json with this checkout's code, for every test of
-    every run and scenario seed S: all of them (`reevaluate`), else the missing ones only."""
+    every run and scenario seed S: all of them (`reevaluate`), else the missing ones only.
+    progress: each evaluation's bar on stderr (a terminal only)."""
     from pmfsm.evaluate.episodes import evaluate
 
     for r in runs:
@@ -141,7 +143,7 @@ def evaluate_runs(runs, episodes: int, reevaluate: bool, log=print, scenario_see
                 if out.is_file() and not reevaluate:
                     continue
                 res = evaluate(r["folder"] / "latest.pt", test, episodes=episodes, seed=seed,
-                               json_path=out)
+                               json_path=out, progress=progress)
                 s = res["summary"]
                 log(f"{r['agent']:>13} s{r['seed']} {test} scenario seed {seed}: {s['metric']} = "
                     f"{s['value']:.3f} falls {s['falls']}/{episodes} success {s['success_rate']:.0%}")
