@@ -213,11 +213,66 @@ def parse_errors(argvs: list[list[str]]) -> list[str]:
             errors.append("")
         except SystemExit as exc:
             errors.append(stderr.getvalue().strip() or f"exit {exc.code}")
+        except Exception as exc:  # a renamed flag: UsageError("... was renamed to ...")
+            errors.append(f"{type(exc).__name__}: {exc}")
     return errors
 
 
-if __name__ == "__main__":  # argument lists as JSON on stdin -> their errors as JSON on stdout
+def flag_errors(words: list[list[str]]) -> list[str]:
+    """For each `pmfsm SUB [SUBSUB] ... --flag ...` mention (prose, a synopsis), the long
+    flags its (sub)command does not have, or has only as an old spelling ("" when none)."""
+    import argparse
+
+    from pmfsm.cli import SUBCOMMANDS, build_parser
+    from pmfsm.cli.argtypes import _Renamed
+
+    errors = []
+    for argv in words:
+        if not argv or argv[0] not in SUBCOMMANDS:
+            errors.append(f"no subcommand {argv[:1]}")
+            continue
+        parser, rest = build_parser(argv[0]), argv
+        while rest:  # down to the deepest (sub)parser the words name
+            subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+            if not subs or rest[0] not in subs[0].choices:
+                break
+            parser, rest = subs[0].choices[rest[0]], rest[1:]
+        bad = []
+        for word in rest:
+            for flag in re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", word):
+                action = parser._option_string_actions.get(flag)
+                if action is None:
+                    bad.append(f"{flag} (no such flag of `pmfsm {' '.join(argv[:len(argv) - len(rest)])}`)")
+                elif isinstance(action, _Renamed):
+                    bad.append(f"{flag} (renamed to {action.new})")
+        errors.append("; ".join(bad))
+    return errors
+
+
+def mentions(path: Path) -> list[tuple[int, str]]:
+    """(line, text) of every `pmfsm ...` a doc names outside its ```bash blocks: a code
+    span in prose or a table, or a line of a synopsis block."""
+    found = []
+    in_block = in_bash = False
+    for number, line in enumerate(path.read_text(encoding="utf-8").split("\n"), 1):
+        if line.strip().startswith("```"):
+            in_block = not in_block
+            in_bash = in_block and line.strip()[3:].strip().startswith("bash")
+            continue
+        if in_bash:
+            continue
+        if in_block:
+            if line.lstrip().startswith("pmfsm "):
+                found.append((number, line.strip()))
+            continue
+        found += [(number, m) for m in re.findall(r"`(pmfsm [^`]+)`", line)]
+    return found
+
+
+if __name__ == "__main__":  # JSON {"parse": [argv...], "flags": [argv...]} on stdin -> errors
     import json
     import sys
 
-    json.dump(parse_errors(json.load(sys.stdin)), sys.stdout)
+    todo = json.load(sys.stdin)
+    json.dump({"parse": parse_errors(todo["parse"]), "flags": flag_errors(todo["flags"])},
+              sys.stdout)

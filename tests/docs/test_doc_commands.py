@@ -34,7 +34,8 @@ The convention, for whoever writes a doc:
   pyproject.toml, a link to its tests/, and results/ mirrored (every folder a link, but
   results/experiments/<name>/ real folders whose runs/ and priors/ are links and whose
   files are copies, so `pmfsm experiment report experiments/table1.yaml` writes its report
-  there). So `pmfsm export CHECKPOINT --out bundle/` then `pmfsm eval --bundle bundle/`
+  there); the folder is a git checkout of its own (one commit of all that), as a clone
+  is. So `pmfsm export CHECKPOINT --out bundle/` then `pmfsm eval --bundle bundle/`
   work, and what a command writes stays in the scratch folder. A run command may not name
   an output under results/ or tests/ (`--out results/...`): tag it `(long)` or write
   elsewhere.
@@ -55,7 +56,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from doc_commands import (COPIED, LINKED, PLACEHOLDERS, REPO, DocCommand,  # noqa: E402
-                          DocFile, all_commands, commands, doc_files, items,
+                          DocFile, all_commands, commands, doc_files, items, mentions,
                           outputs_into_repo, pmfsm_argv, repo_paths, segments)
 
 HANG_S = 600  # a guard against a hung command, not a speed check: `(long)` is the doc's word
@@ -72,10 +73,15 @@ def _extras() -> set[str]:
     return set(data["project"]["optional-dependencies"])
 
 
+MENTIONS = [(p.relative_to(REPO).as_posix(), line, text)
+            for p in doc_files() for line, text in mentions(p)]
+
+
 @pytest.fixture(scope="module")
 def parse_results() -> dict[str, str]:
-    """where -> pmfsm's parser's complaint about each `pmfsm` segment of every command that
-    is not run ("" when all parse): one child process parses them all."""
+    """doc:line -> pmfsm's parser's complaint about each `pmfsm` segment of every command
+    that is not run, and about the flags of every mention outside the bash blocks ("" when
+    all is well): one child process checks them all."""
     argvs, owners = [], []
     for c in COMMANDS:
         if c.runs:
@@ -85,14 +91,27 @@ def parse_results() -> dict[str, str]:
             if rest is not None:
                 argvs.append(rest)
                 owners.append(c.where)
+    words = [text.split()[1:] for _, _, text in MENTIONS]
     done = subprocess.run([sys.executable, str(Path(__file__).with_name("doc_commands.py"))],
-                          input=json.dumps(argvs), capture_output=True, text=True, cwd=REPO,
-                          timeout=HANG_S)
+                          input=json.dumps({"parse": argvs, "flags": words}),
+                          capture_output=True, text=True, cwd=REPO, timeout=HANG_S)
     assert done.returncode == 0, done.stderr[-2000:]
+    answer = json.loads(done.stdout)
     results: dict[str, str] = {}
-    for where, error in zip(owners, json.loads(done.stdout)):
-        results[where] = results.get(where, "") + (error + "\n" if error else "")
+    places = owners + [f"{doc}:{line}" for doc, line, _ in MENTIONS]
+    texts = [""] * len(owners) + [f"`{text}`: " for _, _, text in MENTIONS]
+    for where, text, error in zip(places, texts, answer["parse"] + answer["flags"]):
+        results[where] = results.get(where, "") + (text + error + "\n" if error else "")
     return results
+
+
+@pytest.mark.parametrize("doc", DOCS)
+def test_commands_named_in_prose_have_real_flags(doc: str, parse_results):
+    """`pmfsm ...` in a code span, a table or a synopsis: every long flag it shows exists
+    on that (sub)command, in its current spelling."""
+    wrong = {f"{d}:{line}": parse_results[f"{d}:{line}"] for d, line, _ in MENTIONS
+             if d == doc and parse_results.get(f"{d}:{line}")}
+    assert not wrong, "\n".join(f"{where}: {error}" for where, error in wrong.items())
 
 
 def test_the_docs_have_commands():
@@ -168,6 +187,11 @@ def _scratch(tmp_path: Path) -> Path:
                 (mine / entry.name).symlink_to(entry, target_is_directory=True)
             else:
                 shutil.copy2(entry, mine / entry.name)
+    # a checkout of its own, as a clone is (`pmfsm experiment` trains from a commit)
+    for git in (["init", "-q"], ["add", "-A"],
+                ["-c", "user.name=docs", "-c", "user.email=docs@localhost", "-c",
+                 "commit.gpgsign=false", "commit", "-q", "-m", "scratch"]):
+        subprocess.run(["git", *git], cwd=tmp_path, check=True, capture_output=True)
     return tmp_path
 
 
