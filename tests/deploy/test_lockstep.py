@@ -74,6 +74,7 @@ def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int,
 ])
 def test_bundle_agrees_with_the_torch_runtime(bundles, checkpoints, agent, task, robots, steps):
     worst = lockstep(checkpoints[agent], bundles[agent], task, robots, steps)
+    print(f"\n{agent} on {task}, {robots} robots: {worst}")  # the measured agreement (-s)
     assert worst["steps"] == steps  # nobody fell before the end: every step compared
     assert worst["observation"] <= 1e-5 and worst["action"] <= ACTION_ATOL, worst
     assert worst["targets"] <= TARGET_ATOL and worst["state"] == 0, worst
@@ -87,6 +88,7 @@ def test_bundle_agrees_with_the_torch_runtime(bundles, checkpoints, agent, task,
 def test_bundle_agrees_over_whole_episodes(bundles, checkpoints, agent, task):
     """Six full 25 s episodes each (minutes); both reflexes fire on str."""
     worst = lockstep(checkpoints[agent], bundles[agent], task, 6, 1000)
+    print(f"\n{agent} on {task}, 6 robots: {worst}")  # the measured agreement (-s shows it)
     assert worst["targets"] <= TARGET_ATOL and worst["state"] == 0, worst
     if agent == "pmfsm-reflex" and task == "str":
         assert worst["firings"] >= 2, worst
