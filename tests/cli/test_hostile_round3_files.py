@@ -39,14 +39,20 @@ def foreign(tmp_path):
     return folder
 
 
-@pytest.mark.parametrize("template", [GAIT_FSM, GAIT_YAML], ids=["fsm", "yaml"])
-@pytest.mark.parametrize("target", ["compose.yaml", "notes.fsm", "shadow"])
-def test_an_absolute_include_is_refused_unread(template, target, foreign, tmp_path, capsys):
+def checked(tmp_path, template, include, capsys) -> tuple[int, str, str]:
+    """`compile --check` of a gait in tmp_path/gaits/ (template: GAIT_FSM or GAIT_YAML)
+    including `include`: (exit code, its output, the gait's suffix)."""
     suffix = ".fsm" if template is GAIT_FSM else ".yaml"
     gait = tmp_path / "gaits" / f"g{suffix}"
     gait.parent.mkdir()
-    gait.write_text(template.format(name=f'"{foreign / target}"'))
-    code, text = run(["compile", "--check", gait], capsys)
+    gait.write_text(template.format(name=f'"{include}"'))
+    return (*run(["compile", "--check", gait], capsys), suffix)
+
+
+@pytest.mark.parametrize("template", [GAIT_FSM, GAIT_YAML], ids=["fsm", "yaml"])
+@pytest.mark.parametrize("target", ["compose.yaml", "notes.fsm", "shadow"])
+def test_an_absolute_include_is_refused_unread(template, target, foreign, tmp_path, capsys):
+    code, text, suffix = checked(tmp_path, template, foreign / target, capsys)
     assert code == 1 and SECRET not in text
     assert "E011" in text and "absolute path" in text and f"g{suffix}:" in text
 
@@ -55,11 +61,7 @@ def test_an_absolute_include_is_refused_unread(template, target, foreign, tmp_pa
 @pytest.mark.parametrize("target", ["compose.yaml", "notes.fsm"])
 def test_a_relative_include_of_a_foreign_file_is_named_not_quoted(template, target, foreign,
                                                                    tmp_path, capsys):
-    suffix = ".fsm" if template is GAIT_FSM else ".yaml"
-    gait = tmp_path / "gaits" / f"g{suffix}"
-    gait.parent.mkdir()
-    gait.write_text(template.format(name=f'"../elsewhere/{target}"'))
-    code, text = run(["compile", "--check", gait], capsys)
+    code, text, _ = checked(tmp_path, template, f"../elsewhere/{target}", capsys)
     assert code == 1 and SECRET not in text
     assert "is not a reflex spec" in text and target in text and "not read further" in text
 
