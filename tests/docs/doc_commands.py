@@ -167,6 +167,20 @@ def segments(text: str) -> list[list[str]]:
     return result
 
 
+def never_run(text: str) -> str:
+    """Why a command must not be run by the docs suite even untagged ("" if it may): an
+    install (pip would point the venv's editable pmfsm at the scratch folder) or the test
+    suite itself (it would run this test again)."""
+    for argv in segments(text):
+        program = argv[0].rsplit("/", 1)[-1]
+        module = argv[2] if program.startswith("python") and argv[1:2] == ["-m"] else ""
+        if program in ("pip", "pip3", "uv", "conda", "apt", "apt-get") or module == "pip":
+            return "an install: tag it (setup)"
+        if program in ("pytest", "py.test") or module == "pytest":
+            return "the test suite: tag it (long)"
+    return ""
+
+
 def pmfsm_argv(argv: list[str]) -> list[str] | None:
     """The arguments after `pmfsm` (or `python -m pmfsm`), else None."""
     if argv[0] == "pmfsm":

@@ -57,7 +57,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from doc_commands import (COPIED, LINKED, PLACEHOLDERS, REPO, DocCommand,  # noqa: E402
                           DocFile, all_commands, commands, doc_files, items, mentions,
-                          outputs_into_repo, pmfsm_argv, repo_paths, segments)
+                          never_run, outputs_into_repo, pmfsm_argv, repo_paths, segments)
 
 HANG_S = 600  # a guard against a hung command, not a speed check: `(long)` is the doc's word
 COMMANDS = all_commands()
@@ -146,6 +146,14 @@ def test_run_commands_write_outside_the_repository(command: DocCommand):
                           "or tag it (long)")
 
 
+@pytest.mark.parametrize("command", [c for c in COMMANDS if c.runs], ids=_id)
+def test_run_commands_are_neither_installs_nor_the_suite(command: DocCommand):
+    """An untagged `pip install -e .` would repoint the venv's pmfsm at a temporary folder,
+    an untagged `python -m pytest` would run this test again: both are refused unrun."""
+    why = never_run(command.substituted())
+    assert not why, f"{command.where}: {command.text}\n  {why}"
+
+
 @pytest.mark.parametrize("command", [c for c in COMMANDS if not c.runs], ids=_id)
 def test_unrun_commands_are_valid(command: DocCommand, parse_results):
     """`(long)`, `(gpu)` and `(setup)` commands: what can be checked without running them."""
@@ -219,6 +227,10 @@ def _run_doc(doc: str, kinds: tuple[str, ...], tmp_path: Path) -> None:
         if isinstance(c, DocFile):
             (cwd / c.path).parent.mkdir(parents=True, exist_ok=True)
             (cwd / c.path).write_text(c.text, encoding="utf-8")
+            continue
+        why = never_run(c.substituted())
+        if why:
+            failures.append(f"{c.where}: {c.text}\n  not run: {why}")
             continue
         try:
             done = subprocess.run(["bash", "-c", c.substituted()], cwd=cwd, env=env,
