@@ -94,7 +94,7 @@ FILE_INFO = re.compile(r"^\S+\s+file=(\S+)$")
 
 def items(path: Path) -> list[DocCommand | DocFile]:
     """Every command of the file's ```bash blocks and every file block, in order."""
-    doc = path.relative_to(REPO).as_posix()
+    doc = path.relative_to(REPO).as_posix() if path.is_relative_to(REPO) else path.name
     out: list[DocCommand | DocFile] = []
     lines = path.read_text(encoding="utf-8").split("\n")
     in_bash = in_block = False
