@@ -5,7 +5,7 @@ trunk is the body of the free joint; each child body of the trunk whose subtree 
 hinge joints is a leg, followed down its chain (abduction, hip, knee: the first three
 hinges) to the last body's colliding sphere, the foot. Each joint's actuator is the one
 that drives it; its sign against pmfsm's joint convention is proposed from its axis and the
-home keyframe (`joint_signs`). Legs are named from their positions at the home keyframe in the trunk's
+home keyframe (`joint_binding`). Legs are named from their positions at the home keyframe in the trunk's
 frame (front/rear by x, left/right by y: FL FR RL RR, the stock gaits' names; a middle
 pair ML MR for six legs), with the model's own name for the leg beside it in a comment.
 The file is then loaded as any robot file is (every check of `pmfsm.envs.robot_checks`),
@@ -90,12 +90,15 @@ def propose(model_path: Path, out_path: Path) -> tuple[str, list[str]]:
         lines.append(f"    foot: {_q(foot_name)}" if foot_name else
                      f"    foot: {{body: {_q(model.body(model.geom_bodyid[foot]).name)}}}"
                      "   # its one colliding sphere (the geom has no name)")
-        signs, why = joint_signs(model, data, trunk, joints)
+        signs, offsets, why = joint_binding(model, data, trunk, joints)
         if why:
-            lines.append("    sign: {" + ", ".join(
-                f"{role}: {s}" for role, s in zip(_ROLES, signs) if s != 1)
-                + "}   # guessed: " + why)
-            guesses.append(f"{leg_name} joint signs {signs}: {why}")
+            if any(s != 1 for s in signs):
+                lines.append("    sign: {" + ", ".join(
+                    f"{role}: {s}" for role, s in zip(_ROLES, signs) if s != 1) + "}")
+            if any(offsets):
+                lines.append("    offset: {" + ", ".join(
+                    f"{role}: {o}" for role, o in zip(_ROLES, offsets) if o) + "}   # rad")
+            guesses.append(f"{leg_name} joint sign {signs}, offset {offsets}: {why}")
     lines += ["fall:", f"  min_height: {min_height}   # m, guessed (see above)",
               "  max_tilt_deg: 60"]
     return "\n".join(lines) + "\n", guesses
@@ -107,27 +110,43 @@ _ORDER = ("FL", "FR", "ML", "MR", "RL", "RR")
 
 # pmfsm's joint axes in the trunk's frame (pmfsm.envs.robot_joints): abduction, hip, knee
 _AXES = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+# rad: the A1's home hip, around which the stock gaits write their poses (gaits/trot.fsm
+# `const hip_nom = 0.9`); a home hip this close to it is left as it is
+GAIT_HIP, HIP_TOLERANCE = 0.9, 0.05
 
 
-def joint_signs(model, data, trunk: int, joints: list[int]) -> tuple[list[int], str]:
-    """(sign per joint, why; "" when all are +1) proposed from the model at home: a joint
-    whose axis points against pmfsm's in the trunk's frame turns the other way (-1); a
-    knee ahead of its hip (a positive knee angle, in pmfsm's turning sense) is a mirrored
-    leg, bound with hip and knee flipped so that pmfsm's knee-behind kinematics fit it."""
+def joint_binding(model, data, trunk: int, joints: list[int]
+                  ) -> tuple[list[int], list[float], str]:
+    """(sign, offset rad, why; "" when the identity) per joint of one leg, proposed from
+    the model at home (LegSpec.sign/offset: model = sign * pmfsm + offset):
+      * sign -1 for a joint whose axis points against pmfsm's in the trunk's frame;
+      * a hip offset that makes the home hip read as GAIT_HIP, so the stock gaits' poses
+        are centred on the model's home pose (the leg's frame turned about the hip);
+      * a knee ahead of its hip (a positive knee angle in pmfsm's sense) with knee sign -1
+        and offset -2 GAIT_HIP - hip offset: pmfsm's knee-behind solution then maps onto
+        the model's knee-forward one exactly at the nominal hip (off it, by twice the hip's
+        departure), and the hip keeps its turning sense, so the foot swings forward where
+        the gaits swing it forward."""
     rot = data.xmat[trunk].reshape(3, 3)
     axes = [rot.T @ data.xaxis[j] for j in joints]  # [3] each, trunk frame
     signs = [1 if float(a @ want) >= 0 else -1 for a, want in zip(axes, _AXES)]
+    home = [signs[r] * float(data.qpos[model.jnt_qposadr[j]]) for r, j in enumerate(joints)]
+    offsets = [0.0, 0.0, 0.0]
     why = []
     flipped = [r for r, s in zip(_ROLES, signs) if s < 0]
     if flipped:
         why.append(f"the {'/'.join(flipped)} axis points against the trunk's "
                    + "/".join("+x" if r == "abduction" else "+y" for r in flipped))
-    knee = signs[2] * float(data.qpos[model.jnt_qposadr[joints[2]]])
-    if knee > 0:  # in pmfsm's sense: the knee ahead of the hip
-        signs[1], signs[2] = -signs[1], -signs[2]
-        why.append(f"its knee is ahead of the hip at home ({knee:+.2f} rad), mirrored: "
-                   "pmfsm's gaits then swing this foot backward where they swing others forward")
-    return signs, "; ".join(why)
+    if abs(home[1] - GAIT_HIP) > HIP_TOLERANCE:
+        offsets[1] = round(signs[1] * (home[1] - GAIT_HIP), 3)  # to 1 mrad, as written
+        why.append(f"the home hip {home[1]:+.3f} rad reads as the stock gaits' {GAIT_HIP}")
+    if home[2] > 0:  # the knee ahead of the hip
+        hip_offset = offsets[1] * signs[1]  # in the joint's own turning sense
+        offsets[2] = round(signs[2] * (-2 * GAIT_HIP - hip_offset), 3)
+        signs[2] = -signs[2]
+        why.append(f"its knee is ahead of the hip at home ({home[2]:+.3f} rad): bound "
+                   "reversed, exact at the nominal hip")
+    return signs, offsets, "; ".join(why)
 
 
 def _relpath(path: Path, start: Path) -> str:

@@ -1,6 +1,6 @@
 """Two published quadruped models pmfsm has never seen (tests/robots/data/README.md):
 `pmfsm robot init` proposes robot files that load unedited; the stock trot walks the Go2
-and steps the ANYmal C;
+and the ANYmal C;
 `--task str` runs both; a checkpoint's model is self-contained."""
 from __future__ import annotations
 
@@ -71,29 +71,46 @@ def _contact_switches(env, seconds: float) -> tuple[np.ndarray, bool]:
     return (flags[1:] != flags[:-1]).sum(axis=0), fell
 
 
-def test_the_stock_trot_steps_the_anymal_c_without_a_fall(robot_files, tmp_path):
-    """ANYmal C's hind knees point forward: `robot init` binds those legs mirrored (hip and
-    knee sign -1) so pmfsm's knee-behind kinematics fit them. Its 45 kg on kp 100 servos
-    need a finer physics step than the task's 5 ms with the model's 1 solver iteration
-    (both declared, as a user would); then the trot steps it for 10 s without a fall."""
+def _fine_physics(stock: str, folder: Path) -> Path:
+    """The stock task `stock` with a 2.5 ms physics step and 20 solver iterations (the
+    ANYmal C model's own 1 iteration is tuned for MJX at 2 ms), written into `folder`."""
+    text = (Path(__file__).parents[2] / "envs" / f"{stock}.yaml").read_text()
+    assert "\nphysics_dt: 0.005" in text
+    path = folder / f"{stock}_fine.yaml"
+    path.write_text(re.sub(r"\nphysics_dt: 0\.005.*", "\nphysics_dt: 0.0025\nphysics: {iterations: 20}",
+                           text, count=1))
+    return path
+
+
+def test_the_stock_trot_walks_the_anymal_c_without_a_fall(robot_files, tmp_path):
+    """ANYmal C's home hips are 0.52 rad, not the 0.9 the stock gaits' poses are written
+    around, and its hind knees point forward: `robot init` binds the hips with offsets
+    and the hind knees reversed (sign -1, offset), marked as guesses. Its 45 kg on kp 100
+    servos need a finer physics step than the task's 5 ms with the model's one solver
+    iteration (both declared, as a user would); then the trot walks it 10 s without a
+    fall. (A margin this test does not have: with friction 1.0 instead of 0.8 it falls
+    at 2.5 s; docs/robots.md.)"""
     from pmfsm import make_env
 
     text = robot_files["anymal_c"].read_text()
-    assert text.count("sign: {hip: -1, knee: -1}") == 2  # the rear legs, marked as guesses
-    task = tmp_path / "vel_anymal.yaml"
-    vel = (Path(__file__).parents[2] / "envs" / "vel.yaml").read_text()
-    task.write_text(vel.replace("physics_dt: 0.005", "physics_dt: 0.0025\nphysics: {iterations: 20}"))
+    assert text.count("offset: {hip: -0.376}") == 2  # front: the home hip reads as 0.9
+    assert text.count("sign: {knee: -1}") == 2 and text.count("knee: -0.376}") == 2  # hind
+    task = _fine_physics("vel", tmp_path)
     env = make_env(str(task), "pmfsm", num_envs=2, robot=str(robot_files["anymal_c"]))
     switches, fell = _contact_switches(env, 10.0)
+    walked = env.sim.base_pos[:, 0]  # m from the spawn at x = 0
     env.close()
     assert not fell
     assert (switches >= 6).all(), switches  # every foot lifts off and touches down
+    assert (walked > 0.5).all(), walked  # forward, open-loop (1.76 m measured)
 
 
 @pytest.mark.parametrize("name", ["go2", "anymal_c"])
-def test_the_stairs_task_runs(robot_files, name, capsys):
-    """pmfsm's stairs boxes own their material: no name of the user's model is needed."""
-    assert main(["demo", "--task", "str", "--seconds", "2", "--robot", str(robot_files[name])]) == 0
+def test_the_stairs_task_runs(robot_files, name, capsys, tmp_path):
+    """pmfsm's stairs boxes own their material: no name of the user's model is needed.
+    (ANYmal C on the task's 5 ms step and its model's 1 solver iteration blows up.)"""
+    task = "str" if name == "go2" else str(_fine_physics("str", tmp_path))
+    assert main(["demo", "--task", task, "--seconds", "2", "--robot", str(robot_files[name])]) == 0
     assert "physics blow-ups: 0" in capsys.readouterr().out
 
 
