@@ -33,6 +33,8 @@ TELEMETRY = {  # graph output -> (per-robot shape from (L, obs_dim, action_dim),
     "observation": (lambda L, D, A: [D], "float32"), "action": (lambda L, D, A: [A], "float32"),
 }
 DTYPES = ("float32", "float64", "bool", "int64")
+SPECS_DEPTH = 6  # levels of the stored spec texts' record (pmfsm.envs.run_spec)
+SPECS_TEXT = 1 << 20  # characters per stored text (a robot's model with its assets)
 
 
 class BundleError(UserError):
@@ -265,22 +267,31 @@ def _action(c: Checker, rows, A: int, scale: float) -> None:
 
 
 def _specs(c: Checker, specs) -> None:
-    """The spec texts (task, gait, reflexes), as the checkpoint stored them."""
+    """The spec texts the checkpoint stored (task, gait, reflexes, robot, includes ...): a
+    record of the training side, whose layout follows it, so checked as plain data: an
+    object of strings, numbers (finite), booleans, nulls, lists and objects, at most
+    SPECS_DEPTH deep, each string under SPECS_TEXT characters."""
     if not isinstance(specs, dict):
         c.fail("specs", f"must be an object, got {_kind(specs)}")
-    for key, value in specs.items():
-        c.text(key, "specs", 64, NAME)
-        entries = value if isinstance(value, list) else [value]
-        for i, entry in enumerate(entries):
-            field = f"specs.{key}" + (f"[{i}]" if isinstance(value, list) else "")
-            if entry is None or isinstance(entry, str):
-                if isinstance(entry, str):
-                    c.text(entry, field, 4096)
-                continue
-            c.keys(entry, field, ("path", "name", "text"))
-            c.text(entry["path"], f"{field}.path", 4096)
-            c.text(entry["name"], f"{field}.name", 255)
-            c.text(entry["text"], f"{field}.text", 200_000)
+
+    def walk(value, field: str, depth: int) -> None:
+        if depth > SPECS_DEPTH:
+            c.fail(field, f"nested more than {SPECS_DEPTH} deep")
+        if isinstance(value, dict):
+            for key, item in value.items():
+                c.text(key, field, 255)
+                walk(item, f"{field}.{key}", depth + 1)
+        elif isinstance(value, list):
+            for i, item in enumerate(value):
+                walk(item, f"{field}[{i}]", depth + 1)
+        elif isinstance(value, str):
+            c.text(value, field, SPECS_TEXT)
+        elif isinstance(value, float):
+            c.number(value, field, -1e300, 1e300)
+        elif value is not None and not isinstance(value, (bool, int)):
+            c.fail(field, f"must be plain data, got {_kind(value)}")
+
+    walk(specs, "specs", 0)
 
 
 def _graph(c: Checker, graph, data: dict, L: int, D: int, A: int) -> None:

@@ -72,7 +72,7 @@ def _set(path, value):
     (("graph", "outputs", 0, "shape"), ["batch", 13], "field graph.outputs.joint_targets"),
     (("prior", "kind"), "cpg", "field prior.kind: must be fsm or tg"),
     (("source", "sha256"), "abc", "field source.sha256"),
-    (("specs", "gait", "text"), 7, "field specs.gait.text: must be a string, got int"),
+    (("specs", "gait", "text"), {"a": [[[[[[["deep"]]]]]]]}, "nested more than 6 deep"),
     (("agent",), "../x", "field agent"),
 ])
 def test_a_bad_value_is_refused_naming_its_field(bundles, tmp_path, path, value, message):
