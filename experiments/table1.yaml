@@ -45,7 +45,17 @@ arms:
     label: PM-FSM-reflex (trot_level, UR)
 tests:
   vel: {task: vel, trained_on: train-flat, episodes: 20, scenario_seeds: [0, 1]}
-  per: {task: per, trained_on: train-flat, episodes: 20, scenario_seeds: [0, 1]}
+  per:
+    task: per
+    trained_on: train-flat
+    episodes: 20
+    scenario_seeds: [0, 1]
+    note: >-
+      PER at the paper's forces saturates in this simulator: its pushes reach at most
+      10 N x 0.5 s = 5 N s horizontally and 20 N x 0.5 s = 10 N s vertically (envs/per.yaml),
+      every stock agent and both open-loop priors reach the 10.49 m cap with no fall, and
+      the push ladder's 50 % fall impulse is 35-49 N s. The push ladder (`pushes`) is the
+      test that ranks agents on pushes.
   str: {task: str, trained_on: train-stairs, episodes: 20, scenario_seeds: [0, 1]}
   pushes: {task: per, trained_on: train-flat, scenario_seeds: [0], ladder: {kind: push, reps: 3}}
 priors:

@@ -70,6 +70,8 @@ def markdown(exp: Experiment, rep: dict, command: str) -> str:
         seeds = ", ".join(map(str, test.scenario_seeds))
         lines += [f"## {name}: {test.task}, checkpoints of {test.trained_on} "
                   f"({test.episodes} episodes per scenario seed; seeds {seeds})", ""]
+        if test.note:
+            lines += [test.note.strip(), ""]
         if not by_arm:
             lines += ["No evaluations yet.", ""]
             continue

@@ -119,6 +119,7 @@ class Test(Strict):
     # `pmfsm eval --scenario-seed` values; each adds `episodes` episodes
     scenario_seeds: tuple[int, ...] = (0,)
     ladder: Ladder | None = None
+    note: str | None = None  # printed under the test's heading in the report
 
     @field_validator("scenario_seeds", mode="before")
     @classmethod

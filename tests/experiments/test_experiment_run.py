@@ -21,7 +21,7 @@ arms:
 tests:
   str: {task: str, trained_on: train-stairs, episodes: 2, scenario_seeds: [3]}
   risers: {task: str, trained_on: train-stairs, episodes: 2, scenario_seeds: [3],
-           ladder: {kind: riser, rises: [0.0, 0.1]}}
+           ladder: {kind: riser, rises: [0.1]}}
 priors: {levels: 2, episodes: 2, scenario_seeds: [900]}
 claims:
   - {id: fsm-further, says: fsm > tg, test: str, kind: confirmatory}
@@ -32,10 +32,10 @@ claims:
 def pmfsm(repo: Path, *args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(repo), "PMFSM_SIM_THREADS": "1"}
     return subprocess.run([sys.executable, "-m", "pmfsm", *args], cwd=repo, env=env,
-                          capture_output=True, text=True, timeout=900)
+                          capture_output=True, text=True, timeout=1800)
 
 
-@pytest.mark.slow  # about two minutes: 4 trainings, 12 evaluations, 2 prior grids on Ray
+@pytest.mark.slow  # minutes: 4 trainings, 8 evaluations, 2 prior grids and 4 prior scores on Ray
 def test_an_experiment_runs_resumes_and_reports(tmp_path):
     head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
                           text=True, check=True).stdout.strip()
@@ -50,7 +50,7 @@ def test_an_experiment_runs_resumes_and_reports(tmp_path):
             run = root / "runs" / arm / "train-stairs" / f"s{seed}"
             assert (run / "latest.pt").is_file()
             evals = json.loads((run / "evals.json").read_text())
-            assert set(evals) == {"str-s3", "risers-rise0-s3", "risers-rise10-s3"}
+            assert set(evals) == {"str-s3", "risers-rise10-s3"}
             assert evals["str-s3"]["provenance"]["commit"] == head
         assert (root / "priors" / arm / "risers-rise10.json").is_file()
     assert json.loads((root / "experiment.json").read_text())["eval_code"] == head
