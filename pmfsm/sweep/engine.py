@@ -25,6 +25,7 @@ import sys
 import time
 from pathlib import Path
 
+START_TRIES = 3  # local Ray starts tried before giving up (each waits 30 s for its node)
 POLL_S = 0.5  # how often a task looks at the stop flag, the driver at the board
 LOG_TAIL = 15  # lines of a failed run's log shown to the user
 INTERRUPTED = (130, 143)  # a pmfsm command stopped by SIGINT / SIGTERM (128 + signal)
@@ -168,17 +169,21 @@ def ray_init(address: str | None, cpus_per_run: float) -> float:
         # after a SIGKILL (pmfsm.sweep.reaper); a cluster's processes are never ours
         from pmfsm.sweep import reaper
 
-        _watchdog = reaper.start()
-        try:
-            # address="local": a new Ray of our own even when `ray start` left one on this
-            # machine (a bare ray.init() would join it, and refuse num_cpus)
-            ray.init(address="local", num_cpus=os.cpu_count(), include_dashboard=False, **quiet)
-        except Exception as exc:  # Ray raises a bare Exception when its node times out
-            ray_shutdown()
-            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-            raise UserError(f"could not start a local Ray: {first[:200]}",
-                            hint="a busy machine can make Ray's start time out; run the "
-                                 "same command again (finished runs are skipped)") from None
+        for attempt in range(START_TRIES):
+            _watchdog = reaper.start()
+            try:
+                # address="local": a new Ray of our own even when `ray start` left one on
+                # this machine (a bare ray.init() would join it, and refuse num_cpus)
+                ray.init(address="local", num_cpus=os.cpu_count(), include_dashboard=False, **quiet)
+                break
+            except Exception as exc:  # Ray raises a bare Exception when its node times out
+                ray_shutdown()  # Ray waits 30 s for its node, a fixed time a loaded machine
+                if attempt + 1 < START_TRIES:  # can pass: try again, then give up
+                    continue
+                first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+                raise UserError(f"could not start a local Ray ({START_TRIES} tries): {first[:200]}",
+                                hint="a busy machine can make Ray's start time out; run the "
+                                     "same command again (finished runs are skipped)") from None
     else:
         try:
             ray.init(address=address, **quiet)
