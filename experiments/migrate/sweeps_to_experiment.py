@@ -15,8 +15,6 @@ evaluated or trained. The sweep folder is left for `git rm`.
 """
 from __future__ import annotations
 
-import csv
-import io
 import json
 import re
 import sys
@@ -25,13 +23,11 @@ from pathlib import Path
 import torch
 import yaml
 
-from pmfsm.experiment.evals import pack
+from pmfsm.experiment.evals import pack, thin_progress
 from pmfsm.experiment.runs import results_root
 from pmfsm.experiment.spec import load
 from pmfsm.report import arms as A
 
-KEEP_COLUMNS = ("iteration", "frames", "wall_s", "fps", "reward_per_step", "episode_return",
-                "episode_length", "episodes", "falls")
 
 
 def arm_of(exp, params: dict) -> str | None:
@@ -43,16 +39,6 @@ def arm_of(exp, params: dict) -> str | None:
         if arm.agent == agent and mine_gait == gait and mine_refl == reflexes:
             return name
     return None
-
-
-def thin_progress(src: Path, dst: Path) -> None:
-    with src.open(newline="") as f:
-        rows = list(csv.DictReader(f))
-    out = io.StringIO()
-    w = csv.DictWriter(out, KEEP_COLUMNS, extrasaction="ignore", lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    dst.write_text(out.getvalue())
 
 
 def move(exp, run: Path, root: Path) -> str | None:
@@ -85,7 +71,8 @@ def move(exp, run: Path, root: Path) -> str | None:
     ckpt = torch.load(run / "latest.pt", map_location="cpu", weights_only=False)
     ckpt["optimizer"] = {}
     torch.save(ckpt, dst / "latest.pt")
-    thin_progress(run / "progress.csv", dst / "progress.csv")
+    (dst / "progress.csv").write_bytes((run / "progress.csv").read_bytes())
+    thin_progress(dst / "progress.csv")
     for ev in sorted((run / "eval").glob("*.json")):
         m = re.fullmatch(r"(\w+)(?:\.seed(\d+))?\.json", ev.name)
         if m:
