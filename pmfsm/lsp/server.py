@@ -205,45 +205,34 @@ def create_server() -> PmfsmServer:
     @server.feature(lsp.TEXT_DOCUMENT_HOVER)
     @contained
     async def on_hover(ls: PmfsmServer, params: lsp.HoverParams):
-        a = await ls.fresh(params.text_document.uri)
-        if a is None:
-            return None
-        c = _cursor(a, params.position, ls.encoding)
-        text = hover.hover_text(a, c, ls.control_hz, ls.others(params.text_document.uri))
-        if not text:
-            return None
-        return lsp.Hover(contents=lsp.MarkupContent(lsp.MarkupKind.Markdown, text))
+        found = await _at(ls, params)
+        text = found and hover.hover_text(found[0], found[1], ls.control_hz, found[2])
+        return lsp.Hover(lsp.MarkupContent(lsp.MarkupKind.Markdown, text)) if text else None
 
     @server.feature(lsp.TEXT_DOCUMENT_COMPLETION,
                     lsp.CompletionOptions(trigger_characters=COMPLETION_TRIGGERS))
     @contained
     async def on_completion(ls: PmfsmServer, params: lsp.CompletionParams):
-        a = await ls.fresh(params.text_document.uri)
-        if a is None:
+        found = await _at(ls, params)
+        if found is None:
             return None
-        c = _cursor(a, params.position, ls.encoding)
-        uri = params.text_document.uri
-        items = complete.completions(ls.names(uri, a), c, ls.others(uri))
+        a, c, others = found
+        items = complete.completions(ls.names(params.text_document.uri, a), c, others)
         return lsp.CompletionList(is_incomplete=False, items=items)
 
     @server.feature(lsp.TEXT_DOCUMENT_DEFINITION)
     @contained
     async def on_definition(ls: PmfsmServer, params: lsp.DefinitionParams):
-        a = await ls.fresh(params.text_document.uri)
-        if a is None:
-            return None
-        nav = navigate.Navigator(a, ls.others(params.text_document.uri), ls.encoding)
-        return nav.definition(_cursor(a, params.position, ls.encoding)) or None
+        found = await _at(ls, params)
+        return found and navigate.Navigator(found[0], found[2], ls.encoding).definition(
+            found[1]) or None
 
     @server.feature(lsp.TEXT_DOCUMENT_REFERENCES)
     @contained
     async def on_references(ls: PmfsmServer, params: lsp.ReferenceParams):
-        a = await ls.fresh(params.text_document.uri)
-        if a is None:
-            return None
-        nav = navigate.Navigator(a, ls.others(params.text_document.uri), ls.encoding)
-        return nav.references(_cursor(a, params.position, ls.encoding),
-                              params.context.include_declaration) or None
+        found = await _at(ls, params)
+        return found and navigate.Navigator(found[0], found[2], ls.encoding).references(
+            found[1], params.context.include_declaration) or None
 
     @server.feature(lsp.TEXT_DOCUMENT_FORMATTING)
     @contained
@@ -285,11 +274,17 @@ def _configure(ls: PmfsmServer, options) -> None:
         ls.debounce_s = wait / 1000.0
 
 
-def _cursor(a: Analysis, position: lsp.Position, encoding: str):
+async def _at(ls: PmfsmServer, params):
+    """(analysis, cursor, the other documents' analyses) of a positional request, or
+    None for a document that is not a spec."""
     from pmfsm.lsp.positions import Codec
 
-    line0, char = Codec(a.text, encoding).to_chars(position)
-    return cursor_at(a.text, line0, char, a.path.suffix)
+    uri = params.text_document.uri
+    a = await ls.fresh(uri)
+    if a is None:
+        return None
+    line0, char = Codec(a.text, ls.encoding).to_chars(params.position)
+    return a, cursor_at(a.text, line0, char, a.path.suffix), ls.others(uri)
 
 
 def _format(ls: PmfsmServer, uri: str, within: lsp.Range | None):
