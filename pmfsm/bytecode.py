@@ -3,7 +3,7 @@ folder that this cache and the parser's LALR tables share.
 
 Where Python writes no bytecode (PYTHONDONTWRITEBYTECODE, a read-only checkout), every run
 compiles each pmfsm module from source again: about 35 ms of `pmfsm compile --check` on
-an idle core, a quarter of it (results/bench/compile_check_imports.txt). `install` puts
+an idle core, a quarter of it (issue 40; benchmarks/bench_compile.py). `install` puts
 a finder first on `sys.meta_path` that loads `pmfsm.*` modules through a loader keeping
 their bytecode in the private folder instead: checked against the source's mtime and size
 as Python checks its own .pyc files, written atomically, and never read from a folder

@@ -65,3 +65,20 @@ def test_yaml_that_is_no_spec_is_left_alone(client, workdir):
     uri = client.open("task.yaml")
     assert client.diagnostics(uri) == ()
     assert client.request("text_document_hover", lsp.HoverParams(T(uri), lsp.Position(0, 1))) is None
+
+
+def test_columns_after_a_character_beyond_the_bmp_follow_the_agreed_encoding(client, workdir):
+    """The compiler counts code points; LSP counts UTF-16 units unless the client agrees
+    on another encoding: a `🦿` (one code point, two UTF-16 units) shifts what follows."""
+    from pmfsm.lsp.client import Client
+
+    text = HEAD + 'description "\U0001F9BF legs" $\n'
+    (workdir / "emoji.fsm").write_text(text)
+    (want,) = compiler_json(workdir, ["emoji.fsm"])["emoji.fsm"]
+    (utf16,) = client.diagnostics(client.open("emoji.fsm"))
+    assert utf16.code == want["code"] == "E001"
+    assert utf16.range.start.character == want["column"] - 1 + 1  # the emoji's second unit
+    with Client(cwd=workdir, position_encodings=["utf-32"]) as other:
+        assert other.init.capabilities.position_encoding == "utf-32"
+        (utf32,) = other.diagnostics(other.open("emoji.fsm"))
+    assert utf32.range.start.character == want["column"] - 1
