@@ -11,7 +11,7 @@ from pmfsm.dsl.operators import FUNCTIONS
 from pmfsm.dsl.resolve import derived_groups
 from pmfsm.lsp import keys
 from pmfsm.lsp.analysis import Analysis
-from pmfsm.lsp.words import Cursor
+from pmfsm.lsp.words import Cursor, yaml_context
 
 K = lsp.CompletionItemKind
 SELECTORS = ir.SELECTOR_WORDS  # self, others, swing, stance, all
@@ -148,16 +148,12 @@ def _after_eq(before: str) -> bool:
 
 
 def _yaml(a: Analysis, c: Cursor, legs: list[str], groups: list[str]) -> list[lsp.CompletionItem]:
-    before = c.before
-    stripped = before.strip().lstrip("- ").strip()
-    parents = c.yaml_parents()
-    top = spec_kind(a, c)
-    kind = keys.kind_of(parents, top)
-    if ":" not in stripped:  # a key being typed, or a list item
+    parents, key = yaml_context(c)
+    kind = keys.kind_of(parents, spec_kind(a, c))
+    if key is None:  # a key being typed, or an item of a list
         if parents and parents[-1] == "reflexes":
             return include_files(a)
         return _key_items(kind) if kind in keys.MAPPINGS else []
-    key = c.first
     if key in YAML_VALUES:
         return _items(YAML_VALUES[key], K.EnumMember, key)
     if key == "legs" and kind == "action":

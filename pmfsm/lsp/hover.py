@@ -13,7 +13,7 @@ import math
 from pmfsm.dsl import expr, ir
 from pmfsm.lsp import keys
 from pmfsm.lsp.analysis import Analysis
-from pmfsm.lsp.words import Cursor
+from pmfsm.lsp.words import Cursor, yaml_context
 
 UNITS = {"hip": "rad", "knee": "rad", "lift": "m"}
 VARIABLE_DOCS = {"f": "frequency (Hz)", "A": "amplitude (rad)", "h": "foot lift (m)",
@@ -57,7 +57,7 @@ def _key(a: Analysis, c: Cursor) -> str | None:
         elif block == "step" and c.word in ir.ACTIONS:
             return f"`{c.word}`: an action ({keys.doc('action', 'do')})"
     else:
-        kind = keys.kind_of(c.yaml_parents(), top)
+        kind = keys.kind_of(yaml_context(c)[0], top)
     if kind is None:
         return None
     text = keys.doc(kind, c.word)
@@ -106,7 +106,7 @@ def _pose_of(c: Cursor) -> tuple[str | None, str | None]:
         state = words[1] if len(words) > 1 else None
         target = words[3] if len(words) > 3 and words[2] == "for" else None
         return state, target
-    parents = c.yaml_parents()
+    parents = yaml_context(c)[0]
     state = next((p for p in reversed(parents) if p in ir.SUB_STATES), None)
     target = parents[parents.index("pose_overrides") + 1] if "pose_overrides" in parents \
         and parents.index("pose_overrides") + 1 < len(parents) else None

@@ -140,3 +140,19 @@ def prose_blanked(code: str, suffix: str) -> str:
         return code[:m.end()] + " " * (len(code) - m.end()) if m and m.group(2) == "description" \
             else code
     return QUOTED.sub(lambda m: " " * len(m.group()), code)
+
+
+def yaml_context(c: Cursor) -> tuple[list[str], str | None]:
+    """YAML: (the keys of the mappings around the cursor, outermost first; the key whose
+    value the cursor is in, or None where a key is being written). Block mappings by
+    indentation, and a flow mapping (`trigger: {event: contact, st|`) on the line."""
+    before = c.before
+    parents = c.yaml_parents()
+    line = YAML_KEY.match(c.code)
+    if before.count("{") > before.count("}"):  # inside a flow mapping
+        if line and line.end() <= len(before):
+            parents = parents + [line.group(2)]
+        segment = re.split(r"[{,]", before)[-1]
+        return parents, segment.split(":")[0].strip() if ":" in segment else None
+    stripped = before.strip().lstrip("- ").strip()
+    return parents, (c.first if ":" in stripped else None)

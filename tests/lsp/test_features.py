@@ -101,6 +101,17 @@ def test_yaml_key_completion_and_hover(client, workdir):
     keys = labels(client, uri, at(text, "f:", "f"))
     assert keys == ["f", "A", "h"]  # the keys of `modulation`
     assert "rad per unit of feedback action" in hover(client, uri, at(text, "feedback_scale", "feedback", 1))
+    # a pose in a flow mapping: the same value as the .fsm twin's
+    assert "0.45 rad, over the box [0, 0.9]" in hover(client, uri, at(text, "extension: {hip", "hip", 1))
+    reflex = (workdir / "reflexes/upstairs.yaml").read_text()
+    ruri = client.open("reflexes/upstairs.yaml")
+    assert client.diagnostics(ruri) == ()
+    trigger = at(reflex, "trigger:", "state: ")
+    assert labels(client, ruri, lsp.Position(trigger.line, trigger.character + 7)) == \
+        ["extension", "retraction", "support"]  # the value of `state` in the flow mapping
+    assert {"event", "state", "when", "airborne", "dwell", "within"} <= set(
+        labels(client, ruri, lsp.Position(trigger.line, trigger.character)))  # its keys
+    assert "what the leg senses" in hover(client, ruri, at(reflex, "trigger:", "event", 1))
 
 
 def test_definition_and_references(client, workdir, trot):
