@@ -2,9 +2,11 @@
 package import each other, at module level or inside a function (read from the source
 with `ast`, nothing is imported). The order, lowest first (docs/architecture.md):
 
-    base      pmfsm.errors, atomic, signals, provenance, inputs, assets, progress, budget
+    base      pmfsm.errors, atomic, signals, provenance, inputs, assets, progress, budget,
+              bytecode
     dsl       the spec language: text -> CompiledFSM (no torch)
     yaml      pmfsm.typed_yaml: typed YAML files with the DSL's located diagnostics
+    lsp       the spec language's language server (pygls), on the DSL alone
     runtime   the batched torch runtime (FSMExecutor, TrajectoryGenerator, ActionMap)
     deploy    an exported bundle's controller (numpy + onnxruntime only)
     envs      TorchRL envs on MuJoCo, and the run resolution (pmfsm.envs.run_spec)
@@ -27,9 +29,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1] / "pmfsm"
 LAYERS = [
     ("base", ["errors", "atomic", "signals", "provenance", "inputs", "assets", "affine",
-              "progress", "budget"]),
+              "progress", "budget", "bytecode"]),
     ("dsl", ["dsl"]),
     ("yaml", ["typed_yaml"]),
+    ("lsp", ["lsp"]),
     ("runtime", ["runtime"]),
     ("deploy", ["deploy"]),
     ("envs", ["envs"]),

@@ -116,7 +116,7 @@ def check_all(specs: list[str], reflexes: list[str]):
 def model_check(results, args) -> list[str]:
     """Run the model checker (pmfsm.dsl.properties) on every gait that passed validation;
     its diagnostics join the gait's. Returns the bounds' text, one block per gait."""
-    from pmfsm.dsl import modelcheck
+    from pmfsm.dsl import modelcheck, properties
     from pmfsm.errors import UsageError
 
     hz = args.control_hz if args.control_hz is not None else modelcheck.DEFAULT_CONTROL_HZ
@@ -126,7 +126,7 @@ def model_check(results, args) -> list[str]:
     _check_search_memory(limit)
     out = []
     for _, checked in results:
-        fsm, bounds = prove(checked, hz, limit, show_progress=True)
+        fsm, bounds = properties.prove(checked, hz, limit, show_progress=True)
         if bounds is not None:
             with_ = " with " + ", ".join(r.id for r in bounds.model.reflexes) \
                 if fsm.reflexes else ""
@@ -148,33 +148,6 @@ def _check_search_memory(limit: int) -> None:
             f"{have / 2**30:.1f} GiB available",
             hint=f"at most about {have // modelcheck.BYTES_PER_CONFIG} fit here; a spec "
             "that needs that many is better split (fewer reflexes at once)")
-
-
-def prove(checked, hz: float, limit: int, show_progress: bool = False):
-    """The model checker on one checked gait that passed validation (else nothing runs):
-    its diagnostics join the gait's. (CompiledFSM or None, Bounds or None). The one
-    place `compile --check` and the language server (pmfsm.lsp) run it. show_progress:
-    the search's count on stderr (a terminal only) once it passes the default bound."""
-    from pmfsm import progress
-    from pmfsm.dsl import ir, modelcheck, properties
-    from pmfsm.dsl.compile import compile_gait
-
-    if not checked.ok or not isinstance(checked.spec, ir.GaitSpec):
-        return None, None
-    fsm = compile_gait(checked.spec, checked.reflexes, checked.resolved)
-    bar = None
-    if show_progress and limit > modelcheck.MAX_CONFIGS:
-        bar = progress.bar(limit, f"model checker {fsm.gait}", unit="config")
-
-    def report(count: int) -> None:
-        bar.update(count - bar.n)
-
-    found, bounds = properties.check(fsm, checked.spec, checked.reflexes, hz, limit,
-                                     report if bar is not None else None)
-    if bar is not None:
-        bar.close()
-    checked.diagnostics += found
-    return fsm, bounds
 
 
 def write_atomic(path: Path, text: str) -> None:

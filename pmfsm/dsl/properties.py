@@ -103,6 +103,35 @@ def trace(graph: mc.Graph, c: mc.Config, places: Places, last: str,
     return tuple(out)
 
 
+def prove(checked, hz: float = mc.DEFAULT_CONTROL_HZ, limit: int = mc.MAX_CONFIGS,
+          show_progress: bool = False):
+    """The model checker on one `loader.Checked` gait that passed validation (else nothing
+    runs): its diagnostics join the gait's. (CompiledFSM or None, Bounds or None). The one
+    place `pmfsm compile --check` and the language server (pmfsm.lsp) run it.
+    show_progress: the search's count on stderr (a terminal only) once it passes the
+    default bound."""
+    from pmfsm.dsl.compile import compile_gait
+
+    if not checked.ok or not isinstance(checked.spec, ir.GaitSpec):
+        return None, None
+    fsm = compile_gait(checked.spec, checked.reflexes, checked.resolved)
+    bar = None
+    if show_progress and limit > mc.MAX_CONFIGS:
+        from pmfsm import progress
+
+        bar = progress.bar(limit, f"model checker {fsm.gait}", unit="config")
+
+    def report(count: int) -> None:
+        bar.update(count - bar.n)
+
+    found, bounds = check(fsm, checked.spec, checked.reflexes, hz, limit,
+                          report if bar is not None else None)
+    if bar is not None:
+        bar.close()
+    checked.diagnostics += found
+    return fsm, bounds
+
+
 def check(fsm: CompiledFSM, gait: ir.GaitSpec, reflexes: list[ir.ReflexSpec],
           control_hz: float = mc.DEFAULT_CONTROL_HZ, limit: int = mc.MAX_CONFIGS,
           progress=None) -> tuple[list[Diagnostic], mc.Bounds | None]:

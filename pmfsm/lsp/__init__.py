@@ -2,7 +2,7 @@
 
 Built on pygls and lsprotocol (the `[lsp]` extra). Every answer comes from the compiler's
 own front end: the diagnostics are those of `pmfsm compile --check` (`pmfsm.dsl.loader`
-and `pmfsm.cli.compile_cmd.prove`, the model checker), formatting is `pmfsm fmt`
+and `pmfsm.dsl.properties.prove`, the model checker), formatting is `pmfsm fmt`
 (`pmfsm.dsl.fmt`), key docs come from the schema (`pmfsm.dsl.schema`). One module per job:
 
     positions  compiler spans (1-based code points) <-> LSP ranges (0-based, UTF-16 ...)

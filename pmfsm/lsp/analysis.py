@@ -1,7 +1,7 @@
 """One check of an open document, exactly as `pmfsm compile --check` checks the file.
 
 The front end is `pmfsm.dsl.loader.check` (with the editor's unsaved texts read in place of
-the files), the model checker `pmfsm.cli.compile_cmd.prove`: the same two functions the
+the files), the model checker `pmfsm.dsl.properties.prove`: the same two functions the
 command runs, so the diagnostics are the same. The check and the model checker are timed
 apart (`check_ms`, `prove_ms`: benchmarks/bench_lsp.py reports the checker's share).
 """
@@ -63,7 +63,7 @@ class Analysis:
 def analyze(path: Path, text: str, version: int | None,
             unsaved: Callable[[Path], str | None], control_hz: float, max_configs: int) -> Analysis:
     """Check `text` as the file `path` (its includes read from the editor where open)."""
-    from pmfsm.cli.compile_cmd import prove
+    from pmfsm.dsl.properties import prove
 
     out = Analysis(path=path, file=loader.display(path), text=text, version=version)
     out.files[out.file] = path

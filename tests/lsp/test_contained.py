@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from lsprotocol import types as lsp
 
-from conftest import as_compiler, comparable, compiler_json
+from lsp_helpers import as_compiler, comparable, compiler_json
 
 T = lsp.TextDocumentIdentifier
 HEAD = "gait g\nlegs FL FR\nmatrix {\n    T S\n    S T\n}\n"

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import shutil
 
-from conftest import REPO, as_compiler, comparable, compiler_json, dsl_module
+from lsp_helpers import REPO, as_compiler, comparable, compiler_json, dsl_module
 
 
 def test_every_bad_spec_class_matches_the_compiler(client, workdir):

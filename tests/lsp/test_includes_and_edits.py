@@ -2,7 +2,7 @@
 that breaks a spec and fixes it again, each step's diagnostics those of the compiler."""
 from __future__ import annotations
 
-from conftest import as_compiler, comparable, compiler_json
+from lsp_helpers import as_compiler, comparable, compiler_json
 
 GAIT = "gait g\nlegs FL FR RL RR\nmatrix {\n    T S S T\n    S T T S\n}\nreflexes bump\n"
 REFLEX = """\
