@@ -147,7 +147,7 @@ def test_a_missing_eval_json_is_an_error_not_a_silent_evaluation(tmp_path, capsy
                  "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 2 and "12 eval JSON(s) missing" in err and "str.seed1.json" in err
-    assert "eval_seeds.sh" in err and "--evaluate-missing" in err and "Traceback" not in err
+    assert "pmfsm eval CKPT --task T --scenario-seed S" in err and "--evaluate-missing" in err and "Traceback" not in err
     assert sorted(p for p in (tmp_path / "sweep").rglob("*")) == before
     assert not (tmp_path / "out").exists()
 

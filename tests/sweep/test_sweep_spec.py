@@ -22,10 +22,16 @@ def test_negative_descending_or_non_integer_seeds_are_refused(seeds):
         parse_seeds(seeds)
 
 
+def test_a_seed_beyond_32_bits_is_refused():
+    assert parse_seeds("4294967295") == (2**32 - 1,)
+    with pytest.raises(ValueError, match="0 to 4294967295"):
+        parse_seeds("4294967296")
+
+
 def test_a_huge_seed_range_is_refused_before_it_is_planned():
     assert len(parse_seeds("0-9999")) == 10_000
     with pytest.raises(ValueError, match="more than 10000 seeds"):
-        parse_seeds("0-99999999999")
+        parse_seeds("0-99999999")  # within the 32-bit seeds: refused by count
 
 
 def test_set_flags_are_typed_alternatives():
