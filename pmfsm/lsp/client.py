@@ -110,6 +110,16 @@ class Client:
             [lsp.TextDocumentContentChangeWholeDocument(text=text)]))
         return self.versions[uri]
 
+    def edit(self, uri: str, start: tuple[int, int], end: tuple[int, int], text: str) -> int:
+        """An incremental didChange: replace the range (line, character) .. (line,
+        character) by `text`, as editors send keystrokes; returns the new version."""
+        self.versions[uri] += 1
+        where = lsp.Range(lsp.Position(*start), lsp.Position(*end))
+        self.notify("text_document_did_change", lsp.DidChangeTextDocumentParams(
+            lsp.VersionedTextDocumentIdentifier(uri=uri, version=self.versions[uri]),
+            [lsp.TextDocumentContentChangePartial(range=where, text=text)]))
+        return self.versions[uri]
+
     def close_document(self, uri: str) -> None:
         self.notify("text_document_did_close", lsp.DidCloseTextDocumentParams(lsp.TextDocumentIdentifier(uri)))
 

@@ -4,7 +4,8 @@ Checks run on one worker thread, off the event loop, so the loop keeps reading t
 editor's changes while a check runs. Per document at most one check is in flight; the
 changes that arrive meanwhile coalesce into one re-check of the latest text, and a result
 for a text that has since changed is never published (`debounceMs` in the initialization
-options adds a quiet period before each check; the default, 0, adds no latency). A
+options makes each check wait, gathering the edits made meanwhile; the default, 0, adds no
+latency). A
 change to a reflex re-checks the open gaits that include it. Every failure stays inside
 the server: a document that breaks the checker gets one diagnostic saying so, a request
 that fails answers nothing, and the server goes on serving.
@@ -262,7 +263,8 @@ def create_server() -> PmfsmServer:
 
 def _configure(ls: PmfsmServer, options) -> None:
     """initializationOptions: controlHz (the checker's control rate, Hz), maxConfigs
-    (its search bound), debounceMs (a quiet period before each check)."""
+    (its search bound), debounceMs (a wait before each check, gathering the edits made
+    meanwhile)."""
     if not isinstance(options, dict):
         return
     hz, limit, wait = options.get("controlHz"), options.get("maxConfigs"), options.get("debounceMs")

@@ -77,3 +77,34 @@ def test_break_and_fix_as_one_types(client, workdir):
     # no publication is for a version older than one published before it
     versions = [p.version for _, p in client.published[uri]]
     assert versions == sorted(versions)
+
+
+def test_keystrokes_as_incremental_changes(client, workdir):
+    """Editors send ranges, not whole texts: typing a T over an S, then deleting it."""
+    text = (workdir / "gaits/trot.fsm").read_text()
+    uri = client.open("gaits/keys.fsm", text)
+    assert client.diagnostics(uri) == ()
+    row = text.split("\n").index("    S T T S")
+    client.edit(uri, (row, 10), (row, 11), "")  # "    S T T " : a row one cell short
+    (workdir / "gaits/keys.fsm").write_text(text.replace("    S T T S", "    S T T "))
+    want = compiler_json(workdir, ["gaits/keys.fsm"])["gaits/keys.fsm"]
+    got = client.diagnostics(uri)
+    assert sorted(comparable(as_compiler(d, "gaits/keys.fsm")) for d in got) == \
+        sorted(map(comparable, want)) and {d["code"] for d in want} == {"E101"}
+    assert client.diagnostics(uri, client.edit(uri, (row, 10), (row, 10), "S")) == ()
+
+
+def test_a_debounce_gathers_a_burst_of_edits_into_one_check(workdir):
+    """With debounceMs, the edits of a burst are checked once, as the last one left the
+    text; no intermediate version is published."""
+    from pmfsm.lsp.client import Client
+
+    text = (workdir / "gaits/trot.fsm").read_text()
+    with Client(cwd=workdir, init_options={"debounceMs": 1500}) as slow:
+        uri = slow.open("gaits/burst.fsm", text)
+        assert slow.diagnostics(uri) == ()
+        before = len(slow.published[uri])
+        for tolerance in ("0.2", "0.3", "0.4", "0.5"):
+            version = slow.change(uri, text.replace("tolerance 0.1", f"tolerance {tolerance}"))
+        assert slow.diagnostics(uri, version) == ()
+        assert [p.version for _, p in slow.published[uri][before:]] == [version]
