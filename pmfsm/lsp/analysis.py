@@ -29,7 +29,7 @@ def is_spec(path: Path, text: str) -> bool:
     if path.suffix not in SPEC_SUFFIXES:
         return False
     return bool(YAML_SPEC_KEY.search(text[:loader.MAX_FILE_BYTES])) or \
-        any(part in SPEC_FOLDERS for part in path.parent.parts[-2:])
+        path.parent.name in SPEC_FOLDERS  # gaits/tg/*.yaml: trajectory generators, not ours
 
 
 @dataclass

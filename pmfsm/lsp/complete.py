@@ -2,6 +2,7 @@
 the gait's legs, groups and constants, and the reflex files an include can name."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from lsprotocol import types as lsp
@@ -18,6 +19,7 @@ SELECTORS = ir.SELECTOR_WORDS  # self, others, swing, stance, all
 YAML_VALUES = {"do": ir.ACTIONS, "state": ir.SUB_STATES, "event": ir.EVENTS,
                "when": ir.WHENS, "exit": ir.STEP_EXITS, "resume": ir.RESUMES}
 GUARDS = ("airborne", "dwell", "within")
+REFLEX_START = re.compile(r"^reflex\b", re.MULTILINE)
 
 
 def _items(words, kind, detail: str = "", docs: dict | None = None) -> list[lsp.CompletionItem]:
@@ -75,9 +77,20 @@ def include_files(a: Analysis) -> list[lsp.CompletionItem]:
         if not folder.is_dir():
             continue
         for p in sorted(folder.iterdir())[:500]:
-            if p.suffix in loader.SUFFIXES and p.is_file() and p.resolve() != a.path.resolve():
+            if p.suffix in loader.SUFFIXES and p.resolve() != a.path.resolve() and _is_reflex(p):
                 names.append(p.name if i == 0 else p.stem)
     return _items(names, K.File, "reflex spec")
+
+
+def _is_reflex(path: Path) -> bool:
+    """A reflex spec: its first statement is `reflex ID` (`reflex: ID`), read from its
+    first 4 KiB (a gait beside it is no include)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096).decode("utf-8", "replace")
+    except OSError:
+        return False
+    return bool(REFLEX_START.search(head))
 
 
 def _key_items(kind: str) -> list[lsp.CompletionItem]:

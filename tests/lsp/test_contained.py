@@ -65,6 +65,8 @@ def test_yaml_that_is_no_spec_is_left_alone(client, workdir):
     uri = client.open("task.yaml")
     assert client.diagnostics(uri) == ()
     assert client.request("text_document_hover", lsp.HoverParams(T(uri), lsp.Position(0, 1))) is None
+    # a trajectory generator beside the gaits (gaits/tg/) is no spec either
+    assert client.diagnostics(client.open("gaits/tg/trot.yaml")) == ()
 
 
 def test_columns_after_a_character_beyond_the_bmp_follow_the_agreed_encoding(client, workdir):

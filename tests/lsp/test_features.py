@@ -83,7 +83,8 @@ def test_completion_keys_states_legs_actions_and_include_paths(client, workdir, 
     assert {"gait", "legs", "matrix", "tolerance", "const", "pose", "reflexes"} <= set(top)
     assert {"hip_nom", "f", "A", "h", "clip"} <= set(
         labels(client, uri, at(edited, "pose support", "hip_nom")))
-    assert {"upstairs", "downstairs"} <= set(labels(client, uri, at(edited, "reflexes", "upstairs")))
+    includes = set(labels(client, uri, at(edited, "reflexes", "upstairs")))
+    assert {"upstairs", "downstairs"} <= includes and not {"trot.fsm", "pace.fsm"} & includes
     client.change(uri, text)
     reflex_uri = client.open("reflexes/upstairs.fsm")
     reflex = (workdir / "reflexes/upstairs.fsm").read_text()
