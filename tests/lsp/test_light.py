@@ -25,3 +25,12 @@ def test_the_server_never_imports_torch_or_mujoco():
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "[]"
+
+
+def test_without_the_extra_it_says_what_to_install():
+    code = ("import sys; sys.modules['pygls'] = None; from pmfsm.cli import main; "
+            "raise SystemExit(main(['lsp']))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, stdin=subprocess.DEVNULL)
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert "pmfsm lsp needs pygls" in run.stderr and "pip install -e '.[lsp]'" in run.stderr
