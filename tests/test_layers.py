@@ -15,6 +15,7 @@ with `ast`, nothing is imported). The order, lowest first (docs/architecture.md)
     evaluate  scoring checkpoints, bundles and open-loop priors; the push ladder
     report    Table I and sweep aggregates over seeds (stats, aggregation, rendering)
     sweep     grids of runs on Ray
+    experiment  experiment files: runs, evaluations and reports of declared comparisons
     cli       the `pmfsm` commands
     top       pmfsm/__init__.py (the public facade) and pmfsm/__main__.py
 
@@ -41,6 +42,7 @@ LAYERS = [
     ("evaluate", ["evaluate"]),
     ("report", ["report"]),
     ("sweep", ["sweep"]),
+    ("experiment", ["experiment"]),
     ("cli", ["cli"]),
     ("top", ["__init__", "__main__"]),
 ]

@@ -23,8 +23,8 @@ from pathlib import Path
 import torch
 import yaml
 
-from pmfsm.experiment.evals import pack, thin_progress
-from pmfsm.experiment.runs import results_root
+from pmfsm.experiment.evals import pack
+from pmfsm.experiment.runs import results_root, thin_progress
 from pmfsm.experiment.spec import load
 from pmfsm.report import arms as A
 

@@ -109,11 +109,9 @@ def run_training(exp: Experiment, address: str | None = None, only: str | None =
     print(f"{exp.name}: {len(jobs)} training run(s) to do, from {codes} "
           f"({sum(t == 'resume' for _, t in jobs)} resume)", file=sys.stderr)
     code = run_jobs(specs, address, stop)
-    from pmfsm.experiment.evals import thin_progress
-
     for run, _ in jobs:  # a finished run's log as the tree keeps it
         if R.state(root, run) == "trained":
-            thin_progress(R.run_folder(root, run) / "progress.csv")
+            R.thin_progress(R.run_folder(root, run) / "progress.csv")
     return code if code else (1 if refused else 0)
 
 

@@ -41,33 +41,11 @@ def stored_evals(folder: Path) -> dict[str, dict]:
     return {**packed, **{k: read_json(p, DAMAGED_EVAL) for k, p in loose.items()}}
 
 
-# the progress.csv columns a finished run keeps: what the report's curves read, and the
-# batch's episodes and falls (the trainer writes some 60 columns, ~230 KB a run)
-PROGRESS_COLUMNS = ("iteration", "frames", "wall_s", "fps", "reward_per_step", "episode_return",
-                    "episode_length", "episodes", "falls")
-
-
-def thin_progress(path: Path) -> None:
-    """Cut a finished run's progress.csv to PROGRESS_COLUMNS (in place, atomically)."""
-    import csv
-    import io
-
-    with path.open(newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    if not rows or set(rows[0]) <= set(PROGRESS_COLUMNS):
-        return
-    out = io.StringIO()
-    writer = csv.DictWriter(out, PROGRESS_COLUMNS, extrasaction="ignore", lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    write_text(path, out.getvalue())
-
-
 def pack(folder: Path) -> None:
     """A trained run's files as the tree keeps them: the loose eval/<key>.json files moved
     into evals.json (one write; then removed), progress.csv cut to PROGRESS_COLUMNS."""
     if (folder / "progress.csv").is_file():
-        thin_progress(folder / "progress.csv")
+        R.thin_progress(folder / "progress.csv")
     loose = sorted((folder / "eval").glob("*.json"))
     if not loose:
         return

@@ -163,7 +163,9 @@ def test_a_closed_stdout_is_a_quiet_exit(tmp_path):
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     proc.stdout.close()  # like `| head -0`: every write hits a closed pipe
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 141 and err.decode() == ""
+    # stderr holds at most the start-up line naming the physics settings (issue 42), no error
+    said = [line for line in err.decode().splitlines() if not line.startswith("physics of robot ")]
+    assert proc.returncode == 141 and said == []
 
 
 def test_a_pipe_closed_mid_output(monkeypatch, capsys):
