@@ -81,7 +81,8 @@ class TrainRun:
     gait: InputFile | None
     reflexes: tuple[InputFile, ...]
     robot: str | None
-    config: PPOConfig
+    settings: dict  # the config's keys as the file and the overrides write them (config.yaml)
+    config: PPOConfig  # what they make with this checkout's defaults (frames, for status)
     seed: int
     code: str
 
@@ -94,7 +95,7 @@ class TrainRun:
         return {"arm": self.arm, "agent": self.agent, "task": self.task.record(),
                 "gait": self.gait.record() if self.gait else None,
                 "reflexes": [r.record() for r in self.reflexes], "robot": self.robot,
-                "config": self.config.model_dump(mode="json"), "seed": self.seed,
+                "config": self.settings, "seed": self.seed,
                 "code": self.code}
 
     @property
@@ -110,20 +111,31 @@ class TrainRun:
         return [self.task, *([self.gait] if self.gait else []), *self.reflexes]
 
 
-def _arm_config(exp: Experiment, arm: Arm) -> PPOConfig:
+def _arm_config(exp: Experiment, arm: Arm) -> tuple[dict, PPOConfig]:
+    """(the settings config.yaml holds, the config they make): the base config file's keys
+    as written, the arm's overrides and the file's frames. A key the file leaves out takes
+    the default of the code that trains (the run's commit, part of its id), so a default
+    added to PPOConfig later changes no run's id and never reaches an older trainer."""
+    import copy
+
+    import yaml
     from pydantic import ValidationError
 
-    base = load_config(exp.path(exp.train.config)).model_dump(mode="json")
+    from pmfsm import assets
+
+    path = assets.resolve(exp.path(exp.train.config), "config")
+    load_config(path)  # located errors for a bad config file
+    settings = copy.deepcopy(yaml.safe_load(path.read_text(encoding="utf-8")) or {})
     for key, value in arm.overrides.items():
-        node = base
+        node = settings
         *parents, last = key.split(".")
         for p in parents:
             node = node.setdefault(p, {})
         node[last] = value
     if exp.train.frames is not None:
-        base["frames"] = exp.train.frames
+        settings["frames"] = exp.train.frames
     try:
-        return PPOConfig.model_validate(base)
+        return settings, PPOConfig.model_validate(settings)
     except ValidationError as exc:
         raise UsageError(f"{exp.source}: the config after the arm's overrides is invalid: "
                          + "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}"
@@ -160,7 +172,8 @@ def plan_runs(exp: Experiment, code: str) -> list[TrainRun]:
                     arm=name, agent=arm.agent, task=_input(exp, "task", mine, "task"),
                     gait=_input(exp, "gait", gait, "tg" if tg else "gait"),
                     reflexes=tuple(_input(exp, "reflex", r, "reflex") for r in reflexes),
-                    robot=arm.robot, config=configs[name], seed=seed, code=arm.code or code))
+                    robot=arm.robot, settings=configs[name][0], config=configs[name][1],
+                    seed=seed, code=arm.code or code))
     return runs
 
 
@@ -242,7 +255,7 @@ def prepare(root: Path, run: TrainRun, todo: str) -> Path:
             shutil.copyfile(f.source, target)
     if stored_record(folder) is None:
         write_text(folder / RUN_FILE, yaml.safe_dump({"id": run.id, **run.record()}, sort_keys=False))
-    write_text(folder / CONFIG, yaml.safe_dump(run.config.model_dump(mode="json"), sort_keys=False))
+    write_text(folder / CONFIG, yaml.safe_dump(run.settings, sort_keys=False))
     if todo == "train":
         for name in TRAINER_FILES:
             target = folder / name
