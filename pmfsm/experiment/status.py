@@ -31,7 +31,9 @@ def print_status(exp: Experiment) -> int:
 
     root = R.results_root(exp)
     runs = R.plan_runs(exp, code_commit(exp))
-    left_frames, rates, counts = 0, [], {}
+    from pmfsm.experiment.evals import run_evals, stored_evals
+
+    left_frames, rates, counts, evals_done, evals_all = 0, [], {}, 0, 0
     for run in runs:
         folder = R.run_folder(root, run)
         state = R.state(root, run)
@@ -44,7 +46,11 @@ def print_status(exp: Experiment) -> int:
         if fps > 0:
             rates.append(fps)
         done = f"{frames / 1e6:.2f}/{run.config.frames / 1e6:.2f} M" if frames else "-"
-        print(f"{state:>9}  {run.name:<44} {done:>14}  {folder}")
+        wanted = [e.out.stem for e in run_evals(exp, root, run)]
+        have = stored_evals(folder) if state == "trained" else {}
+        scored = sum(k in have for k in wanted)
+        evals_done, evals_all = evals_done + scored, evals_all + len(wanted)
+        print(f"{state:>9}  {run.name:<44} {done:>14}  evals {scored:>2}/{len(wanted):<2}  {folder}")
     slots = max(1, int((os.cpu_count() or 1) // CPUS_PER_RUN))
     eta = ""
     if rates and left_frames:
@@ -53,4 +59,5 @@ def print_status(exp: Experiment) -> int:
               f"{sum(rates) / len(rates):.0f} frames/s per run, {slots} side by side"
     summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
     print(f"{exp.name}: {len(runs)} training runs: {summary}{eta}")
+    print(f"{exp.name}: {evals_done} of {evals_all} evaluations done")
     return 0
