@@ -37,12 +37,18 @@ def _git(root: Path, *args: str) -> str:
     return done.stdout.strip()
 
 
+def changed(root: Path) -> str:
+    """The tracked files that differ from HEAD, results/ left out: runs write their
+    checkpoints and logs there while they train, and outputs are not code."""
+    return _git(root, "status", "--porcelain", "--untracked-files=no", "--", ".", ":!results")
+
+
 def code_commit(exp: Experiment) -> str:
     """The experiment's `code:`, or HEAD of a clean checkout."""
     root = repository(exp)
     if exp.code:
         return exp.code
-    if _git(root, "status", "--porcelain", "--untracked-files=no"):
+    if changed(root):
         raise UserError("the checkout has uncommitted changes, and the experiment names no "
                         "`code:` commit", hint="commit them (the runs record HEAD), or write "
                         "`code: <commit>` in the experiment file")
@@ -53,8 +59,7 @@ def frozen_worktree(exp: Experiment, commit: str) -> Path:
     """Where the code of `commit` is: the checkout itself when it is that commit with no
     change to a tracked file, else a detached worktree beside it (added once, reused)."""
     root = repository(exp)
-    if _git(root, "rev-parse", "HEAD") == commit and not _git(
-            root, "status", "--porcelain", "--untracked-files=no"):
+    if _git(root, "rev-parse", "HEAD") == commit and not changed(root):
         return root  # the checkout is that commit, unchanged: run in place
     path = root.parent / f"frozen-{commit[:7]}"
     if not path.exists():

@@ -126,7 +126,7 @@ def prior_files(run: R.TrainRun, folder: Path) -> list[str]:
 
 def eval_code(exp: Experiment, root: Path) -> str:
     """The experiment's evaluation commit: recorded once, then always the same."""
-    from pmfsm.experiment.driver import _git, repository
+    from pmfsm.experiment.driver import _git, changed, repository
     from pmfsm.errors import UserError
 
     path = root / EXPERIMENT_JSON
@@ -138,7 +138,7 @@ def eval_code(exp: Experiment, root: Path) -> str:
     if data.get("eval_code"):
         return data["eval_code"]
     repo = repository(exp)
-    if _git(repo, "status", "--porcelain", "--untracked-files=no"):
+    if changed(repo):
         raise UserError("the checkout has uncommitted changes; the experiment's evaluations "
                         "run from one commit, recorded when the first one starts",
                         hint="commit them, then run again")
