@@ -43,6 +43,12 @@ def changed(root: Path) -> str:
     return _git(root, "status", "--porcelain", "--untracked-files=no", "--", ".", ":!results")
 
 
+def planned_code(exp: Experiment) -> str:
+    """The commit the runs train or trained from, for reading their state: `code:`, else
+    HEAD, clean or not (`code_commit` refuses a changed checkout before training)."""
+    return exp.code or _git(repository(exp), "rev-parse", "HEAD")
+
+
 def code_commit(exp: Experiment) -> str:
     """The experiment's `code:`, or HEAD of a clean checkout."""
     root = repository(exp)

@@ -58,10 +58,16 @@ class InputFile:
         return {"name": self.name, "sha256": self.sha256}
 
 
-def _input(exp: Experiment, role: str, given: str, kind: str) -> InputFile:
+def _input(exp: Experiment, role: str, given: str, kind: str, loc: tuple) -> InputFile:
+    """A spec file an arm names, resolved and hashed; a missing one is located at `loc`
+    (its key in the experiment file)."""
     from pmfsm.dsl.limits import MAX_FILE_BYTES
 
-    path = assets.find(exp.path(given), kind)
+    try:
+        path = assets.find(exp.path(given), kind)
+    except UserError as err:
+        raise _located(exp, loc, err.message, (err.hint or "").replace(
+            "relative to the working directory", "relative to the experiment file")) from None
     try:
         data = read_capped(path, MAX_FILE_BYTES)
     except OSError as exc:
@@ -69,6 +75,17 @@ def _input(exp: Experiment, role: str, given: str, kind: str) -> InputFile:
     if len(data) > MAX_FILE_BYTES:
         raise UsageError(f"{path} is larger than a spec file may be ({MAX_FILE_BYTES >> 10} KiB)")
     return InputFile(role, path.name, hashlib.sha256(data).hexdigest(), path)
+
+
+def _located(exp: Experiment, loc: tuple, message: str, hint: str | None,
+             code: str = "E006") -> Exception:
+    """A problem found after loading, shown at `loc` of the experiment file with a caret
+    (E006: a file or stock name an arm gives that is not there)."""
+    from pmfsm.typed_yaml import TypedYAMLError, key_span
+
+    text = Path(exp.source).read_text(encoding="utf-8")
+    line, col, _ = key_span(text, loc, value=True)
+    return TypedYAMLError("experiment", exp.source, [(line, col, message, code, hint or None)], text)
 
 
 @dataclass(frozen=True)
@@ -160,18 +177,21 @@ def plan_runs(exp: Experiment, code: str) -> list[TrainRun]:
         stem = Path(task_given).stem
         for seed in exp.train.seeds:
             for name, arm in exp.arms.items():
-                mine = next((t for t in arm.train_on if Path(t).stem == stem), None)
-                if mine is None:
+                where = next((i for i, t in enumerate(arm.train_on) if Path(t).stem == stem), None)
+                if where is None:
                     continue
+                mine = arm.train_on[where]
                 # the agent's default files are named, so the id hashes every file read
                 tg = arm.agent.startswith("pmtg")
                 gait = arm.gait or (assets.DEFAULT_TG if tg else assets.DEFAULT_GAIT)
                 reflexes = arm.reflexes if arm.reflexes is not None else (
                     assets.DEFAULT_REFLEXES if arm.agent == "pmfsm-reflex" else ())
                 runs.append(TrainRun(
-                    arm=name, agent=arm.agent, task=_input(exp, "task", mine, "task"),
-                    gait=_input(exp, "gait", gait, "tg" if tg else "gait"),
-                    reflexes=tuple(_input(exp, "reflex", r, "reflex") for r in reflexes),
+                    arm=name, agent=arm.agent,
+                    task=_input(exp, "task", mine, "task", ("arms", name, "train_on", where)),
+                    gait=_input(exp, "gait", gait, "tg" if tg else "gait", ("arms", name, "gait")),
+                    reflexes=tuple(_input(exp, "reflex", r, "reflex", ("arms", name, "reflexes", i))
+                                   for i, r in enumerate(reflexes)),
                     robot=arm.robot, settings=configs[name][0], config=configs[name][1],
                     seed=seed, code=arm.code or code))
     return runs

@@ -262,7 +262,7 @@ def _cross_references(exp: Experiment) -> list[tuple[tuple, str, str | None]]:
 def load(path: str | Path) -> Experiment:
     """Read and check an experiment file (TypedYAMLError with every problem located)."""
     text = read_limited(path, "experiment")
-    hint = "the keys are documented in docs/experiments.md (`pmfsm schema experiment`)"
+    hint = "the keys are documented in docs/experiments.md (`pmfsm schema --kind experiment`)"
     exp = parse_model(Experiment, text, str(path), "experiment", hint,
                       set_fields={"source": str(Path(path).resolve())})
     problems = _cross_references(exp)
@@ -270,6 +270,6 @@ def load(path: str | Path) -> Experiment:
         located = []
         for loc, message, own_hint in problems:
             line, col, _ = key_span(text, loc, value=True)
-            located.append((line, col, message, "E003", own_hint))
+            located.append((line, col, message, "E009", own_hint))
         raise TypedYAMLError("experiment", str(path), located, text, hint)
     return exp

@@ -4,7 +4,7 @@ from __future__ import annotations
 import time
 
 from pmfsm.experiment import runs as R
-from pmfsm.experiment.driver import CPUS_PER_RUN, code_commit
+from pmfsm.experiment.driver import CPUS_PER_RUN, planned_code
 from pmfsm.experiment.spec import Experiment
 
 
@@ -30,7 +30,7 @@ def print_status(exp: Experiment) -> int:
     import os
 
     root = R.results_root(exp)
-    runs = R.plan_runs(exp, code_commit(exp))
+    runs = R.plan_runs(exp, planned_code(exp))
     from pmfsm.experiment.evals import run_evals, stored_evals
 
     left_frames, rates, counts, evals_done, evals_all = 0, [], {}, 0, 0

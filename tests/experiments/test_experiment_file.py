@@ -86,3 +86,21 @@ def test_the_schema_describes_the_file(capsys):
     assert main(["schema", "--kind", "experiment"]) == 0
     out = capsys.readouterr().out
     assert '"claims"' in out and '"arms"' in out
+
+
+@pytest.mark.parametrize("old, new, line, message", [
+    ("gait: trot_level,", "gait: nothere.fsm,", 5, "gait spec file not found"),
+    ("mine: {agent: pmfsm, gait", "mine: {agent: pmfsm-reflex, reflexes: [upstair], gait", 5,
+     "unknown reflex spec 'upstair'"),
+])
+def test_a_file_an_arm_names_is_located_where_it_is_named(tmp_path, old, new, line, message):
+    """Resolving an arm's files happens after loading; a missing one still points at its key,
+    with paths relative to the experiment file (not the working folder)."""
+    from pmfsm.experiment.runs import plan_runs
+
+    exp = load(write(tmp_path, GOOD.replace(old, new)))
+    with pytest.raises(TypedYAMLError) as err:
+        plan_runs(exp, "0" * 40)
+    (ln, _, msg), = err.value.problems
+    assert ln == line and message in msg
+    assert "working directory" not in err.value.render()
