@@ -148,7 +148,8 @@ def check_manifest(path: Path, data) -> None:
 
 def _robot(c: Checker, robot) -> int:
     c.keys(robot, "robot", ("name", "legs", "joints_per_leg", "joints", "thigh_length",
-                            "calf_length", "nominal", "lower", "upper", "nominal_depth", "pd"))
+                            "calf_length", "nominal", "lower", "upper", "nominal_depth",
+                            "joint_map", "pd"))
     c.text(robot["name"], "robot.name", 128)
     legs = c.names(robot["legs"], "robot.legs")
     L = len(legs)
@@ -171,6 +172,14 @@ def _robot(c: Checker, robot) -> int:
                 c.fail(f"robot.nominal[{i}][{j}]", f"{nom:.6g} is outside the joint limits "
                        f"[{lo:.6g}, {hi:.6g}]")
     c.array(robot["nominal_depth"], "robot.nominal_depth", (L,), 0, l1 + l2)
+    jm = c.keys(robot["joint_map"], "robot.joint_map", ("rule", "sign", "offset"))
+    c.text(jm["rule"], "robot.joint_map.rule")
+    signs = c.array(jm["sign"], "robot.joint_map.sign", (L, 3), -1, 1)
+    for i in range(L):
+        for j in range(3):
+            if signs[i][j] not in (-1, 1):
+                c.fail(f"robot.joint_map.sign[{i}][{j}]", f"{signs[i][j]:.6g} is not 1 or -1")
+    c.array(jm["offset"], "robot.joint_map.offset", (L, 3), -math.pi, math.pi)
     pd = c.keys(robot["pd"], "robot.pd", ("kind", "kp", "kd", "force_limit"))
     c.text(pd["kind"], "robot.pd.kind")
     c.array(pd["kp"], "robot.pd.kp", (3 * L,), 0, 1e5)

@@ -72,6 +72,10 @@ def _robot(env) -> dict:
         "upper": per_leg(kin.upper),  # rad, [L][3]
         # m per leg: the foot's depth below the hip at the home pose (a pose's lift is above it)
         "nominal_depth": kin.nominal_depth().tolist(),
+        # the robot file's joint convention (docs/robots.md): every angle in this bundle is
+        # pmfsm's; the robot's own joint angle is sign * pmfsm angle + offset
+        "joint_map": {"rule": "model angle = sign * pmfsm angle + offset",
+                      "sign": per_leg(robot.joint_signs), "offset": per_leg(robot.joint_offsets)},
         "pd": {
             "kind": "position servo: torque = kp (target - q) - kd dq, clipped to force_limit",
             "kp": model.actuator_gainprm[index.actuator_ids, 0].tolist(),  # N·m/rad

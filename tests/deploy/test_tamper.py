@@ -61,6 +61,8 @@ def _set(path, value):
     (("robot", "nominal", 0), [0.0, 0.9], "field robot.nominal[0]: must be a list of 3, got 2"),
     (("robot", "joints"), ["j"] * 12, "field robot.joints: names a value twice"),
     (("robot", "pd", "kp", 0), -1.0, "field robot.pd.kp[0]: -1 is out of range"),
+    (("robot", "joint_map", "sign", 0, 1), 0.5, "field robot.joint_map.sign[0][1]: 0.5 is not 1 or -1"),
+    (("robot", "joint_map", "offset", 1, 2), 4.0, "field robot.joint_map.offset[1][2]: 4 is out of range"),
     (("policy", "obs_dim"), 14, "field observation: its rows cover 13 values, policy.obs_dim is 14"),
     (("policy", "action_dim"), 12, "field policy.action_dim: 12 is not 3 + 2 x 4 legs"),
     (("control", "hz"), 0, "field control.hz: 0 is out of range"),
