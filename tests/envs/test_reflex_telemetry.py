@@ -34,7 +34,7 @@ def test_agents_without_reflexes_report_reflex_zero_and_no_counters():
     assert "reflex_firings" not in td["info"].keys()
 
 
-@pytest.mark.slow  # 32 full episodes: a measurement (results/reflexes/README.md) more than a unit check
+@pytest.mark.slow  # 32 full episodes: a measurement (results/log/reflexes.md) more than a unit check
 def test_stock_reflexes_rarely_fire_on_flat_ground_with_the_training_perturbations():
     """train-flat: pushes, dropped steps, CoM offset; every firing on flat ground is false.
     32 untrained 25 s episodes on the evaluation scenario seed (deterministic)."""

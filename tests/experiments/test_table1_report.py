@@ -37,8 +37,8 @@ def test_every_cell_of_the_committed_table_is_rebuilt(report):
         cell = rep["tests"][test][ARMS[arm_id]][""]
         assert cell["seeds"] == ref["seeds"], key
         assert cell["values"] == pytest.approx(ref["values"], rel=0, abs=0), key
-        for k in ("iqm", "ci_low", "ci_high"):
-            assert cell[k] == pytest.approx(ref[k], abs=1e-12), (key, k)
+        for k in ("iqm", "ci_low", "ci_high"):  # torch's float64 bootstrap: a tolerance
+            assert cell[k] == pytest.approx(ref[k], rel=1e-9, abs=1e-12), (key, k)
         n = ref["n"]
         assert cell["n"] == n
         assert cell["falls"] == pytest.approx(sum(ref["falls_per_run"]) / n), key

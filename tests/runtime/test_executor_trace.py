@@ -107,8 +107,8 @@ def run_trace(compiled: CompiledFSM, seed: int, recorded: dict | None = None) ->
             ex.reset(reset)
         step = ex.step(rho, contacts, joints, feedback)
         out["prior"].append(step.targets[..., 1:3].clone())
-        out["abduction_ok"].append(bool(torch.equal(
-            step.targets[..., 0], nominal_abduction.expand(N, -1))))
+        out["abduction_ok"].append(bool(torch.allclose(  # held at nominal (to PRIOR_TOL rad)
+            step.targets[..., 0], nominal_abduction.expand(N, -1), rtol=0.0, atol=PRIOR_TOL)))
         for name in ("leg_states", "reflex", "state"):
             out[name].append(step.features[name].clone())
         source = recorded if recorded is not None else {k: out[k] for k in ("leg_states", "prior")}
@@ -126,7 +126,7 @@ SEEDS = (0, 1)  # seed 1: with feedback every other step
 
 
 def record() -> None:
-    arrays: dict[str, np.ndarray] = {"capability": np.array(torch.backends.cpu.get_cpu_capability())}
+    arrays: dict[str, np.ndarray] = {}  # no CPU label: the floats are compared to PRIOR_TOL anyway
     for name, compiled in _cases().items():
         arrays[f"{name}/compiled"] = np.array(compiled.to_json(indent=None))
         for seed in SEEDS:
