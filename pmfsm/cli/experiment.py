@@ -58,11 +58,13 @@ def write_report(exp, out: Path | None, readme: Path | None = None) -> int:
 
     from pmfsm import atomic
     from pmfsm.experiment import render, report
-    from pmfsm.experiment.runs import results_root
+    from pmfsm.experiment.driver import planned_code
+    from pmfsm.experiment.runs import plan_runs, results_root
 
     root = results_root(exp)
     out = out or root
-    rep = report.build(exp, root)
+    runs = plan_runs(exp, planned_code(exp))  # resolved once: report, curves
+    rep = report.build(exp, root, runs)
     rel = Path(exp.source).resolve()
     try:
         rel = rel.relative_to(root.parents[2])
@@ -73,7 +75,7 @@ def write_report(exp, out: Path | None, readme: Path | None = None) -> int:
     atomic.write_text(out / "report.json", json.dumps(rep, indent=2, default=str) + "\n")
     atomic.write_text(out / "verdicts.md", "\n".join(render.verdict_rows(exp, rep)) + "\n")
     plots = render.plot_ladders(exp, rep, out)
-    curves = render.plot_curves(exp, root, out)
+    curves = render.plot_curves(exp, root, runs, out)
     plots += [curves] if curves else []
     if readme is not None:
         from pmfsm.errors import UsageError

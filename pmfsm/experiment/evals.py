@@ -60,20 +60,49 @@ def rung_name(rise: float) -> str:
     return f"rise{cm:g}"
 
 
-def rung_task(exp: Experiment, root: Path, test_name: str, test: Test, rise: float) -> Path:
-    """The test's task with terrain.stairs.max_rise = rise, written under tasks/."""
+def rungs(test: Test) -> list[str]:
+    """A test's rungs by name: one per rise of a riser ladder, else [''] (the test itself)."""
+    if test.ladder and test.ladder.kind == "riser":
+        return [rung_name(r) for r in test.ladder.rises]
+    return [""]
+
+
+def key(*parts: str) -> str:
+    """The name of an eval or prior file: its non-empty parts joined by '-'
+    (`key('risers', 'rise8', 's60')` -> 'risers-rise8-s60', `key('str', '', 's50')` ->
+    'str-s50')."""
+    return "-".join(p for p in parts if p)
+
+
+def rung_task_path(root: Path, test_name: str, rung: str) -> Path:
+    return root / "tasks" / f"{key(test_name, rung)}.yaml"
+
+
+def write_rung_tasks(exp: Experiment, root: Path) -> None:
+    """Each riser rung's task under tasks/: the test's task with terrain.stairs.max_rise
+    set (rewritten only when its text changes)."""
     import yaml
 
-    base = assets.find(exp.path(test.task), "task")
-    data = yaml.safe_load(base.read_text(encoding="utf-8"))
-    data["name"] = f"{data.get('name', base.stem)}-{rung_name(rise)}"
-    data.setdefault("terrain", {}).setdefault("stairs", {})["max_rise"] = rise
-    path = root / "tasks" / f"{test_name}-{rung_name(rise)}.yaml"
-    text = (f"# {test_name}'s rung of rise {rise:g} m: {base.name} with its max_rise set "
-            f"(written by pmfsm experiment run; do not edit)\n") + yaml.safe_dump(data, sort_keys=False)
-    if not path.is_file() or path.read_text(encoding="utf-8") != text:
-        write_text(path, text)
-    return path
+    for name, test in exp.tests.items():
+        if not (test.ladder and test.ladder.kind == "riser"):
+            continue
+        base = assets.find(exp.path(test.task), "task")
+        for rise in test.ladder.rises:
+            data = yaml.safe_load(base.read_text(encoding="utf-8"))
+            data["name"] = f"{data.get('name', base.stem)}-{rung_name(rise)}"
+            data.setdefault("terrain", {}).setdefault("stairs", {})["max_rise"] = rise
+            path = rung_task_path(root, name, rung_name(rise))
+            text = (f"# {name}'s rung of rise {rise:g} m: {base.name} with its max_rise set "
+                    f"(written by pmfsm experiment run; do not edit)\n") + yaml.safe_dump(data, sort_keys=False)
+            if not path.is_file() or path.read_text(encoding="utf-8") != text:
+                write_text(path, text)
+
+
+def _tasks(exp: Experiment, root: Path, name: str, test: Test) -> list[tuple[str, str]]:
+    """(rung, task file) for each rung of a test (rung '' for the test's own task)."""
+    if test.ladder and test.ladder.kind == "riser":
+        return [(r, str(rung_task_path(root, name, r).resolve())) for r in rungs(test)]
+    return [("", _task_arg(exp, test))]
 
 
 @dataclass(frozen=True)
@@ -99,15 +128,13 @@ def run_evals(exp: Experiment, root: Path, run: R.TrainRun) -> list[Eval]:
             continue
         for s in test.scenario_seeds:
             if test.ladder and test.ladder.kind == "push":
-                path = folder / "eval" / f"{name}-s{s}.json"
+                path = folder / "eval" / f"{key(name, f's{s}')}.json"
                 out.append(Eval(name, path, ("-m", "pmfsm", "robustness", ckpt, "--episodes",
                                              str(test.ladder.reps), "--scenario-seed", str(s),
                                              "--json", str(path), "--no-progress")))
                 continue
-            tasks = ([(rung_name(r) + "-", str(rung_task(exp, root, name, test, r).resolve()))
-                      for r in test.ladder.rises] if test.ladder else [("", _task_arg(exp, test))])
-            for prefix, task in tasks:
-                path = folder / "eval" / f"{name}-{prefix}s{s}.json"
+            for rung, task in _tasks(exp, root, name, test):
+                path = folder / "eval" / f"{key(name, rung, f's{s}')}.json"
                 out.append(Eval(name, path, ("-m", "pmfsm", "eval", ckpt, "--task", task,
                                              "--episodes", str(test.episodes), "--scenario-seed",
                                              str(s), "--json", str(path), "--no-progress")))
@@ -183,10 +210,8 @@ def prior_evals(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> tuple[di
                     "--json", str(choice), "--no-progress"]
                 continue
             rho = _rho_text(choice)
-            tasks = ([(f"-{rung_name(r)}", str(rung_task(exp, root, name, test, r).resolve()))
-                      for r in test.ladder.rises] if test.ladder else [("", base)])
-            for suffix, task in tasks:
-                out = folder / f"{name}{suffix}.json"
+            for rung, task in _tasks(exp, root, name, test):
+                out = folder / f"{key(name, rung)}.json"
                 if rho is not None and not out.is_file():
                     score.setdefault(arm, {})[out.stem] = [
                         "-m", "pmfsm", "prior", *files, "--task", task, "--rho", rho,
@@ -208,6 +233,7 @@ def run_evaluations(exp: Experiment, address: str | None = None, only: str | Non
                if (only is None or r.arm == only) and R.state(root, r) == "trained"]
     commit = eval_code(exp, root)
     worktree = frozen_worktree(exp, commit)
+    write_rung_tasks(exp, root)
     stop = stop_file(root)
     code = 0
     for stage in ("checkpoints", "prior choices", "prior scores"):

@@ -46,7 +46,7 @@ def prior_text(p: dict | None, metric: str) -> str:
 
 def first_below(cells: dict, rises, key="success_rate", level=0.5):
     for r in rises:
-        c = cells.get(rung_name(r) + "-")
+        c = cells.get(rung_name(r))
         if c is not None and c[key] < level:
             return r
     return None
@@ -102,7 +102,7 @@ def markdown(exp: Experiment, rep: dict, command: str) -> str:
             pri = rep["priors"].get(name, {}).get(arm, {})
             row = []
             for r in rises:
-                c, p = cells.get(rung_name(r) + "-"), pri.get(rung_name(r) + "-")
+                c, p = cells.get(rung_name(r)), pri.get(rung_name(r))
                 if c is None:
                     row.append("—")
                     continue
@@ -161,7 +161,7 @@ def plot_ladders(exp: Experiment, rep: dict, root: Path) -> list[Path]:
             cells = rep["tests"][name].get(arm, {})
             pri = rep["priors"].get(name, {}).get(arm, {})
             color = f"C{i}"
-            keys = [rung_name(r) + "-" for r in test.ladder.rises]
+            keys = [rung_name(r) for r in test.ladder.rises]
             xs = [x for x, k in zip(cm, keys) if k in cells]
             ax_s.plot(xs, [cells[k]["success_rate"] for k in keys if k in cells], "o-",
                       color=color, label=_label(exp, arm))
@@ -223,7 +223,7 @@ def with_readme_block(readme: str, block: str) -> str:
     return readme[:start] + block + readme[end:]
 
 
-def plot_curves(exp: Experiment, root: Path, out_dir: Path) -> Path | None:
+def plot_curves(exp: Experiment, root: Path, runs, out_dir: Path) -> Path | None:
     """curves.png: reward per step against frames, one panel per training task, per arm the
     median over seeds and the band between the 25th and 75th percentiles (a running mean
     over 8 batches, about one episode, which removes the velocity profile's phase)."""
@@ -239,7 +239,7 @@ def plot_curves(exp: Experiment, root: Path, out_dir: Path) -> Path | None:
 
     tasks = [Path(t).stem for t in R.training_tasks(exp)]
     logs: dict = {}
-    for run in R.plan_runs(exp, exp.code or "HEAD"):
+    for run in runs:
         path = R.run_folder(root, run) / "progress.csv"
         if path.is_file():
             logs.setdefault((run.train_task, run.arm), []).append(_rows(path))

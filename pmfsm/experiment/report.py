@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 
 from pmfsm.experiment import runs as R
-from pmfsm.experiment.evals import rung_name, stored_evals
+from pmfsm.experiment.evals import key, rung_name, rungs, stored_evals
 from pmfsm.experiment.spec import METRICS, Experiment
 from pmfsm.report.aggregate import DAMAGED_EVAL, pooled_summary_of, read_json
 from pmfsm.report.stats import estimate, probability_of_improvement
@@ -46,10 +46,10 @@ def _record(items: list[tuple[str, dict]]) -> dict:
     return {**rec, "reflex_firings_per_episode": fired}
 
 
-def collect(exp: Experiment, root: Path) -> dict:
+def collect(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
     """test -> arm -> rung ('' for a plain test) -> {seed: record}; with provenance sets."""
     out, prov, training_code = {}, {}, {}
-    for run in R.plan_runs(exp, exp.code or "HEAD"):
+    for run in runs:
         folder = R.run_folder(root, run)
         rj = folder / "run.json"
         trainer = read_json(rj, DAMAGED_EVAL) if rj.is_file() else (R.stored_record(folder) or {}).get("trainer")
@@ -59,9 +59,8 @@ def collect(exp: Experiment, root: Path) -> dict:
         for name, test in exp.tests.items():
             if Path(test.trained_on).stem != run.train_task or (test.ladder and test.ladder.kind == "push"):
                 continue
-            rungs = [rung_name(r) + "-" for r in test.ladder.rises] if test.ladder else [""]
-            for rung in rungs:
-                keys = [f"{name}-{rung}s{s}" for s in test.scenario_seeds]
+            for rung in rungs(test):
+                keys = [key(name, rung, f"s{s}") for s in test.scenario_seeds]
                 if all(k in evals for k in keys):
                     items = [(f"{folder / 'evals.json'}[{k}]", evals[k]) for k in keys]
                     out.setdefault(name, {}).setdefault(run.arm, {}).setdefault(rung, {})[run.seed] = _record(items)
@@ -78,8 +77,8 @@ def priors(exp: Experiment, root: Path) -> dict:
         for name, test in exp.tests.items():
             if test.ladder and test.ladder.kind == "push":
                 continue
-            for rung in ([rung_name(r) + "-" for r in test.ladder.rises] if test.ladder else [""]):
-                path = folder / f"{name}{'-' + rung[:-1] if rung else ''}.json"
+            for rung in rungs(test):
+                path = folder / f"{key(name, rung)}.json"
                 if path.is_file():
                     d = read_json(path, DAMAGED_EVAL)
                     b = d["best"]
@@ -109,9 +108,9 @@ def claim_values(exp: Experiment, records: dict, claim) -> tuple[list, list]:
     def per_seed(arm):
         by_rung = records.get(claim.test, {}).get(arm, {})
         if test.ladder:  # the mean over the rungs from rises_from up, seeds with all of them
-            rungs = [rung_name(r) + "-" for r in test.ladder.rises if r >= claim.rises_from]
-            seeds = set.intersection(*(set(by_rung.get(g, {})) for g in rungs))
-            return [sum(metric_of(by_rung[g][s], claim.metric) for g in rungs) / len(rungs)
+            high = [rung_name(r) for r in test.ladder.rises if r >= claim.rises_from]
+            seeds = set.intersection(*(set(by_rung.get(g, {})) for g in high))
+            return [sum(metric_of(by_rung[g][s], claim.metric) for g in high) / len(high)
                     for s in sorted(seeds)]
         return [metric_of(r, claim.metric) for _, r in sorted(by_rung.get("", {}).items())]
 
@@ -170,8 +169,9 @@ def _cell(recs: dict, metric_key: str) -> dict:
                 for k in sorted({k for r in recs.values() for k in r["reflex_firings_per_episode"]})}}
 
 
-def build(exp: Experiment, root: Path) -> dict:
-    data = collect(exp, root)
+def build(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
+    """The report's numbers, from the planned runs' folders under root."""
+    data = collect(exp, root, runs)
     records, prior = data["records"], priors(exp, root)
     tests = {}
     for name, by_arm in records.items():
@@ -185,19 +185,19 @@ def build(exp: Experiment, root: Path) -> dict:
             "training_code": codes,
             "eval_provenance": {t: {a: sorted(map(list, p), key=str) for a, p in by_arm.items()}
                                 for t, by_arm in data["provenance"].items()},
-            "pushes": push_ladders(exp, root)}
+            "pushes": push_ladders(exp, root, runs)}
 
 
-def push_ladders(exp: Experiment, root: Path) -> dict:
-    """test -> arm -> per-run 50 % fall impulse (N s) of the push ladder, horizontal."""
+def push_ladders(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
+    """test -> arm -> per-run 50 % fall impulses (N s) of the push ladder."""
     out = {}
-    for run in R.plan_runs(exp, exp.code or "HEAD"):
+    for run in runs:
         for name, test in exp.tests.items():
             if not (test.ladder and test.ladder.kind == "push") or Path(test.trained_on).stem != run.train_task:
                 continue
             evals = stored_evals(R.run_folder(root, run)) if R.run_folder(root, run).is_dir() else {}
             for s in test.scenario_seeds:
-                d = evals.get(f"{name}-s{s}")
+                d = evals.get(key(name, f"s{s}"))
                 if d is not None:
                     half = (d.get("runs") or [{}])[0].get("half_impulse", {})
                     out.setdefault(name, {}).setdefault(run.arm, []).append(

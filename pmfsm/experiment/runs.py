@@ -1,4 +1,4 @@
-"""An experiment's training runs: each one resolved object, its id and its folder (no torch).
+"""An experiment's training runs: each one resolved object, its id and its folder.
 
 A `TrainRun` is everything that makes a training what it is: the arm's agent, the task,
 gait and reflex files *by content*, the robot, the config after the arm's overrides, the
@@ -9,8 +9,8 @@ spelling of one path, is the same run, and a changed file is another one.
         run.yaml        the resolved run (what the id hashes), written once
         inputs/         the task, gait and reflex files the run trains on, as copies
         config.yaml     what `pmfsm train --config` reads
-        latest.pt, progress.csv, summary.json, train.log    the trainer's
-        eval/<test>-s<scenario seed>.json, eval/<test>-rise<cm>.json
+        latest.pt, progress.csv, run.json, summary.json, train.log    the trainer's
+        evals.json      every eval JSON of the run by its key (pmfsm.experiment.evals)
 
 A folder whose run.yaml holds another run is never touched.
 """
@@ -59,22 +59,16 @@ class InputFile:
 
 
 def _input(exp: Experiment, role: str, given: str, kind: str, loc: tuple) -> InputFile:
-    """A spec file an arm names, resolved and hashed; a missing one is located at `loc`
-    (its key in the experiment file)."""
-    from pmfsm.dsl.limits import MAX_FILE_BYTES
+    """A spec file an arm names, resolved and hashed (capped like every spec read); a
+    missing one is located at `loc` (its key in the experiment file)."""
+    from pmfsm.sweep.runs import sha256
 
     try:
         path = assets.find(exp.path(given), kind)
     except UserError as err:
         raise _located(exp, loc, err.message, (err.hint or "").replace(
             "relative to the working directory", "relative to the experiment file")) from None
-    try:
-        data = read_capped(path, MAX_FILE_BYTES)
-    except OSError as exc:
-        raise UsageError(f"cannot read the {role} file {path}: {exc.strerror}") from None
-    if len(data) > MAX_FILE_BYTES:
-        raise UsageError(f"{path} is larger than a spec file may be ({MAX_FILE_BYTES >> 10} KiB)")
-    return InputFile(role, path.name, hashlib.sha256(data).hexdigest(), path)
+    return InputFile(role, path.name, sha256(str(path)), path)
 
 
 def _located(exp: Experiment, loc: tuple, message: str, hint: str | None,
@@ -138,17 +132,13 @@ def _arm_config(exp: Experiment, arm: Arm) -> tuple[dict, PPOConfig]:
     import yaml
     from pydantic import ValidationError
 
-    from pmfsm import assets
+    from pmfsm.sweep.runs import set_dotted
 
     path = assets.resolve(exp.path(exp.train.config), "config")
     load_config(path)  # located errors for a bad config file
     settings = copy.deepcopy(yaml.safe_load(path.read_text(encoding="utf-8")) or {})
     for key, value in arm.overrides.items():
-        node = settings
-        *parents, last = key.split(".")
-        for p in parents:
-            node = node.setdefault(p, {})
-        node[last] = value
+        set_dotted(settings, key, value)
     if exp.train.frames is not None:
         settings["frames"] = exp.train.frames
     try:

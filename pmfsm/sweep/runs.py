@@ -44,7 +44,7 @@ def sha256(path: str) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def _set_dotted(data: dict, key: str, value) -> None:
+def set_dotted(data: dict, key: str, value) -> None:
     *parents, last = key.split(".")
     for p in parents:
         data = data.setdefault(p, {})
@@ -86,7 +86,7 @@ def _run_config(config: str | None, stamp: tuple, overrides_json: str,
     overrides = json.loads(overrides_json)
     for key, value in overrides.items():
         if key not in FILE_KEYS:
-            _set_dotted(data, key, value)
+            set_dotted(data, key, value)
     if frames is not None:
         data["frames"] = frames
     from pydantic import ValidationError
