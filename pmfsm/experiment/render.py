@@ -79,7 +79,7 @@ def markdown(exp: Experiment, rep: dict, command: str) -> str:
         if len({tuple(p) for ps in prov.values() for p in ps}) > 1:
             lines += ["Evaluated by more than one code commit or scenario scheme (commit, "
                       "scheme): " + "; ".join(f"{_label(exp, a)}: " + ", ".join(
-                          f"{(c or 'unrecorded')[:7]}/{s}" for c, s in ps) for a, ps in prov.items())
+                          f"{c[:7] if c else 'unrecorded'}/{s}" for c, s in ps) for a, ps in prov.items())
                       + ".", ""]
         if test.ladder is None:
             lines += ["| arm | trained | open-loop prior |", "|---|---|---|"]
@@ -114,13 +114,16 @@ def markdown(exp: Experiment, rep: dict, command: str) -> str:
                          f" | {'—' if below is None else f'{below * 100:g} cm'} |")
         lines.append("")
     for name, by_arm in rep["pushes"].items():
-        lines += [f"## {name}: push ladder, 50 % fall impulse (N·s) per run", "",
+        lines += [f"## {name}: push ladder, 50 % fall impulse (N·s), mean over the runs whose "
+                  "crossing lies within the ladder (the others: beyond it)", "",
                   "| arm | horizontal | vertical |", "|---|---|---|"]
         for arm, per in by_arm.items():
-            h = [p["horizontal"] for p in per if p["horizontal"] is not None]
-            v = [p["vertical"] for p in per if p["vertical"] is not None]
-            mean = lambda xs: _num(sum(xs) / len(xs), 1) if xs else "beyond the ladder"  # noqa: E731
-            lines.append(f"| {_label(exp, arm)} | {mean(h)} (n={len(h)}) | {mean(v)} (n={len(v)}) |")
+            def cell(way, per=per):
+                xs = [p[way] for p in per if p[way] is not None]
+                beyond = len(per) - len(xs)
+                mean = f"{_num(sum(xs) / len(xs), 1)} (n={len(xs)})" if xs else "—"
+                return mean + (f", {beyond} of {len(per)} beyond the ladder" if beyond else "")
+            lines.append(f"| {_label(exp, arm)} | {cell('horizontal')} | {cell('vertical')} |")
         lines.append("")
     lines += ["## Claims", "",
               "One-sided exact permutation p over training seeds (Mann–Whitney U); P(X "

@@ -188,6 +188,13 @@ def build(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
             "pushes": push_ladders(exp, root, runs)}
 
 
+def _within(half: float | None, cells: list, way: str) -> float | None:
+    """A run's 50 % fall impulse, None past the largest push of its ladder in that
+    direction: the logistic fit's crossing there is an extrapolation, not a measurement."""
+    top = max((c["impulse"] for c in cells if c.get("direction") == way), default=None)
+    return None if half is None or top is None or half > top else half
+
+
 def push_ladders(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
     """test -> arm -> per-run 50 % fall impulses (N s) of the push ladder."""
     out = {}
@@ -199,8 +206,9 @@ def push_ladders(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
             for s in test.scenario_seeds:
                 d = evals.get(key(name, f"s{s}"))
                 if d is not None:
-                    half = (d.get("runs") or [{}])[0].get("half_impulse", {})
+                    ladder = (d.get("runs") or [{}])[0]
+                    half = ladder.get("half_impulse", {})
                     out.setdefault(name, {}).setdefault(run.arm, []).append(
-                        {"seed": run.seed, "horizontal": half.get("horizontal"),
-                         "vertical": half.get("vertical")})
+                        {"seed": run.seed, **{way: _within(half.get(way), ladder.get("cells", []), way)
+                                               for way in ("horizontal", "vertical")}})
     return out
