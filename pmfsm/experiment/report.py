@@ -18,7 +18,7 @@ from pmfsm.experiment import runs as R
 from pmfsm.experiment.evals import key, rung_name, rungs, stored_evals
 from pmfsm.experiment.spec import METRICS, Experiment
 from pmfsm.report.aggregate import DAMAGED_EVAL, pooled_summary_of, read_json
-from pmfsm.report.stats import estimate, probability_of_improvement
+from pmfsm.report.stats import estimate, permutation_test, probability_of_improvement
 
 ALPHA = 0.05  # family-wise, over the confirmatory claims (Holm)
 
@@ -47,8 +47,10 @@ def _record(items: list[tuple[str, dict]]) -> dict:
 
 
 def collect(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
-    """test -> arm -> rung ('' for a plain test) -> {seed: record}; with provenance sets."""
-    out, prov, training_code = {}, {}, {}
+    """From each run's evals.json, read once: records (test -> arm -> rung ('' for a plain
+    test) -> {seed: record}), their provenance, each arm's training commits, and the push
+    ladders (test -> arm -> per-run 50 % fall impulses, N s)."""
+    out, prov, training_code, pushes = {}, {}, {}, {}
     for run in runs:
         folder = R.run_folder(root, run)
         rj = folder / "run.json"
@@ -57,7 +59,13 @@ def collect(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
             training_code.setdefault(run.arm, set()).add((trainer.get("provenance") or {}).get("commit"))
         evals = stored_evals(folder) if folder.is_dir() else {}
         for name, test in exp.tests.items():
-            if Path(test.trained_on).stem != run.train_task or (test.ladder and test.ladder.kind == "push"):
+            if Path(test.trained_on).stem != run.train_task:
+                continue
+            if test.ladder and test.ladder.kind == "push":
+                for s in test.scenario_seeds:
+                    if key(name, f"s{s}") in evals:
+                        pushes.setdefault(name, {}).setdefault(run.arm, []).append(
+                            {"seed": run.seed, **_half_impulses(evals[key(name, f"s{s}")])})
                 continue
             for rung in rungs(test):
                 keys = [key(name, rung, f"s{s}") for s in test.scenario_seeds]
@@ -66,7 +74,22 @@ def collect(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
                     out.setdefault(name, {}).setdefault(run.arm, {}).setdefault(rung, {})[run.seed] = _record(items)
                     prov.setdefault(name, {}).setdefault(run.arm, set()).update(
                         _provenance([d for _, d in items]))
-    return {"records": out, "provenance": prov, "training_code": training_code}
+    return {"records": out, "provenance": prov, "training_code": training_code,
+            "pushes": pushes}
+
+
+def _half_impulses(ladder_json: dict) -> dict:
+    """A run's 50 % fall impulse per direction (`pmfsm robustness` JSON of one checkpoint),
+    None past the largest push of the ladder in that direction: the logistic fit's
+    crossing there is an extrapolation, not a measurement."""
+    run = (ladder_json.get("runs") or [{}])[0]
+    out = {}
+    for way in ("horizontal", "vertical"):
+        half = run.get("half_impulse", {}).get(way)
+        top = max((c["impulse"] for c in run.get("cells", []) if c.get("direction") == way),
+                  default=None)
+        out[way] = None if half is None or top is None or half > top else half
+    return out
 
 
 def priors(exp: Experiment, root: Path) -> dict:
@@ -134,7 +157,7 @@ def judge(exp: Experiment, records: dict, provenance: dict) -> list[dict]:
         if "refused" not in row and len(xs) >= 2 and len(ys) >= 2:
             row.update({"x_estimate": estimate(xs), "y_estimate": estimate(ys),
                         **probability_of_improvement(xs, ys, lower)})
-            row["perm_p_reverse"] = probability_of_improvement(ys, xs, lower)["perm_p"]
+            row["perm_p_reverse"] = permutation_test(ys, xs, lower)["perm_p"]
         rows.append(row)
     confirm = [r for r in rows if r["kind"] == "confirmatory"]
     for r, adj in zip(confirm, holm([r.get("perm_p") for r in confirm])):
@@ -185,30 +208,4 @@ def build(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
             "training_code": codes,
             "eval_provenance": {t: {a: sorted(map(list, p), key=str) for a, p in by_arm.items()}
                                 for t, by_arm in data["provenance"].items()},
-            "pushes": push_ladders(exp, root, runs)}
-
-
-def _within(half: float | None, cells: list, way: str) -> float | None:
-    """A run's 50 % fall impulse, None past the largest push of its ladder in that
-    direction: the logistic fit's crossing there is an extrapolation, not a measurement."""
-    top = max((c["impulse"] for c in cells if c.get("direction") == way), default=None)
-    return None if half is None or top is None or half > top else half
-
-
-def push_ladders(exp: Experiment, root: Path, runs: list[R.TrainRun]) -> dict:
-    """test -> arm -> per-run 50 % fall impulses (N s) of the push ladder."""
-    out = {}
-    for run in runs:
-        for name, test in exp.tests.items():
-            if not (test.ladder and test.ladder.kind == "push") or Path(test.trained_on).stem != run.train_task:
-                continue
-            evals = stored_evals(R.run_folder(root, run)) if R.run_folder(root, run).is_dir() else {}
-            for s in test.scenario_seeds:
-                d = evals.get(key(name, f"s{s}"))
-                if d is not None:
-                    ladder = (d.get("runs") or [{}])[0]
-                    half = ladder.get("half_impulse", {})
-                    out.setdefault(name, {}).setdefault(run.arm, []).append(
-                        {"seed": run.seed, **{way: _within(half.get(way), ladder.get("cells", []), way)
-                                               for way in ("horizontal", "vertical")}})
-    return out
+            "pushes": data["pushes"]}
