@@ -164,7 +164,7 @@ def run_jobs(specs: list[dict], address: str | None, stop: Path) -> int:
     1 (a job failed) or 130 (stopped: trainings checkpoint first)."""
     import ray
 
-    from pmfsm.sweep.driver import Interrupts, time_text
+    from pmfsm.sweep.driver import Interrupts, drain_board, task_result, time_text
     from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init, ray_shutdown
 
     own = not ray.is_initialized()  # inside `session()`, Ray stays up for the next stage
@@ -182,15 +182,12 @@ def run_jobs(specs: list[dict], address: str | None, stop: Path) -> int:
                     stops = interrupts.count
                     stop.write_text(str(stops))
                     print("stopping: running trainings checkpoint, then exit", file=sys.stderr)
-                for name, state in ray.get(board.drain.remote()):
+                for name, state in drain_board(board):
                     if state != "finished":
                         print(f"[{state:>11}] {name}", file=sys.stderr, flush=True)
                 for ref in ready:
                     spec = pending.pop(ref)
-                    try:
-                        result = ray.get(ref)
-                    except ray.exceptions.RayError as exc:
-                        result = {"status": "failed", "reason": type(exc).__name__}
+                    result = task_result(ref)  # a task that raised or died: failed, with why
                     status = result["status"]
                     detail = (time_text(result.get("seconds", 0)) if status == "done"
                               else result.get("reason", ""))

@@ -137,7 +137,7 @@ def _follow(todo: list[Planned], spec, out, stop: Path, planned, progress: Progr
                   "stopping at once", file=sys.stderr, flush=True)
         # events in the order each task sent them, its last one 'finished'; the runs that
         # finished first (a finishing task frees its CPUs just before its last report)
-        events = _drain(board)
+        events = drain_board(board)
         ending = {name for name, state in events if state == "finished"}
         finished = [ref_of[name] for name in ending]
         for ref in ready:  # a task whose worker died never reports: give it two polls
@@ -151,13 +151,13 @@ def _follow(todo: list[Planned], spec, out, stop: Path, planned, progress: Progr
                 progress.set(name, state, by_name[name].folder)
             elif ref in pending:
                 pending.discard(ref)
-                outcome = _report(refs[ref], _result(ref), progress, outcome)
+                outcome = _report(refs[ref], task_result(ref), progress, outcome)
                 if progress.state[name] == "done":
                     aggregate.write(out, planned, spec)
     return "interrupted" if stops else outcome
 
 
-def _drain(board) -> list[tuple[str, str]]:
+def drain_board(board) -> list[tuple[str, str]]:
     """The board's new events ([] if its actor died: the runs' results still arrive)."""
     import ray
 
@@ -167,7 +167,7 @@ def _drain(board) -> list[tuple[str, str]]:
         return []
 
 
-def _result(ref) -> dict:
+def task_result(ref) -> dict:
     import ray
 
     try:
