@@ -58,13 +58,14 @@ def train_once(args, physics: PhysicsTimer) -> tuple[dict, object]:
     """(the run's summary (summary.json), its PPOConfig), trained in a temporary folder."""
     from pmfsm.train.config import load_config
     from pmfsm.train.ppo import train
+    from pmfsm.train.resolved import ResolvedRun
 
     cfg = load_config("ppo", frames=args.frames, num_envs=args.envs,
                       steps_per_env=args.steps, checkpoint_every=10 ** 9,
                       minibatch_size=args.minibatch_size, epochs=args.epochs)
     with tempfile.TemporaryDirectory(prefix="pmfsm-bench-train-") as out:
-        return train(args.agent, args.task, cfg, Path(out) / "run", seed=args.seed,
-                     progress=False, make_env=physics), cfg
+        run = ResolvedRun.resolve(args.agent, args.task, cfg, seed=args.seed)
+        return train(run, Path(out) / "run", progress=False, make_env=physics), cfg
 
 
 def physics_floor(args, frames: int, threads: int | None) -> float:

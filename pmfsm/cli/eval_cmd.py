@@ -135,14 +135,14 @@ def run(args: argparse.Namespace) -> int:
         _check_outputs(args)
         from pmfsm.train.checkpoint import load_checkpoint
 
-        load_checkpoint(args.checkpoint)  # a bad checkpoint refused before mujoco/GL start
+        ckpt = load_checkpoint(args.checkpoint)  # a bad one refused before mujoco/GL start
         _check_budget(args)
         if args.video is not None:
             os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
             _check_gl_backend()
         from pmfsm.evaluate.episodes import evaluate
 
-        r = evaluate(args.checkpoint, args.task, episodes=args.episodes, seed=args.scenario_seed,
+        r = evaluate(ckpt, args.task, episodes=args.episodes, seed=args.scenario_seed,
                      video=args.video, plot_feet=args.plot_feet, json_path=args.json,
                      robot=args.robot, stochastic=args.stochastic, reflexes=args.reflexes,
                      progress=not args.no_progress)

@@ -109,11 +109,29 @@ def _train(args: argparse.Namespace, cfg, out: Path) -> dict:
 
     from pmfsm.train.ppo import train  # heavy: torch, torchrl
 
-    return train(args.agent, args.task, cfg, out, seed=args.seed, resume=args.resume,
-                 gait=args.gait, reflexes=args.reflexes, progress=not args.no_progress,
-                 make_env=make_env, resume_frames=args.frames, resume_envs=args.num_envs,
-                 resume_config=cfg if args.config is not None else None,
-                 robot=args.robot, device=device)
+    run, resume = _resolve(args, cfg, out)
+    return train(run, out, progress=not args.no_progress, resume=resume, make_env=make_env,
+                 device=device)
+
+
+def _resolve(args: argparse.Namespace, cfg, out: Path):
+    """(the run the flags name, the checkpoint it continues or None): resolved once. A
+    folder that holds another run, or no checkpoint to --resume, is refused first; on
+    --resume the stored run, with the flags that ask for another refused."""
+    from pmfsm.train.run import check_out
+
+    if check_out(out, args.resume) is None:
+        from pmfsm.train.resolved import ResolvedRun
+
+        seed = 0 if args.seed is None else args.seed
+        return ResolvedRun.resolve(args.agent, args.task, cfg, seed=seed, gait=args.gait,
+                                   reflexes=args.reflexes, robot=args.robot), None
+    from pmfsm.train.resume import resume_checkpoint
+
+    return resume_checkpoint(out, args.agent, args.task, seed=args.seed, gait=args.gait,
+                             reflexes=args.reflexes, robot=args.robot, frames=args.frames,
+                             num_envs=args.num_envs,
+                             config=cfg if args.config is not None else None)
 
 
 def _device(name: str, cfg) -> str:

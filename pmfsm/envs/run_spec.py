@@ -1,5 +1,6 @@
-"""One run, resolved once: the agent, the task, the robot, the gait, every reflex the prior
-runs (the gait's includes too) as TEXTS, and the config.
+"""One run's specs, resolved once: the agent, the task, the robot, the gait, every reflex the
+prior runs (the gait's includes too) as TEXTS. (A training run is these with its config,
+seed and code: pmfsm.train.resolved.ResolvedRun, which holds a RunSpec.)
 
 `resolve_run` turns what a person names (stock names, paths, None for "the default") into
 a `RunSpec`, reading every file exactly once; `RunSpec.restore` rebuilds the one a
@@ -71,7 +72,6 @@ class RunSpec:
     robot_arg: str | None = None  # --robot as given
     # the MJCF's asset files (pmfsm.envs.mjcf.MjcfBundle.assets): stored key -> bytes
     robot_assets: tuple[tuple[str, bytes], ...] = ()
-    config: Any = None  # the PPOConfig of a training run; None for eval and demo
     gait_arg: str | None = None  # the arguments as given, kept in the checkpoint
     reflexes_arg: tuple[str, ...] | None = None
     _compiled: Any = field(default=None, compare=False, repr=False)  # CompiledFSM cache
@@ -257,24 +257,23 @@ def check_reflexes_allowed(agent: str, reflexes) -> None:
                          "reflexes and does not observe a reflex state)")
 
 
-def warn_if_task_changed(specs: dict, task: str | None = None) -> None:
+def warn_if_task_changed(stored: SpecText | None, task: str | None = None) -> None:
     """The task YAML is read from disk (its robot path is relative to it): say if the file
-    differs from the text stored at training. `task` is the task as the user names it now
-    (a stock name or a path); without it only a stock task is compared. The stored path is
-    never opened (it comes from the checkpoint)."""
+    differs from the text stored at training (`stored`: a restored RunSpec's `task`; None:
+    none stored). `task` is the task as the user names it now (a stock name or a path);
+    without it only a stock task is compared. The stored path is never opened (it comes
+    from the checkpoint)."""
     import sys
 
-    entry = specs.get("task") if isinstance(specs, dict) else None
-    if not isinstance(entry, dict) or not isinstance(entry.get("text"), str):
+    if stored is None:
         return
     if task is None:
-        name = entry.get("name") if isinstance(entry.get("name"), str) else ""
-        task = name.removesuffix(".yaml")
+        task = stored.name.removesuffix(".yaml")
         if task not in assets.STOCK_TASKS:
             return
     path = task_path(task)
     try:
-        changed = path.is_file() and path.read_text(encoding="utf-8") != entry["text"]
+        changed = path.is_file() and path.read_text(encoding="utf-8") != stored.text
     except (OSError, UnicodeDecodeError):
         return  # loading the task reports it
     if changed:
@@ -289,7 +288,7 @@ def _read(path: Path) -> SpecText:
 
 
 def resolve_run(agent: str, task: str | Path | None, gait: str | Path | None = None,
-                reflexes=None, config: Any = None, robot: str | Path | None = None) -> RunSpec:
+                reflexes=None, robot: str | Path | None = None) -> RunSpec:
     """The run these arguments name (see the module doc for the defaults and the rules).
     A fresh FSM run's specs are checked (and compiled) here, once: a bad spec is a
     SpecError with every diagnostic before anything is built. robot: a robot file in
@@ -307,14 +306,14 @@ def resolve_run(agent: str, task: str | Path | None, gait: str | Path | None = N
     if spec.prior != "fsm":
         tg = assets.find(gait or assets.DEFAULT_TG, "tg")
         run = RunSpec(agent, task_text, _tg_text(tg), **_robot(task_text, robot),
-                      config=config, gait_arg=gait_arg, reflexes_arg=reflexes_arg)
+                      gait_arg=gait_arg, reflexes_arg=reflexes_arg)
         run.tg_spec()  # a bad TG spec: its located error now, before anything is built
         return run
     if reflexes is None:
         reflexes = assets.DEFAULT_REFLEXES if spec.reflexes else ()
     gait_path = assets.find(gait or assets.DEFAULT_GAIT, "gait")
     reflex_paths = [assets.find(r, "reflex") for r in reflexes]
-    return _checked_fsm_run(agent, task_text, gait_path, reflex_paths, config, gait_arg,
+    return _checked_fsm_run(agent, task_text, gait_path, reflex_paths, gait_arg,
                             reflexes_arg, _robot(task_text, robot))
 
 
@@ -379,7 +378,7 @@ def _tg_text(path: Path) -> SpecText:
     return SpecText(path.name, read_limited(path, "trajectory generator spec"), str(path))
 
 
-def _checked_fsm_run(agent, task_text, gait_path, reflex_paths, config, gait_arg,
+def _checked_fsm_run(agent, task_text, gait_path, reflex_paths, gait_arg,
                      reflexes_arg, robot) -> RunSpec:
     from pmfsm.dsl import compile_checked, loader
 
@@ -401,7 +400,7 @@ def _checked_fsm_run(agent, task_text, gait_path, reflex_paths, config, gait_arg
             text = checked.sources.get(loader.display(p))
             extras.append(_read(p) if text is None else SpecText(p.name, text, str(p)))
     gait_text = SpecText(gait_path.name, checked.sources[gait_file], str(gait_path))
-    return RunSpec(agent, task_text, gait_text, tuple(extras), includes, **robot, config=config,
+    return RunSpec(agent, task_text, gait_text, tuple(extras), includes, **robot,
                    gait_arg=gait_arg, reflexes_arg=reflexes_arg, _compiled=compiled)
 
 

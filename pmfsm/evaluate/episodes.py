@@ -22,8 +22,7 @@ import torch
 from pmfsm import atomic
 from pmfsm.errors import UserError
 from pmfsm.provenance import provenance
-from pmfsm.train.checkpoint import load_checkpoint
-from pmfsm.train.config import PPOConfig
+from pmfsm.train.checkpoint import Checkpoint, load_checkpoint
 from pmfsm.envs.keyed_draws import SCENARIO_SCHEME
 from pmfsm.evaluate.metrics import (HEADLINE, ActionUsage, EpisodeScore, summarize,
                                     target_distances, target_profile)
@@ -34,13 +33,12 @@ VIDEO_EVERY = 2  # render every 2nd control step: 20 fps at 40 Hz (software GL i
 PLOT_LEG = 1  # the robot file's second leg (the quadrupeds' FR) for --plot-feet
 
 
-def load_policy(ckpt: dict):
+def load_policy(ckpt: Checkpoint):
     """The actor (with its normaliser) of a loaded checkpoint, in eval mode."""
-    cfg = PPOConfig.model_validate(ckpt["config"])
-    normalizer, actor, critic = build_modules(cfg, ckpt["obs_dim"], ckpt["action_dim"])
+    normalizer, actor, critic = build_modules(ckpt.run.config, ckpt.obs_dim, ckpt.action_dim)
     bundle = ModelBundle(normalizer, actor, critic)
     try:
-        bundle.load_state_dict(ckpt["model"])
+        bundle.load_state_dict(ckpt.model)
     except RuntimeError as exc:
         raise UserError(f"checkpoint weights do not fit its own config: {str(exc)[:200]}") from None
     return actor.eval()
@@ -139,12 +137,13 @@ def _recorders(env, video, plot_feet):
     return frames, feet, on_step
 
 
-def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed: int = 0,
+def evaluate(checkpoint: str | Path | Checkpoint, task: str | Path, episodes: int = 10,
+             seed: int = 0,
              video: str | Path | None = None, plot_feet: str | Path | None = None,
              json_path: str | Path | None = None, robot: str | Path | None = None,
              stochastic: bool = False, reflexes=None, progress: bool = False) -> dict:
-    """Score a checkpoint on a task (a stock name or a task YAML); see the module doc.
-    The robot is the checkpoint's (its stored texts), or `robot` (--robot) in its place.
+    """Score a checkpoint (a path, or one loaded already: its run and weights) on a task (a
+    stock name or a task YAML); see the module doc. The robot is the checkpoint's (its stored texts), or `robot` (--robot) in its place.
     reflexes: None runs the reflexes the checkpoint trained with; a list of reflex spec
     files (stock names or paths; [] for none) runs those instead, compiled with the stored
     gait: an ablation (FSM agents only; the JSON says `reflexes_swapped`), never a Table I
@@ -153,22 +152,23 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
     from tensordict.nn import InteractionType, set_interaction_type
 
     from pmfsm.envs import make_env
-    from pmfsm.envs.run_spec import RunSpec, swap_reflexes, warn_if_task_changed
+    from pmfsm.envs.run_spec import swap_reflexes, warn_if_task_changed
 
-    ckpt = load_checkpoint(checkpoint)
-    torch.set_num_threads(ckpt["config"].get("torch_threads", 1))
+    ckpt = checkpoint if isinstance(checkpoint, Checkpoint) else load_checkpoint(checkpoint)
+    trained = ckpt.run
+    torch.set_num_threads(trained.config.torch_threads)
     actor = load_policy(ckpt)
     scenario_seed = SCENARIO_SEED_BASE + seed
-    run = RunSpec.restore(ckpt["specs"], ckpt["agent"])  # the stored texts, never files
+    run = trained.spec  # the stored texts, never files
     if reflexes is not None:
         run = swap_reflexes(run, reflexes)
-    warn_if_task_changed(ckpt["specs"])
-    env = make_env(task, ckpt["agent"], num_envs=episodes, seed=scenario_seed, run=run,
+    warn_if_task_changed(trained.spec.task)
+    env = make_env(task, trained.agent, num_envs=episodes, seed=scenario_seed, run=run,
                    robot=run.robot_spec() if robot is None else robot)
     obs_dim = env.observation_spec["observation"].shape[-1]
-    if obs_dim != ckpt["obs_dim"]:
-        raise UserError(f"checkpoint expects {ckpt['obs_dim']} observations, the "
-                        f"'{env.task.name}' env for agent {ckpt['agent']} gives {obs_dim}")
+    if obs_dim != ckpt.obs_dim:
+        raise UserError(f"checkpoint expects {ckpt.obs_dim} observations, the "
+                        f"'{env.task.name}' env for agent {trained.agent} gives {obs_dim}")
     frames, feet, on_step = _recorders(env, video, plot_feet)
     torch.manual_seed(scenario_seed)  # the stochastic policy's samples too
     interaction = InteractionType.RANDOM if stochastic else InteractionType.DETERMINISTIC
@@ -178,9 +178,10 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
     per_episode = score.episodes()
     summary = summarize(per_episode, env.task.metric.kind, score.reflex_ids)
     result = {
-        "checkpoint": str(checkpoint), "agent": ckpt["agent"], "train_task": ckpt["task"],
-        "trained_frames": ckpt["frames"], "budget_frames": ckpt["config"].get("frames"),
-        "train_seed": ckpt["seed"], "task": env.task.name, "task_file": env.task.source,
+        "checkpoint": str(checkpoint.path if checkpoint is ckpt else checkpoint),
+        "agent": trained.agent, "train_task": trained.task, "trained_frames": ckpt.frames,
+        "budget_frames": trained.config.frames, "train_seed": trained.seed,
+        "task": env.task.name, "task_file": env.task.source,
         "robot": env.robot.name, "physics": getattr(env.sim, "physics_settings", None),
         "num_episodes": episodes, "seed": seed, "scenario_seed": scenario_seed,
         "scenario_scheme": SCENARIO_SCHEME,
@@ -199,7 +200,7 @@ def evaluate(checkpoint: str | Path, task: str | Path, episodes: int = 10, seed:
         _write_video(Path(video), frames, fps=max(1, round(1 / (env.task.control_dt * VIDEO_EVERY))))
         result["video"] = str(video)
     if plot_feet:
-        _plot_feet(Path(plot_feet), feet, env.kinematics, ckpt, env.task,
+        _plot_feet(Path(plot_feet), feet, env.kinematics, trained.agent, env.task,
                    env.robot.leg_names[PLOT_LEG])
         result["plot_feet"] = str(plot_feet)
     if json_path:
@@ -219,7 +220,8 @@ def _write_video(path: Path, frames: list, fps: int) -> None:
                 w.append_data(f)
 
 
-def _plot_feet(path: Path, angles, kinematics, ckpt, task, leg="FR", start_s=5.0, seconds=2.0):
+def _plot_feet(path: Path, angles, kinematics, agent: str, task, leg="FR", start_s=5.0,
+               seconds=2.0):
     """PLOT_LEG's foot x-z in the hip frame (the env's leg kinematics): a point per
     control step."""
     import matplotlib
@@ -240,7 +242,7 @@ def _plot_feet(path: Path, angles, kinematics, ckpt, task, leg="FR", start_s=5.0
     ax.set_xlabel("x (m, forward)")
     ax.set_ylabel("z (m, up)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(f"{leg} foot, {ckpt['agent']} on {task.name}, {len(xz)} steps", fontsize=9)
+    ax.set_title(f"{leg} foot, {agent} on {task.name}, {len(xz)} steps", fontsize=9)
     fig.tight_layout()
     from pmfsm import atomic
 

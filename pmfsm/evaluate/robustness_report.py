@@ -8,26 +8,26 @@ import torch
 from pmfsm.evaluate.robustness import DIRECTIONS, run_ladder, summarize_ladder
 
 
-def _checkpoint_run(path: Path, reps: int, seed: int):
+def _checkpoint_run(ckpt, reps: int, seed: int):
+    """(agent, rungs, fall rates before and after) of a loaded `Checkpoint`: its
+    deterministic policy on the ladder, with its run's stored texts."""
     from tensordict.nn import InteractionType, set_interaction_type
 
-    from pmfsm.train.checkpoint import load_checkpoint
     from pmfsm.evaluate.episodes import load_policy
-    from pmfsm.envs.run_spec import RunSpec
 
-    ckpt = load_checkpoint(path)
     actor = load_policy(ckpt)
-    run = RunSpec.restore(ckpt["specs"], ckpt["agent"])  # the stored texts, no files
+    run = ckpt.run.spec  # the stored texts, no files
     with torch.no_grad(), set_interaction_type(InteractionType.DETERMINISTIC):
-        rungs, before, after = run_ladder(actor, ckpt["agent"], reps, seed, run,
-                                          run.robot_spec())
-    return ckpt["agent"], rungs, before, after
+        rungs, before, after = run_ladder(actor, run.agent, reps, seed, run, run.robot_spec())
+    return run.agent, rungs, before, after
 
 
 def measure(checkpoints, untrained, reps: int, seed: int, progress: bool = False) -> dict:
     """{"runs": [per checkpoint], "agents": {agent: pooled over its checkpoints}}.
-    progress: a bar on stderr (a terminal only), one tick per checkpoint or agent."""
+    checkpoints: paths, or `Checkpoint`s loaded already. progress: a bar on stderr (a
+    terminal only), one tick per checkpoint or agent."""
     from pmfsm import progress as bars
+    from pmfsm.train.checkpoint import Checkpoint, load_checkpoint
 
     torch.set_num_threads(1)
     runs, pooled = [], {}
@@ -35,8 +35,9 @@ def measure(checkpoints, untrained, reps: int, seed: int, progress: bool = False
     bar = bars.bar(len(jobs), "push ladder", unit="run", show=progress)
     for kind, item in jobs:
         if kind == "ckpt":
-            agent, rungs, before, after = _checkpoint_run(Path(item), reps, seed)
-            name = agent
+            ckpt = item if isinstance(item, Checkpoint) else load_checkpoint(Path(item))
+            agent, rungs, before, after = _checkpoint_run(ckpt, reps, seed)
+            name, item = agent, ckpt.path
         else:
             agent, name = item, f"{item} (untrained)"
             rungs, before, after = run_ladder(None, item, reps, seed)

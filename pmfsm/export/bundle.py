@@ -74,21 +74,20 @@ def _check_weights(path: Path, model: dict) -> None:
             raise UserError(f"{path}: model.{key} has negative variances (a damaged normaliser)")
 
 
-def _policy(path: Path, ckpt: dict):
-    """(PolicyMean, the TorchRL actor) from the checkpoint's weights, refused with the
+def _policy(path: Path, ckpt):
+    """(PolicyMean, the TorchRL actor) from a loaded Checkpoint's weights, refused with the
     checkpoint's name when they do not fit its own config."""
-    from pmfsm.train.config import PPOConfig
     from pmfsm.train.networks import GaussianHead, ModelBundle, build_modules
 
-    cfg = PPOConfig.model_validate(ckpt["config"])
-    normalizer, actor, critic = build_modules(cfg, ckpt["obs_dim"], ckpt["action_dim"])
+    cfg = ckpt.run.config
+    normalizer, actor, critic = build_modules(cfg, ckpt.obs_dim, ckpt.action_dim)
     try:
-        ModelBundle(normalizer, actor, critic).load_state_dict(ckpt["model"])
+        ModelBundle(normalizer, actor, critic).load_state_dict(ckpt.model)
     except RuntimeError as exc:
         first = next((line.strip() for line in str(exc).splitlines()[1:] if line.strip()),
                      str(exc))
         raise UserError(f"{path}: the weights do not fit the checkpoint's own config "
-                        f"(obs_dim {ckpt['obs_dim']}, action_dim {ckpt['action_dim']}, actor "
+                        f"(obs_dim {ckpt.obs_dim}, action_dim {ckpt.action_dim}, actor "
                         f"{list(cfg.actor_hidden)}): {first[:200]}") from None
     head = next(m for m in actor.modules() if isinstance(m, GaussianHead))
     return PolicyMean(normalizer, head.mlp).eval(), actor.eval()
@@ -160,38 +159,38 @@ def _check_graph(path: Path, dest: Path, step) -> None:
         state = list(want[len(outputs) - len(state):])
 
 
-def _build_env(ckpt: dict):
-    """A one-robot env of the run's task with the stored specs (as `pmfsm eval` builds it)."""
+def _build_env(run):
+    """A one-robot env of a ResolvedRun's task with its stored specs (as `pmfsm eval`
+    builds it)."""
     from pmfsm.envs import make_env
-    from pmfsm.envs.run_spec import RunSpec, warn_if_task_changed
+    from pmfsm.envs.run_spec import warn_if_task_changed
 
-    run = RunSpec.restore(ckpt["specs"], ckpt["agent"])  # the stored texts, never files
-    warn_if_task_changed(ckpt["specs"])
-    return make_env(ckpt["task"], ckpt["agent"], num_envs=1, seed=0, run=run,
-                    robot=run.robot_spec())  # the run's robot
+    warn_if_task_changed(run.spec.task)
+    return make_env(run.task, run.agent, num_envs=1, seed=0, run=run.spec,  # stored texts
+                    robot=run.spec.robot_spec())  # the run's robot
 
 
-def export(checkpoint: str | Path, out: str | Path, control_hz: float | None = None) -> dict:
-    """Write the bundle of `checkpoint` into the folder `out` (a new or empty folder);
-    return its manifest. control_hz: the rate the controller will be stepped at (default:
-    the trained rate), baked into the graph."""
-    from pmfsm.train.checkpoint import load_checkpoint
+def export(checkpoint, out: str | Path, control_hz: float | None = None) -> dict:
+    """Write the bundle of `checkpoint` (a path, or a `Checkpoint` loaded already) into the
+    folder `out` (a new or empty folder); return its manifest. control_hz: the rate the
+    controller will be stepped at (default: the trained rate), baked into the graph."""
+    from pmfsm.train.checkpoint import Checkpoint, load_checkpoint
 
-    path, out = Path(checkpoint), Path(out)
-    ckpt = load_checkpoint(path)
-    _check_weights(path, ckpt["model"])
+    ckpt = checkpoint if isinstance(checkpoint, Checkpoint) else load_checkpoint(checkpoint)
+    path, out = ckpt.path, Path(out)
+    _check_weights(path, ckpt.model)
     policy, actor = _policy(path, ckpt)
-    _check_policy(path, policy, actor, ckpt["obs_dim"])
+    _check_policy(path, policy, actor, ckpt.obs_dim)
     out.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     try:
-        env = _build_env(ckpt)
-        if env.observation_spec["observation"].shape[-1] != ckpt["obs_dim"]:
-            raise UserError(f"{path}: the policy reads {ckpt['obs_dim']} observations, the "
-                            f"'{env.task.name}' env of agent {ckpt['agent']} gives "
+        env = _build_env(ckpt.run)
+        if env.observation_spec["observation"].shape[-1] != ckpt.obs_dim:
+            raise UserError(f"{path}: the policy reads {ckpt.obs_dim} observations, the "
+                            f"'{env.task.name}' env of agent {ckpt.run.agent} gives "
                             f"{env.observation_spec['observation'].shape[-1]}")
-        if env.action_map.action_dim != ckpt["action_dim"]:
-            raise UserError(f"{path}: the policy writes {ckpt['action_dim']} actions, the "
+        if env.action_map.action_dim != ckpt.action_dim:
+            raise UserError(f"{path}: the policy writes {ckpt.action_dim} actions, the "
                             f"prior takes {env.action_map.action_dim}")
         hz = float(env.task.control_hz if control_hz is None else control_hz)
         if not 0 < hz <= MAX_CONTROL_HZ:

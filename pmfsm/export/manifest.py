@@ -117,8 +117,10 @@ def _graph(path, step) -> dict:
                    "state_<dtype>; reset true starts a robot afresh (docs/deploy.md)"}
 
 
-def manifest(ckpt: dict, env, step, control_hz: float, checkpoint_sha: str,
+def manifest(ckpt, env, step, control_hz: float, checkpoint_sha: str,
              checkpoint_name: str, graph_path) -> dict:
+    """The bundle's manifest.json for a loaded Checkpoint (pmfsm.train.checkpoint), the env
+    and controller step built from it, and the written graph."""
     from pmfsm.deploy.bundle import manifest_digest, sha256_file
 
     task, agent = env.task, env.agent
@@ -133,7 +135,7 @@ def manifest(ckpt: dict, env, step, control_hz: float, checkpoint_sha: str,
         "agent": agent.name,
         "prior": prior,
         "graph": _graph(graph_path, step),
-        "policy": {"obs_dim": int(ckpt["obs_dim"]), "action_dim": int(ckpt["action_dim"]),
+        "policy": {"obs_dim": int(ckpt.obs_dim), "action_dim": int(ckpt.action_dim),
                    "deterministic": "tanh of the Gaussian mean (what pmfsm eval runs)"},
         "robot": _robot(env),
         "control": {"hz": float(control_hz), "dt": 1.0 / float(control_hz),
@@ -150,10 +152,10 @@ def manifest(ckpt: dict, env, step, control_hz: float, checkpoint_sha: str,
                           "doc": "prior + feedback, clipped to robot.lower/upper"},
         # the spec texts the run used, as the checkpoint stores them (task, gait, reflexes):
         # `pmfsm eval --bundle` builds its env from them
-        "specs": ckpt["specs"],
+        "specs": ckpt.specs,
         "source": {"checkpoint": checkpoint_name, "sha256": checkpoint_sha,
-                   "task": ckpt["task"], "frames": int(ckpt["frames"]),
-                   "seed": int(ckpt["seed"])},
+                   "task": ckpt.run.task, "frames": int(ckpt.frames),
+                   "seed": int(ckpt.run.seed)},
         "versions": _versions(),
         "files": {graph_path.name: sha256_file(graph_path)},  # name -> sha256
     }

@@ -1,21 +1,25 @@
 """Checkpoints: one `torch.save`d dict per file, written atomically, validated on load.
 
 A checkpoint carries everything needed to resume or re-evaluate a run without the files it
-was trained with: the config, the agent and task names, the TEXT of every spec file the
-run read (`RunSpec.stored()`, pmfsm/envs/run_spec.py: task, robot, gait, its includes,
-every --reflex), the network (observation normaliser included) and optimiser states, the
-frame counter and the RNG state. Only tensors, numbers, strings, lists and dicts are
+was trained with: the run (pmfsm.train.resolved.ResolvedRun: the agent and task names,
+the config, the seed, the code commit, and the TEXT of every spec file the run read,
+`RunSpec.stored()`, pmfsm/envs/run_spec.py: task, robot, gait, its includes, every
+--reflex) and its id, the network (observation normaliser included) and optimiser states,
+the frame counter and the RNG state. Only tensors, numbers, strings, lists and dicts are
 stored, so it loads with `torch.load(weights_only=True)` (no pickled code is ever run).
 
 A checkpoint is untrusted input (they are shared between people): `load_checkpoint`
-validates it against the `Checkpoint` model (pydantic, strict types) and names every field
-of the wrong type or range, and each way a file can be unreadable gets its own one-line
-message.
+validates it against the `CheckpointFile` model (pydantic, strict types) and names every
+field of the wrong type or range, and each way a file can be unreadable gets its own
+one-line message. It returns a `Checkpoint`: the run, rebuilt once from the stored texts
+(nothing of the file becomes a path), and where that run stands. Checkpoints written
+before the code and the id were stored load too (their code is unknown: None).
 """
 from __future__ import annotations
 
 import stat
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -24,6 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, Validat
 
 from pmfsm import atomic
 from pmfsm.errors import UserError
+from pmfsm.train.resolved import ResolvedRun
 
 FORMAT = "pmfsm-checkpoint"
 FORMAT_VERSION = 1
@@ -89,9 +94,9 @@ Count = Annotated[StrictInt, Field(ge=0, le=2**62)]
 Width = Annotated[StrictInt, Field(ge=1, le=MAX_DIM)]
 
 
-class Checkpoint(_Loose):
-    """What a checkpoint holds; `load_checkpoint` validates a loaded file against it and
-    names each field of the wrong type or range."""
+class CheckpointFile(_Loose):
+    """What a checkpoint file holds; `load_checkpoint` validates a loaded file against it
+    and names each field of the wrong type or range."""
 
     format: Literal["pmfsm-checkpoint"]
     version: Literal[1]
@@ -107,9 +112,31 @@ class Checkpoint(_Loose):
     model: dict[StrictStr, torch.Tensor]  # the ModelBundle's state_dict (normaliser too)
     optimizer: dict
     rng: RngState
+    code: StrictStr | None = None  # the commit the run started on (since it is stored)
+    run_id: StrictStr | None = None  # ResolvedRun.id when written: a record for other
+    # readers (pmfsm hashes the run's content again on load)
 
 
-REQUIRED_KEYS = tuple(Checkpoint.model_fields)  # every field is required
+FIELDS = tuple(CheckpointFile.model_fields)
+REQUIRED_KEYS = tuple(k for k, f in CheckpointFile.model_fields.items() if f.is_required())
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """A loaded, validated checkpoint: the run it is of, and where that run stands."""
+
+    path: Path  # the file it was read from
+    run: ResolvedRun  # the run, rebuilt from the stored texts, config, seed and code
+    specs: dict  # the spec entries as stored (RunSpec.stored()): written back unchanged
+    # on --resume and copied into a bundle's manifest; a record, never opened as a path
+    frames: int  # env steps trained, all robots together
+    iteration: int  # batches trained
+    obs_dim: int  # D, the observation's width
+    action_dim: int  # 2k + 3, the action's width
+    model: dict  # the ModelBundle's state_dict: name -> tensor (the normaliser too)
+    optimizer: dict  # Adam's state_dict
+    rng: dict  # {"torch": the torch RNG state, a uint8 tensor}
+    timers: dict  # seconds so far: sim_s, policy_s, update_s ({} if not stored)
 
 
 def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> Path:
@@ -167,14 +194,15 @@ def _bad_fields(data: dict) -> list[str]:
     """Names of fields whose type or range no checkpoint we write could have, in the
     order of `Checkpoint`'s fields."""
     try:
-        Checkpoint.model_validate(data)
+        CheckpointFile.model_validate(data)
     except ValidationError as exc:
         bad = {str(err["loc"][0]) for err in exc.errors() if err["loc"]}
-        return [name for name in REQUIRED_KEYS if name in bad]
+        return [name for name in FIELDS if name in bad]
     return []
 
 
-def load_checkpoint(path: str | Path, agent: str | None = None, task: str | None = None) -> dict:
+def load_checkpoint(path: str | Path, agent: str | None = None,
+                    task: str | None = None) -> Checkpoint:
     """Load and validate a checkpoint; refuse (UserError) a corrupt, foreign or mismatched one.
 
     `agent` / `task`, when given, must match what the checkpoint was trained with.
@@ -198,7 +226,7 @@ def load_checkpoint(path: str | Path, agent: str | None = None, task: str | None
         raise UserError(f"{path} is a damaged checkpoint: wrong type or value in "
                         f"{', '.join(bad)}")
     try:
-        PPOConfig.model_validate(data["config"])
+        config = PPOConfig.model_validate(data["config"])
     except ValidationError as exc:
         raise UserError(f"{path} is a damaged checkpoint: its config is invalid "
                         f"({exc.error_count()} problem(s), first: {exc.errors()[0]['msg']})") from None
@@ -212,57 +240,28 @@ def load_checkpoint(path: str | Path, agent: str | None = None, task: str | None
             f"{path} was trained on task '{data['task']:.80}', not '{task}'",
             hint="pass the same --task, or a different --out for a new run",
         )
-    return data
+    return Checkpoint(path, _stored_run(path, data, config), data["specs"], data["frames"],
+                      data["iteration"], data["obs_dim"], data["action_dim"], data["model"],
+                      data["optimizer"], data["rng"], data.get("timers") or {})
 
 
-def _same_text(path: str, entry) -> bool:
+def _stored_run(path: Path, data: dict, config) -> ResolvedRun:
+    """The run a validated checkpoint stored, from its texts only (RunSpec.restore: no
+    file is opened; a damaged text is refused here, naming the file)."""
+    from pmfsm.envs.run_spec import RunSpec
+
     try:
-        return Path(path).read_text(encoding="utf-8") == (entry or {}).get("text")
-    except (OSError, UnicodeDecodeError):
-        return False
+        spec = RunSpec.restore(data["specs"], data["agent"])
+    except UserError as err:
+        raise UserError(f"{path}: {err.message}", hint=err.hint) from None
+    return ResolvedRun(spec, data["task"], config, data["seed"], data.get("code"))
 
 
-def check_resume_conflicts(state: dict, out: Path, seed, gait, reflexes, frames,
-                           config=None) -> None:
-    """--resume continues the stored run: refuse flags that ask for a different one
-    (--agent/--task are checked by load_checkpoint, --envs by the caller). config: the
-    PPOConfig of a --config given with --resume (None: none given); its frames and
-    num_envs are the --frames / --envs flags' business."""
-    def refuse(what: str, hint: str) -> None:
-        raise UserError(f"--resume: {what}", hint=hint)
-
-    keep = "drop it to continue the run as it was trained, or choose another --out"
-    if seed is not None and seed != state["seed"]:
-        refuse(f"the run in {out} was trained with seed {state['seed']}, not --seed {seed}", keep)
-    specs = state["specs"]
-    if gait is not None and not _same_text(gait, specs.get("gait")):
-        name = (specs.get("gait") or {}).get("name", "?")
-        refuse(f"--gait {gait} is not the gait the run in {out} was trained with "
-               f"({str(name)[:60]}, stored in the checkpoint)", keep)
-    stored = specs.get("reflexes") or []
-    if reflexes and (len(reflexes) != len(stored)
-                     or not all(_same_text(r, e) for r, e in zip(reflexes, stored))):
-        refuse(f"--reflex {' '.join(map(str, reflexes))} are not the reflexes the run in {out} "
-               f"was trained with ({len(stored)} stored in the checkpoint)", keep)
-    if frames is not None and frames < state["frames"]:
-        refuse(f"--frames {frames} is below the {state['frames']} frames the run in {out} has "
-               "already trained", "--frames on --resume sets a larger budget")
-    budget = (state.get("config") or {}).get("frames")
-    if frames is not None and isinstance(budget, int) and frames < budget:
-        refuse(f"--frames {frames} is below the run's budget of {budget} frames (stored in "
-               f"the checkpoint in {out})", "--frames on --resume sets a larger budget; "
-               "to stop earlier, interrupt the run (Ctrl-C checkpoints)")
-    if config is not None:
-        skip = {"frames", "num_envs"}
-        mine = config.model_dump(mode="json", exclude=skip)
-        from pmfsm.train.config import PPOConfig
-
-        theirs = PPOConfig.model_validate(state["config"]).model_dump(mode="json", exclude=skip)
-        differ = sorted(k for k in mine if mine[k] != theirs.get(k))
-        if differ:
-            refuse(f"--config gives other hyper-parameters than the run in {out} was trained "
-                   f"with ({', '.join(differ[:6])}{', ...' if len(differ) > 6 else ''}; the "
-                   "checkpoint's are used on --resume)", keep)
+def payload(run: ResolvedRun, specs: dict, **state) -> dict:
+    """The dict `save_checkpoint` writes for `run` at `state` (frames, iteration,
+    obs_dim, action_dim, model, optimizer, rng, timers); specs: the run's stored texts."""
+    return {"agent": run.agent, "task": run.task, "config": run.config.model_dump(mode="json"),
+            "specs": specs, "seed": run.seed, "code": run.code, "run_id": run.id, **state}
 
 
 def latest_checkpoint(run_dir: str | Path) -> Path | None:

@@ -16,9 +16,9 @@ from tensordict.nn import TensorDictModuleBase
 
 from pmfsm import atomic
 from pmfsm.errors import UserError
-from pmfsm.train.checkpoint import LATEST, save_checkpoint
+from pmfsm.train.checkpoint import LATEST, Checkpoint, payload, save_checkpoint
 from pmfsm.train.progress import ProgressLog, batch_stats
-from pmfsm.train.run import Run
+from pmfsm.train.run import Session
 from pmfsm.train.update import Learner, learning_rate, ppo_update
 
 TIMERS = ("sim_s", "policy_s", "update_s")
@@ -47,7 +47,7 @@ class TimedPolicy(TensorDictModuleBase):
         return out
 
 
-def restore(learner: Learner, ckpt: dict) -> TrainState:
+def restore(learner: Learner, ckpt: Checkpoint) -> TrainState:
     """Weights, optimiser, torch RNG and counters of a loaded checkpoint. Each part is
     checked as it is restored: a damaged one is a UserError naming it, not a traceback."""
     def damaged(part: str, exc: Exception):
@@ -57,22 +57,22 @@ def restore(learner: Learner, ckpt: dict) -> TrainState:
                          "the run folder), or start a fresh run in another folder")
 
     try:
-        learner.bundle.load_state_dict(ckpt["model"])
+        learner.bundle.load_state_dict(ckpt.model)
     except (RuntimeError, KeyError, TypeError, ValueError) as exc:
         raise damaged("network weights", exc) from None
     try:
-        _check_optimizer_state(learner.optimizer, ckpt["optimizer"])
-        learner.optimizer.load_state_dict(ckpt["optimizer"])
+        _check_optimizer_state(learner.optimizer, ckpt.optimizer)
+        learner.optimizer.load_state_dict(ckpt.optimizer)
     except UserError:
         raise
     except (RuntimeError, KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
         raise damaged("optimiser state", exc) from None
     try:
-        torch.set_rng_state(ckpt["rng"]["torch"])
+        torch.set_rng_state(ckpt.rng["torch"])
     except (RuntimeError, TypeError, ValueError) as exc:
         raise damaged("random-number generator state", exc) from None
-    timers = ckpt.get("timers", {})
-    state = TrainState(ckpt["frames"], ckpt["iteration"])
+    timers = ckpt.timers
+    state = TrainState(ckpt.frames, ckpt.iteration)
     if isinstance(timers, dict):
         state.timers.update({k: float(v) for k, v in timers.items()
                              if k in TIMERS and isinstance(v, (int, float)) and not isinstance(v, bool)})
@@ -97,7 +97,7 @@ def _check_optimizer_state(optimizer: torch.optim.Optimizer, saved: dict) -> Non
                      "a fresh run in another folder")
 
 
-def check_finite(learner: Learner, losses: dict, state: TrainState, run: Run) -> None:
+def check_finite(learner: Learner, losses: dict, state: TrainState, session: Session) -> None:
     """Stop training, before anything is saved, when an update left a non-finite loss or
     weight (a learning rate far too high, say): the last checkpoint stays the last good
     one. Weights: everything a checkpoint stores (the normaliser's statistics too)."""
@@ -108,28 +108,27 @@ def check_finite(learner: Learner, losses: dict, state: TrainState, run: Run) ->
     if not bad and bool(torch.stack([torch.isfinite(t).all() for t in saved]).all()):
         return
     what = f"the loss {', '.join(bad)} is not finite" if bad else "a weight is not finite"
-    last = run.out / LATEST
+    last = session.out / LATEST
     kept = (f"the last good checkpoint, {last}, is kept" if last.exists()
             else "no checkpoint was written")
     raise UserError(f"training diverged at batch {state.iteration} ({state.frames} frames): "
                     f"{what}; stopped without saving ({kept})",
-                    hint=f"lower learning_rate (now {run.cfg.learning_rate:g}) or "
+                    hint=f"lower learning_rate (now {session.cfg.learning_rate:g}) or "
                          "max_grad_norm in the config, and start again or --resume")
 
 
-def checkpoint(run: Run, learner: Learner, state: TrainState, tag: str | None = None) -> None:
+def checkpoint(session: Session, learner: Learner, state: TrainState,
+               tag: str | None = None) -> None:
     """`latest.pt`, or `ckpt-<tag>.pt` and a copy of it as `latest.pt`."""
-    payload = {
-        "agent": run.agent, "task": run.task, "config": run.cfg.model_dump(mode="json"),
-        "specs": run.specs, "frames": state.frames, "iteration": state.iteration,
-        "seed": run.seed, "obs_dim": run.obs_dim, "action_dim": run.action_dim,
-        "model": learner.bundle.state_dict(),  # the normaliser is in "model"
-        "optimizer": learner.optimizer.state_dict(),
-        "rng": {"torch": torch.get_rng_state()}, "timers": dict(state.timers),
-    }
-    saved = save_checkpoint(run.out / (f"ckpt-{tag}.pt" if tag else LATEST), payload)
+    data = payload(session.run, session.specs, frames=state.frames,
+                   iteration=state.iteration, obs_dim=session.obs_dim,
+                   action_dim=session.action_dim,
+                   model=learner.bundle.state_dict(),  # the normaliser is in "model"
+                   optimizer=learner.optimizer.state_dict(),
+                   rng={"torch": torch.get_rng_state()}, timers=dict(state.timers))
+    saved = save_checkpoint(session.out / (f"ckpt-{tag}.pt" if tag else LATEST), data)
     if tag:  # serialised once, copied to latest
-        atomic.copy_file(saved, run.out / LATEST, fsync=True)
+        atomic.copy_file(saved, session.out / LATEST, fsync=True)
 
 
 def next_checkpoint(frames: int, every: int) -> int:
@@ -154,11 +153,11 @@ def log_row(state: TrainState, stats: dict, losses: dict, lr: float, wall: float
             **{k: round(v, 3) for k, v in state.timers.items()}}
 
 
-def train_loop(run: Run, learner: Learner, state: TrainState, collector, timed: TimedPolicy,
-               log: ProgressLog, stop) -> tuple[float, int]:
+def train_loop(session: Session, learner: Learner, state: TrainState, collector,
+               timed: TimedPolicy, log: ProgressLog, stop) -> tuple[float, int]:
     """Batches until the budget is spent or `stop.signum` is set, then `latest.pt`;
     returns (wall seconds, frames collected) of this session."""
-    cfg = run.cfg
+    cfg = session.cfg
     upcoming = next_checkpoint(state.frames, cfg.checkpoint_every)
     t_start, frames_at_start = time.perf_counter(), state.frames
     batches = iter(collector)
@@ -170,10 +169,10 @@ def train_loop(run: Run, learner: Learner, state: TrainState, collector, timed: 
         lr = learning_rate(cfg, state.frames)
         state.frames += batch.numel()
         state.iteration += 1
-        stats = batch_stats(batch, run.reward_terms)
+        stats = batch_stats(batch, session.reward_terms)
         t_update = time.perf_counter()
         losses = ppo_update(learner, batch, cfg, lr)
-        check_finite(learner, losses, state, run)  # before any checkpoint could save it
+        check_finite(learner, losses, state, session)  # before any checkpoint could save it
         collector.update_policy_weights_()
         state.timers["sim_s"] += t_collect - policy_s
         state.timers["policy_s"] += policy_s
@@ -182,9 +181,9 @@ def train_loop(run: Run, learner: Learner, state: TrainState, collector, timed: 
         log.write(log_row(state, stats, losses, lr, wall, state.frames - frames_at_start),
                   batch.numel())
         if state.frames >= upcoming:
-            checkpoint(run, learner, state, f"{state.frames:09d}")
+            checkpoint(session, learner, state, f"{state.frames:09d}")
             upcoming = next_checkpoint(state.frames, cfg.checkpoint_every)
         if stop.signum is not None:
             break
-    checkpoint(run, learner, state)
+    checkpoint(session, learner, state)
     return time.perf_counter() - t_start, state.frames - frames_at_start

@@ -1,7 +1,8 @@
 """PPO on a pmfsm environment, top to bottom in the manner of CleanRL, with TorchRL parts.
 
-    build (pmfsm.train.run: the run, its envs, the collector; pmfsm.train.update: the
-    networks, optimiser, ClipPPOLoss and GAE)
+    the run (pmfsm.train.resolved.ResolvedRun: one object, resolved once)
+    -> build (pmfsm.train.run: the session, its envs, the collector; pmfsm.train.update:
+       the networks, optimiser, ClipPPOLoss and GAE)
     -> per batch (pmfsm.train.loop): collect -> GAE + `epochs` passes of shuffled
        minibatches -> update the observation normaliser -> log (pmfsm.train.progress:
        tqdm, CSV, TensorBoard) -> checkpoint.
@@ -21,11 +22,11 @@ import torch
 
 from pmfsm.errors import Interrupted
 from pmfsm.signals import handling
-from pmfsm.train.checkpoint import LATEST
-from pmfsm.train.config import PPOConfig
+from pmfsm.train.checkpoint import LATEST, Checkpoint
 from pmfsm.train.loop import TimedPolicy, TrainState, restore, train_loop
 from pmfsm.train.progress import CSV_NAME, ProgressLog, read_summary, truncate_csv, write_summary
-from pmfsm.train.run import Run, build_collector, open_run, write_run_file
+from pmfsm.train.resolved import ResolvedRun
+from pmfsm.train.run import Session, build_collector, open_run, write_run_file
 from pmfsm.train.update import build_learner
 
 
@@ -60,78 +61,75 @@ class StopFlag:
             yield self
 
 
-def train(agent: str, task: str, cfg: PPOConfig, out: Path, seed: int | None = None,
-          resume: bool = False,
-          gait: str | None = None, reflexes: list[str] | None = None, progress: bool = True,
-          make_env=None, resume_frames: int | None = None,
-          resume_envs: int | None = None, resume_config: PPOConfig | None = None,
-          robot: str | None = None, device: str = "cpu") -> dict:
-    """Train one agent; returns the run summary (also written to out/summary.json).
+def train(run: ResolvedRun, out: Path, *, progress: bool = True,
+          resume: Checkpoint | None = None, make_env=None, device: str = "cpu") -> dict:
+    """Train `run` (a ResolvedRun: `ResolvedRun.resolve(...)` for a new run) in the folder
+    `out`; returns the run summary (also written to out/summary.json).
 
-    seed None: 0 for a new run. On --resume the stored config, seed and specs are used; a
-    `seed`, `gait` or `reflexes` that differ from the stored ones are refused,
-    `resume_frames` (--frames) may raise the budget, `resume_envs` (--envs) must equal the
-    stored number of envs, `resume_config` (--config) must hold the stored
-    hyper-parameters. `robot` (--robot): a robot file in place of the task's (stored
-    in the checkpoint; a resumed run keeps its own). device: the envs' and the learner's
-    torch device. SIGINT/SIGTERM: during set-up the process stops at once, nothing
-    written (`Interrupted`); once the run folder is written, a checkpoint after the batch.
+    resume: the checkpoint in `out` to continue (pmfsm.train.resume.resume_checkpoint,
+    which also gives the run to pass: the stored one, its budget raised or not; the flags
+    that ask for another run are refused there). None: a new run, in a folder that holds
+    none. make_env: pmfsm.make_env or a stand-in with its signature (a backend, a timer).
+    device: the envs' and the learner's torch device. SIGINT/SIGTERM: during set-up the
+    process stops at once, nothing written (`Interrupted`); once the run folder is
+    written, a checkpoint after the batch.
     """
     stop = StopFlag()
     with stop.installed():
-        run = open_run(agent, task, cfg, out, seed=seed, resume=resume, gait=gait,
-                       reflexes=reflexes, make_env=make_env, resume_frames=resume_frames,
-                       resume_envs=resume_envs, resume_config=resume_config,
-                       robot=robot, device=device)
-        return _train(run, progress, stop)
+        session = open_run(run, out, resume=resume, make_env=make_env, device=device)
+        return _train(session, progress, stop)
 
 
-def _train(run: Run, progress: bool, stop: StopFlag) -> dict:
-    cfg = run.cfg
+def _train(session: Session, progress: bool, stop: StopFlag) -> dict:
+    cfg = session.cfg
     torch.set_num_threads(cfg.torch_threads)
-    torch.manual_seed(run.seed)
+    torch.manual_seed(session.seed)
 
     from pmfsm.envs.agents import agent_spec
 
-    learner = build_learner(cfg, run.obs_dim, run.action_dim,
-                            cfg.initial_log_std(agent_spec(run.agent).prior), device=run.device)
-    state = TrainState() if run.resume_from is None else restore(learner, run.resume_from)
+    learner = build_learner(cfg, session.obs_dim, session.action_dim,
+                            cfg.initial_log_std(agent_spec(session.agent).prior),
+                            device=session.device)
+    resumed = session.resume_from
+    state = TrainState() if resumed is None else restore(learner, resumed)
     if state.frames >= cfg.frames:
-        fields = ProgressLog.fields_for(run.reward_terms, run.action_dim)
-        truncate_csv(run.out / CSV_NAME, state.frames, fields)
-        print(f"{run.out}: already trained for {state.frames} frames (budget {cfg.frames})")
+        fields = ProgressLog.fields_for(session.reward_terms, session.action_dim)
+        truncate_csv(session.out / CSV_NAME, state.frames, fields)
+        print(f"{session.out}: already trained for {state.frames} frames (budget {cfg.frames})")
         # keep the summary of the session that trained
-        return read_summary(run.out) or _summary(run, state, [])
+        return read_summary(session.out) or _summary(session, state, [])
 
     timed = TimedPolicy(learner.actor)
     # whole batches: the budget is rounded up to a multiple of frames_per_batch
     remaining = -(-(cfg.frames - state.frames) // cfg.frames_per_batch) * cfg.frames_per_batch
     # the envs are built here, once, before anything is written: a bad task or robot
     # leaves no folder behind, and a signal during the build stops at once
-    collector = build_collector(cfg, run.make, timed, remaining, run.seed + state.iteration)
+    collector = build_collector(cfg, session.make, timed, remaining,
+                                session.seed + state.iteration)
     try:
-        run.out.mkdir(parents=True, exist_ok=True)
+        session.out.mkdir(parents=True, exist_ok=True)
         stop.arm()  # from here a signal ends in a checkpoint
-        if run.resume_from is None:
-            write_run_file(run)  # the run has started: a failed set-up leaves no run.json
-        fields = ProgressLog.fields_for(run.reward_terms, run.action_dim)
-        truncate_csv(run.out / CSV_NAME, state.frames, fields)
-        log = ProgressLog(run.out, cfg, f"{run.agent}/{run.task}", state.frames,
-                          run.reward_terms, progress, run.action_dim)
+        if session.resume_from is None:
+            write_run_file(session)  # the run has started: a failed set-up leaves no run.json
+        fields = ProgressLog.fields_for(session.reward_terms, session.action_dim)
+        truncate_csv(session.out / CSV_NAME, state.frames, fields)
+        log = ProgressLog(session.out, cfg, f"{session.agent}/{session.task}", state.frames,
+                          session.reward_terms, progress, session.action_dim)
         try:
-            wall, frames_run = train_loop(run, learner, state, collector, timed, log, stop)
+            wall, frames_run = train_loop(session, learner, state, collector, timed, log, stop)
         finally:
             log.close()
     finally:
         collector.shutdown()
-    summary = _summary(run, state, log.rows, wall, frames_run)
+    summary = _summary(session, state, log.rows, wall, frames_run)
     if stop.signum is not None:
-        print(f"stopped at {state.frames} frames; checkpoint {run.out / LATEST}; continue "
+        print(f"stopped at {state.frames} frames; checkpoint {session.out / LATEST}; continue "
               "with --resume", file=sys.stderr)
         summary["interrupted"] = signal.Signals(stop.signum).name
     return summary
 
 
-def _summary(run: Run, state: TrainState, rows, wall: float = 0.0, frames_run: int = 0) -> dict:
-    return write_summary(run.out, run.agent, run.task, run.seed, state.frames, state.timers,
-                         run.cfg, rows, wall, frames_run)
+def _summary(session: Session, state: TrainState, rows, wall: float = 0.0,
+             frames_run: int = 0) -> dict:
+    return write_summary(session.out, session.agent, session.task, session.seed, state.frames,
+                         state.timers, session.cfg, rows, wall, frames_run)

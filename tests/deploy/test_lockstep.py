@@ -28,13 +28,11 @@ def lockstep(ckpt_path: Path, bundle: Path, task: str, robots: int, steps: int,
     from pmfsm.evaluate.bundle_eval import robot_sensors
     from pmfsm.train.checkpoint import load_checkpoint
     from pmfsm.evaluate.episodes import SCENARIO_SEED_BASE, load_policy
-    from pmfsm.envs.run_spec import RunSpec
 
     ckpt = load_checkpoint(ckpt_path)
-    agent = ckpt["agent"]
     actor = load_policy(ckpt)
-    env = make_env(task, agent, num_envs=robots, seed=SCENARIO_SEED_BASE,
-                   run=RunSpec.restore(ckpt["specs"], agent))
+    env = make_env(task, ckpt.run.agent, num_envs=robots, seed=SCENARIO_SEED_BASE,
+                   run=ckpt.run.spec)
     controller = Controller.from_bundle(bundle, robots=robots)
     worst = {"targets": 0.0, "observation": 0.0, "action": 0.0, "state": 0}
     alive = np.ones(robots, bool)
@@ -99,11 +97,11 @@ def test_a_gait_reading_the_body_agrees_in_lockstep(checkpoints, tmp_path):
     pitch) under the committed reflex policy: the bundle's controller reads roll and pitch
     from the quaternion as the env does, and every target agrees."""
     pytest.importorskip("onnxruntime")
-    from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
+    from pmfsm.train.checkpoint import save_checkpoint
     from pmfsm.export.bundle import export
 
     root = Path(__file__).resolve().parents[2]
-    ckpt = load_checkpoint(checkpoints["pmfsm-reflex"])
+    ckpt = torch.load(checkpoints["pmfsm-reflex"], weights_only=True)  # the stored dict
     gait = root / "gaits" / "trot_level.fsm"
     ckpt["specs"]["gait"] = {"path": str(gait), "name": "trot_level.fsm", "text": gait.read_text()}
     path = save_checkpoint(tmp_path / "level.pt", ckpt)
@@ -115,11 +113,11 @@ def test_a_gait_reading_the_body_agrees_in_lockstep(checkpoints, tmp_path):
 def test_a_bundle_whose_gait_reads_the_body_needs_the_orientation(checkpoints, tmp_path):
     pytest.importorskip("onnxruntime")
     from pmfsm.deploy import Controller, SensorError
-    from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
+    from pmfsm.train.checkpoint import save_checkpoint
     from pmfsm.export.bundle import export
 
     root = Path(__file__).resolve().parents[2]
-    ckpt = load_checkpoint(checkpoints["pmfsm-reflex"])
+    ckpt = torch.load(checkpoints["pmfsm-reflex"], weights_only=True)  # the stored dict
     gait = root / "gaits" / "trot_level.fsm"
     ckpt["specs"]["gait"] = {"path": str(gait), "name": "trot_level.fsm", "text": gait.read_text()}
     export(save_checkpoint(tmp_path / "level.pt", ckpt), tmp_path / "bundle")
@@ -149,7 +147,7 @@ def test_a_stand_mode_bundle_agrees_in_lockstep(checkpoints, tmp_path, agent, ho
 
     from pmfsm.deploy import BundleError, Controller
     from pmfsm.export.bundle import export
-    from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
+    from pmfsm.train.checkpoint import save_checkpoint
 
     root = Path(__file__).resolve().parents[2]
     text = (root / "envs" / "per.yaml").read_text()  # no dropped steps: the env's alone
@@ -160,7 +158,7 @@ def test_a_stand_mode_bundle_agrees_in_lockstep(checkpoints, tmp_path, agent, ho
                            "  ramp_down: {min: 0.5, max: 0.5}\n") + text[end:]
     task = tmp_path / "per-stand.yaml"
     task.write_text(text.replace("robot: a1", f"robot: {root / 'envs' / 'robots' / 'a1.yaml'}", 1))
-    ckpt = load_checkpoint(checkpoints[agent])
+    ckpt = torch.load(checkpoints[agent], weights_only=True)  # the stored dict
     ckpt["task"] = str(task)
     ckpt["specs"]["task"] = {"path": str(task), "name": task.name, "text": task.read_text()}
     path = save_checkpoint(tmp_path / "stand.pt", ckpt)

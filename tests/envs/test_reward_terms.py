@@ -132,12 +132,15 @@ def test_the_env_rewards_being_where_the_profile_is(tmp_path):
     assert (torch.stack(errors).abs().amax(0) > 0.05).all()  # it was tested off the peak too
     # training logs it: the Run's terms are the env's (progress.csv's reward/<term> columns)
     from pmfsm.train.config import PPOConfig
+    from pmfsm.train.resolved import ResolvedRun
     from pmfsm.train.run import open_run
 
-    run = open_run("pmfsm", str(_with_distance_term(tmp_path)), PPOConfig(), tmp_path / "run")
+    def session(task, out):
+        return open_run(ResolvedRun.resolve("pmfsm", task, PPOConfig()), out)
+
+    run = session(str(_with_distance_term(tmp_path)), tmp_path / "run")
     assert run.reward_terms == ("speed", "distance", "torque", "fall")
-    assert open_run("pmfsm", "train-flat", PPOConfig(), tmp_path / "flat").reward_terms == (
-        "speed", "torque", "fall")
+    assert session("train-flat", tmp_path / "flat").reward_terms == ("speed", "torque", "fall")
 
 
 @pytest.mark.parametrize("block, message", [

@@ -70,11 +70,12 @@ def test_remote_collectors_act_with_the_learners_latest_weights():
 
 def test_training_with_two_ray_collectors_collects_and_checkpoints(tmp_path):
     from pmfsm.train.ppo import train
+    from pmfsm.train.resolved import ResolvedRun
 
     cfg = PPOConfig(frames=1024, num_envs=8, steps_per_env=32, epochs=2, minibatch_size=64,
                     collector=RAY)
     out = tmp_path / "run"
-    summary = train("pmfsm", "train-flat", cfg, out, seed=0, progress=False)
+    summary = train(ResolvedRun.resolve("pmfsm", "train-flat", cfg), out, progress=False)
     assert summary["frames"] == 1024
     with (out / "progress.csv").open() as f:
         rows = list(csv.DictReader(f))

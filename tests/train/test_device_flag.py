@@ -34,11 +34,13 @@ def test_cuda_without_a_cuda_device_is_refused(tmp_path, capsys):
 
 def test_explicit_cpu_device_trains_and_the_learner_follows_the_env(tmp_path, capsys):
     from pmfsm.train.config import load_config
+    from pmfsm.train.resolved import ResolvedRun
     from pmfsm.train.run import open_run
 
     code, out = _train(tmp_path, "--device", "cpu")
     assert code == 0, capsys.readouterr().err
     assert (out / "latest.pt").is_file()
-    run = open_run("pmfsm", "train-flat", load_config("smoke"), tmp_path / "other")
+    run = open_run(ResolvedRun.resolve("pmfsm", "train-flat", load_config("smoke")),
+                   tmp_path / "other")
     assert run.device == "cpu" and run.make.device == "cpu"
     assert run.make(1, 0).device == torch.device("cpu")

@@ -10,7 +10,8 @@ import torch
 from pmfsm import atomic
 from pmfsm.cli import main
 from pmfsm.errors import UserError
-from pmfsm.train.checkpoint import check_resume_conflicts, load_checkpoint, save_checkpoint
+from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
+from pmfsm.train.resume import check_resume_conflicts
 from pmfsm.envs.run_spec import RunSpec, resolve_run
 
 REPO = Path(__file__).resolve().parents[2]
@@ -158,7 +159,8 @@ def test_pickled_code_is_never_run(tmp_path):
 
 
 def test_resume_conflicts_name_the_flag(tmp_path):
-    state = _payload(seed=3, frames=512)
+    state = load_checkpoint(save_checkpoint(tmp_path / "a.pt", _payload(
+        seed=3, frames=512, config={"frames": 512})))
     check_resume_conflicts(state, tmp_path, None, None, None, None)  # nothing asked: fine
     check_resume_conflicts(state, tmp_path, 3, str(REPO / "gaits/trot.fsm"), None, 768)
     for kw, flag in [({"seed": 4}, "--seed 4"), ({"gait": str(REPO / "gaits/pace.fsm")}, "--gait"),

@@ -1,7 +1,8 @@
 """Checkpoints written before the log-std became TensorDict's AddStateIndependentNormalScale
 (state-dict key `...log_std`) still load and act exactly as they did.
 
-fixtures/pmfsm-tiny.pt: `pmfsm.train.ppo.train("pmfsm", "train-flat", cfg, out, seed=3)`
+fixtures/pmfsm-tiny.pt: `pmfsm.train.ppo.train("pmfsm", "train-flat", cfg, out, seed=3)` (the
+API of the time)
 with the smoke config, frames 128, actor/critic hidden (16,), written by the code of the
 time; fixtures/pmfsm-tiny.expected.json: its deterministic actions, scales and
 log-probabilities on a fixed observation, recorded by that same code.
@@ -25,7 +26,7 @@ NEW_KEY = "actor.module.0.module.1.module.scale.state_independent_scale"
 
 def test_old_checkpoint_gives_the_recorded_actions():
     ckpt = load_checkpoint(FIXTURES / "pmfsm-tiny.pt")
-    assert OLD_KEY in ckpt["model"]  # really a checkpoint of the old layout
+    assert OLD_KEY in ckpt.model  # really a checkpoint of the old layout
     expected = json.loads((FIXTURES / "pmfsm-tiny.expected.json").read_text())
     actor = load_policy(ckpt)
     obs = torch.tensor(expected["observation"])
@@ -39,10 +40,9 @@ def test_old_checkpoint_gives_the_recorded_actions():
 
 def test_old_log_std_lands_in_the_scale_parameter():
     ckpt = load_checkpoint(FIXTURES / "pmfsm-tiny.pt")
-    cfg = PPOConfig.model_validate(ckpt["config"])
-    bundle = ModelBundle(*build_modules(cfg, ckpt["obs_dim"], ckpt["action_dim"]))
-    bundle.load_state_dict(ckpt["model"])  # strict: no key left over or missing
-    assert torch.equal(bundle.state_dict()[NEW_KEY], ckpt["model"][OLD_KEY])
+    bundle = ModelBundle(*build_modules(ckpt.run.config, ckpt.obs_dim, ckpt.action_dim))
+    bundle.load_state_dict(ckpt.model)  # strict: no key left over or missing
+    assert torch.equal(bundle.state_dict()[NEW_KEY], ckpt.model[OLD_KEY])
     assert OLD_KEY not in bundle.state_dict()
 
 

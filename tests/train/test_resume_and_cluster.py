@@ -8,15 +8,17 @@ import socket
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 import torch
 
 from pmfsm.errors import UserError
-from pmfsm.train.checkpoint import check_resume_conflicts
+from pmfsm.train.checkpoint import load_checkpoint
 from pmfsm.train.config import PPOConfig
 from pmfsm.train.distributed import check_reachable
+from pmfsm.train.resume import check_resume_conflicts, resume_checkpoint
 from pmfsm.train.run import RUN_FILE, open_run, prepare_out
 
 REPO = Path(__file__).resolve().parents[2]
@@ -46,8 +48,10 @@ def test_a_stored_cluster_address_is_never_used(tmp_path, monkeypatch, capsys, a
     address = address.format(port=closed_port())
     out = crafted_run(tmp_path, backend="ray", ray={"address": address, "num_collectors": 2,
                                                     "num_cpus_per_collector": 1.0})
-    run = open_run("pmfsm", "train-flat", PPOConfig(), out, resume=True)
-    assert run.cfg.collector.backend == "ray" and run.cfg.collector.ray.address is None
+    run, ckpt = resume_checkpoint(out, "pmfsm", "train-flat")
+    session = open_run(run, out, resume=ckpt)
+    assert session.cfg.collector.backend == "ray" and session.cfg.collector.ray.address is None
+    assert run == ckpt.run  # the address is no part of the run's id
     err = capsys.readouterr().err
     assert address[:40] in err and "ignored" in err and "local Ray" in err
 
@@ -55,8 +59,8 @@ def test_a_stored_cluster_address_is_never_used(tmp_path, monkeypatch, capsys, a
 def test_on_resume_the_cluster_is_the_persons_own_choice(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("RAY_ADDRESS", "auto")
     out = crafted_run(tmp_path, backend="ray", ray={"address": "10.9.9.9:6379"})
-    run = open_run("pmfsm", "train-flat", PPOConfig(), out, resume=True)
-    assert run.cfg.collector.ray.address == "auto"
+    run, ckpt = resume_checkpoint(out, "pmfsm", "train-flat")
+    assert open_run(run, out, resume=ckpt).cfg.collector.ray.address == "auto"
     assert "joining $RAY_ADDRESS (auto)" in capsys.readouterr().err
 
 
@@ -100,8 +104,10 @@ def test_sweep_without_ray_fails_before_writing_anything(tmp_path):
 
 
 def _state(**config):
-    return {"seed": 0, "frames": 256, "specs": {}, "config": {**PPOConfig().model_dump(mode="json"),
-                                                               "frames": 1024, **config}}
+    """A checkpoint of 256 frames trained of a 1024-frame budget (the default config)."""
+    ckpt = load_checkpoint(TINY)
+    run = replace(ckpt.run, config=PPOConfig(**{"frames": 1024, **config}))
+    return replace(ckpt, run=run, frames=256)
 
 
 def test_resume_refuses_a_config_with_other_hyper_parameters(tmp_path):
@@ -161,6 +167,12 @@ def _learner_and_state():
     return build_learner(cfg, state["obs_dim"], state["action_dim"], -1.0), state
 
 
+def _checkpoint(state: dict):
+    """The fixture's Checkpoint with the (damaged) parts of `state` in place of its own."""
+    parts = ("model", "optimizer", "rng", "frames", "iteration")
+    return replace(load_checkpoint(TINY), **{k: state[k] for k in parts})
+
+
 @pytest.mark.parametrize("part, damage", [
     ("rng", lambda s: s["rng"].update(torch=torch.zeros(7, dtype=torch.uint8))),
     ("rng", lambda s: s["rng"].update(torch=torch.zeros(0, dtype=torch.uint8))),
@@ -177,7 +189,7 @@ def test_damaged_state_in_a_checkpoint_is_refused_on_restore(part, damage):
     state["optimizer"] = learner.optimizer.state_dict()  # a sound one for this version
     damage(state)
     with pytest.raises(UserError, match="damaged|does not match"):
-        restore(learner, state)
+        restore(learner, _checkpoint(state))
 
 
 def test_a_sound_state_restores():
@@ -185,4 +197,4 @@ def test_a_sound_state_restores():
 
     learner, state = _learner_and_state()
     state["optimizer"] = learner.optimizer.state_dict()
-    assert restore(learner, state).frames == state["frames"]
+    assert restore(learner, _checkpoint(state)).frames == state["frames"]

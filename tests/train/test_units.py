@@ -11,8 +11,12 @@ from pmfsm.train.checkpoint import load_checkpoint, save_checkpoint
 from pmfsm.train.networks import RunningNormalizer
 
 
+TROT = (Path(__file__).resolve().parents[2] / "gaits" / "trot.fsm").read_text()
+
+
 def _payload(**kw):
-    base = {"agent": "pmfsm", "task": "train-flat", "config": {}, "specs": {}, "frames": 10,
+    base = {"agent": "pmfsm", "task": "train-flat", "config": {},
+            "specs": {"gait": {"path": "", "name": "trot.fsm", "text": TROT}}, "frames": 10,
             "iteration": 1, "seed": 0, "obs_dim": 12, "action_dim": 11,
             "model": {"w": torch.ones(2)}, "optimizer": {}, "normalizer": {},
             "rng": {"torch": torch.get_rng_state()}}
@@ -24,7 +28,8 @@ def test_checkpoint_round_trip_and_no_temp_left(tmp_path):
     p = save_checkpoint(tmp_path / "a.pt", _payload())
     assert [f.name for f in tmp_path.iterdir()] == ["a.pt"]
     d = load_checkpoint(p, agent="pmfsm", task="train-flat")
-    assert d["frames"] == 10 and torch.equal(d["model"]["w"], torch.ones(2))
+    assert d.frames == 10 and torch.equal(d.model["w"], torch.ones(2))
+    assert d.run.agent == "pmfsm" and d.run.spec.gait.text == TROT and d.run.code is None
 
 
 def test_corrupt_truncated_and_foreign_checkpoints_are_refused(tmp_path):
