@@ -3,12 +3,9 @@
 A `TrainRun` is everything that makes a training what it is: the arm's agent, the task,
 gait and reflex files *by content*, the robot, the config after the arm's overrides, the
 seed and the code commit. Its id is the sha256 of that, so a file that moves, or a second
-spelling of one path, is the same run, and a changed file is another one. It is the
-experiment's record, made before anything trains, and its id names the folder's run.yaml
-(kept as written: committed runs hold it); the `pmfsm train` it launches builds the
-trainer's own run object from the inputs/ copies (pmfsm.train.resolved.ResolvedRun: the
-texts, the gait's includes and the robot's by content, the whole config), whose id is the
-one in the run's checkpoints and run.json.
+spelling of one path, is the same run, and a changed file is another one. (The trainer it
+launches hashes its own run object, pmfsm.train.resolved.ResolvedRun, from the inputs/
+copies: that id is the checkpoints' and run.json's; this one is run.yaml's, kept as is.)
 
     results/experiments/<experiment>/runs/<arm>/<training task>/s<seed>/
         run.yaml        the resolved run (what the id hashes), written once
