@@ -138,12 +138,12 @@ def _recorders(env, video, plot_feet):
 
 
 def evaluate(checkpoint: str | Path | Checkpoint, task: str | Path, episodes: int = 10,
-             seed: int = 0,
-             video: str | Path | None = None, plot_feet: str | Path | None = None,
+             seed: int = 0, video: str | Path | None = None, plot_feet: str | Path | None = None,
              json_path: str | Path | None = None, robot: str | Path | None = None,
              stochastic: bool = False, reflexes=None, progress: bool = False) -> dict:
-    """Score a checkpoint (a path, or one loaded already: its run and weights) on a task (a
-    stock name or a task YAML); see the module doc. The robot is the checkpoint's (its stored texts), or `robot` (--robot) in its place.
+    """Score a checkpoint (a path, or a `Checkpoint` loaded already: its run and weights) on
+    a task (a stock name or a task YAML); see the module doc. The robot is the run's (its
+    stored texts), or `robot` (--robot) in its place.
     reflexes: None runs the reflexes the checkpoint trained with; a list of reflex spec
     files (stock names or paths; [] for none) runs those instead, compiled with the stored
     gait: an ablation (FSM agents only; the JSON says `reflexes_swapped`), never a Table I
@@ -155,7 +155,8 @@ def evaluate(checkpoint: str | Path | Checkpoint, task: str | Path, episodes: in
     from pmfsm.envs.run_spec import swap_reflexes, warn_if_task_changed
 
     ckpt = checkpoint if isinstance(checkpoint, Checkpoint) else load_checkpoint(checkpoint)
-    trained = ckpt.run
+    source = ckpt.path if checkpoint is ckpt else checkpoint  # as named, for the JSON
+    trained = ckpt.run  # the run that wrote it (pmfsm.train.resolved.ResolvedRun)
     torch.set_num_threads(trained.config.torch_threads)
     actor = load_policy(ckpt)
     scenario_seed = SCENARIO_SEED_BASE + seed
@@ -178,7 +179,7 @@ def evaluate(checkpoint: str | Path | Checkpoint, task: str | Path, episodes: in
     per_episode = score.episodes()
     summary = summarize(per_episode, env.task.metric.kind, score.reflex_ids)
     result = {
-        "checkpoint": str(checkpoint.path if checkpoint is ckpt else checkpoint),
+        "checkpoint": str(source),
         "agent": trained.agent, "train_task": trained.task, "trained_frames": ckpt.frames,
         "budget_frames": trained.config.frames, "train_seed": trained.seed,
         "task": env.task.name, "task_file": env.task.source,
