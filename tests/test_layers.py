@@ -13,9 +13,8 @@ with `ast`, nothing is imported). The order, lowest first (docs/architecture.md)
     train     PPO and checkpoints
     export    a checkpoint -> a deployable bundle (torch side)
     evaluate  scoring checkpoints, bundles and open-loop priors; the push ladder
-    report    Table I and sweep aggregates over seeds (stats, aggregation, rendering)
-    sweep     grids of runs on Ray
-    experiment  experiment files: runs, evaluations and reports of declared comparisons
+    report    Table I over seeds (stats, aggregation, rendering)
+    experiment  experiment files: runs (on Ray: engine, reaper), evaluations and reports
     cli       the `pmfsm` commands
     top       pmfsm/__init__.py (the public facade) and pmfsm/__main__.py
 
@@ -41,7 +40,6 @@ LAYERS = [
     ("export", ["export"]),
     ("evaluate", ["evaluate"]),
     ("report", ["report"]),
-    ("sweep", ["sweep"]),
     ("experiment", ["experiment"]),
     ("cli", ["cli"]),
     ("top", ["__init__", "__main__"]),

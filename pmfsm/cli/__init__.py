@@ -11,6 +11,9 @@ internal error (a one-line message; PMFSM_DEBUG=1 shows the traceback), 130/143 
 SIGINT/SIGTERM (at every stage, with `error: interrupted by SIGTERM (...)`: pmfsm.signals),
 141 stdout closed early (`pmfsm demo | head -1`, silent). Errors meant
 for people are `UserError`s and print without a traceback.
+
+Old spellings stay as one-line errors that name what replaced them: a renamed flag
+(`argtypes.renamed`, exit 2) and a removed subcommand (`REMOVED`, exit 1).
 """
 from __future__ import annotations
 
@@ -39,12 +42,16 @@ SUBCOMMANDS = {
     "eval": "eval_cmd",
     "prior": "prior_cmd",
     "export": "export_cmd",
-    "table": "table",
     "robustness": "robustness",
-    "sweep": "sweep",
     "experiment": "experiment",
     "lsp": "lsp",
     "robot": "robot",
+}
+
+# removed subcommand -> what to do instead (docs/experiments.md replaced both)
+REMOVED = {
+    "sweep": "declare the arms in an experiment file and run `pmfsm experiment run FILE`",
+    "table": "declare the arms in an experiment file and run `pmfsm experiment report FILE`",
 }
 
 
@@ -90,6 +97,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     only = argv[0] if argv and argv[0] in SUBCOMMANDS else None
     try:
+        if argv[:1] and argv[0] in REMOVED:
+            raise UserError(f"`pmfsm {argv[0]}` was removed; {REMOVED[argv[0]]} "
+                            "(docs/experiments.md)")
         with signals.handling(signals.interrupt):  # every stage: a message, never silence
             signals.stage(SETUP_STAGE.get(only, f"pmfsm {only}" if only else ""))
             args = build_parser(only).parse_args(argv)  # exits 2 on usage errors

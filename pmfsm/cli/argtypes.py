@@ -80,8 +80,8 @@ MAX_SCENARIO_SEEDS = 16
 
 def seed_list(text: str) -> tuple[int, ...]:
     """'0,1', a range '0-4' (inclusive) or a mix '0-2,7': 1 to 16 distinct seeds, in the
-    order given (a repeated seed would count the same scenarios twice). The sweep's
-    training seeds take the same syntax (pmfsm.sweep.spec.parse_seeds)."""
+    order given (a repeated seed would count the same scenarios twice). An experiment's
+    training seeds take the same syntax (pmfsm.experiment.values.parse_seeds)."""
     values: list[int] = []
     for part in text.split(","):
         lo, sep, hi = part.strip().partition("-")

@@ -1,10 +1,11 @@
 """`python -m pmfsm.cli.child PPID ARGS...`: run `pmfsm ARGS`, tied to its parent.
 
-A sweep's Ray task starts each `pmfsm train` / `pmfsm eval` through this module. On Linux
-the command asks the kernel for SIGTERM when the task's process dies (prctl
-PR_SET_PDEATHSIG), so a training whose Ray worker was killed checkpoints and exits instead
-of training on unseen; elsewhere it just runs. PPID is the parent's pid: if the parent is
-already gone when the request is made, the command does not start.
+A Ray task of `pmfsm experiment run` (pmfsm.experiment.engine) starts each `pmfsm train` /
+`pmfsm eval` through this module. On Linux the command asks the kernel for SIGTERM when the
+task's process dies (prctl PR_SET_PDEATHSIG), so a training whose Ray worker was killed
+checkpoints and exits instead of training on unseen; elsewhere it just runs. PPID is the
+parent's pid: if the parent is already gone when the request is made, the command does not
+start.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ def main(argv: list[str]) -> int:
     except (OSError, AttributeError):  # not Linux: no watchdog
         pass
     if os.getppid() != parent:
-        print("the sweep's task that started this command is gone; not starting", file=sys.stderr)
+        print("the Ray task that started this command is gone; not starting", file=sys.stderr)
         return 143
     from pmfsm.cli import main as pmfsm_main
 

@@ -33,10 +33,14 @@ def run(args) -> int:
 
     exp = load(args.file)
     if args.action == "run":
-        from pmfsm.experiment.driver import run_training
+        import os
 
-        from pmfsm.experiment.driver import session
+        from pmfsm.experiment.driver import run_training, session
         from pmfsm.experiment.evals import run_evaluations
+        from pmfsm.train.distributed import check_reachable, require_ray
+
+        require_ray("`pmfsm experiment run`")  # before a run folder is written
+        check_reachable(args.address or os.environ.get("RAY_ADDRESS"))  # seconds, not minutes
 
         with session():
             if args.stage != "eval":

@@ -24,9 +24,8 @@ def _rho(text: str) -> tuple[float, float, float]:
 
 
 def _spec_entry(given: str) -> dict:
-    """{path, sha256} of a spec file argument, as a sweep's params.json records it (sha256
-    None for a stock name, say "trot")."""
-    from pmfsm.sweep.runs import sha256
+    """{path, sha256} of a spec file argument (sha256 None for a stock name, say "trot")."""
+    from pmfsm.experiment.values import sha256
 
     return {"path": given, "sha256": sha256(given) if Path(given).is_file() else None}
 

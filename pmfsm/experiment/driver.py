@@ -1,6 +1,6 @@
 """`pmfsm experiment run`: train what is missing from the frozen commit, on Ray.
 
-Each training runs as a Ray task (pmfsm.sweep.engine: one subprocess per run, a lock per
+Each training runs as a Ray task (pmfsm.experiment.engine: one subprocess per run, a lock per
 run folder, Ctrl-C checkpoints) inside a detached git worktree of the experiment's `code:`
 commit, so later changes of this checkout never mix into its runs. Finished runs are
 skipped; interrupted ones resume from their checkpoint.
@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -100,7 +101,7 @@ def train_jobs(exp: Experiment, only: str | None = None) -> tuple[list, list]:
 
 def run_training(exp: Experiment, address: str | None = None, only: str | None = None) -> int:
     """Train every missing run; exit code 0, 1 (a run failed or was refused) or 130."""
-    from pmfsm.sweep.driver import stop_file
+    from pmfsm.experiment.engine import stop_file
 
     jobs, refused = train_jobs(exp, only)
     for run, why in refused:
@@ -137,7 +138,7 @@ def session():
     global _SESSION
     import ray
 
-    from pmfsm.sweep.engine import ray_shutdown
+    from pmfsm.experiment.engine import ray_shutdown
 
     _SESSION = True
     try:
@@ -150,7 +151,7 @@ def session():
 
 def job(name: str, folder: Path, todo: str, train_cmd: list, eval_cmds: dict, worktree: Path,
         stop: Path) -> dict:
-    """A Ray task's description (pmfsm.sweep.engine.execute_run): its commands run with the
+    """A Ray task's description (pmfsm.experiment.engine.execute_run): its commands run with the
     code of `worktree`, one physics thread per run."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": str(worktree),
            SIM_THREADS_ENV: str(CPUS_PER_RUN)}
@@ -164,8 +165,8 @@ def run_jobs(specs: list[dict], address: str | None, stop: Path) -> int:
     1 (a job failed) or 130 (stopped: trainings checkpoint first)."""
     import ray
 
-    from pmfsm.sweep.driver import Interrupts, drain_board, task_result, time_text
-    from pmfsm.sweep.engine import POLL_S, Board, execute_run, ray_init, ray_shutdown
+    from pmfsm.experiment.engine import (POLL_S, Board, Interrupts, drain_board, execute_run,
+                                         ray_init, ray_shutdown, task_result)
 
     own = not ray.is_initialized()  # inside `session()`, Ray stays up for the next stage
     if own:
@@ -206,3 +207,7 @@ def run_jobs(specs: list[dict], address: str | None, stop: Path) -> int:
               "resume them", file=sys.stderr)
         return 130
     return 1 if failed else 0
+
+
+def time_text(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 120 else time.strftime("%H:%M:%S", time.gmtime(seconds))

@@ -226,7 +226,7 @@ def run_evaluations(exp: Experiment, address: str | None = None, only: str | Non
     import sys
 
     from pmfsm.experiment.driver import code_commit, frozen_worktree, job, run_jobs
-    from pmfsm.sweep.driver import stop_file
+    from pmfsm.experiment.engine import stop_file
 
     root = R.results_root(exp)
     trained = [r for r in R.plan_runs(exp, code_commit(exp))

@@ -61,7 +61,7 @@ class InputFile:
 def _input(exp: Experiment, role: str, given: str, kind: str, loc: tuple) -> InputFile:
     """A spec file an arm names, resolved and hashed (capped like every spec read); a
     missing one is located at `loc` (its key in the experiment file)."""
-    from pmfsm.sweep.runs import sha256
+    from pmfsm.experiment.values import sha256
 
     try:
         path = assets.find(exp.path(given), kind)
@@ -132,7 +132,7 @@ def _arm_config(exp: Experiment, arm: Arm) -> tuple[dict, PPOConfig]:
     import yaml
     from pydantic import ValidationError
 
-    from pmfsm.sweep.runs import set_dotted
+    from pmfsm.experiment.values import set_dotted
 
     path = assets.resolve(exp.path(exp.train.config), "config")
     load_config(path)  # located errors for a bad config file

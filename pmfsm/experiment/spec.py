@@ -26,7 +26,7 @@ from pydantic import Field, field_validator, model_validator
 
 from pmfsm.dsl.diagnostics import did_you_mean
 from pmfsm.dsl.limits import MAX_ROBOTS
-from pmfsm.sweep.spec import FILE_KEYS, config_keys, parse_seeds
+from pmfsm.experiment.values import FILE_KEYS, config_keys, parse_seeds
 from pmfsm.typed_yaml import Strict, TypedYAMLError, key_span, load_model, read_limited, parse_model
 
 AGENT = Literal["pmtg", "pmtg-contact", "pmfsm", "pmfsm-reflex"]  # pmfsm.train.config.AGENTS

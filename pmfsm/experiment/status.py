@@ -9,7 +9,7 @@ from pmfsm.experiment.spec import Experiment
 
 
 def _running(folder) -> bool:
-    """A live training holds the run folder's lock (pmfsm.sweep.engine._lock)."""
+    """A live training holds the run folder's lock (pmfsm.experiment.engine._lock)."""
     import fcntl
     import os
 

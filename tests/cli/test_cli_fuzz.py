@@ -192,11 +192,7 @@ def test_fuzz_eval(data):
 
 @FUZZ
 @given(st.data())
-def test_fuzz_table_and_bench(data):
-    results = data.draw(st.sampled_from([str(SCRATCH / "results"), str(SCRATCH / "o.bad")]))
-    check(["table", "--out", results, "--agent", "pmfsm", "--no-progress",
-           *flags(data.draw, {"--frames": INT, "--seed": INT, "--episodes": INT,
-                              "--config": CONFIG, "--train": None})])
+def test_fuzz_bench(data):
     check(["bench", "--no-raw", *flags(data.draw, {
         "--num-envs": INT, "--steps": INT, "--nthread": INT, "--profile": INT,
         "--agent": AGENT, "--terrains": st.sampled_from(["flat", "stairs", "moon"])})])
@@ -221,7 +217,7 @@ def test_the_scratch_folder_is_the_only_place_written():
     assert not (REPO / "o.json").exists() and not (REPO / "run-0").exists()
 
 
-# ---- second round (issue 22): task, config, sweep and robot files and checkpoints, with
+# ---- second round (issue 22): task, config, experiment and robot files and checkpoints, with
 # YAML 1.1 numbers, huge integers, byte-order marks and implausible sizes; every command
 # returns within a bound (a hang would be a failed example, not a stuck suite)
 ROUND2 = ["1:30", "010", "9" * 5000, "-" + "9" * 4400, "1.0e-20", "1.0e+30", "100000000",
@@ -229,7 +225,8 @@ ROUND2 = ["1:30", "010", "9" * 5000, "-" + "9" * 4400, "1.0e-20", "1.0e+30", "10
           "[0, 200000000]", "{min: 1.0e-30, max: 1.0}"]
 STOCK_FILES = {"task": ["envs/train-flat.yaml", "envs/str.yaml", "envs/vel.yaml"],
                "config": ["configs/smoke.yaml", "configs/ppo.yaml"],
-               "robot": ["envs/robots/a1.yaml", "envs/robots/go1.yaml"]}
+               "robot": ["envs/robots/a1.yaml", "envs/robots/go1.yaml"],
+               "experiment": ["experiments/table1.yaml", "experiments/confirm.yaml"]}
 BOUND_S = 120  # per command; a fifo, /dev/zero or 10^7 stairs boxes would never return
 
 
@@ -304,43 +301,10 @@ def test_fuzz_robot_files(data):
                    data.draw(st.one_of(hostile_file("robot"), input_file(".yaml")))])
 
 
-@st.composite
-def sweep_text(draw) -> str:
-    keys = {"agents": ["[pmfsm]", "[pmtg, pmfsm]", "[nope]", "pmfsm", "[]"],
-            "tasks": ["[train-flat]", "[vel]", "[]", "[" + "x" * 50 + "]"],
-            "seeds": ["0-2", "0-99999999", "[0, 1]", "1:30", "010", "9" * 5000, "-1"],
-            "frames": ["128", "0", "9" * 5000, "1:30", "1.5"],
-            "episodes": ["2", "0", "100000000", "9" * 5000],
-            "set": ["{learning_rate: [1.0e-4, 3.0e-4]}", "{num_envs: [100000000]}",
-                    "{bogus: [1]}", "{actor_hidden: [[0]]}",
-                    "{learning_rate: [" + ", ".join(["1.0e-4"] * 200) + "]}"],
-            "cpus_per_run": ["1", "0", "-1", "nan"], "address": ["127.0.0.1:1", "x", "auto"]}
-    chosen = draw(st.lists(st.sampled_from(sorted(keys)), min_size=1, max_size=6, unique=True))
-    return "".join(f"{k}: {draw(st.sampled_from(keys[k]))}\n" for k in chosen)
-
-
 @FUZZ
 @given(st.data())
-def test_fuzz_sweep_files(monkeypatch_module, data):
-    path = data.draw(st.one_of(input_file(".yaml", sweep_text()), input_file(".yaml", sweep_text()),
-                               special_path()))
-    bounded_check(["sweep", path, "--out", str(SCRATCH / "sw")])
-
-
-@pytest.fixture(scope="module")
-def monkeypatch_module():
-    """The sweep stops where it would start Ray: everything before (the file, the grid, the
-    planning, the address, the folders) runs for real."""
-    from pmfsm.sweep import driver
-
-    mp = pytest.MonkeyPatch()
-
-    def reached(*args, **kwargs):
-        raise _Reached
-
-    mp.setattr(driver, "ray_init", reached)
-    yield mp
-    mp.undo()
+def test_fuzz_experiment_files(data):
+    bounded_check(["experiment", "status", data.draw(hostile_file("experiment"))])
 
 
 @FUZZ

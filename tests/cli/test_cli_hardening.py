@@ -43,7 +43,6 @@ BAD_FLAGS = [
     ["demo", "--scenario-seed", "99999999999999999999999"],
     ["bench", "--nthread", "0"], ["bench", "--nthread", "-1"], ["bench", "--steps", "0"],
     ["bench", "--num-envs", "16", "0"],
-    ["table", "--episodes", "0"], ["table", "--ladder-episodes", "0"], ["table", "--reference", "nosuch"],
     ["eval", "CKPT", "--task", "vel", "--episodes", "0"],
     ["eval", "CKPT", "--task", "vel", "--scenario-seed", str(2**70)],
     ["robustness", "CKPT", "--untrained", "nosuch"], ["robustness", "CKPT", "--episodes", "0"],
@@ -58,11 +57,6 @@ def test_bad_flag_values_are_usage_errors_before_any_work(argv, any_file, tmp_pa
     err = capsys.readouterr().err
     assert code == 2 and "error: argument" in err and "Traceback" not in err
     assert [p.name for p in tmp_path.iterdir()] == ["some.pt"]  # nothing written
-
-
-def test_table_with_zero_episodes_trains_nothing(tmp_path, capsys):
-    code = run_main(["table", "--episodes", "0", "--out", tmp_path / "res"])
-    assert code == 2 and not (tmp_path / "res").exists()
 
 
 @pytest.mark.parametrize("flag, name, message", [
@@ -97,15 +91,10 @@ def test_robustness_pools_a_checkpoint_given_twice_once(any_file, tmp_path, monk
     assert "given twice is used once" in capsys.readouterr().err
 
 
-def test_train_out_and_table_results_must_be_folders(tmp_path, capsys):
+def test_train_out_must_be_a_folder(tmp_path, capsys):
     afile = tmp_path / "afile"
     afile.write_text("x")
     assert run_main(["train", "--agent", "pmfsm", "--task", "train-flat", "--out", afile]) == 2
-    assert "--out" in capsys.readouterr().err
-    assert run_main(["table", "--out", afile]) == 2
-    assert "--out" in capsys.readouterr().err and afile.read_text() == "x"
-    assert run_main(["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--seeds", "0",
-                     "--out", afile]) == 2
     assert "--out" in capsys.readouterr().err and afile.read_text() == "x"
 
 

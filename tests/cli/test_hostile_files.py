@@ -46,7 +46,7 @@ def _commands(path: Path, kind: str, tmp_path: Path) -> list:
     return {"config": TRAIN + ["--config", path, "--out", out],
             "task": ["train", "--agent", "pmfsm", "--task", path, "--out", out],
             "gait": ["compile", path, "--check"],
-            "sweep": ["sweep", path, "--out", out],
+            "experiment": ["experiment", "status", path],
             }[kind]
 
 
@@ -66,11 +66,11 @@ def test_huge_integers_are_a_located_number_range_error(tmp_path, capsys, stock,
     assert not (tmp_path / "out").exists()
 
 
-def test_huge_integers_in_a_sweep_file_and_in_expressions(tmp_path, capsys):
-    sweep = tmp_path / "s.yaml"
-    sweep.write_text(f"agents: [pmfsm]\ntasks: [train-flat]\nepisodes: {HUGE}\n")
-    code, _, err = run(["sweep", sweep, "--out", tmp_path / "out"], capsys)
-    assert code == 1 and f"{sweep}:3:11" in err and "E012" in err
+def test_huge_integers_in_an_experiment_file_and_in_expressions(tmp_path, capsys):
+    exp = tmp_path / "e.yaml"
+    exp.write_text(f"name: x\ntrain:\n  frames: {HUGE}\n")
+    code, _, err = run(["experiment", "status", exp], capsys)
+    assert code == 1 and f"{exp}:3:11" in err and "E012" in err
     gait = replaced(tmp_path, "gaits/trot.fsm", "const", f"hip_nom = {HUGE}")
     code, out, err = run(["compile", gait, "--check", "--format", "json"], capsys)
     found = json.loads(out)  # still JSON
@@ -100,13 +100,13 @@ def deadline():
     signal.signal(signal.SIGALRM, old)
 
 
-@pytest.mark.parametrize("flag", ["--config", "--task", "--gait", "--reflex", "sweep"])
+@pytest.mark.parametrize("flag", ["--config", "--task", "--gait", "--reflex", "experiment"])
 @pytest.mark.parametrize("target", ["/dev/zero", "fifo"])
 def test_a_device_or_fifo_is_refused_without_reading_it(tmp_path, capsys, deadline, flag,
                                                          target):
     path = _fifo(tmp_path, "f.yaml" if flag != "--reflex" else "f.fsm") if target == "fifo" \
         else Path(target)
-    argv = {"sweep": ["sweep", path, "--out", tmp_path / "o"],
+    argv = {"experiment": ["experiment", "status", path],
             "--reflex": ["train", "--agent", "pmfsm-reflex", "--task", "train-flat",
                          "--reflex", path, "--out", tmp_path / "o"],
             "--task": ["train", "--agent", "pmfsm", "--task", path, "--out", tmp_path / "o"],
@@ -288,8 +288,6 @@ def test_a_pmtg_agent_given_an_fsm_gait_is_told_what_it_takes(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv", [
     ["train", "--agent", "pmfsm", "--task", "train-flat", "--frames", HUGE],
-    ["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--frames", HUGE],
-    ["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--episodes", HUGE],
     ["compile", "trot", "--max-configs", HUGE],
     ["eval", "x.pt", "--task", "vel", "--scenario-seed", HUGE],
 ])

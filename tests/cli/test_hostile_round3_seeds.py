@@ -44,7 +44,6 @@ def test_torch_really_aliases_seeds_beyond_32_bits():
     ["demo", "--scenario-seed", "4294967297"],
     ["robustness", "x.pt", "--scenario-seed", "4294967296"],
     ["prior", "--agent", "pmfsm", "--task", "vel", "--scenario-seeds", "0,4294967297"],
-    ["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--seeds", "4294967296"],
 ], ids=lambda a: a[0])
 def test_a_seed_beyond_32_bits_is_refused_not_aliased(argv, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)

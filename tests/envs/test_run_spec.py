@@ -153,11 +153,3 @@ def test_a_damaged_stored_spec_is_a_user_error():
     with pytest.raises(UserError, match="includes is not a table"):
         RunSpec.restore({"gait": {"name": "trot.fsm", "text": TROT}, "includes": [1]}, "pmfsm")
 
-
-def test_a_sweep_resolves_its_runs_before_any_starts(tmp_path, capsys):
-    """The same rule through `pmfsm sweep`: refused before Ray or a run folder exists."""
-    out = tmp_path / "sweep"
-    code = main(["sweep", "--agents", "pmfsm", "--tasks", "train-flat", "--set",
-                 f"reflex.file={REPO / 'reflexes/upstairs.fsm'}", "--out", str(out)])
-    assert code == 2 and "--reflex needs --agent pmfsm-reflex" in capsys.readouterr().err
-    assert not out.exists()

@@ -214,27 +214,3 @@ def test_sigint_writes_a_checkpoint_then_exits(tmp_path):
     assert ckpt["frames"] == int(rows(out)[-1]["frames"])  # the checkpoint is the last batch
     assert "Traceback" not in err
 
-
-def test_table_reevaluates_a_sweeps_checkpoints(run_dir, tmp_path):
-    """A sweep folder holding one real (tiny) train-flat run: `pmfsm table --reevaluate`
-    evaluates its checkpoint on vel and per and writes the table, JSON and curves."""
-    import shutil
-
-    folder = tmp_path / "sweep" / "train-flat" / "pmfsm" / "s0"
-    shutil.copytree(run_dir, folder)
-    summary = json.loads((folder / "summary.json").read_text())
-    (folder / "params.json").write_text(json.dumps(
-        {"agent": "pmfsm", "train_task": "train-flat", "seed": 0, "frames": summary["frames"]}))
-    res = tmp_path / "results"
-    res.mkdir()
-    r = pmfsm("table", "--sweep", tmp_path / "sweep", "--out", res, "--reevaluate",
-              "--episodes", "1", timeout=400)
-    assert r.returncode == 0, r.stderr
-    evals = {t: json.loads((folder / "eval" / f"{t}.json").read_text()) for t in ("vel", "per")}
-    text = (res / "table1.md").read_text()
-    row = next(line for line in text.splitlines() if line.startswith("| PM-FSM |"))
-    assert f"{evals['vel']['summary']['value']:.3f} [" in row and "(n=1," in row
-    assert f"{evals['per']['summary']['value']:.2f} [" in row
-    agg = json.loads((res / "table1.json").read_text())
-    assert agg["cells"]["per/pmfsm"]["values"] == [evals["per"]["summary"]["value"]]
-    assert (res / "curves.png").stat().st_size > 0

@@ -3,10 +3,7 @@ peer; an unreachable cluster fails in seconds; --resume refuses a --config or a 
 that would silently change the run; a folder without a checkpoint is not "a run"."""
 from __future__ import annotations
 
-import os
 import socket
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -74,29 +71,6 @@ def test_an_address_that_is_no_host_port_is_refused(address):
     with pytest.raises(UserError, match="is not host:port"):
         check_reachable(address)
 
-
-def _sweep(tmp_path, *args, pre=""):
-    code = (f"import sys; {pre}from pmfsm.cli import main; sys.exit(main(sys.argv[1:]))")
-    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    return subprocess.run([sys.executable, "-c", code, "sweep", "--agents", "pmfsm", "--tasks",
-                           "train-flat", "--frames", "128", "--out", str(tmp_path / "sw"), *args],
-                          cwd=REPO, env={**env, "PYTHONPATH": str(REPO)}, capture_output=True,
-                          text=True, timeout=120)
-
-
-def test_sweep_on_a_dead_address_fails_fast_and_writes_nothing(tmp_path):
-    address = f"127.0.0.1:{closed_port()}"
-    t0 = time.monotonic()
-    r = _sweep(tmp_path, "--address", address)
-    assert time.monotonic() - t0 < 20
-    assert r.returncode == 1 and f"cannot reach the Ray cluster at {address}" in r.stderr
-    assert "Traceback" not in r.stderr and not (tmp_path / "sw").exists()
-
-
-def test_sweep_without_ray_fails_before_writing_anything(tmp_path):
-    r = _sweep(tmp_path, pre="sys.modules['ray'] = None; ")  # as if the extra were absent
-    assert r.returncode == 1 and "needs ray, which is not installed" in r.stderr
-    assert "[cluster]" in r.stderr and not (tmp_path / "sw").exists()
 
 
 def _state(**config):

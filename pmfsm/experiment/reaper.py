@@ -1,4 +1,5 @@
-"""A watchdog that ends a sweep's local Ray when its driver dies, however it dies.
+"""A watchdog that ends the local Ray of `pmfsm experiment run` when its driver dies,
+however it dies.
 
 Ray 2.x ties the head processes it starts (GCS, raylet, log monitor, dashboard) to the
 driver with the kernel (prctl PR_SET_PDEATHSIG), and the task workers exit when their
@@ -7,14 +8,14 @@ children, notice its death, log "SystemExit" and stay alive (measured: > 8 minut
 a SIGKILL of the driver, until killed; ray-project/ray#52385). A SIGKILL runs none of the
 driver's own clean-up, so the clean-up lives in another process:
 
-    python -m pmfsm.sweep.reaper DRIVER_PID     (stdin: the read end of a pipe)
+    python -m pmfsm.experiment.reaper DRIVER_PID     (stdin: the read end of a pipe)
 
 The driver keeps the pipe's write end; the watchdog, in its own session (a Ctrl-C or a
 kill of the driver's process group does not reach it), records the driver's descendants
 every POLL_S, and when the pipe closes (the driver has exited, in any way) it sends
 SIGTERM to those still alive, then SIGKILL after GRACE_S. A process is matched by pid and
 start time, so a pid the system has since reused is never touched; processes that were
-never the driver's descendants (another sweep's Ray) are never seen. The runs' own
+never the driver's descendants (another driver's Ray) are never seen. The runs' own
 commands (`pmfsm.cli.child` and what they start) are left alone: they already get
 SIGTERM when their Ray worker dies, and checkpoint on it (a second signal would stop
 them before they save). Linux only (/proc); elsewhere the driver starts no watchdog.
@@ -118,7 +119,7 @@ def start(driver: int | None = None) -> int | None:
         return None
     driver = os.getpid() if driver is None else driver
     read_end, write_end = os.pipe()  # both non-inheritable: Ray's processes never hold them
-    subprocess.Popen([sys.executable, "-m", "pmfsm.sweep.reaper", str(driver)],
+    subprocess.Popen([sys.executable, "-m", "pmfsm.experiment.reaper", str(driver)],
                      stdin=read_end, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                      start_new_session=True, close_fds=True)
     os.close(read_end)

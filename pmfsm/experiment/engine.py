@@ -1,18 +1,19 @@
-"""Runs as Ray tasks; each task runs `pmfsm train` then `pmfsm eval` in subprocesses.
+"""The Ray run engine of `pmfsm experiment run`: runs as Ray tasks, each one a sequence of
+`pmfsm train` / `pmfsm eval` commands in subprocesses.
 
 Ray tasks, not Ray Tune trials: a run here is a whole `pmfsm train` (its own process, log,
-checkpoints and --resume), and the sweep is a fixed grid that is never searched or stopped
-early, so Tune's trial scheduler, searchers and result reporting add nothing that a task
-with `num_cpus=cpus_per_run` does not already give, and a subprocess isolates crashes.
+checkpoints and --resume), and an experiment is a fixed set of runs that is never searched
+or stopped early, so Tune's trial scheduler, searchers and result reporting add nothing
+that a task with `num_cpus` does not already give, and a subprocess isolates crashes.
 
-A task never kills its training: the driver writes the number of stop requests to
-its own `OUT/.stop-<token>` (the sweep folder is shared by every node; the token keeps two
-sweeps in one OUT apart), each task forwards a first request
-to its subprocess as SIGINT (the trainer then checkpoints and exits 130) and a second as a
-second SIGINT (the trainer stops at once). A task makes no blocking Ray call: Ray lends the
-CPUs of a task blocked in `ray.get` to other tasks, which would run more trainings side by
-side than the cores allow. Its state changes (training / evaluating / finished) go to the
-driver through a `Board` actor, fire and forget (Ray keeps one caller's calls in order).
+A task never kills its training: the driver writes the number of stop requests to its own
+stop file (`stop_file`: the results folder is shared by every node; the token keeps two
+drivers in one folder apart), each task forwards a first request to its subprocess as
+SIGINT (the trainer then checkpoints and exits 130) and a second as a second SIGINT (the
+trainer stops at once). A task makes no blocking Ray call: Ray lends the CPUs of a task
+blocked in `ray.get` to other tasks, which would run more trainings side by side than the
+cores allow. Its state changes (training / evaluating / finished) go to the driver through
+a `Board` actor, fire and forget (Ray keeps one caller's calls in order).
 """
 from __future__ import annotations
 
@@ -23,12 +24,42 @@ import signal
 import subprocess
 import sys
 import time
+import uuid
+from contextlib import contextmanager
 from pathlib import Path
+
+from pmfsm.signals import handling
 
 START_TRIES = 3  # local Ray starts tried before giving up (each waits 30 s for its node)
 POLL_S = 0.5  # how often a task looks at the stop flag, the driver at the board
 LOG_TAIL = 15  # lines of a failed run's log shown to the user
 INTERRUPTED = (130, 143)  # a pmfsm command stopped by SIGINT / SIGTERM (128 + signal)
+
+
+def stop_file(out: Path) -> Path:
+    """Where a new driver counts its stop requests for its tasks (`stop_requests`): one file
+    per driver, since two drivers may share a results folder (another arm, another stage):
+    a stop file per folder made a Ctrl-C of one interrupt the other's runs, and the first to
+    exit deleted it while the other's were still to start."""
+    return out / f".stop-{uuid.uuid4().hex[:12]}"
+
+
+class Interrupts:
+    """The driver's SIGINT/SIGTERM count; the third raises KeyboardInterrupt (leave
+    without waiting)."""
+
+    def __init__(self):
+        self.count = 0
+
+    def __call__(self, signum, frame):
+        self.count += 1
+        if self.count >= 3:
+            raise KeyboardInterrupt
+
+    @contextmanager
+    def installed(self):
+        with handling(self):
+            yield self
 
 
 class Board:
@@ -44,6 +75,26 @@ class Board:
         events, self.events = self.events, []
         return events
 
+
+def drain_board(board) -> list[tuple[str, str]]:
+    """The board's new events ([] if its actor died: the runs' results still arrive)."""
+    import ray
+
+    try:
+        return ray.get(board.drain.remote())
+    except ray.exceptions.RayError:
+        return []
+
+
+def task_result(ref) -> dict:
+    """A finished task's result; a task that raised, or whose worker Ray killed, failed."""
+    import ray
+
+    try:
+        return ray.get(ref)
+    except ray.exceptions.RayError as exc:
+        first = next((line for line in str(exc).strip().splitlines() if line.strip()), repr(exc))
+        return {"status": "failed", "reason": f"{type(exc).__name__}: {first[:300]}"}
 
 
 def stop_requests(stop_file: str) -> int:
@@ -166,8 +217,8 @@ def ray_init(address: str | None, cpus_per_run: float) -> float:
         # uses it; a run's memory is its subprocess's, left to the kernel like any process
         os.environ.setdefault("RAY_memory_monitor_refresh_ms", "0")
         # the local Ray is ours: a watchdog ends what of it outlives this process, even
-        # after a SIGKILL (pmfsm.sweep.reaper); a cluster's processes are never ours
-        from pmfsm.sweep import reaper
+        # after a SIGKILL (pmfsm.experiment.reaper); a cluster's processes are never ours
+        from pmfsm.experiment import reaper
 
         for attempt in range(START_TRIES):
             _watchdog = reaper.start()

@@ -1,4 +1,4 @@
-"""The sweep driver's watchdog (pmfsm.sweep.reaper): when the driver dies by SIGKILL, the
+"""The experiment driver's watchdog (pmfsm.experiment.reaper): when the driver dies by SIGKILL, the
 processes it started that outlive it (Ray's agents do) are ended; a run's own command
 (pmfsm.cli.child, which checkpoints on its own parent-death signal) and processes that
 were never the driver's are not."""
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from pmfsm.sweep import reaper
+from pmfsm.experiment import reaper
 
 REPO = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="Linux /proc")
@@ -21,7 +21,7 @@ pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="Li
 # "agent" that survives it, one that also ignores SIGTERM, and a run's command.
 DRIVER = r"""
 import ctypes, os, signal, subprocess, sys, time
-from pmfsm.sweep import reaper
+from pmfsm.experiment import reaper
 keep = reaper.start()
 RAYLET = r'''
 import ctypes, signal, subprocess, sys, time
@@ -85,23 +85,37 @@ def test_reap_never_signals_a_reused_pid():
         sleeper.kill()
 
 
+# a driver as `pmfsm experiment run` is one (pmfsm.experiment.driver.run_jobs on a local
+# Ray), with one training job that runs long enough to be killed mid-way
+RUN_JOBS = r"""
+import sys
+from pathlib import Path
+from pmfsm.experiment.driver import job, run_jobs
+from pmfsm.experiment.engine import stop_file
+out, repo, config = map(Path, sys.argv[1:])
+train = ["-m", "pmfsm", "train", "--agent", "pmfsm", "--task", "train-flat", "--seed", "0",
+         "--frames", "100000", "--config", str(config), "--out", str(out / "run"), "--no-progress"]
+stop = stop_file(out)
+sys.exit(run_jobs([job("run", out / "run", "train", train, {}, repo, stop)], None, stop))
+"""
+
+
 @pytest.mark.slow
-def test_nothing_of_a_real_sweeps_ray_outlives_a_sigkill_of_its_driver(tmp_path):
-    """The issue-22 reproduction: a tiny `pmfsm sweep` on a local Ray, its driver SIGKILLed
-    while a run trains; every process of that Ray (found as the driver's descendants, so
-    another sweep's Ray is never looked at) is gone soon after, the agents included."""
+def test_nothing_of_a_real_drivers_ray_outlives_a_sigkill_of_it(tmp_path):
+    """The issue-22 reproduction: a training on a local Ray, its driver SIGKILLed while the
+    run trains; every process of that Ray (found as the driver's descendants, so another
+    driver's Ray is never looked at) is gone soon after, the agents included."""
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "pmfsm", "sweep", "--agents", "pmfsm", "--tasks",
-           "train-flat", "--seeds", "0", "--frames", "100000", "--config",
-           str(REPO / "configs" / "smoke.yaml"), "--episodes", "1", "--out", str(out)]
-    with (tmp_path / "sweep.log").open("w") as log:
+    out.mkdir()
+    cmd = [sys.executable, "-c", RUN_JOBS, str(out), str(REPO), str(REPO / "configs" / "smoke.yaml")]
+    with (tmp_path / "driver.log").open("w") as log:
         driver = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=REPO,
                                   env={**os.environ, "PYTHONPATH": str(REPO)})
     tree: dict[int, int] = {}
     try:
         deadline = time.monotonic() + 300
         while not any(reaper.OWN_FATE in " ".join(reaper._argv(p)) for p in tree):
-            assert driver.poll() is None, (tmp_path / "sweep.log").read_text()[-2000:]
+            assert driver.poll() is None, (tmp_path / "driver.log").read_text()[-2000:]
             assert time.monotonic() < deadline, "the run never started"
             time.sleep(0.5)
             tree = reaper.descendants(driver.pid, runs=True)
@@ -120,4 +134,3 @@ def test_nothing_of_a_real_sweeps_ray_outlives_a_sigkill_of_its_driver(tmp_path)
             driver.kill()
         for pid in reaper._alive(tree):
             os.kill(pid, signal.SIGKILL)
-
