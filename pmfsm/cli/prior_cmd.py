@@ -103,8 +103,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"nominal rho {openloop._fmt(n['rho_raw'])}  {openloop._line(n)}")
     bar.close()
     result["command"] = "pmfsm prior " + shlex.join(sys.argv[2:])  # quoted: one word a path
-    # the spec files it ran, as a sweep's params.json records them: Table I matches a prior
-    # to its arm by them (pmfsm.report.arms.of_prior)
+    # the spec files it ran, by path and content: which arm's prior it is
     result["gait"] = None if args.gait is None else _spec_entry(args.gait)
     result["reflexes"] = [_spec_entry(r) for r in args.reflexes or []]
     result["provenance"] = provenance()

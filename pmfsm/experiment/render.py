@@ -238,14 +238,13 @@ def plot_curves(exp: Experiment, root: Path, runs, out_dir: Path) -> Path | None
 
     from pmfsm import atomic
     from pmfsm.experiment import runs as R
-    from pmfsm.report.curves import _rows, _running_mean
 
     tasks = [Path(t).stem for t in R.training_tasks(exp)]
     logs: dict = {}
     for run in runs:
         path = R.run_folder(root, run) / "progress.csv"
         if path.is_file():
-            logs.setdefault((run.train_task, run.arm), []).append(_rows(path))
+            logs.setdefault((run.train_task, run.arm), []).append(_curve(path))
     if not logs:
         return None
     fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.8), sharey=True,
@@ -272,3 +271,30 @@ def plot_curves(exp: Experiment, root: Path, runs, out_dir: Path) -> Path | None
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     return out
+
+
+def _curve(path: Path):
+    """(frames, reward per step) of a run's progress.csv; a UserError naming it if it is
+    damaged."""
+    import csv
+
+    from pmfsm.errors import UserError
+
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+        return [int(r["frames"]) for r in rows], [float(r["reward_per_step"]) for r in rows]
+    except (OSError, UnicodeDecodeError, csv.Error, KeyError, TypeError, ValueError) as exc:
+        raise UserError(f"{path}: not a readable training log ({type(exc).__name__}: "
+                        f"{str(exc)[:80]})", hint="the run folder is damaged: move it aside "
+                        "and `pmfsm experiment run FILE` trains that run again") from None
+
+
+def _running_mean(y, window: int):
+    """Mean of the last `window` values (fewer at the start)."""
+    import numpy as np
+
+    c = np.cumsum(np.concatenate(([0.0], y)))
+    j = np.arange(1, len(y) + 1)
+    start = np.maximum(j - window, 0)
+    return (c[j] - c[start]) / (j - start)

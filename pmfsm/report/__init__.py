@@ -1,7 +1,7 @@
-"""Table I and sweep aggregates over training seeds (`pmfsm table`, `pmfsm sweep`).
+"""Eval JSONs pooled per run, and statistics over training seeds, for an experiment's
+report (pmfsm/experiment/report.py).
 
-Modules: `aggregate` (the one aggregator: eval JSONs read, cells over seeds, probabilities
-of improvement), `stats` (IQM, bootstrap interval, probability of improvement,
-permutation test), `table` (Table I from a sweep's run folders), `render` (Table I's and a
-sweep's markdown), `curves` (the learning curves). Nothing heavy is imported here.
+Modules: `aggregate` (a run's eval JSONs read strictly and pooled over scenario seeds),
+`stats` (IQM, bootstrap interval, probability of improvement, permutation and sign-flip
+tests). Nothing heavy is imported here.
 """

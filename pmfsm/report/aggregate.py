@@ -1,34 +1,21 @@
-"""The one aggregator over training seeds, for Table I (`pmfsm table`, pmfsm/report/table.py)
-and a sweep's aggregate (`pmfsm sweep`, OUT/aggregate.json, pmfsm/sweep/aggregate.py).
+"""A run's eval JSONs, read strictly and pooled over scenario seeds (`pooled_summary`), for
+the report of an experiment (pmfsm/experiment/report.py); the statistics over training
+seeds are pmfsm/report/stats.py's.
 
-Its input is one record per run and test: the identity of the run (agent, train_task, test,
-a sweep's variant and overrides), its seed and the numbers of its eval JSON(s) (`metric`,
-`value`, `falls`, ...; read here, by `pooled_summary` or `headline`). `cells` groups the
-records into cells over seeds and gives each the IQM of its runs' headline values with a
-95 % percentile-bootstrap interval (pmfsm/report/stats.py) and the columns its caller
-names; `improvement` gives every two agents of a group P(X better than Y). Table I and the
-sweep keep their own file formats by naming their own columns, in order.
-
-Every record carries its eval JSONs' `scenario_scheme` (how episode k's scenario was drawn:
-1, the files without the field, one stream for all robots; 2, keyed by (scenario seed, k),
-pmfsm.envs.keyed_draws). Two schemes score different scenarios, so `cells` refuses a table
-that mixes them, and `pooled_summary_of` a run whose files do.
+Every eval JSON carries its `scenario_scheme` (how episode k's scenario was drawn: 1, the
+files without the field, one stream for all robots; 2, keyed by (scenario seed, k),
+pmfsm.envs.keyed_draws). Two schemes score different scenarios, so `pooled_summary_of`
+refuses a run whose files mix them (`refuse_mixed_schemes`).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from pmfsm.report.stats import estimate, probability_of_improvement
-
-# per metric: E_v (VEL), D (PER, STR), fall_rate (the push ladder's mean per run)
-LOWER_IS_BETTER = {"E_v": True, "D": False, "fall_rate": True}
-
-# the keys of an eval JSON's summary that Table I reads
+# the keys of an eval JSON's summary that a report reads
 SUMMARY_KEYS = ("metric", "value", "falls", "success_rate", "distance_mean", "velocity_error_mean")
-# hints for a damaged file
-DAMAGED_RUN = "the run folder is damaged: move it aside, or rerun the sweep to redo that run"
-DAMAGED_EVAL = "delete it (or run pmfsm table --reevaluate) to evaluate that checkpoint again"
-DAMAGED_LADDER = "delete it, or run pmfsm table --robustness to measure the ladder again"
+# the hint for a damaged eval file
+DAMAGED_EVAL = ("delete it, and `pmfsm experiment run FILE --stage eval` evaluates that "
+                "checkpoint again")
 
 
 def read_json(path: Path, hint: str) -> dict:
@@ -46,7 +33,7 @@ def read_json(path: Path, hint: str) -> dict:
 
 
 def eval_summary(path: Path, data: dict | None = None) -> dict:
-    """The `summary` of an eval JSON, with the keys Table I reads (else a UserError).
+    """The `summary` of an eval JSON, with the keys a report reads (else a UserError).
     data: the file's object, when the caller has read it already (else it is read)."""
     from pmfsm.errors import UserError
 
@@ -56,7 +43,7 @@ def eval_summary(path: Path, data: dict | None = None) -> dict:
         raise UserError(f"{path}: an eval JSON without summary.{', summary.'.join(missing)}",
                         hint=DAMAGED_EVAL)
     bad = [k for k in SUMMARY_KEYS[1:] if not finite_number(summary[k])]
-    if bad:  # a NaN would make the table's cell "nan" and table1.json invalid JSON
+    if bad:  # a NaN would make a report's cell "nan" and report.json invalid JSON
         raise UserError(f"{path}: " + ", ".join(f"summary.{k} = {summary[k]!r}" for k in bad)
                         + " (expected a finite number)", hint=DAMAGED_EVAL)
     return summary
@@ -87,8 +74,8 @@ def refuse_mixed_schemes(records: list[dict], where: str) -> None:
         raise UserError(f"{where} mixes evals of scenario schemes "
                         f"{' and '.join(str(s) for s in sorted(by_scheme))}, which score "
                         f"different scenarios ({examples})",
-                        hint="rescore the scheme-1 checkpoints with this pmfsm's `pmfsm eval` "
-                        "(pmfsm table --reevaluate), or build a table from one scheme only")
+                        hint="rescore the scheme-1 checkpoints with this pmfsm's `pmfsm eval`, "
+                        "or pool evals of one scheme only")
 
 
 def finite_number(v) -> bool:
@@ -121,7 +108,7 @@ def _outcomes(eps, summary: dict) -> dict:
 
 def refuse_diagnostic(path: Path, data: dict) -> None:
     """A diagnostic eval (`pmfsm eval --stochastic`, `--reflex`, `--no-reflexes`) scores
-    another policy or prior than the one trained: a UserError if one sits where Table I
+    another policy or prior than the one trained: a UserError if one sits where a report
     reads a run's score."""
     from pmfsm.errors import UserError
 
@@ -135,8 +122,8 @@ def refuse_diagnostic(path: Path, data: dict) -> None:
 
 
 def pooled_summary(paths: list[Path]) -> dict:
-    """One run's summary over the eval JSONs of several scenario seeds (Table I, strict: a
-    damaged file is a UserError naming it): episode-weighted means; falls, stalls,
+    """One run's summary over the eval JSONs of several scenario seeds (strict: a damaged
+    file is a UserError naming it): episode-weighted means; falls, stalls,
     overshoots and episodes summed. Stalls (alive at the end, short of the target) are
     counted from JSONs that list neither them nor their episodes as episodes - falls -
     successes."""
@@ -173,75 +160,3 @@ def pooled_summary_of(items: list[tuple[Path | str, dict]]) -> dict:
             "episodes": total if known else None,
             "scenario_files": len(parts), "scenario_scheme": schemes[0]["scenario_scheme"],
             "source": str(paths[0])}
-
-
-def headline(result: dict) -> dict:
-    """The numbers of one eval JSON a sweep's aggregate uses (lenient: the caller counts a
-    file this raises on as not evaluated yet): `summary` (the eval contract), or the older
-    top-level `metric` / `mean` / `falls`."""
-    s = result.get("summary") or {}
-    eps = result.get("episodes")
-    n = len(eps) if isinstance(eps, list) else eps
-    return {"metric": s.get("metric", result.get("metric")),
-            "value": float(s["value"] if "value" in s else result["mean"]),
-            "falls": s.get("falls", result.get("falls")),
-            "success_rate": s.get("success_rate"), "episodes": n,
-            "scenario_scheme": result.get("scenario_scheme", 1)}
-
-
-def _mean(values):
-    values = [v for v in values if v is not None]
-    return sum(values) / len(values) if values else None
-
-
-# A cell's columns from its records (one per run, in seed order); any other column name is
-# the first record's value (the identity keys, a sweep's overrides).
-COLUMNS = {
-    "metric": lambda g: g[0]["metric"],
-    "lower_is_better": lambda g: LOWER_IS_BETTER.get(g[0]["metric"], False),
-    "n": len,
-    "seeds": lambda g: [r["seed"] for r in g],
-    "values": lambda g: [r["value"] for r in g],
-    "falls_per_run": lambda g: [r["falls"] for r in g],
-    "stalls_per_run": lambda g: [r.get("stalls") for r in g],
-    "overshoots_per_run": lambda g: [r.get("overshoots") for r in g],
-    "episodes_per_run": lambda g: [r.get("episodes") for r in g],
-    "mean_falls": lambda g: _mean([r["falls"] for r in g]),
-    "success_rate": lambda g: _mean([r["success_rate"] for r in g]),
-    "distance_mean": lambda g: _mean([r["distance_mean"] for r in g]),
-    "velocity_error_mean": lambda g: _mean([r["velocity_error_mean"] for r in g]),
-}
-ESTIMATE = "estimate"  # the column name that stands for iqm, ci_low, ci_high of the values
-
-
-def cells(records: list[dict], by: tuple[str, ...], columns: tuple[str, ...]) -> list[dict]:
-    """One cell per distinct `by` of the records (in order of first appearance), each with
-    `columns` in that order. Records of two scenario schemes are refused (a UserError)."""
-    refuse_mixed_schemes(records, "this table")
-    groups: dict[tuple, list[dict]] = {}
-    for r in records:
-        groups.setdefault(tuple(r[k] for k in by), []).append(r)
-    out = []
-    for group in groups.values():
-        cell = {}
-        for name in columns:
-            if name == ESTIMATE:
-                cell.update(estimate([r["value"] for r in group]))
-            else:
-                cell[name] = COLUMNS[name](group) if name in COLUMNS else group[0][name]
-        out.append(cell)
-    return out
-
-
-def improvement(cells: list[dict], within: tuple[str, ...], label: tuple[str, ...]) -> list[dict]:
-    """P(X better than Y) for every two agents' cells that agree on `within`, in cell order
-    (x, then y); each row starts with the `label` keys of X's cell."""
-    out = []
-    for x in cells:
-        for y in cells:
-            if x["agent"] != y["agent"] and all(x[k] == y[k] for k in within):
-                out.append({**{k: x[k] for k in label}, "x": x["agent"], "y": y["agent"],
-                            **probability_of_improvement(
-                                x["values"], y["values"],
-                                LOWER_IS_BETTER.get(x["metric"], False))})
-    return out

@@ -1,7 +1,7 @@
-"""The statistics of Table I and of a sweep's aggregate, over seeds: the IQM with a 95 %
+"""The statistics of an experiment's report, over training seeds: the IQM with a 95 %
 percentile-bootstrap interval (`torchrl.collectors.bootstrap_estimate`), the probability of
-improvement P(X better than Y), and a one-sided exact permutation test. Used by the one
-aggregator (pmfsm/report/aggregate.py) for Table I and a sweep's aggregate alike.
+improvement P(X better than Y), and a one-sided exact permutation test; and, for paired
+comparisons (benchmarks/bundle_vs_checkpoint.py), a sign-flip test and a mean difference.
 """
 from __future__ import annotations
 
@@ -141,13 +141,3 @@ def mean_difference(diffs: list[float]) -> dict:
     return {"mean": float(r["estimate"]), "ci_low": float(r["ci_low"]),
             "ci_high": float(r["ci_high"])}
 
-
-def sign_test(values: list[float], ref: float, lower_is_better: bool) -> dict:
-    """How many training seeds beat a fixed reference (an open-loop prior's best point), and
-    the one-sided sign-test p under "training is no better than the reference", where each
-    seed beats it with probability <= 1/2: P(X >= k), X ~ Binomial(n, 1/2)."""
-    from math import comb
-
-    k = sum((v < ref) if lower_is_better else (v > ref) for v in values)
-    n = len(values)
-    return {"better": k, "n": n, "sign_p": sum(comb(n, i) for i in range(k, n + 1)) / 2 ** n}

@@ -2,7 +2,7 @@
 
 Seeds are refused above 2**32 - 1 (torch's CPU generator keeps 32 bits, so `--seed
 4294967297` ran `--seed 1`); episode k's scenario is drawn from (scenario seed, k) alone
-(scheme 2), recorded in the eval JSON, and no table mixes two schemes.
+(scheme 2), recorded in the eval JSON, and no run pools two schemes.
 """
 import json
 from pathlib import Path
@@ -149,15 +149,10 @@ def _eval(scheme=None, value=1.0):
     return data
 
 
-def test_no_table_mixes_two_schemes():
-    old = {**aggregate.pooled_summary_of([("a/eval/str.json", _eval())]), "test": "str",
-           "agent": "pmfsm", "seed": 0}
-    new = {**aggregate.pooled_summary_of([("b/eval/str.json", _eval(2))]), "test": "str",
-           "agent": "pmtg", "seed": 0}
+def test_no_run_pools_two_schemes():
+    old = aggregate.pooled_summary_of([("a/eval/str.json", _eval())])
+    new = aggregate.pooled_summary_of([("b/eval/str.json", _eval(2))])
     assert old["scenario_scheme"] == 1 and new["scenario_scheme"] == 2
-    aggregate.cells([old, dict(old, agent="pmtg")], ("test", "agent"), ("n",))  # one scheme
-    with pytest.raises(UserError, match="scenario schemes 1 and 2.*a/eval/str.json"):
-        aggregate.cells([old, new], ("test", "agent"), ("n",))
     with pytest.raises(UserError, match="one run's evals mixes"):
         aggregate.pooled_summary_of([("a.json", _eval()), ("b.json", _eval(2))])
     with pytest.raises(UserError, match="scenario_scheme '7'"):

@@ -75,16 +75,14 @@ def test_training_logs_the_deterministic_action_and_its_std():
     assert action_stats(TensorDict({}, [2])) == {}
 
 
-def test_a_prior_json_records_the_spec_files_it_ran_and_table_i_finds_its_arm(short_str, tmp_path,
-                                                                              monkeypatch):
-    """`pmfsm prior --json` records its gait and reflex files as a sweep's params.json does,
-    and its command quoted, so Table I matches it to the arm that trained with them."""
+def test_a_prior_json_records_the_spec_files_it_ran(short_str, tmp_path, monkeypatch):
+    """`pmfsm prior --json` records its gait and reflex files (path and sha256) and its
+    command quoted: which arm's prior a file is can be read from it."""
     import hashlib
     import json
     import sys
 
     from pmfsm.cli import main
-    from pmfsm.report import arms
 
     gait, out = tmp_path / "my gait.fsm", tmp_path / "p.json"  # a space: one quoted word
     gait.write_text((REPO / "gaits" / "trot_level.fsm").read_text())
@@ -96,7 +94,3 @@ def test_a_prior_json_records_the_spec_files_it_ran_and_table_i_finds_its_arm(sh
     assert prior["gait"] == {"path": str(gait), "sha256": hashlib.sha256(gait.read_bytes()).hexdigest()}
     assert prior["reflexes"] == [{"path": "upstairs", "sha256": None}]  # a stock name
     assert f"--gait '{gait}'" in prior["command"]
-    with pytest.raises(ValueError, match="cannot name an arm"):  # 'my gait' has a space
-        arms.of_prior("pmfsm-reflex", prior)
-    prior["gait"]["path"] = str(REPO / "gaits" / "trot_level.fsm")
-    assert arms.of_prior("pmfsm-reflex", prior) == "pmfsm-reflex@trot_level+upstairs"

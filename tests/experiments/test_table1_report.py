@@ -1,6 +1,6 @@
 """`pmfsm experiment report experiments/table1.yaml` rebuilds Table I from the committed runs,
-cell for cell: every trained cell equals the one `pmfsm table` wrote before the runs moved
-into the experiment's layout (results/experiments/table1/reference-table1.json)."""
+cell for cell: every trained cell equals the one the former table command wrote before the
+runs moved into the experiment's layout (results/experiments/table1/reference-table1.json)."""
 from __future__ import annotations
 
 import json
@@ -12,7 +12,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 FILE = ROOT / "experiments" / "table1.yaml"
 REFERENCE = ROOT / "results" / "experiments" / "table1" / "reference-table1.json"
-# the reference table's arm ids (pmfsm.report.arms) -> the experiment's arm names
+# the reference table's arm ids (<agent>[@<gait stem>[+<reflex stem>...]]) -> the experiment's arm names
 ARMS = {"pmtg": "pmtg", "pmtg-contact": "pmtg-contact", "pmfsm": "pmfsm",
         "pmfsm-reflex": "pmfsm-reflex", "pmtg@tg-trot-a0.3": "pmtg-a0.3",
         "pmfsm@trot_level": "pmfsm-level",

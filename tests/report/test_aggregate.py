@@ -1,22 +1,14 @@
-"""The one aggregator's parts (pmfsm/report): both eval JSON layouts a sweep reads, the IQM
-and bootstrap interval per cell (torchrl), the probability of improvement; and that a cell
-has the columns its caller names, in order."""
+"""What an experiment's report reads a run by (pmfsm/report): its eval JSONs pooled over
+scenario seeds, strictly (a damaged or diagnostic file is an error naming it); the IQM and
+bootstrap interval (torchrl), the probability of improvement, the exact permutation p."""
+import json
+
 import pytest
 import torch
 from torchrl.collectors import bootstrap_estimate
 
+from pmfsm.errors import UserError
 from pmfsm.report import aggregate, stats
-
-
-def test_headline_reads_the_summary_contract_and_the_older_layout():
-    new = {"task": "per", "episodes": [{"distance": 3.0}, {"distance": 5.0}],
-           "summary": {"metric": "D", "value": 4.0, "falls": 1, "success_rate": 0.5}, "mean": 9.0,
-           "scenario_scheme": 2}
-    old = {"task": "vel", "metric": "E_v", "mean": 0.2, "falls": 2, "episodes": 10}
-    assert aggregate.headline(new) == {"metric": "D", "value": 4.0, "falls": 1,
-                                       "success_rate": 0.5, "episodes": 2, "scenario_scheme": 2}
-    assert aggregate.headline(old) == {"metric": "E_v", "value": 0.2, "falls": 2,  # scheme 1
-                                       "success_rate": None, "episodes": 10, "scenario_scheme": 1}
 
 
 def test_estimate_is_torchrls_iqm_bootstrap():
@@ -43,21 +35,68 @@ def test_probability_of_improvement():
     assert 0 <= mixed["ci_low"] <= mixed["p"] <= mixed["ci_high"] <= 1
 
 
-def test_cells_group_records_and_keep_the_callers_columns_in_order():
-    records = [{"agent": a, "test": "per", "seed": s, "metric": "D", "value": v, "falls": f,
-                "success_rate": None, "note": a.upper()}
-               for a, s, v, f in [("x", 0, 3.0, 1), ("y", 0, 1.0, 0), ("x", 1, 5.0, 3)]]
-    cells = aggregate.cells(records, ("agent", "test"),
-                            ("note", "agent", "test", "n", "values", aggregate.ESTIMATE,
-                             "mean_falls", "success_rate", "lower_is_better"))
-    assert [c["agent"] for c in cells] == ["x", "y"]  # first appearance
-    x = cells[0]
-    assert list(x) == ["note", "agent", "test", "n", "values", "iqm", "ci_low", "ci_high", "mean_falls",
-                       "success_rate", "lower_is_better"]
-    assert (x["note"], x["n"], x["values"], x["mean_falls"]) == ("X", 2, [3.0, 5.0], 2.0)
-    assert x["success_rate"] is None and x["lower_is_better"] is False
-    for c in cells:
-        c["metric"] = "D"  # higher is better
-    (xy, yx) = aggregate.improvement(cells, ("test",), ("test",))
-    assert (xy["test"], xy["x"], xy["y"], xy["p"]) == ("per", "x", "y", 1.0)
-    assert list(xy)[:3] == ["test", "x", "y"] and yx["p"] == 0.0
+def test_exact_permutation_p_of_an_ordering():
+    # 5 vs 5 fully separated: 1 of the C(10, 5) = 252 relabellings is as extreme
+    assert stats.permutation_test([6, 7, 8, 9, 10], [1, 2, 3, 4, 5], False) == {
+        "perm_p": pytest.approx(1 / 252), "perm_exact": True}
+    assert stats.permutation_test([1, 2, 3, 4, 5], [6, 7, 8, 9, 10], True)["perm_p"] == pytest.approx(1 / 252)
+    # the wrong direction is never significant; identical groups are p > 0.5
+    assert stats.permutation_test([1, 2, 3, 4, 5], [6, 7, 8, 9, 10], False)["perm_p"] == 1.0
+    assert stats.permutation_test([1, 2, 3], [1, 2, 3], False)["perm_p"] > 0.5
+
+
+def _eval(path, value=4.0, falls=1, **more):
+    path.write_text(json.dumps({"episodes": [{}] * 20, "summary": {
+        "metric": "D", "value": value, "falls": falls, "stalls": 0,
+        "success_rate": (20 - falls) / 20, "distance_mean": value,
+        "velocity_error_mean": 0.1}, **more}))
+    return path
+
+
+def test_runs_pool_their_scenario_seeds(tmp_path):
+    """Two scenario seeds of one run: episode-weighted value, falls and stalls summed."""
+    paths = []
+    for seed, (value, falls, stalls) in enumerate([(4.0, 2, 5), (6.0, 4, 3)]):
+        path = tmp_path / f"str{seed}.json"
+        path.write_text(json.dumps({"episodes": [{}] * 20, "summary": {
+            "metric": "D", "value": value, "falls": falls, "stalls": stalls,
+            "success_rate": (20 - falls - stalls) / 20, "distance_mean": value,
+            "velocity_error_mean": 0.1}}))
+        paths.append(path)
+    s = aggregate.pooled_summary(paths)
+    assert s["value"] == pytest.approx(5.0) and s["episodes"] == 40
+    assert (s["falls"], s["stalls"]) == (6, 8) and s["success_rate"] == pytest.approx(26 / 40)
+
+
+def test_a_run_recounts_stalls_from_its_episodes_where_an_old_summary_counted_overshoots(tmp_path):
+    """An older eval JSON's summary.stalls counted every non-success alive at the end; the
+    pooled summary recounts from the episodes: short of the target is a stall, past it an
+    overshoot."""
+    ep = lambda d, fell=False, ok=False: {"distance": d, "target_distance": 10.0,  # noqa: E731
+                                          "fell": fell, "reached_end": ok}
+    episodes = [ep(12.0), ep(4.0), ep(5.0), ep(9.9, ok=True), ep(2.0, fell=True)]
+    path = tmp_path / "str.json"
+    path.write_text(json.dumps({"episodes": episodes, "summary": {
+        "metric": "D", "value": 6.0, "falls": 1, "stalls": 3, "success_rate": 0.2,
+        "distance_mean": 6.6, "velocity_error_mean": 0.1}}))
+    s = aggregate.pooled_summary([path])
+    assert (s["falls"], s["stalls"], s["overshoots"]) == (1, 2, 1)
+
+
+@pytest.mark.parametrize("damage", ['{"summary": {"value": 1', '{"summary": {"value": 1}}', "[]",
+                                    '{"summary": {"metric": "D", "value": NaN}}'])
+def test_a_damaged_eval_json_is_an_error_naming_the_file(tmp_path, damage):
+    good, bad = _eval(tmp_path / "str-s0.json"), tmp_path / "str-s1.json"
+    bad.write_text(damage)
+    with pytest.raises(UserError) as info:
+        aggregate.pooled_summary([good, bad])
+    assert str(bad) in info.value.message and "--stage eval" in info.value.hint
+
+
+@pytest.mark.parametrize("diagnostic", [{"policy": "stochastic"}, {"reflexes_swapped": True}])
+def test_a_diagnostic_eval_is_refused_as_a_runs_score(tmp_path, diagnostic):
+    """An eval of another policy (--stochastic) or prior (--reflex, --no-reflexes) is an
+    error naming the file, never pooled into the run's score."""
+    bad = _eval(tmp_path / "str-s0.json", **diagnostic)
+    with pytest.raises(UserError, match=f"{bad} is a diagnostic eval"):
+        aggregate.pooled_summary([bad])

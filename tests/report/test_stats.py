@@ -32,16 +32,9 @@ def test_mean_difference_interval_holds_the_mean():
 
 
 def test_a_small_exact_p_is_printed_as_itself_not_as_zero():
-    from pmfsm.report.render import claims_table, p_text
+    from pmfsm.experiment.render import _p
     from pmfsm.report.stats import permutation_test
 
     p = permutation_test([9.0] * 5, [float(i) for i in range(9)], lower_is_better=False)["perm_p"]
     assert p == 1 / 2002  # 5 vs 9 seeds, every X above every Y: the smallest p there is
-    assert p_text(p) == "0.0005" and p_text(0.0312) == "0.031" and p_text(1 / 1024) == "0.00098"
-    agg = {"improvement": [
-        {"test": "str", "x": "pmfsm", "y": "pmtg", "p": 1.0, "ci_low": 1.0, "ci_high": 1.0,
-         "perm_p": p, "perm_exact": True, "n_x": 5, "n_y": 9},
-        {"test": "str", "x": "pmtg", "y": "pmfsm", "p": 0.0, "ci_low": 0.0, "ci_high": 0.0,
-         "perm_p": 1.0, "perm_exact": True, "n_x": 9, "n_y": 5}]}
-    (row,) = claims_table(agg, [("str", "pmfsm", "pmtg")])[2:]
-    assert "| 0.0005 | 1.000 | 5 vs 9 | holds |" in row
+    assert _p(p) == "0.0005" and _p(0.0312) == "0.031" and _p(1 / 1024) == "0.00098"
