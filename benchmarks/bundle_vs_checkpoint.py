@@ -23,10 +23,11 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-SWEEP = "results/sweeps/fair-stairs/train-stairs"
-CHECKPOINTS = [f"{SWEEP}/pmfsm-reflex/s0/latest.pt", f"{SWEEP}/pmtg/s0/latest.pt"]
+RUNS = "results/experiments/table1/runs"  # the fair-stairs sweep's runs, moved there
+CHECKPOINTS = [f"{RUNS}/pmfsm-reflex/train-stairs/s0/latest.pt",
+               f"{RUNS}/pmtg/train-stairs/s0/latest.pt"]
 
 
 def compare(checkpoint: str, task: str, episodes: int, seed: int) -> dict:

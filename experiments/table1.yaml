@@ -11,7 +11,7 @@
 #
 # `pmfsm experiment report experiments/table1.yaml` rebuilds the table from the committed
 # runs (results/experiments/table1/); tests/experiments/test_table1_report.py checks it cell
-# for cell against the table `pmfsm table` wrote (results/table1.json).
+# for cell against the table the former table command wrote (now reference-table1.json there).
 name: table1
 description: >-
   Table I of the paper under the fair protocol, with the range-parity PMTG and the levelling
