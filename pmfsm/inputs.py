@@ -1,6 +1,6 @@
 """Opening the files a person hands pmfsm, in one place (issue 22).
 
-Every file pmfsm reads as input (specs, tasks, configs, sweep files, a run's JSON) goes
+Every file pmfsm reads as input (specs, tasks, configs, experiment files, a run's JSON) goes
 through `read_capped`: only a regular file is read (a device such as /dev/zero, a fifo or
 a socket would never end, or end in a MemoryError), and never more than a limit, so a
 wrong path costs a message, not the machine. `read_json` adds JSON's own failures: bad

@@ -1,7 +1,7 @@
 """Progress on stderr for the commands that can take more than a couple of seconds (eval,
 eval --bundle, robustness, demo, prior, export; training has its own bar with the same
 rules, pmfsm.train.progress): a tqdm bar, off with `--no-progress` and whenever stderr is
-not a terminal (logs, pipes, a sweep's children), so it never lands in a file. A value
+not a terminal (logs, pipes, an experiment's runs), so it never lands in a file. A value
 that is not a finite number yet (no episode has ended) is shown as `-`, never `nan`.
 Light: tqdm is imported on use.
 """

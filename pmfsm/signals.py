@@ -1,11 +1,11 @@
 """Installing a handler for SIGINT and SIGTERM for the length of a `with` block (no torch or
-mujoco here: the sweep driver and the trainer both use it).
+mujoco here: the experiment driver and the trainer both use it).
 
 `pmfsm.cli.main` installs `interrupt` for its whole length, so a signal at any stage (the
 imports, reading the inputs, building envs) ends in the documented one-line message,
 `error: interrupted by SIGTERM (<stage>)`, and exit 128 + the signal number, never a silent
 exit; a command names its current stage with `stage(...)`, and installs its own handler
-where a signal should do more (the trainer checkpoints, the sweep driver waits)."""
+where a signal should do more (the trainer checkpoints, the experiment driver waits)."""
 from __future__ import annotations
 
 import signal

@@ -5,7 +5,7 @@ runs (the gait's includes too) as TEXTS, and the config.
 a `RunSpec`, reading every file exactly once; `RunSpec.restore` rebuilds the one a
 checkpoint stored, from the stored texts only (nothing on the filesystem is opened: not
 the stock files, not a `reflexes/` folder above some temporary folder). `train`, `eval`,
-`sweep` and `demo` all go through here, and so does `pmfsm.make_env`; the env compiles
+`experiment` and `demo` all go through here, and so does `pmfsm.make_env`; the env compiles
 its prior from `RunSpec.compiled()` / `RunSpec.tg_spec()`, never from a path.
 
 The rules live here and nowhere else:

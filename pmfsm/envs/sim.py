@@ -322,8 +322,8 @@ def num_terrain_boxes(terrain: StairsSpec | None) -> int:
 
 
 def default_nthread() -> int:
-    """Threads for the batch: $PMFSM_SIM_THREADS if set (a sweep sets it to the CPUs it
-    reserved for the run), else the CPUs this process may use."""
+    """Threads for the batch: $PMFSM_SIM_THREADS if set (an experiment's Ray task sets it
+    to the CPUs it reserved for the run), else the CPUs this process may use."""
     from pmfsm.envs.threads import sim_threads_from_env
 
     threads = sim_threads_from_env()

@@ -1,5 +1,5 @@
 """How many physics threads a process may use, as set by whoever started it (no imports of
-torch or mujoco here: the sweep driver reads it too)."""
+torch or mujoco here: the experiment driver sets it for its runs)."""
 from __future__ import annotations
 
 import os

@@ -13,7 +13,7 @@ The convention, for whoever writes a doc:
   - `(slow)`: run like an untagged one, but only in the slow suite (`-m slow`): 10 s to a
     minute, where the default suite's time would not pay for it;
   - `(long)`: a minute or more (training beyond `--config smoke`, a full evaluation, a
-    benchmark, a sweep): not run. A `pmfsm` command is parsed by pmfsm's own argparse
+    benchmark, an experiment run): not run. A `pmfsm` command is parsed by pmfsm's own argparse
     parser (`pmfsm.cli.build_parser`), so a flag that does not exist, an old spelling
     ("renamed to ...") or a bad value fails; `python -m MOD` must find MOD, `python -c`
     code must compile;
