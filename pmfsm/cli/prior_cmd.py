@@ -24,9 +24,8 @@ def _rho(text: str) -> tuple[float, float, float]:
 
 
 def _spec_entry(given: str) -> dict:
-    """{path, sha256} of a spec file argument, as a sweep's params.json records it (sha256
-    None for a stock name, say "trot")."""
-    from pmfsm.sweep.runs import sha256
+    """{path, sha256} of a spec file argument (sha256 None for a stock name, say "trot")."""
+    from pmfsm.experiment.values import sha256
 
     return {"path": given, "sha256": sha256(given) if Path(given).is_file() else None}
 
@@ -104,8 +103,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"nominal rho {openloop._fmt(n['rho_raw'])}  {openloop._line(n)}")
     bar.close()
     result["command"] = "pmfsm prior " + shlex.join(sys.argv[2:])  # quoted: one word a path
-    # the spec files it ran, as a sweep's params.json records them: Table I matches a prior
-    # to its arm by them (pmfsm.report.arms.of_prior)
+    # the spec files it ran, by path and content: which arm's prior it is
     result["gait"] = None if args.gait is None else _spec_entry(args.gait)
     result["reflexes"] = [_spec_entry(r) for r in args.reflexes or []]
     result["provenance"] = provenance()
