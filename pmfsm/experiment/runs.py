@@ -206,7 +206,7 @@ def stored_record(folder: Path) -> dict | None:
 
 def trained_frames(folder: Path) -> int:
     """Frames of the last checkpoint's session (0: none). A ported run keeps its trainer's
-    summary in run.yaml (experiments/migrate)."""
+    summary in run.yaml (written by the one-off port of the old sweeps)."""
     summary = json_object(folder / "summary.json") or (stored_record(folder) or {}).get("summary")
     frames = summary.get("frames", 0) if summary else 0
     return frames if isinstance(frames, int) and (folder / "latest.pt").is_file() else 0

@@ -4,6 +4,6 @@ Modules: `config` (typed hyper-parameters, no torch), `networks` (actor, critic,
 normaliser), `ppo` (the training entry point), `loop` and `update` (collection and the PPO
 update), `run` (a run's folder, collector and files), `progress` (progress.csv, summary),
 `checkpoint` (atomic save, validated load), `distributed` (Ray collectors). Evaluation is
-pmfsm.evaluate, bundles pmfsm.export, Table I and sweep aggregates pmfsm.report. Nothing
+pmfsm.evaluate, bundles pmfsm.export, eval pooling and statistics pmfsm.report. Nothing
 heavy is imported here.
 """

@@ -18,7 +18,7 @@ from pmfsm.typed_yaml import Strict, load_model
 
 AGENTS = tuple(agents.AGENTS)  # the agents' names, in the paper's order
 Width = Annotated[int, Field(ge=1, le=MAX_LAYER_WIDTH)]  # units of one hidden layer
-# SEED_MAX (the largest training seed) is pmfsm.dsl.limits', imported above for the sweep spec
+# SEED_MAX (the largest training seed) is pmfsm.dsl.limits', imported above for the seed checks
 
 
 class RayConfig(Strict):

@@ -4,7 +4,7 @@ ends) from before set-up to the end of training, so a second training into the s
 is refused at once with a message naming the holder, instead of interleaving progress.csv
 rows and checkpoints. The lock file records the holder (pid, host, start, command) as JSON.
 
-The sweep engine locks DIR/.lock around the whole run (its train and eval children), a
+The experiment engine locks DIR/.lock around the whole run (its train and eval children), a
 different file: the training it starts takes this one. Linux/macOS only (fcntl); no heavy
 imports.
 """

@@ -1,7 +1,7 @@
 """What a training run logs: one CSV row per batch, the same scalars in TensorBoard, a tqdm
 bar, and `summary.json` at the end.
 
-`progress.csv` has the fixed columns `CSV_FIELDS` (the sweep, `pmfsm table` and the tests
+`progress.csv` has the fixed columns `CSV_FIELDS` (the experiment report and the tests
 read them), then one `reward/<name>` column per reward term of the env (the batch's mean
 per step of that term, before `reward_scale`; the terms sum to `reward_per_step`), then
 three columns per action dimension (`action_columns`: did the policy use its actions?). The
