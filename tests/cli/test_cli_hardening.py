@@ -237,4 +237,5 @@ def test_top_level_help_lists_every_subcommand(capsys):
     assert run_main(["--help"]) == 0  # argparse %-formats each help line ("50 % impulse")
     out = capsys.readouterr().out
     assert all(f"\n    {name}" in out for name in cli.SUBCOMMANDS), out
-    assert "50 % impulse" in out and "95 % CI" in out
+    assert "50 % impulse" in out  # a literal % survives the formatting
+    assert not any(f"\n    {name}" in out for name in cli.REMOVED), out  # removed: not listed
