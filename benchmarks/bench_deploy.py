@@ -9,7 +9,8 @@ recorded from the MuJoCo env (the bundle's own controller driving the robots on 
 FSM changes state and the reflexes can fire): `steps` readings of one robot, and
 `steps // 10` readings of `batch` robots stepped in one call. Per step: the whole `step`
 (the readings checked, one graph call: observation, policy, action map, FSM/TG,
-composition; the state kept) and the bare graph call (`session.run` on the same feeds), as
+composition; the state kept) and the bare graph call (`run_with_iobinding` on the bound
+buffers, the readings copied in outside the timing), as
 median and 99th percentile over the steps, best of `repeats`; `cpu med` is the whole step's
 median in this thread's CPU time (on a shared machine wall time also counts the time other
 processes hold the core); for the batch also its median per robot.
@@ -69,12 +70,9 @@ def stats(us: list[float]) -> tuple[float, float]:
 
 
 def bench(bundle: Path, readings: list[dict], robots: int, repeats: int) -> dict:
-    import numpy as np
-
     from pmfsm.deploy import Controller
 
     c = Controller.from_bundle(bundle, threads=1, robots=robots)
-    outputs = c._outputs
     best = {}
     for _ in range(repeats):
         c.reset()
@@ -82,14 +80,16 @@ def bench(bundle: Path, readings: list[dict], robots: int, repeats: int) -> dict
         c.reset()
         cpu = stats(time_steps(c.step, readings, time.thread_time_ns))
         c.reset()
-        feeds = []
-        for s in readings:  # the graph's feeds of each step, built outside the timing
+
+        def graph_only(s):  # the readings copied in outside the timing, then the graph call
             c._read(s)
-            feed = dict(c._feeds, reset=c._reset,
-                        **{f"state_{d}": c._state[d] for d in c._packed})
-            feeds.append({k: np.array(v) for k, v in feed.items()})
-            c.step(s)
-        graph = stats(time_steps(lambda f: c._session.run(outputs, f), feeds))
+            t0 = time.perf_counter_ns()
+            c._run()
+            t1 = time.perf_counter_ns()
+            c.step(s)  # (the same call again, untimed, and the state advanced)
+            return (t1 - t0) / 1e3
+
+        graph = stats([graph_only(s) for s in readings])
         for key, value in (("step", whole), ("cpu", cpu), ("graph", graph)):
             if key not in best or value[0] < best[key][0]:
                 best[key] = value

@@ -52,7 +52,13 @@ def _check_session(path: Path, session, graph: dict, robots: int) -> None:
 
 class Controller:
     """Build with `Controller.from_bundle(folder)` (robots=B for a batch in one call); then
-    `reset()` at the start of a run and `step(sensors)` each control period."""
+    `reset()` at the start of a run and `step(sensors)` each control period.
+
+    Speed (docs/deploy.md): every graph input and output is bound once, at construction, to
+    a buffer of this object (ONNX Runtime's IOBinding: no array conversion, check or copy
+    per step, ~0.2 us per input or output against ~1.3 us through `session.run`). The state
+    alternates between two buffers per dtype: the binding of an even step reads A and writes
+    B, that of an odd step reads B and writes A, so nothing is rebound or copied."""
 
     def __init__(self, bundle: Bundle, robots: int = 1, threads: int = 1):
         import onnxruntime as ort
@@ -72,6 +78,7 @@ class Controller:
         options = ort.SessionOptions()
         options.intra_op_num_threads = options.inter_op_num_threads = int(threads)
         options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+        options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
         # the session knows its batch: ONNX Runtime folds the graph's shape arithmetic
         options.add_free_dimension_override_by_name("batch", self.robots)
         path = bundle.graph_path
@@ -82,31 +89,50 @@ class Controller:
             raise BundleError(f"{path}: ONNX Runtime cannot load it ({str(exc)[:160]})") from None
         _check_session(path, self._session, m["graph"], self.robots)
         inputs = {r["name"]: r for r in m["graph"]["inputs"]}
-        self._outputs = [r["name"] for r in m["graph"]["outputs"]]
+        outputs = {r["name"]: r for r in m["graph"]["outputs"]}
         self._packed = [n[6:] for n in inputs if n.startswith("state_")]  # state dtypes
         B, L = self.robots, self.L
-        # every float reading in one float64 buffer (one finiteness check), a view per sensor
+        # every float reading in one float64 buffer (one finiteness check), each sensor a
+        # contiguous [B, width] block of it (bound to its graph input as it is)
         widths = {"quaternion": 4, "angular_velocity": 3, "forward_velocity": 1,
                   "target_velocity": 1, "joint_pos": 3 * L}
-        self._floats = np.zeros((B, sum(widths.values())))
-        self._views, col = {}, 0
+        self._floats = np.zeros(B * sum(widths.values()))
+        self._views, at = {}, 0
         for key, width in widths.items():
-            self._views[key] = self._floats[:, col:col + width]
-            col += width
+            self._views[key] = self._floats[at:at + B * width].reshape(B, width)
+            at += B * width
+        self._float_readings = tuple((k, self._views[k], w) for k, w in widths.items()
+                                     if k != "quaternion")
         self._contacts = np.zeros((B, L), bool)
         self._reset = np.ones(B, bool)
+        # state: two buffers per dtype (ping-pong); _state[d] is the one the next step reads
         self._state = {d: np.zeros((B, inputs[f"state_{d}"]["shape"][1]), d) for d in self._packed}
-        self._feeds = {k: v for k, v in self._views.items() if k in inputs}
-        if "contacts" in inputs:
-            self._feeds["contacts"] = self._contacts
+        self._spare = {d: np.zeros_like(v) for d, v in self._state.items()}
+        self._out = {name: np.zeros([B, *r["shape"][1:]], r["dtype"])
+                     for name, r in outputs.items() if not name.startswith("next_")}
+        feeds = {k: v for k, v in {**self._views, "contacts": self._contacts}.items()
+                 if k in inputs}  # (the TG reads no contacts)
+        feeds["reset"] = self._reset
+        self._bindings = [self._bind(feeds, self._state, self._spare),
+                          self._bind(feeds, self._spare, self._state)]
+        self._parity = 0  # which binding the next step runs
         self._nominal = np.asarray(m["robot"]["nominal"], np.float32).reshape(-1)  # [3L] rad
-        D, A = m["policy"]["obs_dim"], m["policy"]["action_dim"]
         self._held = np.tile(self._nominal, (B, 1))
         self.nonfinite = np.zeros(B, bool)  # the last step's graph output was not finite
         self.nonfinite_steps = np.zeros(B, np.int64)  # steps held since the reset
-        self.active_state = np.zeros(B, np.int64)  # the FSM state index (state_names)
-        self.active_reflex = np.zeros(B, np.float32)  # the active reflex's code (0: none)
-        self._last_obs, self._last_action = np.zeros((B, D), np.float32), np.zeros((B, A), np.float32)
+        # the FSM state index (state_names) and the active reflex's code (0: none) of the
+        # last step: the graph's output buffers, overwritten by each step
+        self.active_state, self.active_reflex = self._out["active_state"], self._out["active_reflex"]
+
+    def _bind(self, feeds: dict, state: dict, nxt: dict):
+        """An IOBinding of the session to these buffers (which must outlive it: they do, as
+        attributes of this object)."""
+        binding = self._session.io_binding()
+        for name, array in [*feeds.items(), *((f"state_{d}", a) for d, a in state.items())]:
+            binding.bind_input(name, "cpu", 0, array.dtype, array.shape, array.ctypes.data)
+        for name, array in [*self._out.items(), *((f"next_{d}", a) for d, a in nxt.items())]:
+            binding.bind_output(name, "cpu", 0, array.dtype, array.shape, array.ctypes.data)
+        return binding
 
     @classmethod
     def from_bundle(cls, folder: str | Path, control_hz: float | None = None,
@@ -127,7 +153,8 @@ class Controller:
         """Start the masked robots ([B] bool; None: all) afresh at their next step: the
         prior's start state at the home pose, nothing commanded yet."""
         mask = np.ones(self.robots, bool) if mask is None else np.asarray(mask, bool).reshape(-1)
-        self._reset |= mask
+        self._reset |= mask  # in place: the bound buffer
+        self._held = self._held.copy()  # (the last step's targets belong to its caller)
         self._held[mask] = self._nominal
         self.nonfinite[mask] = False
         self.nonfinite_steps[mask] = 0
@@ -136,22 +163,24 @@ class Controller:
     def _read(self, sensors: Mapping) -> None:
         """Copy the readings into the graph's input buffers: one assignment per sensor and
         one finiteness check; anything wrong is diagnosed by `_diagnose`."""
-        views, B = self._views, self.robots
+        B = self.robots
         try:
             if "quaternion" in sensors:
-                views["quaternion"][...] = _shaped(sensors["quaternion"], B, 4)
+                self._views["quaternion"][...] = _shaped(sensors["quaternion"], B, 4)
             elif "body_z_axis" in sensors and not self.uses_body:
                 z = np.asarray(sensors["body_z_axis"], np.float64).reshape(B, 3)
-                views["quaternion"][...] = quaternion_from_z_axis(z)
+                self._views["quaternion"][...] = quaternion_from_z_axis(z)
             else:
                 raise KeyError("quaternion")
-            for key in ("angular_velocity", "forward_velocity", "target_velocity", "joint_pos"):
-                views[key][...] = _shaped(sensors[key], B, views[key].shape[1])
+            for key, view, width in self._float_readings:
+                view[...] = _shaped(sensors[key], B, width)
             self._contacts[...] = _shaped(sensors["contacts"], B, self.L)
         except (KeyError, ValueError, TypeError):
             self._diagnose(sensors)
             raise
-        if not np.isfinite(self._floats).all():
+        # a finite sum has only finite terms (a NaN or an infinity makes it non-finite);
+        # only a sum that overflowed needs the exact check (~1 us less per step)
+        if not np.isfinite(np.add.reduce(self._floats)) and not np.isfinite(self._floats).all():
             self._diagnose(sensors)
 
     def _diagnose(self, sensors: Mapping) -> None:
@@ -187,43 +216,47 @@ class Controller:
         return value
 
     # ---- the control step ----------------------------------------------------------------
-    def step(self, sensors: Mapping) -> np.ndarray:
-        """sensors -> joint targets float32 rad in robot.joints order: [3L] for one robot,
-        [B, 3L] for a batch (docs/deploy.md: the sensor contract)."""
-        self._read(sensors)
-        feeds = self._feeds
-        feeds["reset"] = self._reset
-        for dtype in self._packed:
-            feeds[f"state_{dtype}"] = self._state[dtype]
+    def _run(self) -> None:
+        """One graph call on the bound buffers (the readings already in them)."""
         try:
-            out = self._session.run(self._outputs, feeds)
+            self._session.run_with_iobinding(self._bindings[self._parity])
         except Exception as exc:  # onnxruntime's own types: a graph that cannot run
             raise BundleError(f"{self.bundle.graph_path}: ONNX Runtime failed to run it "
                               f"({str(exc)[:200]})", hint="re-export the checkpoint") from None
-        targets, ok = out[0], out[1]
-        nxt = dict(zip(self._packed, out[6:]))
+
+    def step(self, sensors: Mapping) -> np.ndarray:
+        """sensors -> joint targets float32 rad in robot.joints order: [3L] for one robot,
+        [B, 3L] for a batch (docs/deploy.md: the sensor contract). The array is the
+        caller's (a new one each step)."""
+        self._read(sensors)
+        self._run()
+        out, ok = self._out, self._out["finite"]
         if ok.all():
-            self._state, self._held = nxt, targets
-            self._reset = np.zeros(self.robots, bool)
+            self._held = out["joint_targets"].copy()
+            self._reset[...] = False
         else:  # hold what was finite; the bad robots' state stays where it was
-            for dtype, value in nxt.items():
-                self._state[dtype] = np.where(ok[:, None], value, self._state[dtype])
-            self._held = np.where(ok[:, None], targets, self._held)
+            bad = ~ok[:, None]
+            for dtype, nxt in self._spare.items():
+                np.copyto(nxt, self._state[dtype], where=bad)
+            self._held = np.where(bad, self._held, out["joint_targets"])
             self.nonfinite_steps += ~ok
-            self._reset = self._reset & ~ok  # (a reset not taken by a held robot stays pending)
+            self._reset &= ~ok  # (a reset not taken by a held robot stays pending)
         self.nonfinite = ~ok
-        self.active_state, self.active_reflex, self._last_obs, self._last_action = out[2:6]
+        self._state, self._spare = self._spare, self._state  # the written buffers are read next
+        self._parity ^= 1
         return self._held[0] if self.robots == 1 else self._held
 
     @property
     def last_observation(self) -> np.ndarray:
         """What the policy read at the last step: [D] (one robot) or [B, D]."""
-        return self._last_obs[0] if self.robots == 1 else self._last_obs
+        obs = self._out["observation"].copy()
+        return obs[0] if self.robots == 1 else obs
 
     @property
     def last_action(self) -> np.ndarray:
         """The policy's raw action at the last step: [3 + 2L] or [B, 3 + 2L]."""
-        return self._last_action[0] if self.robots == 1 else self._last_action
+        action = self._out["action"].copy()
+        return action[0] if self.robots == 1 else action
 
     @property
     def state_names(self) -> tuple[str, ...]:
