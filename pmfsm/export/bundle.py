@@ -137,8 +137,9 @@ def _random_inputs(step, gen: torch.Generator, batch: int, first: bool) -> tuple
 
 def _check_graph(path: Path, dest: Path, step) -> None:
     """ONNX Runtime runs the written graph as torch runs the module: CHECK_STEPS steps of
-    random sensors for CHECK_BATCH robots, the same state fed to both each step; targets
-    within CHECK_ATOL rad."""
+    random sensors for CHECK_BATCH robots, the same state fed to both each step; every
+    output within CHECK_ATOL (the joint targets in rad; flags and indices equal), so that
+    neither the tracer nor pmfsm.export.simplify changed what the controller computes."""
     import onnxruntime as ort
 
     session = ort.InferenceSession(str(dest), providers=["CPUExecutionProvider"])
@@ -146,17 +147,19 @@ def _check_graph(path: Path, dest: Path, step) -> None:
     inputs, outputs = step.names()
     gen = torch.Generator().manual_seed(0)
     state = [v.expand(CHECK_BATCH, -1).clone() for v in step.packed_fresh.values()]
-    worst = 0.0
     for t in range(CHECK_STEPS):
         args = _random_inputs(step, gen, CHECK_BATCH, t == 0) + tuple(state)
         with torch.no_grad():
             want = step(*args)
         got = session.run(None, {n: a.numpy() for n, a in zip(inputs, args) if n in declared})
         diff = float(np.abs(got[0] - want[0].numpy()).max())
-        worst = max(worst, diff)
         if not np.isfinite(got[0]).all() or diff > CHECK_ATOL:
             raise UserError(f"{path}: the exported controller graph disagrees with torch by "
                             f"{diff:.3g} rad at step {t} (more than {CHECK_ATOL})")
+        for name, mine, theirs in zip(outputs, got, want):
+            if not np.allclose(mine, theirs.numpy(), rtol=0.0, atol=CHECK_ATOL, equal_nan=True):
+                raise UserError(f"{path}: the exported controller graph's output {name} "
+                                f"disagrees with torch's at step {t}")
         state = list(want[len(outputs) - len(state):])
 
 

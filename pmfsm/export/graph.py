@@ -116,7 +116,7 @@ class ControllerStep(nn.Module):
             parts.append(contacts.to(torch.float32) if name == "contacts" else features[name])
         observation = torch.cat(parts, dim=1)
         action = self.policy(observation)
-        action_ok = torch.isfinite(action).all(-1)
+        action_ok = _all_finite(action)
         action = torch.where(action_ok[:, None], action, 0.0)  # as the env: 0 for a NaN
         rho, u_fb = self.action_map.split(action)
         if self.stand_below is not None:
@@ -132,7 +132,7 @@ class ControllerStep(nn.Module):
         ctrl = self.action_map.compose(out.targets, u_fb)  # [B, L, 3]
         feedback = (ctrl - out.targets)[..., 1:3]
         targets = ctrl.reshape(B, 3 * L)
-        finite = action_ok & torch.isfinite(observation).all(-1) & torch.isfinite(targets).all(-1)
+        finite = action_ok & _all_finite(observation) & _all_finite(targets)
         if self.is_fsm:
             active_state = prior_next["state"]
             active_reflex = out.features["reflex"].reshape(B)
@@ -177,13 +177,21 @@ class ControllerStep(nn.Module):
         return inputs, outputs
 
 
+def _all_finite(x: torch.Tensor) -> torch.Tensor:
+    """[B, n] -> [B] bool: every value of the row finite, as torch.isfinite(x).all(-1): x * 0
+    is 0 for a finite x and NaN for an infinite or NaN one, and a sum with a NaN term is
+    NaN (3 ONNX ops; isfinite().all() traces to 10)."""
+    return (x * 0.0).sum(-1) == 0.0
+
+
 def _dtype_name(value: torch.Tensor) -> str:
     return str(value.dtype).removeprefix("torch.")
 
 
 def write_onnx(step: ControllerStep, dest, opset: int) -> None:
     """Trace `step` (the TorchScript-based exporter: a traced graph of plain ONNX ops, the
-    batch axis dynamic) into `dest`, checked by onnx.checker."""
+    batch axis dynamic) into `dest`, with fewer ops (pmfsm.export.simplify), checked by
+    onnx.checker."""
     import warnings
 
     import onnx
@@ -196,7 +204,9 @@ def write_onnx(step: ControllerStep, dest, opset: int) -> None:
                           input_names=inputs, output_names=outputs,
                           dynamic_axes={n: {0: "batch"} for n in inputs + outputs})
         produced = step(*example)
-    model = _bool_where_as_uint8(onnx.load(str(dest)))
+    from pmfsm.export.simplify import simplify
+
+    model = simplify(_bool_where_as_uint8(onnx.load(str(dest))))
     for value, tensor in zip(model.graph.output, produced):  # per-robot sizes as numbers
         for dim, size in zip(value.type.tensor_type.shape.dim[1:], tensor.shape[1:]):
             dim.Clear()
