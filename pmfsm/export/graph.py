@@ -109,9 +109,12 @@ class ControllerStep(nn.Module):
                   for dtype, value in zip(self.packed, packed)}
         state = self._unpack(packed, B)
         features = self._features(state)
-        v_t = target_velocity.to(torch.float32)
-        parts = [body_z_axis(quaternion).to(torch.float32), forward_velocity.to(torch.float32),
-                 angular_velocity.to(torch.float32), v_t]
+        # the observation's float64 head (the env's order), cast to float32 once: one op
+        # where a cast per reading was four (pmfsm.export.simplify joins the two concats)
+        head = torch.cat([body_z_axis(quaternion), forward_velocity, angular_velocity,
+                          target_velocity], dim=1).to(torch.float32)
+        v_t = head[:, 7:8]  # m/s: after the z axis (3), forward (1), angular (3) velocities
+        parts = [head]
         for name, _ in self.feature_widths:
             parts.append(contacts.to(torch.float32) if name == "contacts" else features[name])
         observation = torch.cat(parts, dim=1)

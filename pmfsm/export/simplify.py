@@ -5,6 +5,9 @@ op does (results/bench/deploy.txt), and its own optimiser (constant folding, fus
 leaves most of the tracer's bookkeeping ops in place. Two rewrites that it does not do:
 
 * `Not(Not(x))` is x.
+* `x.all(dim)`, which the tracer writes as Not, Cast, ReduceSum, Greater, Not (the count
+  of false values is 0), is the minimum of x as integers: Cast, ReduceMin, Cast.
+* A Concat read only by a Concat along the same axis is spliced into it.
 * Per-robot scalars travel as [B, 1] columns instead of [B] vectors: the tracer turns a
   column `x[:, k]` into a [B] vector (Squeeze or Gather), does elementwise arithmetic on
   it, then turns the result back into a column (Unsqueeze) to concatenate it. Where a
@@ -32,7 +35,11 @@ def simplify(model: onnx.ModelProto) -> onnx.ModelProto:
     """The model with the rewrites of the module docstring applied (in place)."""
     del model.graph.value_info[:]  # (shapes change; the checker infers them again)
     _drop_double_not(model.graph)
+    _all_as_min(model.graph)
+    _drop_unused(model.graph)
+    ranks = _ranks(model)
     _columns(model)
+    _join_concats(model.graph, ranks)
     _drop_unused(model.graph)
     return model
 
@@ -73,6 +80,64 @@ def _drop_double_not(graph) -> None:
                 node.input[i] = source.input[0]
 
 
+def _all_as_min(graph) -> None:
+    """Not(Greater(ReduceSum(Cast(Not(x), int), axes), 0)) -> Cast(ReduceMin(Cast(x, int32),
+    axes), bool): 3 ops for 5, the same flags (an empty reduction is true in both)."""
+    consts, producer = _constants(graph), {o: n for n in graph.node for o in n.output}
+    nodes = []
+    for node in graph.node:
+        chain = [node]
+        for op in ("Greater", "ReduceSum", "Cast", "Not"):
+            prev = producer.get(chain[-1].input[0]) if chain[-1].input else None
+            chain.append(prev if prev is not None and prev.op_type == op else None)
+            if chain[-1] is None:
+                break
+        if node.op_type != "Not" or chain[-1] is None:
+            nodes.append(node)
+            continue
+        _, greater, total, _, inner = chain
+        zero, axes = consts.get(greater.input[1]), consts.get(total.input[1]) \
+            if len(total.input) > 1 else None
+        if zero is None or zero.size != 1 or zero.reshape(-1)[0] != 0 or axes is None:
+            nodes.append(node)
+            continue
+        x, name = inner.input[0], node.output[0]
+        nodes += [helper.make_node("Cast", [x], [f"{name}_i32"], to=onnx.TensorProto.INT32,
+                                   name=f"{node.name}_cast"),
+                  helper.make_node("ReduceMin", [f"{name}_i32"], [f"{name}_min"],
+                                   axes=[int(a) for a in axes.reshape(-1)],
+                                   keepdims=_attr(total, "keepdims", 1), name=f"{node.name}_min"),
+                  helper.make_node("Cast", [f"{name}_min"], [name], to=onnx.TensorProto.BOOL,
+                                   name=node.name)]
+    del graph.node[:]
+    graph.node.extend(nodes)  # (the old chain's ops go with _drop_unused if unread)
+
+
+def _join_concats(graph, ranks: dict) -> None:
+    """Concat(a, Concat(b, c), d) -> Concat(a, b, c, d) along the same axis, where nothing
+    else reads the inner Concat."""
+    users, producer = _consumers(graph), {o: n for n in graph.node for o in n.output}
+    outputs = {o.name for o in graph.output}
+
+    def axis(node):
+        a, rank = _attr(node, "axis", 0), ranks.get(node.output[0])
+        return a if a >= 0 else (a + rank if rank is not None else None)
+
+    for node in graph.node:
+        if node.op_type != "Concat" or axis(node) is None:
+            continue
+        joined = []
+        for name in node.input:
+            inner = producer.get(name)
+            if inner is not None and inner.op_type == "Concat" and axis(inner) == axis(node) \
+                    and len(users.get(name, ())) == 1 and name not in outputs:
+                joined += list(inner.input)
+            else:
+                joined.append(name)
+        del node.input[:]
+        node.input.extend(joined)
+
+
 def _drop_unused(graph) -> None:
     """Nodes none of whose outputs is read or is a graph output, repeatedly."""
     outputs = {o.name for o in graph.output}
@@ -104,7 +169,8 @@ def _axis(consts: dict, node) -> int | None:
 def _columns(model) -> None:
     """The [B] -> [B, 1] rewrite of the module docstring."""
     graph = model.graph
-    consts, ranks = _constants(graph), _ranks(model)
+    consts = _constants(graph)
+    ranks = {**_ranks(model), **{name: value.ndim for name, value in consts.items()}}
     outputs = {o.name for o in graph.output}
     users = _consumers(graph)
 
@@ -128,6 +194,12 @@ def _columns(model) -> None:
                 any(x in lifted for x in node.input):
             lifted[node.output[0]] = node.output[0] + "_col"
             region[node.output[0]] = node
+        elif node.op_type == "Gather" and _attr(node, "axis", 0) == 0 \
+                and ranks.get(node.input[0]) == 1 and node.input[0] not in lifted \
+                and node.input[1] in lifted:
+            # a table lookup: rank-1 data at [B] indices is [B], at [B, 1] indices [B, 1]
+            lifted[node.output[0]] = node.output[0] + "_col"
+            region[node.output[0]] = node
     # components: values joined by a region op reading them
     parent = {v: v for v in lifted}
 
@@ -145,8 +217,8 @@ def _columns(model) -> None:
     exits: dict[str, list] = {}  # value -> its Unsqueeze readers that go
     other: dict[str, bool] = {}  # value -> read by something else (needs its [B] form)
     for v in lifted:
-        exits[v] = [n for n in users.get(v, ()) if n.op_type == "Unsqueeze"
-                    and _axis(consts, n) in (1, -1) and n.output[0] not in outputs]
+        exits[v] = [n for n in users.get(v, ()) if _makes_column(consts, n, v)
+                    and n.output[0] not in outputs]
         other[v] = v in outputs or any(n.output[0] not in region and n not in exits[v]
                                        for n in users.get(v, ()))
         g = len(exits[v])
@@ -176,7 +248,7 @@ def _columns(model) -> None:
             if other[v]:
                 nodes.append(helper.make_node("Squeeze", [lifted[v], _const_axes(graph, 1)],
                                               [v], name=f"{node.name}_squeeze"))
-        elif node.op_type == "Unsqueeze" and node.input[0] in chosen \
+        elif node.op_type in ("Unsqueeze", "Reshape") and node.input[0] in chosen \
                 and node in exits[node.input[0]]:
             for reader in users.get(node.output[0], ()):
                 _rename_input(reader, node.output[0], lifted[node.input[0]])
@@ -186,6 +258,17 @@ def _columns(model) -> None:
             nodes.append(node)
     del graph.node[:]
     graph.node.extend(nodes)
+
+
+def _makes_column(consts: dict, node, v: str) -> bool:
+    """Whether `node` turns the [B] value v into a [B, 1] column: Unsqueeze on axis 1
+    (-1), or Reshape to (-1, 1)."""
+    if node.input[0] != v:
+        return False
+    if node.op_type == "Unsqueeze":
+        return _axis(consts, node) in (1, -1)
+    return node.op_type == "Reshape" and node.input[1] in consts \
+        and consts[node.input[1]].tolist() == [-1, 1]
 
 
 def _attr(node, name: str, default):
