@@ -17,7 +17,8 @@ HELP = "evaluate a checkpoint on a test task: capped distance D, falls, success,
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("checkpoint", type=Path, nargs="?",
-                        help="the checkpoint to score (or --bundle)")
+                        help="the checkpoint to score (or --bundle; with --bundle, the "
+                             "bundle's own checkpoint to compare it with, episode by episode)")
     parser.add_argument("--bundle", type=Path, metavar="DIR",
                         help="score a `pmfsm export` bundle instead: its numpy/ONNX controller "
                              "drives the robots, at the task's control rate")
@@ -97,23 +98,40 @@ def _check_budget(args: argparse.Namespace) -> None:
 def _bundle_result(args: argparse.Namespace) -> dict:
     from pmfsm.errors import UsageError
 
-    if args.checkpoint is not None:
-        raise UsageError("pass a checkpoint or --bundle DIR, not both")
     if (args.video is not None or args.plot_feet is not None or args.stochastic
             or args.reflexes is not None):
         raise UsageError("--video, --plot-feet, --stochastic, --reflex and --no-reflexes "
                          "score a checkpoint; drop them "
                          "with --bundle (a bundle's policy is its deterministic action)")
+    if args.checkpoint is not None and not args.checkpoint.exists():
+        raise UsageError(f"no checkpoint at {args.checkpoint}")
     _check_outputs(args)
     from pmfsm.deploy import load_bundle
 
     load_bundle(args.bundle)  # a bad bundle refused before mujoco starts
     _check_budget(args)
-    from pmfsm.evaluate.bundle_eval import evaluate_bundle
+    from pmfsm.evaluate.bundle_eval import compare_with_checkpoint, evaluate_bundle
 
+    if args.checkpoint is not None:  # both on the same scenarios, compared per episode
+        from pmfsm.train.checkpoint import load_checkpoint
+
+        load_checkpoint(args.checkpoint)
+        return compare_with_checkpoint(args.bundle, args.checkpoint, args.task,
+                                       episodes=args.episodes, seed=args.scenario_seed,
+                                       json_path=args.json, progress=not args.no_progress)
     return evaluate_bundle(args.bundle, args.task, episodes=args.episodes,
                            seed=args.scenario_seed, json_path=args.json,
                            progress=not args.no_progress)
+
+
+def _print_difference(r: dict) -> None:
+    d, ck, n = r["difference"], r["checkpoint"]["summary"], r["num_episodes"]
+    print(f"  checkpoint on the same scenarios: {ck['metric']} = {ck['value']:.3f} {ck['unit']}"
+          f"   falls {ck['falls']}/{n}   D {ck['distance_capped_mean']:.2f} m capped")
+    # dD: capped D of the bundle minus the checkpoint's, same scenario (m; 0.1 mm printed)
+    print(f"  bundle - checkpoint, per episode: mean dD {d['mean']:+.4f} m, "
+          f"{d['confidence']:.0%} bootstrap interval [{d['ci_low']:+.4f}, {d['ci_high']:+.4f}] m;"
+          f" max |dD| {d['max_abs']:.4f} m; {d['within_1mm']}/{n} within 1 mm")
 
 
 def _swapped(r: dict) -> str:
@@ -167,6 +185,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"  warning: {s['nonfinite']} episode(s) ended on a non-finite action, "
               "observation or reward (a broken policy, e.g. NaN weights); counted as falls",
               file=sys.stderr)
+    if "difference" in r:
+        _print_difference(r)
     if s["reflex_firings_per_episode"]:
         fired = ", ".join(f"{k} {v:.2f}" for k, v in s["reflex_firings_per_episode"].items())
         print(f"  reflex firings per episode: {fired}; time in a reflex "

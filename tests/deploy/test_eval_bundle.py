@@ -1,5 +1,6 @@
 """`pmfsm eval --bundle`: the bundle's own controller drives the simulated robots and is
-scored like the checkpoint; and the robot rate: a bundle trained at 40 Hz, run at 20 Hz
+scored like the checkpoint (and, given the checkpoint too, compared with it episode by
+episode); and the robot rate: a bundle trained at 40 Hz, run at 20 Hz
 (`control_hz=20`, the FSM's ideal step counts re-derived), still walks."""
 from __future__ import annotations
 
@@ -27,14 +28,15 @@ metric: {{kind: distance, stride_seconds: 0.5}}
 """
 
 
-def _short_vel(tmp_path, seconds: int):
-    """The stock VEL task with shorter episodes (the robot model by its stock name)."""
+def _short_vel(tmp_path, seconds: int, task: str = "vel"):
+    """The stock VEL (or `task`) with shorter episodes (the robot model by its stock name)."""
     from pmfsm import assets
 
-    text = (assets.folder("task") / "vel.yaml").read_text()
+    text = (assets.folder("task") / f"{task}.yaml").read_text()
     text = text.replace("robot: robots/a1.xml", "robot: a1")
+    assert "episode_seconds: 25" in text
     text = text.replace("episode_seconds: 25", f"episode_seconds: {seconds}")
-    path = tmp_path / "vel-short.yaml"
+    path = tmp_path / f"{task}-short.yaml"
     path.write_text(text)
     return path
 
@@ -60,6 +62,45 @@ def test_eval_bundle_reproduces_the_checkpoint_figures(bundles, checkpoints, tmp
         assert mine["distance"] == pytest.approx(theirs["distance"], abs=0.05)
         assert mine["velocity_error"] == pytest.approx(theirs["velocity_error"], abs=0.005)
     assert bundle["summary"]["value"] == pytest.approx(ckpt["summary"]["value"], abs=0.005)
+
+
+def test_eval_bundle_with_its_checkpoint_reports_the_mean_difference(bundles, checkpoints,
+                                                                      tmp_path, capsys):
+    """`pmfsm eval CHECKPOINT --bundle DIR` on STR (3 episodes of 3 s: the first steps):
+    both on the same scenarios; the JSON and the summary give the mean per-episode dD
+    (bundle - checkpoint, capped D) with its 95 % interval and the max |dD|. A checkpoint
+    the bundle was not exported from is refused before anything runs."""
+    agent, out = "pmfsm-reflex", tmp_path / "both.json"
+    task = str(_short_vel(tmp_path, 3, "str"))
+    assert main(["eval", str(checkpoints[agent]), "--bundle", str(bundles[agent]), "--task",
+                 task, "--episodes", "3", "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    r = json.loads(out.read_text())
+    d, n = r["difference"], r["num_episodes"]
+    mine = [e["distance_capped"] for e in r["episodes"]]
+    theirs = [e["distance_capped"] for e in r["checkpoint"]["episodes"]]
+    assert n == 3 and d["per_episode"] == pytest.approx([a - b for a, b in zip(mine, theirs)])
+    assert d["mean"] == pytest.approx(sum(d["per_episode"]) / n)
+    assert d["ci_low"] <= d["mean"] <= d["ci_high"] and d["confidence"] == 0.95
+    assert d["max_abs"] == pytest.approx(max(abs(x) for x in d["per_episode"]))
+    assert d["max_abs"] < 0.05  # m: 3 s, no fall; the two agree to float noise
+    assert f"mean dD {d['mean']:+.4f} m" in printed and f"max |dD| {d['max_abs']:.4f} m" in printed
+    assert main(["eval", str(checkpoints["pmtg"]), "--bundle", str(bundles[agent]),
+                 "--task", task, "--episodes", "1"]) == 1
+    assert "not the checkpoint" in capsys.readouterr().err
+
+
+def test_episode_difference_figures():
+    """The comparison's figures on known numbers (no simulation)."""
+    from pmfsm.evaluate.bundle_eval import episode_difference
+
+    bundle = [{"distance_capped": d, "fell": f} for d, f in ((10.0, False), (4.0, True), (9.0, False))]
+    ckpt = [{"distance_capped": d, "fell": f} for d, f in ((10.0, False), (9.5, False), (8.0, True))]
+    d = episode_difference(bundle, ckpt)
+    assert d["per_episode"] == [0.0, -5.5, 1.0] and d["mean"] == pytest.approx(-1.5)
+    assert d["max_abs"] == 5.5 and d["within_1mm"] == 1
+    assert d["falls_bundle"] == 1 and d["falls_checkpoint"] == 1
+    assert -5.5 <= d["ci_low"] < d["mean"] < d["ci_high"] <= 1.0
 
 
 @pytest.mark.parametrize("agent", ["pmfsm-reflex", "pmtg"])
