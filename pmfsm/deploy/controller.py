@@ -11,6 +11,7 @@ last finite targets (the home pose before it has any), its state is not advanced
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Mapping
 
@@ -118,7 +119,9 @@ class Controller:
         self._parity = 0  # which binding the next step runs
         self._nominal = np.asarray(m["robot"]["nominal"], np.float32).reshape(-1)  # [3L] rad
         self._held = np.tile(self._nominal, (B, 1))
-        self.nonfinite = np.zeros(B, bool)  # the last step's graph output was not finite
+        self._pending = True  # a reset flag is set (cleared after the step that takes it)
+        self._all_finite = np.zeros(B, bool)  # `nonfinite` after a step where all were finite
+        self.nonfinite = self._all_finite  # the last step's graph output was not finite
         self.nonfinite_steps = np.zeros(B, np.int64)  # steps held since the reset
         # the FSM state index (state_names) and the active reflex's code (0: none) of the
         # last step: the graph's output buffers, overwritten by each step
@@ -154,9 +157,10 @@ class Controller:
         prior's start state at the home pose, nothing commanded yet."""
         mask = np.ones(self.robots, bool) if mask is None else np.asarray(mask, bool).reshape(-1)
         self._reset |= mask  # in place: the bound buffer
+        self._pending = True
         self._held = self._held.copy()  # (the last step's targets belong to its caller)
         self._held[mask] = self._nominal
-        self.nonfinite[mask] = False
+        self.nonfinite = self.nonfinite & ~mask
         self.nonfinite_steps[mask] = 0
 
     # ---- readings ------------------------------------------------------------------
@@ -180,7 +184,7 @@ class Controller:
             raise
         # a finite sum has only finite terms (a NaN or an infinity makes it non-finite);
         # only a sum that overflowed needs the exact check (~1 us less per step)
-        if not np.isfinite(np.add.reduce(self._floats)) and not np.isfinite(self._floats).all():
+        if not math.isfinite(np.add.reduce(self._floats)) and not np.isfinite(self._floats).all():
             self._diagnose(sensors)
 
     def _diagnose(self, sensors: Mapping) -> None:
@@ -231,9 +235,12 @@ class Controller:
         self._read(sensors)
         self._run()
         out, ok = self._out, self._out["finite"]
-        if ok.all():
+        if ok[0] if self.robots == 1 else ok.all():  # (ok[0]: 0.2 us, ok.all(): 1.4 us)
             self._held = out["joint_targets"].copy()
-            self._reset[...] = False
+            if self._pending:  # (clearing the flags only when set: 0.5 us a step)
+                self._reset[...] = False
+                self._pending = False
+            self.nonfinite = self._all_finite
         else:  # hold what was finite; the bad robots' state stays where it was
             bad = ~ok[:, None]
             for dtype, nxt in self._spare.items():
@@ -241,7 +248,8 @@ class Controller:
             self._held = np.where(bad, self._held, out["joint_targets"])
             self.nonfinite_steps += ~ok
             self._reset &= ~ok  # (a reset not taken by a held robot stays pending)
-        self.nonfinite = ~ok
+            self._pending = bool(self._reset.any())
+            self.nonfinite = ~ok
         self._state, self._spare = self._spare, self._state  # the written buffers are read next
         self._parity ^= 1
         return self._held[0] if self.robots == 1 else self._held

@@ -119,7 +119,8 @@ class ControllerStep(nn.Module):
             parts.append(contacts.to(torch.float32) if name == "contacts" else features[name])
         observation = torch.cat(parts, dim=1)
         action = self.policy(observation)
-        action_ok = _all_finite(action)
+        action_nan = _nan_sum(action)
+        action_ok = action_nan == 0.0  # every action finite
         action = torch.where(action_ok[:, None], action, 0.0)  # as the env: 0 for a NaN
         rho, u_fb = self.action_map.split(action)
         if self.stand_below is not None:
@@ -135,7 +136,8 @@ class ControllerStep(nn.Module):
         ctrl = self.action_map.compose(out.targets, u_fb)  # [B, L, 3]
         feedback = (ctrl - out.targets)[..., 1:3]
         targets = ctrl.reshape(B, 3 * L)
-        finite = action_ok & _all_finite(observation) & _all_finite(targets)
+        # action, observation and targets all finite: one comparison of the three sums
+        finite = (action_nan + _nan_sum(observation) + _nan_sum(targets)) == 0.0
         if self.is_fsm:
             active_state = prior_next["state"]
             active_reflex = out.features["reflex"].reshape(B)
@@ -180,11 +182,11 @@ class ControllerStep(nn.Module):
         return inputs, outputs
 
 
-def _all_finite(x: torch.Tensor) -> torch.Tensor:
-    """[B, n] -> [B] bool: every value of the row finite, as torch.isfinite(x).all(-1): x * 0
-    is 0 for a finite x and NaN for an infinite or NaN one, and a sum with a NaN term is
-    NaN (3 ONNX ops; isfinite().all() traces to 10)."""
-    return (x * 0.0).sum(-1) == 0.0
+def _nan_sum(x: torch.Tensor) -> torch.Tensor:
+    """[B, n] -> [B]: 0 where every value of the row is finite, else NaN (x * 0 is 0 for a
+    finite x and NaN for an infinite or NaN one, and a sum with a NaN term is NaN), so
+    `_nan_sum(x) == 0` is torch.isfinite(x).all(-1) in 3 ONNX ops, not 10."""
+    return (x * 0.0).sum(-1)
 
 
 def _dtype_name(value: torch.Tensor) -> str:
@@ -221,14 +223,30 @@ def write_onnx(step: ControllerStep, dest, opset: int) -> None:
 def _bool_where_as_uint8(model):
     """ONNX Runtime's CPU provider has no Where kernel for bool tensors (the executor's
     torch.where over flags): each such Where selects between uint8 casts of its two
-    branches and casts the result back, the same values."""
+    branches and casts the result back, the same values; one whose branch is a constant
+    all true or all false is a logical op instead (Where(c, true, b) = c | b, ...), where
+    that constant does not widen the result."""
     import onnx
-    from onnx import TensorProto, helper
+    from onnx import TensorProto, helper, numpy_helper
 
     inferred = onnx.shape_inference.infer_shapes(model)
     graph = inferred.graph
     types = {v.name: v.type.tensor_type.elem_type
              for v in list(graph.value_info) + list(graph.input) + list(graph.output)}
+    dims = {v.name: [d.dim_value or d.dim_param for d in v.type.tensor_type.shape.dim]
+            for v in list(graph.value_info) + list(graph.input)}
+    consts = {n.output[0]: numpy_helper.to_array(n.attribute[0].t) for n in graph.node
+              if n.op_type == "Constant" and n.attribute[0].name == "value"}
+
+    def uniform(name, other):  # True/False: a constant of that one value not wider than other
+        value, shape = consts.get(name), dims.get(other)
+        if value is None or shape is None or value.ndim > len(shape) or value.size == 0 \
+                or not (value.all() or not value.any()):
+            return None
+        tail = shape[len(shape) - value.ndim:] if value.ndim else []
+        return bool(value.flat[0]) if all(v == 1 or v == d for v, d in zip(value.shape, tail)) \
+            else None
+
     nodes = []
     for node in graph.node:
         if node.op_type != "Where" or types.get(node.output[0]) != TensorProto.BOOL:
@@ -236,11 +254,23 @@ def _bool_where_as_uint8(model):
             continue
         cond, a, b = node.input
         base = node.name.strip("/").replace("/", "_") or "where"
+        out = list(node.output)
+        ka, kb = uniform(a, b), uniform(b, a)
+        if ka is not None or kb is not None:
+            keep, k, first = (b, ka, True) if ka is not None else (a, kb, False)
+            # c ? k : keep (first) or c ? keep : k: c | keep, ~c & keep, c & keep, ~c | keep
+            negate = (first and not k) or (not first and k)
+            c = cond
+            if negate:
+                nodes.append(helper.make_node("Not", [cond], [f"{base}_not"], name=f"{base}_not"))
+                c = f"{base}_not"
+            nodes.append(helper.make_node("Or" if k else "And", [c, keep], out, name=node.name))
+            continue
         casts = [helper.make_node("Cast", [x], [f"{base}_{i}_u8"], to=TensorProto.UINT8,
                                   name=f"{base}_cast{i}") for i, x in enumerate((a, b))]
         where = helper.make_node("Where", [cond, f"{base}_0_u8", f"{base}_1_u8"],
                                  [f"{base}_u8"], name=node.name)
-        back = helper.make_node("Cast", [f"{base}_u8"], list(node.output), to=TensorProto.BOOL,
+        back = helper.make_node("Cast", [f"{base}_u8"], out, to=TensorProto.BOOL,
                                 name=f"{base}_back")
         nodes += [*casts, where, back]
     del model.graph.node[:]
