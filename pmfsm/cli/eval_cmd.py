@@ -110,7 +110,8 @@ def _bundle_result(args: argparse.Namespace) -> dict:
 
     load_bundle(args.bundle)  # a bad bundle refused before mujoco starts
     _check_budget(args)
-    from pmfsm.evaluate.bundle_eval import compare_with_checkpoint, evaluate_bundle
+    from pmfsm.evaluate.bundle_eval import evaluate_bundle
+    from pmfsm.report.bundle_difference import compare_with_checkpoint
 
     if args.checkpoint is not None:  # both on the same scenarios, compared per episode
         from pmfsm.train.checkpoint import load_checkpoint

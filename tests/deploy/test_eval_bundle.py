@@ -92,7 +92,7 @@ def test_eval_bundle_with_its_checkpoint_reports_the_mean_difference(bundles, ch
 
 def test_episode_difference_figures():
     """The comparison's figures on known numbers (no simulation)."""
-    from pmfsm.evaluate.bundle_eval import episode_difference
+    from pmfsm.report.bundle_difference import episode_difference
 
     bundle = [{"distance_capped": d, "fell": f} for d, f in ((10.0, False), (4.0, True), (9.0, False))]
     ckpt = [{"distance_capped": d, "fell": f} for d, f in ((10.0, False), (9.5, False), (8.0, True))]
