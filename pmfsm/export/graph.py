@@ -211,7 +211,7 @@ def write_onnx(step: ControllerStep, dest, opset: int) -> None:
         produced = step(*example)
     from pmfsm.export.simplify import simplify
 
-    model = simplify(_bool_where_as_uint8(onnx.load(str(dest))))
+    model = simplify(_bool_where_as_logic(onnx.load(str(dest))))
     for value, tensor in zip(model.graph.output, produced):  # per-robot sizes as numbers
         for dim, size in zip(value.type.tensor_type.shape.dim[1:], tensor.shape[1:]):
             dim.Clear()
@@ -220,12 +220,11 @@ def write_onnx(step: ControllerStep, dest, opset: int) -> None:
     onnx.save(model, str(dest))
 
 
-def _bool_where_as_uint8(model):
+def _bool_where_as_logic(model):
     """ONNX Runtime's CPU provider has no Where kernel for bool tensors (the executor's
-    torch.where over flags): each such Where selects between uint8 casts of its two
-    branches and casts the result back, the same values; one whose branch is a constant
-    all true or all false is a logical op instead (Where(c, true, b) = c | b, ...), where
-    that constant does not widen the result."""
+    torch.where over flags): each such Where becomes logical ops, the same values:
+    b ^ (c & (a ^ b)), or one op where a branch is a constant all true or all false that
+    does not widen the result (Where(c, true, b) = c | b, ...)."""
     import onnx
     from onnx import TensorProto, helper, numpy_helper
 
@@ -266,13 +265,11 @@ def _bool_where_as_uint8(model):
                 c = f"{base}_not"
             nodes.append(helper.make_node("Or" if k else "And", [c, keep], out, name=node.name))
             continue
-        casts = [helper.make_node("Cast", [x], [f"{base}_{i}_u8"], to=TensorProto.UINT8,
-                                  name=f"{base}_cast{i}") for i, x in enumerate((a, b))]
-        where = helper.make_node("Where", [cond, f"{base}_0_u8", f"{base}_1_u8"],
-                                 [f"{base}_u8"], name=node.name)
-        back = helper.make_node("Cast", [f"{base}_u8"], out, to=TensorProto.BOOL,
-                                name=f"{base}_back")
-        nodes += [*casts, where, back]
+        # c ? a : b = b ^ (c & (a ^ b)): three logical ops, no Where (~0.9 us) nor casts
+        nodes += [helper.make_node("Xor", [a, b], [f"{base}_diff"], name=f"{base}_diff"),
+                  helper.make_node("And", [cond, f"{base}_diff"], [f"{base}_flip"],
+                                   name=f"{base}_flip"),
+                  helper.make_node("Xor", [b, f"{base}_flip"], out, name=node.name)]
     del model.graph.node[:]
     model.graph.node.extend(nodes)
     return model
