@@ -8,7 +8,7 @@ leaves most of the tracer's bookkeeping ops in place. Two rewrites that it does 
 * `x.all(dim)`, which the tracer writes as Not, Cast, ReduceSum, Greater, Not (the count
   of false values is 0), is the minimum of x as integers: Cast, ReduceMin, Cast.
 * A Concat read only by a Concat along the same axis is spliced into it.
-* A Reshape to (-1, the input's own other sizes) is its input.
+* A Reshape to (-1, the input's own other sizes), or a Split into one part, is its input.
 * Per-robot scalars travel as [B, 1] columns instead of [B] vectors: the tracer turns a
   column `x[:, k]` into a [B] vector (Squeeze or Gather), does elementwise arithmetic on
   it, then turns the result back into a column (Unsqueeze) to concatenate it. Where a
@@ -141,7 +141,8 @@ def _join_concats(graph, ranks: dict) -> None:
 
 
 def _drop_noop_reshapes(model) -> None:
-    """Readers of Reshape(x, (-1, n1, ...)) read x where x is [*, n1, ...] already."""
+    """Readers of Reshape(x, (-1, n1, ...)) read x where x is [*, n1, ...] already, and
+    readers of a one-part Split read its input."""
     graph = model.graph
     consts, outputs = _constants(graph), {o.name for o in graph.output}
     g = onnx.shape_inference.infer_shapes(model).graph
@@ -150,6 +151,9 @@ def _drop_noop_reshapes(model) -> None:
             for v in list(g.value_info) + list(g.input) if v.type.tensor_type.HasField("shape")}
     users = _consumers(graph)
     for node in graph.node:
+        if node.op_type == "Split" and len(node.output) == 1 and node.output[0] not in outputs:
+            for reader in users.get(node.output[0], ()):
+                _rename_input(reader, node.output[0], node.input[0])
         if node.op_type != "Reshape" or node.output[0] in outputs or node.input[1] not in consts:
             continue
         target, have = consts[node.input[1]].tolist(), dims.get(node.input[0])
