@@ -1,8 +1,9 @@
 """Fewer ops in the traced controller graph, the same values (pmfsm.export.graph).
 
-ONNX Runtime pays ~0.3-0.5 us per op on the tiny tensors of one control step whatever the
-op does (results/bench/deploy.txt), and its own optimiser (constant folding, fusions)
-leaves most of the tracer's bookkeeping ops in place. Two rewrites that it does not do:
+ONNX Runtime pays ~0.2-0.3 us per op (~0.9 us per Where) on the tiny tensors of one control
+step, whatever the op computes (results/bench/deploy.txt), and its own optimiser (constant
+folding, fusions) leaves most of the tracer's bookkeeping ops in place. Rewrites that it
+does not do:
 
 * `Not(Not(x))` is x.
 * `x.all(dim)`, which the tracer writes as Not, Cast, ReduceSum, Greater, Not (the count
