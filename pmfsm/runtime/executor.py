@@ -262,7 +262,7 @@ class FSMExecutor:
         row, key = self.reflex_row, self.reflex_key
         in_reflex, idle, has_limit, end_retry, end_next, last = \
             tables.row_flags.index_select(0, row).unbind(1)
-        fired_now, first, column = self._triggers(error, contacts, in_reflex | exit_ok, match)
+        fired_now, column = self._triggers(error, contacts, in_reflex | exit_ok, match)
         # -- the active step: exit (a retracted leg is done on touchdown), next step, resume;
         # a step without a declared timeout lasts at most the frozen state's ideal duration --
         retracted = tables.retract.index_select(0, key) & contacts
@@ -285,10 +285,10 @@ class FSMExecutor:
         # -- bookkeeping --
         new_row = torch.where(
             fired_now,
-            tables.first_row.index_select(0, first),
+            tables.first_row.index_select(0, column),
             torch.where(step_exit, tables.next_row.index_select(0, row), row),
         )
-        self.reflex_leg = torch.where(fired_now, tables.fired_leg.index_select(0, first),
+        self.reflex_leg = torch.where(fired_now, tables.fired_leg.index_select(0, column),
                                       self.reflex_leg)
         # a new visit of a state starts afresh; a firing uses up its reflex for the visit
         self.unfired = (self.unfired & tables.keeps_unfired.index_select(0, column)) \
@@ -296,23 +296,23 @@ class FSMExecutor:
         self.reflex_firings = self.reflex_firings + tables.onehot_or_none.index_select(0, column)
         self.reflex_steps_total = self.reflex_steps_total + \
             tables.row_onehot.index_select(0, new_row)
-        new_step = new_row != row
-        self.reflex_steps = torch.where(new_step, 0.0, self.reflex_steps).add_(1.0)
+        same_step = new_row == row  # (the complement of "a new step": one op fewer in ONNX)
+        self.reflex_steps = torch.where(same_step, self.reflex_steps, 0.0).add_(1.0)
         self.reflex_row = new_row
         # the FSM state is frozen in a reflex, so (row, state, leg) finds its modifiers
         key = torch.add(self.reflex_leg, state, alpha=L)
         self.reflex_key = torch.add(key, new_row, alpha=len(self.state_names) * L)
         if tables.uses_hold:
-            starts = (new_step & (new_row > 0)).unsqueeze(-1)
+            starts = (~same_step & (new_row > 0)).unsqueeze(-1)
             start_hold = starts & tables.hold_start.index_select(0, self.reflex_key)
             self.hold_target = torch.where(start_hold.unsqueeze(-1), self.prior, self.hold_target)
         return advance, advance | reenter
 
     def _triggers(self, error, contacts, blocked, match):
-        """Update the per-leg contact/airborne runs and return (fired_now [N], first [N]:
-        the trigger column, reflex·L + leg, that fires, column [N]: first, or R·L where
-        nothing fires). blocked [N]: robots already in a reflex or leaving their state
-        this step, which fire nothing."""
+        """Update the per-leg contact/airborne runs and return (fired_now [N], column [N]:
+        the trigger column, reflex·L + leg, that fires, or R·L where nothing fires).
+        blocked [N]: robots already in a reflex or leaving their state this step, which
+        fire nothing."""
         tables = self.reflexes
         N, L = error.shape[0], len(self.legs)
         # -- trigger guards: contact / airborne runs per leg (control steps) --
@@ -333,7 +333,7 @@ class FSMExecutor:
         # Tensor.max(dim) is far slower on CPU)
         fired_now = fire.any(-1) & ~blocked
         first = fire.to(torch.uint8).argmax(-1)
-        return fired_now, first, torch.where(fired_now, first, self._nothing_fired)
+        return fired_now, torch.where(fired_now, first, self._nothing_fired)
 
     def _reflex_targets(self, rho, sub, body=None):
         """Targets [N, L, 2] with the active reflex's modifiers (looked up by its key)."""

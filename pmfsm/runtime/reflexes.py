@@ -104,9 +104,11 @@ class ReflexTables:
     cond_free: torch.Tensor  # [3R, 1] bool
     # per trigger column [R·L] (reflex·L + leg)
     match: torch.Tensor  # [S_fsm, R·L] bool: in this FSM state the leg is in the trigger's sub-state
-    first_row: torch.Tensor  # [R·L] long: the row of step 0 of the reflex
-    fired_leg: torch.Tensor  # [R·L] long: the leg
-    # ... and one more column (index R·L) for "nothing fired"
+    # ... and one more column (index R·L) for "nothing fired"; every table read with the
+    # column has that row, so no lookup ever needs an index past its end (a gather under a
+    # torch.where is still evaluated: torch.compile's kernels bounds-check every lane)
+    first_row: torch.Tensor  # [R·L + 1] long: the row of step 0 of the reflex; last 0
+    fired_leg: torch.Tensor  # [R·L + 1] long: the leg; last 0
     onehot_or_none: torch.Tensor  # [R·L + 1, R] float: which reflex fired; last row 0
     keeps_unfired: torch.Tensor  # [R·L + 1, R·L] bool: not the same reflex; last row True
     # per row [Q = 1 + R·S]
@@ -172,8 +174,8 @@ class ReflexTables:
             row_onehot=torch.cat((torch.zeros(1, R), torch.eye(R).repeat_interleave(S, dim=0)))
             .to(device),
             match=match.to(device),
-            first_row=dev([1 + r * S for r in range(R) for _ in legs], torch.long),
-            fired_leg=dev([i for _ in range(R) for i in range(L)], torch.long),
+            first_row=dev([1 + r * S for r in range(R) for _ in legs] + [0], torch.long),
+            fired_leg=dev([i for _ in range(R) for i in range(L)] + [0], torch.long),
             limit=dev(limit, torch.float32),
             next_row=dev(next_row, torch.long),
             code=dev(code, torch.float32),
