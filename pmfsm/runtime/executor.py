@@ -62,7 +62,9 @@ class FSMExecutor:
     """Batched executor of a CompiledFSM; see the module docstring and docs/runtime.md."""
 
     def __init__(self, compiled: CompiledFSM, num_envs: int, dt: float, kinematics: LegKinematics,
-                 device: torch.device | str | None = None):
+                 device: torch.device | str | None = None, compile: bool | None = None):
+        """compile: run `step` as the torch.compile'd `transition` (pmfsm.runtime.fused;
+        None: $PMFSM_COMPILE_PRIOR; CPU only, off by default)."""
         _check(compiled, kinematics, num_envs, dt)
         self.compiled = compiled
         self.device = torch.device(device) if device is not None else kinematics.nominal.device
@@ -90,6 +92,10 @@ class FSMExecutor:
         self._allocate()
         self._fresh = self._fresh_state()
         self.reset()
+        from pmfsm.runtime import fused
+
+        on = fused.compile_requested() if compile is None else bool(compile)
+        self._fused = fused.fused_transition(self) if on and self.device.type == "cpu" else None
 
     # ---- per-robot state ---------------------------------------------------------------
     def _allocate(self) -> None:
@@ -192,7 +198,13 @@ class FSMExecutor:
         before they were sent (None: nothing), so "reached" is judged against the command;
         body [N, 2] rad: the trunk's (roll, pitch), read by poses that name them (None:
         level)."""
-        return self._step(rho, contacts, joint_pos, feedback, body)
+        if self._fused is None:
+            return self._step(rho, contacts, joint_pos, feedback, body)
+        state, out = self._fused({name: getattr(self, name) for name in STATE}, rho, contacts,
+                                 joint_pos, feedback, body)
+        for name in STATE:
+            setattr(self, name, state[name])
+        return out
 
     def _step(self, rho, contacts, joint_pos, feedback, body) -> PriorOutput:
         """The body of `step` (and `transition`): reads and replaces the state buffers
