@@ -270,7 +270,7 @@ class FSMExecutor:
         steps, key, guards, carried offsets, telemetry) and returns (advance [N], reenter
         [N]: advance or retry). error [N, L] rad: worst joint's distance to the command;
         match [N, R·L]: the trigger columns whose sub-state the legs are in."""
-        tables, N, L = self.reflexes, error.shape[0], len(self.legs)
+        tables, L = self.reflexes, len(self.legs)
         row, key = self.reflex_row, self.reflex_key
         in_reflex, idle, has_limit, end_retry, end_next, last = \
             tables.row_flags.index_select(0, row).unbind(1)
@@ -278,9 +278,11 @@ class FSMExecutor:
         # -- the active step: exit (a retracted leg is done on touchdown), next step, resume;
         # a step without a declared timeout lasts at most the frozen state's ideal duration --
         retracted = tables.retract.index_select(0, key) & contacts
-        met = torch.stack((reached | retracted, contacts, torch.zeros_like(contacts)),
-                          dim=-1)  # [N, L, 3]
-        done = (met | tables.exit_free.index_select(0, key)).view(N, -1).all(-1)
+        # (column 2 never met: error is >= 0 or NaN; a comparison is one op where zeros_like
+        # exports as Shape + ConstantOfShape; the reshapes name no batch size, so the ONNX
+        # graph reshapes to constants instead of computing each shape from the batch's)
+        met = torch.stack((reached | retracted, contacts, error < 0.0), dim=-1)  # [N, L, 3]
+        done = (met | tables.exit_free.index_select(0, key)).view(-1, 3 * L).all(-1)
         step_limit = torch.where(has_limit, tables.limit.index_select(0, row),
                                  state_limit / self.timeout)
         step_exit = done | (self.reflex_steps >= step_limit)
@@ -325,8 +327,7 @@ class FSMExecutor:
         the trigger column, reflex·L + leg, that fires, or R·L where nothing fires).
         blocked [N]: robots already in a reflex or leaving their state this step, which
         fire nothing."""
-        tables = self.reflexes
-        N, L = error.shape[0], len(self.legs)
+        tables, L = self.reflexes, len(self.legs)
         # -- trigger guards: contact / airborne runs per leg (control steps) --
         began = contacts & (self.contact_run == 0)
         self.last_air = torch.where(began, self.air_run, self.last_air)
@@ -340,11 +341,15 @@ class FSMExecutor:
         met = quantities.index_select(1, tables.cond_rows) >= tables.cond_threshold  # [N, 3R, L]
         met = (met ^ tables.cond_flip) | tables.cond_free
         # each reflex at most once per visit of the state (a retry is the same visit)
-        fire = met.view(N, -1, 3, L).all(2).view(N, -1) & match & self.unfired
+        R = tables.count
+        fire = met.view(-1, R, 3, L).all(2).view(-1, R * L) & match & self.unfired
         # lowest code, then lowest leg index (argmax returns the first maximum;
         # Tensor.max(dim) is far slower on CPU)
-        fired_now = fire.any(-1) & ~blocked
-        first = fire.to(torch.uint8).argmax(-1)
+        # (any = the uint8 max, above `blocked` exactly when some column fires and the robot
+        # is not blocked: two ops where any, ~ and & are five in ONNX, the cast shared)
+        fire = fire.to(torch.uint8)
+        fired_now = fire.amax(-1) > blocked
+        first = fire.argmax(-1)
         return fired_now, torch.where(fired_now, first, self._nothing_fired)
 
     def _reflex_targets(self, rho, sub, body=None):

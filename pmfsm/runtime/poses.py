@@ -63,11 +63,12 @@ class PoseTable:
         if self.uses_body:
             body = rho.new_zeros(n, 2) if body is None else body.to(rho.dtype)
             rho = torch.cat((rho, body), dim=1)  # [N, 5]: the bank's input
-        values = self.bank(rho).view(n, 2 * L, 3)  # (hip | lift-or-knee) per leg, sub-state
+        values = self.bank(rho).view(-1, 2 * L, 3)  # (hip | lift-or-knee) per leg, sub-state
         # (a 3-D gather with a contiguous index: the 4-D one with an expanded index is ~3x
-        # slower on the CPU)
+        # slower on the CPU; the views name no batch size, so the ONNX graph reshapes to
+        # constants)
         index = torch.cat((pose_index, pose_index), dim=1).unsqueeze(-1)  # [N, 2L, 1]
-        hip0, second = values.gather(2, index).view(n, 2, L).unbind(1)  # second: -z/l2 or knee
+        hip0, second = values.gather(2, index).view(-1, 2, L).unbind(1)  # second: -z/l2 or knee
         hip = hip0 if hip_offset is None else hip0 + hip_offset
         if self.all_lift:
             depth_term = second
