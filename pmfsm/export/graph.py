@@ -81,13 +81,16 @@ class ControllerStep(nn.Module):
         return [{"name": n, "dtype": d, "shape": list(shape), "offset": o}
                 for n, d, shape, o in self.layout]
 
+    # (reshapes name no batch size, -1 in its place: the ONNX graph then reshapes to a
+    # constant shape, where [B, ...] built each shape from the batch's: Shape, Gather,
+    # Unsqueeze, Concat)
     def _unpack(self, packed: dict[str, torch.Tensor], B: int) -> dict[str, torch.Tensor]:
         state = {}
         for dtype in self.packed:  # one split per dtype, then each part to its shape
             rows = [(n, shape) for n, d, shape, _ in self.layout if d == dtype]
             sizes = [int(torch.Size(shape).numel()) for _, shape in rows]
             for (name, shape), part in zip(rows, packed[dtype].split(sizes, dim=1)):
-                state[name] = part if len(shape) == 1 else part.reshape(B, *shape) \
+                state[name] = part if len(shape) == 1 else part.reshape(-1, *shape) \
                     if shape else part.squeeze(1)
         for name, value in self.fresh.items():  # the parts of no size
             if name not in state:
@@ -97,7 +100,7 @@ class ControllerStep(nn.Module):
     def _pack(self, state: dict[str, torch.Tensor], B: int) -> list[torch.Tensor]:
         def flat(value):  # [B, ...] -> [B, size] (no op for [B, size] itself)
             return value.unsqueeze(1) if value.ndim == 1 else \
-                value if value.ndim == 2 else value.reshape(B, -1)
+                value if value.ndim == 2 else value.flatten(1)
 
         return [torch.cat([flat(state[n]) for n, d, _, _ in self.layout if d == dtype], dim=1)
                 for dtype in self.packed]
@@ -130,17 +133,17 @@ class ControllerStep(nn.Module):
         # differ by an ulp or so)
         body = body_roll_pitch(quaternion.to(torch.float32)) if self.uses_body else None
         prior_in = {name: state[name] for name in self.prior_state}
-        joints = joint_pos.to(torch.float32).view(B, L, 3)
+        joints = joint_pos.to(torch.float32).view(-1, L, 3)
         prior_next, out = self.prior.transition(prior_in, rho, contacts, joints,
                                                 state["feedback"], body)
         ctrl = self.action_map.compose(out.targets, u_fb)  # [B, L, 3]
         feedback = (ctrl - out.targets)[..., 1:3]
-        targets = ctrl.reshape(B, 3 * L)
+        targets = ctrl.reshape(-1, 3 * L)
         # action, observation and targets all finite: one comparison of the three sums
         finite = (action_nan + _nan_sum(observation) + _nan_sum(targets)) == 0.0
         if self.is_fsm:
             active_state = prior_next["state"]
-            active_reflex = out.features["reflex"].reshape(B)
+            active_reflex = out.features["reflex"].reshape(-1)
         else:
             active_state = torch.zeros_like(reset, dtype=torch.long)
             active_reflex = torch.zeros_like(reset, dtype=torch.float32)
@@ -159,7 +162,7 @@ class ControllerStep(nn.Module):
         else:
             phase = state["phase"]
             values = {"phase": torch.stack((torch.cos(phase), torch.sin(phase)), dim=-1)}
-        return {name: values[name].reshape(B, width).to(torch.float32)
+        return {name: values[name].reshape(-1, width).to(torch.float32)
                 for name, width in self.feature_widths if name != "contacts"}
 
     def example_inputs(self, batch: int = 2) -> tuple[torch.Tensor, ...]:
