@@ -200,8 +200,11 @@ class FSMExecutor:
         level)."""
         if self._fused is None:
             return self._step(rho, contacts, joint_pos, feedback, body)
-        state, out = self._fused({name: getattr(self, name) for name in STATE}, rho, contacts,
-                                 joint_pos, feedback, body)
+        # contiguous inputs: the compiled step is specialised to its inputs' strides (the
+        # env's contacts are a transposed view), and a second layout would recompile it
+        c = lambda x: x if x is None else x.contiguous()  # noqa: E731
+        state, out = self._fused({name: getattr(self, name) for name in STATE}, c(rho),
+                                 c(contacts), c(joint_pos), c(feedback), c(body))
         for name in STATE:
             setattr(self, name, state[name])
         return out
