@@ -30,6 +30,7 @@ from tensordict import TensorDict
 
 from pmfsm.dsl.compiled import SUB_STATE_CODE, CompiledFSM
 from pmfsm.errors import UserError
+from pmfsm.runtime import fused
 from pmfsm.runtime.interpolation import gain, ideal_cycle_steps, inverse_steps
 from pmfsm.runtime.kinematics import LegKinematics
 from pmfsm.runtime.output import PriorOutput
@@ -92,8 +93,6 @@ class FSMExecutor:
         self._allocate()
         self._fresh = self._fresh_state()
         self.reset()
-        from pmfsm.runtime import fused
-
         on = fused.compile_requested() if compile is None else bool(compile)
         self._fused = fused.fused_transition(self) if on and self.device.type == "cpu" else None
 
@@ -198,16 +197,9 @@ class FSMExecutor:
         before they were sent (None: nothing), so "reached" is judged against the command;
         body [N, 2] rad: the trunk's (roll, pitch), read by poses that name them (None:
         level)."""
-        if self._fused is None:
-            return self._step(rho, contacts, joint_pos, feedback, body)
-        # contiguous inputs: the compiled step is specialised to its inputs' strides (the
-        # env's contacts are a transposed view), and a second layout would recompile it
-        c = lambda x: x if x is None else x.contiguous()  # noqa: E731
-        state, out = self._fused({name: getattr(self, name) for name in STATE}, c(rho),
-                                 c(contacts), c(joint_pos), c(feedback), c(body))
-        for name in STATE:
-            setattr(self, name, state[name])
-        return out
+        if self._fused is not None:  # the compiled `transition` (pmfsm.runtime.fused)
+            return fused.step(self, rho, contacts, joint_pos, feedback, body)
+        return self._step(rho, contacts, joint_pos, feedback, body)
 
     def _step(self, rho, contacts, joint_pos, feedback, body) -> PriorOutput:
         """The body of `step` (and `transition`): reads and replaces the state buffers

@@ -31,3 +31,18 @@ def fused_transition(executor) -> Callable:
     the env's N never changes); feedback/body None or not is one guarded variant each.
     Compiled on the first call (seconds; inductor caches the kernels on disk)."""
     return torch.compile(executor.transition, backend="inductor", dynamic=False)
+
+
+def step(executor, rho, contacts, joint_pos, feedback=None, body=None):
+    """FSMExecutor.step through executor._fused: the state buffers in, the next ones set.
+    The inputs are made contiguous: the compiled step is specialised to its inputs'
+    strides (the env's contacts are a transposed view), and another layout would
+    recompile it."""
+    from pmfsm.runtime.executor import STATE
+
+    c = lambda x: x if x is None else x.contiguous()  # noqa: E731
+    state, out = executor._fused({name: getattr(executor, name) for name in STATE}, c(rho),
+                                 c(contacts), c(joint_pos), c(feedback), c(body))
+    for name in STATE:
+        setattr(executor, name, state[name])
+    return out
