@@ -10,6 +10,7 @@ beside it for the telemetry (reflex firings), as the lockstep test shows both ag
 
 `evaluate_bundle` scores a bundle exactly as `pmfsm eval` scores a checkpoint: the same
 scenario seeds (SCENARIO_SEED_BASE + seed), episodes and figures (pmfsm.evaluate.metrics).
+(`pmfsm eval CHECKPOINT --bundle DIR` compares the two: pmfsm/report/bundle_difference.py.)
 """
 from __future__ import annotations
 
@@ -127,3 +128,4 @@ def evaluate_bundle(bundle: str | Path, task, episodes: int = 10, seed: int = 0,
 
         atomic.write_text(Path(json_path), json.dumps(result, indent=2))
     return result
+

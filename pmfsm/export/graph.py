@@ -81,13 +81,16 @@ class ControllerStep(nn.Module):
         return [{"name": n, "dtype": d, "shape": list(shape), "offset": o}
                 for n, d, shape, o in self.layout]
 
+    # (reshapes name no batch size, -1 in its place: the ONNX graph then reshapes to a
+    # constant shape, where [B, ...] built each shape from the batch's: Shape, Gather,
+    # Unsqueeze, Concat)
     def _unpack(self, packed: dict[str, torch.Tensor], B: int) -> dict[str, torch.Tensor]:
         state = {}
         for dtype in self.packed:  # one split per dtype, then each part to its shape
             rows = [(n, shape) for n, d, shape, _ in self.layout if d == dtype]
             sizes = [int(torch.Size(shape).numel()) for _, shape in rows]
             for (name, shape), part in zip(rows, packed[dtype].split(sizes, dim=1)):
-                state[name] = part if len(shape) == 1 else part.reshape(B, *shape) \
+                state[name] = part if len(shape) == 1 else part.reshape(-1, *shape) \
                     if shape else part.squeeze(1)
         for name, value in self.fresh.items():  # the parts of no size
             if name not in state:
@@ -97,7 +100,7 @@ class ControllerStep(nn.Module):
     def _pack(self, state: dict[str, torch.Tensor], B: int) -> list[torch.Tensor]:
         def flat(value):  # [B, ...] -> [B, size] (no op for [B, size] itself)
             return value.unsqueeze(1) if value.ndim == 1 else \
-                value if value.ndim == 2 else value.reshape(B, -1)
+                value if value.ndim == 2 else value.flatten(1)
 
         return [torch.cat([flat(state[n]) for n, d, _, _ in self.layout if d == dtype], dim=1)
                 for dtype in self.packed]
@@ -109,14 +112,18 @@ class ControllerStep(nn.Module):
                   for dtype, value in zip(self.packed, packed)}
         state = self._unpack(packed, B)
         features = self._features(state)
-        v_t = target_velocity.to(torch.float32)
-        parts = [body_z_axis(quaternion).to(torch.float32), forward_velocity.to(torch.float32),
-                 angular_velocity.to(torch.float32), v_t]
+        # the observation's float64 head (the env's order), cast to float32 once: one op
+        # where a cast per reading was four (pmfsm.export.simplify joins the two concats)
+        head = torch.cat([body_z_axis(quaternion), forward_velocity, angular_velocity,
+                          target_velocity], dim=1).to(torch.float32)
+        v_t = head[:, 7:8]  # m/s: after the z axis (3), forward (1), angular (3) velocities
+        parts = [head]
         for name, _ in self.feature_widths:
             parts.append(contacts.to(torch.float32) if name == "contacts" else features[name])
         observation = torch.cat(parts, dim=1)
         action = self.policy(observation)
-        action_ok = torch.isfinite(action).all(-1)
+        action_nan = _nan_sum(action)
+        action_ok = action_nan == 0.0  # every action finite
         action = torch.where(action_ok[:, None], action, 0.0)  # as the env: 0 for a NaN
         rho, u_fb = self.action_map.split(action)
         if self.stand_below is not None:
@@ -126,16 +133,17 @@ class ControllerStep(nn.Module):
         # differ by an ulp or so)
         body = body_roll_pitch(quaternion.to(torch.float32)) if self.uses_body else None
         prior_in = {name: state[name] for name in self.prior_state}
-        joints = joint_pos.to(torch.float32).view(B, L, 3)
+        joints = joint_pos.to(torch.float32).view(-1, L, 3)
         prior_next, out = self.prior.transition(prior_in, rho, contacts, joints,
                                                 state["feedback"], body)
         ctrl = self.action_map.compose(out.targets, u_fb)  # [B, L, 3]
         feedback = (ctrl - out.targets)[..., 1:3]
-        targets = ctrl.reshape(B, 3 * L)
-        finite = action_ok & torch.isfinite(observation).all(-1) & torch.isfinite(targets).all(-1)
+        targets = ctrl.reshape(-1, 3 * L)
+        # action, observation and targets all finite: one comparison of the three sums
+        finite = (action_nan + _nan_sum(observation) + _nan_sum(targets)) == 0.0
         if self.is_fsm:
             active_state = prior_next["state"]
-            active_reflex = out.features["reflex"].reshape(B)
+            active_reflex = out.features["reflex"].reshape(-1)
         else:
             active_state = torch.zeros_like(reset, dtype=torch.long)
             active_reflex = torch.zeros_like(reset, dtype=torch.float32)
@@ -154,7 +162,7 @@ class ControllerStep(nn.Module):
         else:
             phase = state["phase"]
             values = {"phase": torch.stack((torch.cos(phase), torch.sin(phase)), dim=-1)}
-        return {name: values[name].reshape(B, width).to(torch.float32)
+        return {name: values[name].reshape(-1, width).to(torch.float32)
                 for name, width in self.feature_widths if name != "contacts"}
 
     def example_inputs(self, batch: int = 2) -> tuple[torch.Tensor, ...]:
@@ -177,13 +185,21 @@ class ControllerStep(nn.Module):
         return inputs, outputs
 
 
+def _nan_sum(x: torch.Tensor) -> torch.Tensor:
+    """[B, n] -> [B]: 0 where every value of the row is finite, else NaN (x * 0 is 0 for a
+    finite x and NaN for an infinite or NaN one, and a sum with a NaN term is NaN), so
+    `_nan_sum(x) == 0` is torch.isfinite(x).all(-1) in 3 ONNX ops, not 10."""
+    return (x * 0.0).sum(-1)
+
+
 def _dtype_name(value: torch.Tensor) -> str:
     return str(value.dtype).removeprefix("torch.")
 
 
 def write_onnx(step: ControllerStep, dest, opset: int) -> None:
     """Trace `step` (the TorchScript-based exporter: a traced graph of plain ONNX ops, the
-    batch axis dynamic) into `dest`, checked by onnx.checker."""
+    batch axis dynamic) into `dest`, with fewer ops (pmfsm.export.simplify), checked by
+    onnx.checker."""
     import warnings
 
     import onnx
@@ -196,7 +212,9 @@ def write_onnx(step: ControllerStep, dest, opset: int) -> None:
                           input_names=inputs, output_names=outputs,
                           dynamic_axes={n: {0: "batch"} for n in inputs + outputs})
         produced = step(*example)
-    model = _bool_where_as_uint8(onnx.load(str(dest)))
+    from pmfsm.export.simplify import simplify
+
+    model = simplify(_bool_where_as_logic(onnx.load(str(dest))))
     for value, tensor in zip(model.graph.output, produced):  # per-robot sizes as numbers
         for dim, size in zip(value.type.tensor_type.shape.dim[1:], tensor.shape[1:]):
             dim.Clear()
@@ -205,17 +223,32 @@ def write_onnx(step: ControllerStep, dest, opset: int) -> None:
     onnx.save(model, str(dest))
 
 
-def _bool_where_as_uint8(model):
+def _bool_where_as_logic(model):
     """ONNX Runtime's CPU provider has no Where kernel for bool tensors (the executor's
-    torch.where over flags): each such Where selects between uint8 casts of its two
-    branches and casts the result back, the same values."""
+    torch.where over flags): each such Where becomes logical ops, the same values:
+    b ^ (c & (a ^ b)), or one op where a branch is a constant all true or all false that
+    does not widen the result (Where(c, true, b) = c | b, ...)."""
     import onnx
-    from onnx import TensorProto, helper
+    from onnx import TensorProto, helper, numpy_helper
 
     inferred = onnx.shape_inference.infer_shapes(model)
     graph = inferred.graph
     types = {v.name: v.type.tensor_type.elem_type
              for v in list(graph.value_info) + list(graph.input) + list(graph.output)}
+    dims = {v.name: [d.dim_value or d.dim_param for d in v.type.tensor_type.shape.dim]
+            for v in list(graph.value_info) + list(graph.input)}
+    consts = {n.output[0]: numpy_helper.to_array(n.attribute[0].t) for n in graph.node
+              if n.op_type == "Constant" and n.attribute[0].name == "value"}
+
+    def uniform(name, other):  # True/False: a constant of that one value not wider than other
+        value, shape = consts.get(name), dims.get(other)
+        if value is None or shape is None or value.ndim > len(shape) or value.size == 0 \
+                or not (value.all() or not value.any()):
+            return None
+        tail = shape[len(shape) - value.ndim:] if value.ndim else []
+        return bool(value.flat[0]) if all(v == 1 or v == d for v, d in zip(value.shape, tail)) \
+            else None
+
     nodes = []
     for node in graph.node:
         if node.op_type != "Where" or types.get(node.output[0]) != TensorProto.BOOL:
@@ -223,13 +256,23 @@ def _bool_where_as_uint8(model):
             continue
         cond, a, b = node.input
         base = node.name.strip("/").replace("/", "_") or "where"
-        casts = [helper.make_node("Cast", [x], [f"{base}_{i}_u8"], to=TensorProto.UINT8,
-                                  name=f"{base}_cast{i}") for i, x in enumerate((a, b))]
-        where = helper.make_node("Where", [cond, f"{base}_0_u8", f"{base}_1_u8"],
-                                 [f"{base}_u8"], name=node.name)
-        back = helper.make_node("Cast", [f"{base}_u8"], list(node.output), to=TensorProto.BOOL,
-                                name=f"{base}_back")
-        nodes += [*casts, where, back]
+        out = list(node.output)
+        ka, kb = uniform(a, b), uniform(b, a)
+        if ka is not None or kb is not None:
+            keep, k, first = (b, ka, True) if ka is not None else (a, kb, False)
+            # c ? k : keep (first) or c ? keep : k: c | keep, ~c & keep, c & keep, ~c | keep
+            negate = (first and not k) or (not first and k)
+            c = cond
+            if negate:
+                nodes.append(helper.make_node("Not", [cond], [f"{base}_not"], name=f"{base}_not"))
+                c = f"{base}_not"
+            nodes.append(helper.make_node("Or" if k else "And", [c, keep], out, name=node.name))
+            continue
+        # c ? a : b = b ^ (c & (a ^ b)): three logical ops, no Where (~0.9 us) nor casts
+        nodes += [helper.make_node("Xor", [a, b], [f"{base}_diff"], name=f"{base}_diff"),
+                  helper.make_node("And", [cond, f"{base}_diff"], [f"{base}_flip"],
+                                   name=f"{base}_flip"),
+                  helper.make_node("Xor", [b, f"{base}_flip"], out, name=node.name)]
     del model.graph.node[:]
     model.graph.node.extend(nodes)
     return model

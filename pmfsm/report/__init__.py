@@ -3,5 +3,6 @@ report (pmfsm/experiment/report.py).
 
 Modules: `aggregate` (a run's eval JSONs read strictly and pooled over scenario seeds),
 `stats` (IQM, bootstrap interval, probability of improvement, permutation and sign-flip
-tests). Nothing heavy is imported here.
+tests), `bundle_difference` (a bundle against its checkpoint, episode by episode:
+`pmfsm eval CKPT --bundle DIR`). Nothing heavy is imported here.
 """

@@ -30,6 +30,7 @@ from tensordict import TensorDict
 
 from pmfsm.dsl.compiled import SUB_STATE_CODE, CompiledFSM
 from pmfsm.errors import UserError
+from pmfsm.runtime import fused
 from pmfsm.runtime.interpolation import gain, ideal_cycle_steps, inverse_steps
 from pmfsm.runtime.kinematics import LegKinematics
 from pmfsm.runtime.output import PriorOutput
@@ -62,7 +63,9 @@ class FSMExecutor:
     """Batched executor of a CompiledFSM; see the module docstring and docs/runtime.md."""
 
     def __init__(self, compiled: CompiledFSM, num_envs: int, dt: float, kinematics: LegKinematics,
-                 device: torch.device | str | None = None):
+                 device: torch.device | str | None = None, compile: bool | None = None):
+        """compile: run `step` as the torch.compile'd `transition` (pmfsm.runtime.fused;
+        None: $PMFSM_COMPILE_PRIOR; CPU only, off by default)."""
         _check(compiled, kinematics, num_envs, dt)
         self.compiled = compiled
         self.device = torch.device(device) if device is not None else kinematics.nominal.device
@@ -90,6 +93,8 @@ class FSMExecutor:
         self._allocate()
         self._fresh = self._fresh_state()
         self.reset()
+        on = fused.compile_requested() if compile is None else bool(compile)
+        self._fused = fused.fused_transition(self) if on and self.device.type == "cpu" else None
 
     # ---- per-robot state ---------------------------------------------------------------
     def _allocate(self) -> None:
@@ -192,6 +197,8 @@ class FSMExecutor:
         before they were sent (None: nothing), so "reached" is judged against the command;
         body [N, 2] rad: the trunk's (roll, pitch), read by poses that name them (None:
         level)."""
+        if self._fused is not None:  # the compiled `transition` (pmfsm.runtime.fused)
+            return fused.step(self, rho, contacts, joint_pos, feedback, body)
         return self._step(rho, contacts, joint_pos, feedback, body)
 
     def _step(self, rho, contacts, joint_pos, feedback, body) -> PriorOutput:
@@ -258,17 +265,19 @@ class FSMExecutor:
         steps, key, guards, carried offsets, telemetry) and returns (advance [N], reenter
         [N]: advance or retry). error [N, L] rad: worst joint's distance to the command;
         match [N, R·L]: the trigger columns whose sub-state the legs are in."""
-        tables, N, L = self.reflexes, error.shape[0], len(self.legs)
+        tables, L = self.reflexes, len(self.legs)
         row, key = self.reflex_row, self.reflex_key
         in_reflex, idle, has_limit, end_retry, end_next, last = \
             tables.row_flags.index_select(0, row).unbind(1)
-        fired_now, first, column = self._triggers(error, contacts, in_reflex | exit_ok, match)
+        fired_now, column = self._triggers(error, contacts, in_reflex | exit_ok, match)
         # -- the active step: exit (a retracted leg is done on touchdown), next step, resume;
         # a step without a declared timeout lasts at most the frozen state's ideal duration --
         retracted = tables.retract.index_select(0, key) & contacts
-        met = torch.stack((reached | retracted, contacts, torch.zeros_like(contacts)),
-                          dim=-1)  # [N, L, 3]
-        done = (met | tables.exit_free.index_select(0, key)).view(N, -1).all(-1)
+        # (column 2 never met: error is >= 0 or NaN; a comparison is one op where zeros_like
+        # exports as Shape + ConstantOfShape; the reshapes name no batch size, so the ONNX
+        # graph reshapes to constants instead of computing each shape from the batch's)
+        met = torch.stack((reached | retracted, contacts, error < 0.0), dim=-1)  # [N, L, 3]
+        done = (met | tables.exit_free.index_select(0, key)).view(-1, 3 * L).all(-1)
         step_limit = torch.where(has_limit, tables.limit.index_select(0, row),
                                  state_limit / self.timeout)
         step_exit = done | (self.reflex_steps >= step_limit)
@@ -285,10 +294,10 @@ class FSMExecutor:
         # -- bookkeeping --
         new_row = torch.where(
             fired_now,
-            tables.first_row.index_select(0, first),
+            tables.first_row.index_select(0, column),
             torch.where(step_exit, tables.next_row.index_select(0, row), row),
         )
-        self.reflex_leg = torch.where(fired_now, tables.fired_leg.index_select(0, first),
+        self.reflex_leg = torch.where(fired_now, tables.fired_leg.index_select(0, column),
                                       self.reflex_leg)
         # a new visit of a state starts afresh; a firing uses up its reflex for the visit
         self.unfired = (self.unfired & tables.keeps_unfired.index_select(0, column)) \
@@ -296,25 +305,24 @@ class FSMExecutor:
         self.reflex_firings = self.reflex_firings + tables.onehot_or_none.index_select(0, column)
         self.reflex_steps_total = self.reflex_steps_total + \
             tables.row_onehot.index_select(0, new_row)
-        new_step = new_row != row
-        self.reflex_steps = torch.where(new_step, 0.0, self.reflex_steps).add_(1.0)
+        same_step = new_row == row  # (the complement of "a new step": one op fewer in ONNX)
+        self.reflex_steps = torch.where(same_step, self.reflex_steps, 0.0).add_(1.0)
         self.reflex_row = new_row
         # the FSM state is frozen in a reflex, so (row, state, leg) finds its modifiers
         key = torch.add(self.reflex_leg, state, alpha=L)
         self.reflex_key = torch.add(key, new_row, alpha=len(self.state_names) * L)
         if tables.uses_hold:
-            starts = (new_step & (new_row > 0)).unsqueeze(-1)
+            starts = (~same_step & (new_row > 0)).unsqueeze(-1)
             start_hold = starts & tables.hold_start.index_select(0, self.reflex_key)
             self.hold_target = torch.where(start_hold.unsqueeze(-1), self.prior, self.hold_target)
         return advance, advance | reenter
 
     def _triggers(self, error, contacts, blocked, match):
-        """Update the per-leg contact/airborne runs and return (fired_now [N], first [N]:
-        the trigger column, reflex·L + leg, that fires, column [N]: first, or R·L where
-        nothing fires). blocked [N]: robots already in a reflex or leaving their state
-        this step, which fire nothing."""
-        tables = self.reflexes
-        N, L = error.shape[0], len(self.legs)
+        """Update the per-leg contact/airborne runs and return (fired_now [N], column [N]:
+        the trigger column, reflex·L + leg, that fires, or R·L where nothing fires).
+        blocked [N]: robots already in a reflex or leaving their state this step, which
+        fire nothing."""
+        tables, L = self.reflexes, len(self.legs)
         # -- trigger guards: contact / airborne runs per leg (control steps) --
         began = contacts & (self.contact_run == 0)
         self.last_air = torch.where(began, self.air_run, self.last_air)
@@ -328,12 +336,16 @@ class FSMExecutor:
         met = quantities.index_select(1, tables.cond_rows) >= tables.cond_threshold  # [N, 3R, L]
         met = (met ^ tables.cond_flip) | tables.cond_free
         # each reflex at most once per visit of the state (a retry is the same visit)
-        fire = met.view(N, -1, 3, L).all(2).view(N, -1) & match & self.unfired
+        R = tables.count
+        fire = met.view(-1, R, 3, L).all(2).view(-1, R * L) & match & self.unfired
         # lowest code, then lowest leg index (argmax returns the first maximum;
         # Tensor.max(dim) is far slower on CPU)
-        fired_now = fire.any(-1) & ~blocked
-        first = fire.to(torch.uint8).argmax(-1)
-        return fired_now, first, torch.where(fired_now, first, self._nothing_fired)
+        # (any = the uint8 max, above `blocked` exactly when some column fires and the robot
+        # is not blocked: two ops where any, ~ and & are five in ONNX, the cast shared)
+        fire = fire.to(torch.uint8)
+        fired_now = fire.amax(-1) > blocked
+        first = fire.argmax(-1)
+        return fired_now, torch.where(fired_now, first, self._nothing_fired)
 
     def _reflex_targets(self, rho, sub, body=None):
         """Targets [N, L, 2] with the active reflex's modifiers (looked up by its key)."""
