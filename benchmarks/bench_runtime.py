@@ -86,6 +86,8 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--compile", action="store_true",
+                        help="the FSM's step torch.compile'd (pmfsm.runtime.fused; not bit-identical)")
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     from pmfsm.runtime import FSMExecutor, TrajectoryGenerator, load_tg_spec
@@ -105,7 +107,7 @@ def main(argv=None) -> int:
     for name in ("fsm", "tg"):
         for n in args.sizes:
             if name == "fsm":
-                prior = FSMExecutor(compiled, n, 0.025, kin, device=args.device)
+                prior = FSMExecutor(compiled, n, 0.025, kin, device=args.device, compile=args.compile)
                 wall, cpu = _time(prior, n, args.steps, args.repeats, fsm_ranges, True)
             else:
                 prior = TrajectoryGenerator(tg_spec, n, 0.025, kin, device=args.device)

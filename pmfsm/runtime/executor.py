@@ -63,9 +63,9 @@ class FSMExecutor:
     """Batched executor of a CompiledFSM; see the module docstring and docs/runtime.md."""
 
     def __init__(self, compiled: CompiledFSM, num_envs: int, dt: float, kinematics: LegKinematics,
-                 device: torch.device | str | None = None, compile: bool | None = None):
+                 device: torch.device | str | None = None, compile: bool = False):
         """compile: run `step` as the torch.compile'd `transition` (pmfsm.runtime.fused;
-        None: $PMFSM_COMPILE_PRIOR; CPU only, off by default)."""
+        CPU only; off by default and in every env: not bit-identical to eager)."""
         _check(compiled, kinematics, num_envs, dt)
         self.compiled = compiled
         self.device = torch.device(device) if device is not None else kinematics.nominal.device
@@ -93,8 +93,8 @@ class FSMExecutor:
         self._allocate()
         self._fresh = self._fresh_state()
         self.reset()
-        on = fused.compile_requested() if compile is None else bool(compile)
-        self._fused = fused.fused_transition(self) if on and self.device.type == "cpu" else None
+        on = compile and self.device.type == "cpu"
+        self._fused = fused.fused_transition(self) if on else None
 
     # ---- per-robot state ---------------------------------------------------------------
     def _allocate(self) -> None:

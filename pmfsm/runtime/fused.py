@@ -1,8 +1,8 @@
 """The FSM executor's pure step compiled by torch.compile (the CPU inductor), opt-in.
 
 `FSMExecutor.step` runs `transition` (state tensors in, state tensors out) compiled into a
-few fused C++ loops when $PMFSM_COMPILE_PRIOR is 1 (or the executor is built with
-`compile=True`): one call instead of ~150 torch ops, each of which costs a few µs at
+few fused C++ loops when the executor is built with `compile=True` (an API switch for
+measurements; no training config turns it on): one call instead of ~150 torch ops, each of which costs a few µs at
 N = 64 whatever its size. Off by default, because the result is not bit-identical to
 eager: inductor's own vectorised exp/log/cos/acos and its unfused `a + α·b` (eager uses an
 FMA) move the float targets by a few float32 ulps (≤ 6e-7 rad at N = 64 over 120 steps),
@@ -12,18 +12,9 @@ docs/runtime.md, "Speed". The exported graph (pmfsm export) traces the eager cod
 """
 from __future__ import annotations
 
-import os
 from typing import Callable
 
 import torch
-
-COMPILE_ENV = "PMFSM_COMPILE_PRIOR"  # "1": compile the executor's step; unset/else: eager
-
-
-def compile_requested() -> bool:
-    """$PMFSM_COMPILE_PRIOR is "1"."""
-    return os.environ.get(COMPILE_ENV, "").strip() == "1"
-
 
 def fused_transition(executor) -> Callable:
     """executor.transition compiled: (state dict [N, ...], rho, contacts, joint_pos,

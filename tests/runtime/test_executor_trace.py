@@ -88,10 +88,12 @@ def _inputs(rng: random.Random, compiled: CompiledFSM, prev: dict, t: int, with_
             torch.tensor(reset))
 
 
-def run_trace(compiled: CompiledFSM, seed: int, recorded: dict | None = None) -> dict:
+def run_trace(compiled: CompiledFSM, seed: int, recorded: dict | None = None,
+              compile: bool = False) -> dict:
     """The executor's outputs per step; inputs follow `recorded` (the pinned trace) when
-    given, else the outputs of this run itself (recording)."""
-    ex = FSMExecutor(compiled, N, DT, F.kinematics(len(compiled.legs)))
+    given, else the outputs of this run itself (recording). compile: the torch.compile'd
+    step (pmfsm.runtime.fused)."""
+    ex = FSMExecutor(compiled, N, DT, F.kinematics(len(compiled.legs)), compile=compile)
     rng = random.Random(seed)
     first = ex.initial_features()
     prev = {"leg_states": first["leg_states"].tolist(),
