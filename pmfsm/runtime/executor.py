@@ -198,7 +198,7 @@ class FSMExecutor:
         body [N, 2] rad: the trunk's (roll, pitch), read by poses that name them (None:
         level)."""
         if self._fused is not None:  # the compiled `transition` (pmfsm.runtime.fused)
-            return fused.step(self, rho, contacts, joint_pos, feedback, body)
+            return fused.step(self, STATE, rho, contacts, joint_pos, feedback, body)
         return self._step(rho, contacts, joint_pos, feedback, body)
 
     def _step(self, rho, contacts, joint_pos, feedback, body) -> PriorOutput:

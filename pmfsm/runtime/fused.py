@@ -24,16 +24,15 @@ def fused_transition(executor) -> Callable:
     return torch.compile(executor.transition, backend="inductor", dynamic=False)
 
 
-def step(executor, rho, contacts, joint_pos, feedback=None, body=None):
+def step(executor, names, rho, contacts, joint_pos, feedback=None, body=None):
     """FSMExecutor.step through executor._fused: the state buffers in, the next ones set.
     The inputs are made contiguous: the compiled step is specialised to its inputs'
     strides (the env's contacts are a transposed view), and another layout would
-    recompile it."""
-    from pmfsm.runtime.executor import STATE
-
+    recompile it. names: the executor's state buffers (executor.STATE; passed in, so this
+    module imports nothing of the executor's)."""
     c = lambda x: x if x is None else x.contiguous()  # noqa: E731
-    state, out = executor._fused({name: getattr(executor, name) for name in STATE}, c(rho),
+    state, out = executor._fused({name: getattr(executor, name) for name in names}, c(rho),
                                  c(contacts), c(joint_pos), c(feedback), c(body))
-    for name in STATE:
+    for name in names:
         setattr(executor, name, state[name])
     return out
