@@ -3,7 +3,9 @@
 A `TrainRun` is everything that makes a training what it is: the arm's agent, the task,
 gait and reflex files *by content*, the robot, the config after the arm's overrides, the
 seed and the code commit. Its id is the sha256 of that, so a file that moves, or a second
-spelling of one path, is the same run, and a changed file is another one.
+spelling of one path, is the same run, and a changed file is another one. (The trainer it
+launches hashes its own run object, pmfsm.train.resolved.ResolvedRun, from the inputs/
+copies: that id is the checkpoints' and run.json's; this one is run.yaml's, kept as is.)
 
     results/experiments/<experiment>/runs/<arm>/<training task>/s<seed>/
         run.yaml        the resolved run (what the id hashes), written once
@@ -61,7 +63,7 @@ class InputFile:
 def _input(exp: Experiment, role: str, given: str, kind: str, loc: tuple) -> InputFile:
     """A spec file an arm names, resolved and hashed (capped like every spec read); a
     missing one is located at `loc` (its key in the experiment file)."""
-    from pmfsm.sweep.runs import sha256
+    from pmfsm.experiment.values import sha256
 
     try:
         path = assets.find(exp.path(given), kind)
@@ -132,7 +134,7 @@ def _arm_config(exp: Experiment, arm: Arm) -> tuple[dict, PPOConfig]:
     import yaml
     from pydantic import ValidationError
 
-    from pmfsm.sweep.runs import set_dotted
+    from pmfsm.experiment.values import set_dotted
 
     path = assets.resolve(exp.path(exp.train.config), "config")
     load_config(path)  # located errors for a bad config file
@@ -204,7 +206,7 @@ def stored_record(folder: Path) -> dict | None:
 
 def trained_frames(folder: Path) -> int:
     """Frames of the last checkpoint's session (0: none). A ported run keeps its trainer's
-    summary in run.yaml (experiments/migrate)."""
+    summary in run.yaml (written by the one-off port of the old sweeps)."""
     summary = json_object(folder / "summary.json") or (stored_record(folder) or {}).get("summary")
     frames = summary.get("frames", 0) if summary else 0
     return frames if isinstance(frames, int) and (folder / "latest.pt").is_file() else 0
