@@ -22,7 +22,6 @@ from pmfsm.dsl.limits import (MAX_EPISODE_SECONDS, MAX_PUSHES, MAX_STAIR_STEPS, 
                               MIN_V_MAX)
 from pmfsm.errors import UserError
 from pmfsm.assets import STOCK_TASKS  # noqa: F401  (re-exported: pmfsm.envs.STOCK_TASKS)
-from pmfsm.envs.rewards import REWARD_TERMS
 from pmfsm.envs.robot_spec import FallSpec, robot_file
 from pmfsm.typed_yaml import Interval, Strict, TypedYAMLError, load_model, parse_model
 
@@ -199,6 +198,8 @@ class RewardSpec(Strict):
 
     def term_names(self) -> tuple[str, ...]:
         """The reward's named terms for this task, in the order they are added."""
+        from pmfsm.envs.rewards import REWARD_TERMS  # here: pmfsm.envs.rewards imports torch
+
         return tuple(n for n in REWARD_TERMS if n != "distance" or self.distance is not None)
 
 

@@ -261,9 +261,16 @@ def _cross_references(exp: Experiment) -> list[tuple[tuple, str, str | None]]:
 
 def load(path: str | Path) -> Experiment:
     """Read and check an experiment file (TypedYAMLError with every problem located)."""
-    text = read_limited(path, "experiment")
+    return parse(read_limited(path, "experiment"), path)
+
+
+def parse(text: str, path: str | Path, shown: str | None = None) -> Experiment:
+    """Check the text of the experiment file `path` (its paths resolve against `path`'s
+    folder): every problem located in a TypedYAMLError naming the file `shown` (default:
+    `path` as given). `load` reads the file; `pmfsm lsp` passes an editor's unsaved text."""
+    shown = str(path) if shown is None else shown
     hint = "the keys are documented in docs/experiments.md (`pmfsm schema --kind experiment`)"
-    exp = parse_model(Experiment, text, str(path), "experiment", hint,
+    exp = parse_model(Experiment, text, shown, "experiment", hint,
                       set_fields={"source": str(Path(path).resolve())})
     problems = _cross_references(exp)
     if problems:
@@ -271,5 +278,5 @@ def load(path: str | Path) -> Experiment:
         for loc, message, own_hint in problems:
             line, col, _ = key_span(text, loc, value=True)
             located.append((line, col, message, "E009", own_hint))
-        raise TypedYAMLError("experiment", str(path), located, text, hint)
+        raise TypedYAMLError("experiment", shown, located, text, hint)
     return exp

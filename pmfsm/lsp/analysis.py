@@ -14,13 +14,16 @@ from pathlib import Path
 from typing import Callable
 
 from pmfsm.dsl import loader
-from pmfsm.dsl.diagnostics import Diagnostic, SpecError
+from pmfsm.dsl.diagnostics import Diagnostic, Span, SpecError
 
 SPEC_SUFFIXES = tuple(loader.SUFFIXES)  # .fsm, .yaml, .yml
 # a YAML file is a spec if it has a top-level gait or reflex key, or lies in a gaits/ or
 # reflexes/ folder (a spec missing its first key); other YAML (tasks, configs) is not ours
 YAML_SPEC_KEY = re.compile(r"^(gait|reflex)\s*:", re.MULTILINE)
 SPEC_FOLDERS = ("gaits", "reflexes")
+# a YAML file that is no spec is an experiment file (docs/experiments.md) if it has the
+# top-level keys `arms:` and `tests:` or `claims:` (keys at column 0, as YAML_SPEC_KEY)
+EXPERIMENT_KEY = re.compile(r"^(arms|tests|claims)\s*:", re.MULTILINE)
 
 
 def is_spec(path: Path, text: str) -> bool:
@@ -30,6 +33,14 @@ def is_spec(path: Path, text: str) -> bool:
         return False
     return bool(YAML_SPEC_KEY.search(text[:loader.MAX_FILE_BYTES])) or \
         path.parent.name in SPEC_FOLDERS  # gaits/tg/*.yaml: trajectory generators, not ours
+
+
+def is_experiment(path: Path, text: str) -> bool:
+    """An experiment file: YAML, no spec, with top-level `arms:` and `tests:`/`claims:`."""
+    if path.suffix not in (".yaml", ".yml") or is_spec(path, text):
+        return False
+    keys = set(EXPERIMENT_KEY.findall(text[:loader.MAX_FILE_BYTES]))
+    return "arms" in keys and bool(keys & {"tests", "claims"})
 
 
 @dataclass
@@ -86,4 +97,26 @@ def analyze(path: Path, text: str, version: int | None,
             out.files[ref.file] = Path(ref.key)
     end = time.perf_counter()
     out.check_ms, out.prove_ms = (middle - start) * 1e3, (end - middle) * 1e3
+    return out
+
+
+def analyze_experiment(path: Path, text: str, version: int | None) -> Analysis:
+    """Check `text` as the experiment file `path`, exactly as `pmfsm experiment` reads it
+    (`pmfsm.experiment.spec.parse`, which `load` calls): its relative paths resolve against
+    `path`'s folder. Imported here, when an experiment file is first opened (it imports
+    no torch: tests/lsp/test_light.py)."""
+    from pmfsm.dsl.limits import too_large
+    from pmfsm.experiment import spec
+
+    out = Analysis(path=path, file=loader.display(path), text=text, version=version)
+    out.files[out.file] = path
+    start = time.perf_counter()
+    big = too_large(len(text.encode("utf-8", "surrogatepass")), "the file")
+    try:
+        if big:  # the limit `pmfsm experiment` reads the file within (typed_yaml.read_limited)
+            raise SpecError([Diagnostic("E014", big, out.file, Span(1, 1))], {})
+        spec.parse(text, path, out.file)
+    except SpecError as err:  # TypedYAMLError: every problem, located
+        out.diagnostics = list(err.diagnostics)
+    out.check_ms = (time.perf_counter() - start) * 1e3
     return out

@@ -5,9 +5,10 @@ editor's changes while a check runs. Per document at most one check is in flight
 changes that arrive meanwhile coalesce into one re-check of the latest text, and a result
 for a text that has since changed is never published (`debounceMs` in the initialization
 options makes each check wait, gathering the edits made meanwhile; the default, 0, adds no
-latency). A
-change to a reflex re-checks the open gaits that include it. Every failure stays inside
-the server: a document that breaks the checker gets one diagnostic saying so, a request
+latency). A change to a reflex re-checks the open gaits that include it. An experiment
+file (YAML with top-level `arms:` and `tests:` or `claims:`, `analysis.is_experiment`) gets
+the diagnostics of `pmfsm experiment` (`pmfsm.experiment.spec.parse`) for its text as the
+editor holds it. Every failure stays inside the server: a document that breaks the checker gets one diagnostic saying so, a request
 that fails answers nothing, and the server goes on serving.
 """
 from __future__ import annotations
@@ -25,7 +26,7 @@ from pygls.lsp.server import LanguageServer
 from pmfsm import __version__
 from pmfsm.dsl import modelcheck
 from pmfsm.lsp import actions, complete, formatting, hover, navigate
-from pmfsm.lsp.analysis import Analysis, analyze, is_spec
+from pmfsm.lsp.analysis import Analysis, analyze, analyze_experiment, is_experiment, is_spec
 from pmfsm.lsp.convert import SOURCE, Converter
 from pmfsm.lsp.words import cursor_at
 
@@ -64,6 +65,11 @@ class PmfsmServer(LanguageServer):
         doc = self.workspace.text_documents.get(uri)
         return doc is not None and is_spec(path_of(uri), doc.source)
 
+    def experiment(self, uri: str) -> bool:
+        """An experiment file (diagnostics only: the other features are the specs')."""
+        doc = self.workspace.text_documents.get(uri)
+        return doc is not None and is_experiment(path_of(uri), doc.source)
+
     def unsaved(self) -> dict[Path, str]:
         """The open documents' texts by resolved path (read in place of their files)."""
         return {path_of(uri).resolve(): doc.source
@@ -73,6 +79,8 @@ class PmfsmServer(LanguageServer):
         """A check of the document's current text, for the worker thread: everything it
         reads is taken here, on the loop's thread (the loop changes the documents)."""
         doc = self.workspace.text_documents[uri]
+        if self.experiment(uri):
+            return functools.partial(analyze_experiment, path_of(uri), doc.source, doc.version)
         texts = self.unsaved()
         return functools.partial(analyze, path_of(uri), doc.source, doc.version,
                                  lambda p: texts.get(p.resolve()), self.control_hz,
@@ -118,7 +126,8 @@ class PmfsmServer(LanguageServer):
                 self.dirty.discard(uri)
                 if uri not in self.workspace.text_documents:
                     return
-                if not self.ours(uri):  # YAML that is no spec (a task, a config): nothing
+                experiment = self.experiment(uri)
+                if not experiment and not self.ours(uri):  # other YAML (a task, a config)
                     self.publish(uri, [], self.workspace.text_documents[uri].version)
                     return
                 version = self.workspace.text_documents[uri].version
@@ -131,8 +140,11 @@ class PmfsmServer(LanguageServer):
                     log.exception("checking %s failed", uri)
                     self.publish(uri, [internal_error(err)], version)
                     continue
-                self.analyses[uri] = analysis
-                self._remember(uri, analysis)
+                if experiment:  # no spec: never a name source for the spec features
+                    self.analyses.pop(uri, None)
+                else:
+                    self.analyses[uri] = analysis
+                    self._remember(uri, analysis)
                 self.publish(uri, found, analysis.version)
                 self.window_log_message(lsp.LogMessageParams(
                     lsp.MessageType.Log, f"checked {analysis.file} (version {analysis.version}): "
