@@ -15,13 +15,17 @@ from pmfsm.lsp.analysis import analyze
 gait = Path(sys.argv[1])
 a = analyze(gait, gait.read_text() + "reflexes upstairs downstairs\\n", 1, lambda p: None, 40.0, 100000)
 assert a.bounds is not None and len(a.fsm.reflexes) == 2, a.diagnostics
+from pmfsm.lsp.analysis import analyze_experiment
+e = Path(sys.argv[2])
+assert analyze_experiment(e, e.read_text(), 1).diagnostics == []
 heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("torch", "mujoco", "tensordict", "torchrl"))
 print(heavy)
 """
 
 
 def test_the_server_never_imports_torch_or_mujoco():
-    run = subprocess.run([sys.executable, "-c", SCRIPT, str(REPO / "gaits/trot.fsm")],
+    run = subprocess.run([sys.executable, "-c", SCRIPT, str(REPO / "gaits/trot.fsm"),
+                          str(REPO / "experiments/table1.yaml")],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "[]"
