@@ -6,7 +6,6 @@ with `ast`, nothing is imported). The order, lowest first (docs/architecture.md)
               bytecode
     dsl       the spec language: text -> CompiledFSM (no torch)
     yaml      pmfsm.typed_yaml: typed YAML files with the DSL's located diagnostics
-    lsp       the spec language's language server (pygls), on the DSL alone
     runtime   the batched torch runtime (FSMExecutor, TrajectoryGenerator, ActionMap)
     deploy    an exported bundle's controller (numpy + onnxruntime only)
     envs      TorchRL envs on MuJoCo, and the run resolution (pmfsm.envs.run_spec)
@@ -15,6 +14,8 @@ with `ast`, nothing is imported). The order, lowest first (docs/architecture.md)
     evaluate  scoring checkpoints, bundles and open-loop priors; the push ladder
     report    Table I over seeds (stats, aggregation, rendering)
     experiment  experiment files: runs (on Ray: engine, reaper), evaluations and reports
+    lsp       the language server (pygls): the DSL's specs and experiment files (their
+              checks are pmfsm.experiment.spec's, imported only when one is opened)
     cli       the `pmfsm` commands
     top       pmfsm/__init__.py (the public facade) and pmfsm/__main__.py
 
@@ -32,7 +33,6 @@ LAYERS = [
               "progress", "budget", "bytecode"]),
     ("dsl", ["dsl"]),
     ("yaml", ["typed_yaml"]),
-    ("lsp", ["lsp"]),
     ("runtime", ["runtime"]),
     ("deploy", ["deploy"]),
     ("envs", ["envs"]),
@@ -41,6 +41,7 @@ LAYERS = [
     ("evaluate", ["evaluate"]),
     ("report", ["report"]),
     ("experiment", ["experiment"]),
+    ("lsp", ["lsp"]),
     ("cli", ["cli"]),
     ("top", ["__init__", "__main__"]),
 ]
